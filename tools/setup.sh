@@ -34,8 +34,9 @@ if [ -f install/setup.bash ] && [ "$(cat install/.src-sha256 2>/dev/null)" = "$s
   say "workspace build up to date"
 else
   say "colcon build"
+  exec 9>"$ROOT/.setup.lock"; flock 9   # one build at a time in this workspace
   export PATH="$VENV/bin:$PATH" CMAKE_PREFIX_PATH="$VENV" AMENT_PREFIX_PATH="$VENV"
-  "$VENV/bin/colcon" build --metas colcon.meta --event-handlers console_cohesion- summary+ status- \
+  "$VENV/bin/colcon" build --symlink-install --metas colcon.meta --event-handlers console_cohesion- summary+ status- \
     --cmake-args -DPython3_EXECUTABLE="$VENV/bin/python" -DBUILD_TESTING=OFF
   echo "$src_sha" > install/.src-sha256
 fi

@@ -1,0 +1,46 @@
+"""Declared, typed, validated ROS parameters (loadable from `--params-file`).
+
+Each node lists its parameters once as `Param` specs; `declare_all` declares them with a
+descriptor and returns their values, raising `ValueError` naming the parameter when a value
+breaks its check, so a nonsense YAML stops the node at start-up with a clear message.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Callable, Iterable
+
+from rcl_interfaces.msg import ParameterDescriptor
+
+
+@dataclass(frozen=True)
+class Param:
+    name: str
+    default: Any               # its Python type fixes the ROS parameter type; use 0.0 for doubles
+    description: str
+    check: Callable[[Any], bool] | None = None
+    check_text: str = ''       # what `check` demands, for the error message
+
+
+def positive(v: Any) -> bool:
+    return v > 0
+
+
+def non_negative(v: Any) -> bool:
+    return v >= 0
+
+
+def one_of(*choices: str) -> Callable[[Any], bool]:
+    return lambda v: v in choices
+
+
+def declare_all(node, specs: Iterable[Param]) -> dict[str, Any]:
+    """Declare every spec on `node` and return {name: value}; ValueError on a failed check."""
+    values: dict[str, Any] = {}
+    for spec in specs:
+        node.declare_parameter(spec.name, spec.default,
+                               ParameterDescriptor(description=spec.description))
+        value = node.get_parameter(spec.name).value
+        if spec.check is not None and not spec.check(value):
+            raise ValueError(f'parameter {spec.name!r} = {value!r} is invalid: {spec.check_text or "check failed"}')
+        values[spec.name] = value
+    return values
