@@ -288,7 +288,10 @@ class BagWriter:
                 raise ValueError(f'topic {topic} already has type {known.msgtype}, not {msgtype}')
             return
         profiles = [dict(p) for p in qos] if qos is not None else self._qos.get(topic, [qos_profile_dict()])
-        message_definition(msgtype)  # fail early on an unknown type
+        try:
+            message_definition(msgtype)
+        except Exception as exc:  # rosbags TypesysError: say which type and topic
+            raise ValueError(f'topic {topic}: unknown message type {msgtype} ({exc})') from None
         self._topics[topic] = _TopicStats(msgtype, profiles)
 
     def write_cdr(self, topic: str, msgtype: str, cdr: bytes, log_time_ns: int,
