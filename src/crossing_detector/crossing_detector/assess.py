@@ -1,0 +1,203 @@
+"""Assessment of one passage window (thesis 5.2.1 eq. 5.1-5.3, 5.3.3): SAWP curves, impact,
+normalization by gamma, and the type 1 / type 2 rules. ROS-free; the detector node and every
+offline tool call this."""
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import rules
+from . import sawp as _sawp
+
+
+def _band_ok(band) -> bool:
+    return (isinstance(band, tuple) and len(band) == 2
+            and all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in band)
+            and 0.0 < band[0] < band[1])
+
+
+@dataclass(frozen=True)
+class DetectorConfig:
+    """Detector parameters; defaults are the thesis values (5.3.2, 5.3.3).
+
+    dj: scale step in octaves, 1/12 (12 voices per octave: 7 scales in 230-350 Hz, 6 in 460-650 Hz).
+    type2_min_separation_s: two band-2 peaks are distinct positions only if at least 6 ms apart;
+      that is about twice the e-folding width (2 sqrt(2) s) of the longest band-2 wavelet (2.9 ms),
+      so one wavelet response never counts twice, while the thesis' arrow B, ~0.1 m after arrow A
+      (Fig. 5.10/5.12), is 9 ms away even at the 40 km/h line speed.
+    type2_min_prominence_ratio: a peak must rise above the valley to its neighbour by this fraction
+      of its height (a beat ripple on one hump is not a second position).
+    """
+    band1_hz: tuple[float, float] = (230.0, 350.0)
+    band2_hz: tuple[float, float] = (460.0, 650.0)
+    dj: float = 1.0 / 12.0
+    type1_band1_threshold: float = 1.0
+    type1_band2_threshold: float = 0.6
+    type2_band2_threshold: float = 0.3
+    type2_min_separation_s: float = 0.006
+    type2_min_prominence_ratio: float = 0.5
+
+    def __post_init__(self) -> None:
+        for name in ('band1_hz', 'band2_hz'):
+            band = getattr(self, name)
+            if isinstance(band, list):
+                band = tuple(band)
+                object.__setattr__(self, name, band)
+            if not _band_ok(band):
+                raise ValueError(f'{name} must be two finite frequencies 0 < f1 < f2 [Hz], got {band!r}')
+        for f in dataclasses.fields(self):
+            if f.name.endswith('_hz'):
+                continue
+            v = getattr(self, f.name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
+                raise ValueError(f'{f.name} must be a positive finite number, got {v!r}')
+        if self.dj > 1.0:
+            raise ValueError(f'dj must be at most 1 octave, got {self.dj}')
+        if self.type2_min_prominence_ratio > 1.0:
+            raise ValueError(f'type2_min_prominence_ratio must be in (0, 1], got {self.type2_min_prominence_ratio}')
+        for band in (self.band1_hz, self.band2_hz):
+            _sawp.band_scales_s(band, self.dj)      # raises if no scale lies in the band
+
+    @property
+    def bands_hz(self) -> tuple[tuple[float, float], tuple[float, float]]:
+        return (self.band1_hz, self.band2_hz)
+
+    @classmethod
+    def from_dict(cls, d: dict) -> 'DetectorConfig':
+        if not isinstance(d, dict):
+            raise ValueError(f'detector configuration must be a mapping, got {type(d).__name__}')
+        names = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(d) - names)
+        if unknown:
+            raise ValueError(f'unknown detector parameter(s) {unknown}; known: {sorted(names)}')
+        return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in d.items()})
+
+    def to_dict(self) -> dict:
+        return {f.name: list(getattr(self, f.name)) if f.name.endswith('_hz') else getattr(self, f.name)
+                for f in dataclasses.fields(self)}
+
+
+DEFAULT_CONFIG = DetectorConfig()
+
+
+@dataclass
+class Assessment:
+    """Result for one window. When `calibrated` is False (gamma unknown) the curves are the RAW
+    SAWP [(m/s^2)^2], both verdicts False, severities 0: callers report "not calibrated"."""
+    impact_index: int
+    sawp_band1: np.ndarray            # SAWP[band1] / gamma (eq. 5.3), float32, one value per sample
+    sawp_band2: np.ndarray            # SAWP[band2] / gamma (thesis 5.3.2: same gamma as band 1)
+    sawp_band1_at_impact: float
+    sawp_band2_at_impact: float
+    type1_detected: bool
+    type1_severity: float
+    type2_detected: bool
+    type2_severity: float
+    type2_indices: list[int]
+    calibrated: bool
+    gamma: float | None
+    fs_hz: float = float('nan')
+    config: DetectorConfig = field(default_factory=DetectorConfig)
+
+    @property
+    def raw_band1_at_impact(self) -> float:
+        return self.sawp_band1_at_impact * (self.gamma if self.calibrated else 1.0)
+
+    @property
+    def raw_band2_at_impact(self) -> float:
+        return self.sawp_band2_at_impact * (self.gamma if self.calibrated else 1.0)
+
+    def to_dict(self) -> dict:
+        """The JSON object of `crossing-diagnose --json` (issue 3). Normalized values are null
+        when not calibrated; the raw SAWP at the impact is always given [(m/s^2)^2]."""
+        cal = self.calibrated
+        return {
+            'impact_index': int(self.impact_index),
+            'sawp_230_350_at_impact': float(self.sawp_band1_at_impact) if cal else None,
+            'sawp_460_650_at_impact': float(self.sawp_band2_at_impact) if cal else None,
+            'raw_sawp_230_350_at_impact': float(self.raw_band1_at_impact),
+            'raw_sawp_460_650_at_impact': float(self.raw_band2_at_impact),
+            'type1': {'detected': bool(self.type1_detected), 'severity': float(self.type1_severity)},
+            'type2': {'detected': bool(self.type2_detected),
+                      'positions': [int(i) for i in self.type2_indices],
+                      'severity': float(self.type2_severity)},
+            'calibrated': bool(cal),
+            'gamma': None if self.gamma is None else float(self.gamma),
+            'parameters': {'fs_hz': float(self.fs_hz), 'window_samples': int(self.sawp_band1.size),
+                           **self.config.to_dict()},
+        }
+
+
+def sawp_curves(aba: np.ndarray, fs_hz: float, config: DetectorConfig = DEFAULT_CONFIG
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """Raw SAWP in band 1 and band 2 [(m/s^2)^2], one value per sample (eq. 5.2).
+
+    Raises ValueError on empty, non-1-D, non-finite or too short windows and too low sample rates.
+    """
+    x = _sawp.validate_signal(aba, fs_hz, config.bands_hz, config.dj)
+    out = _sawp.sawp_blocked(x, float(fs_hz), config.bands_hz, config.dj)
+    return out[0], out[1]
+
+
+def _impact_in(b1: np.ndarray, search: tuple[int, int] | None) -> int:
+    lo, hi = (0, b1.size) if search is None else (int(search[0]), int(search[1]))
+    lo, hi = max(lo, 0), min(hi, b1.size)
+    if hi <= lo:
+        raise ValueError(f'impact search range {search} is empty for a window of {b1.size} samples')
+    return lo + int(np.argmax(b1[lo:hi]))
+
+
+def find_impact(aba: np.ndarray, fs_hz: float, config: DetectorConfig = DEFAULT_CONFIG,
+                search: tuple[int, int] | None = None) -> int:
+    """Index of the wheel-crossing impact: argmax of SAWP[band1] within [lo, hi) (issue 3, thesis 5.2.1)."""
+    return _impact_in(sawp_curves(aba, fs_hz, config)[0], search)
+
+
+def nominal_gamma(aba: np.ndarray, fs_hz: float, config: DetectorConfig = DEFAULT_CONFIG,
+                  impact_index: int | None = None) -> float:
+    """gamma of eq. 5.3: the raw SAWP[band1] of a nominal window at its impact (thesis 5.3.2)."""
+    b1, _ = sawp_curves(aba, fs_hz, config)
+    i = _impact_in(b1, None) if impact_index is None else _check_index(impact_index, b1.size)
+    g = float(b1[i])
+    if not g > 0:
+        raise ValueError(f'nominal window has no band-1 energy at its impact (SAWP = {g})')
+    return g
+
+
+def _check_index(i, n: int) -> int:
+    if isinstance(i, bool) or not isinstance(i, (int, np.integer)) or not 0 <= i < n:
+        raise ValueError(f'impact index {i!r} outside the window of {n} samples')
+    return int(i)
+
+
+def assess_window(aba: np.ndarray, fs_hz: float, gamma: float | None,
+                  config: DetectorConfig = DEFAULT_CONFIG, impact_index: int | None = None) -> Assessment:
+    """SAWP curves, impact, normalization by gamma (eq. 5.3) and the rules of thesis 5.3.3.
+
+    gamma None means "not calibrated": the raw curves are returned and nothing is detected.
+    """
+    if gamma is not None and (isinstance(gamma, bool) or not isinstance(gamma, (int, float, np.floating))
+                              or not math.isfinite(gamma) or gamma <= 0):
+        raise ValueError(f'gamma must be a positive finite number or None, got {gamma!r}')
+    b1, b2 = sawp_curves(aba, fs_hz, config)
+    i = _impact_in(b1, None) if impact_index is None else _check_index(impact_index, b1.size)
+    calibrated = gamma is not None
+    scale = 1.0 / gamma if calibrated else 1.0
+    n1 = (b1 * scale).astype(np.float32)
+    n2 = (b2 * scale).astype(np.float32)
+    v1, v2 = float(b1[i] * scale), float(b2[i] * scale)
+    if calibrated:
+        t1 = rules.type1(v1, v2, config.type1_band1_threshold, config.type1_band2_threshold)
+        sep = int(round(config.type2_min_separation_s * fs_hz))
+        t2, extra = rules.type2(b2 * scale, i, config.type2_band2_threshold, sep,
+                                config.type2_min_prominence_ratio)
+    else:
+        t1, t2, extra = rules.Verdict(False, 0.0), rules.Verdict(False, 0.0), []
+    return Assessment(impact_index=i, sawp_band1=n1, sawp_band2=n2, sawp_band1_at_impact=v1,
+                      sawp_band2_at_impact=v2, type1_detected=t1.detected, type1_severity=t1.severity,
+                      type2_detected=t2.detected, type2_severity=t2.severity, type2_indices=extra,
+                      calibrated=calibrated, gamma=float(gamma) if calibrated else None,
+                      fs_hz=float(fs_hz), config=config)

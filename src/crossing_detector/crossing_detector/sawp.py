@@ -1,0 +1,115 @@
+"""Scale-averaged wavelet power (thesis 5.2.1 eq. 5.2):
+
+    SAWP_n[f1, f2] = dj dt / C_delta * sum_j |W_n(s_j)|^2 / s_j   over the grid scales with f(s_j) in [f1, f2]
+
+in (m/s^2)^2 for ABA in m/s^2. Two paths with one definition:
+  * `sawp_reference`: the full-rate CWT (`cwt.cwt`), the accuracy reference;
+  * `sawp_fast`: each band's CWT evaluated at a decimated rate with short inverse FFTs
+    (`cwt.cwt_decimated`), the band-limited SAWP brought back to every sample by exact Fourier
+    interpolation. Same numbers as the reference to ~1e-7 (tests), a fraction of the cost.
+Long recordings go through `sawp_blocked`: blocks with margins of the longest wavelet support, so
+the result does not depend on where the recording is cut, and memory stays bounded.
+"""
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+import numpy as np
+import scipy.fft as sfft
+
+from . import cwt as _cwt
+
+Band = tuple[float, float]
+DEFAULT_BLOCK_SAMPLES = 1 << 17
+
+
+def band_scales_s(band_hz: Band, dj: float) -> np.ndarray:
+    """Grid scales whose Fourier frequency lies in the band (ascending scale)."""
+    return _cwt.frequency_to_scale_s(_cwt.band_frequencies_hz(band_hz[0], band_hz[1], dj))
+
+
+def sawp_weights(scales_s: np.ndarray, dj: float, fs_hz: float) -> np.ndarray:
+    """dj dt / (C_delta s_j) of eq. 5.2."""
+    return dj / (fs_hz * _cwt.C_DELTA * np.asarray(scales_s))
+
+
+def min_window_samples(bands_hz: Sequence[Band], dj: float, fs_hz: float) -> int:
+    """Length of the longest wavelet used (between its e-folding points, the COI width)."""
+    s_max = max(band_scales_s(b, dj).max() for b in bands_hz)
+    return _cwt.wavelet_efold_length_samples(s_max, fs_hz)
+
+
+def validate_signal(x, fs_hz: float, bands_hz: Sequence[Band], dj: float) -> np.ndarray:
+    """The window as a 1-D float array, or ValueError with a one-line reason."""
+    if not (isinstance(fs_hz, (int, float)) and math.isfinite(fs_hz) and fs_hz > 0):
+        raise ValueError(f'sample rate must be a positive number, got {fs_hz!r}')
+    top = max(b[1] for b in bands_hz)
+    if fs_hz < 2.0 * top:
+        raise ValueError(f'sample rate {fs_hz:g} Hz is below twice the top band frequency {top:g} Hz')
+    arr = np.asarray(x)
+    if arr.ndim != 1:
+        raise ValueError(f'ABA window must be 1-D, got shape {arr.shape}')
+    if arr.size == 0:
+        raise ValueError('ABA window is empty')
+    if not np.issubdtype(arr.dtype, np.number) or np.iscomplexobj(arr):
+        raise ValueError(f'ABA window must be real numbers, got dtype {arr.dtype}')
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f'ABA window contains {int(np.count_nonzero(~np.isfinite(arr)))} NaN/inf samples')
+    need = min_window_samples(bands_hz, dj, fs_hz)
+    if arr.size < need:
+        raise ValueError(f'ABA window of {arr.size} samples is shorter than the longest wavelet '
+                         f'({need} samples at {fs_hz:g} Hz)')
+    return arr
+
+
+def sawp_reference(x: np.ndarray, fs_hz: float, bands_hz: Sequence[Band], dj: float) -> np.ndarray:
+    """SAWP per band from the full-rate CWT, shape (len(bands), len(x)), float64."""
+    x = np.asarray(x, dtype=float)
+    out = np.empty((len(bands_hz), x.size))
+    for i, band in enumerate(bands_hz):
+        s = band_scales_s(band, dj)
+        out[i] = sawp_weights(s, dj, fs_hz) @ _cwt.wavelet_power(_cwt.cwt(x, fs_hz, s))
+    return out
+
+
+def sawp_fast(x: np.ndarray, fs_hz: float, bands_hz: Sequence[Band], dj: float,
+              dtype: str = 'float64') -> np.ndarray:
+    """SAWP per band via decimated CWT and Fourier interpolation, shape (len(bands), len(x))."""
+    x = np.asarray(x, dtype=np.float32 if dtype == 'float32' else np.float64)
+    scales = [band_scales_s(b, dj) for b in bands_hz]
+    nfft = _cwt.fft_length(x.size, fs_hz, max(s.max() for s in scales))
+    spec = _cwt.spectrum(x, nfft)
+    coeffs = []
+    for s in scales:
+        w, m = _cwt.cwt_decimated(spec, nfft, fs_hz, s, dtype)
+        power = sawp_weights(s, dj, fs_hz).astype(x.dtype) @ (w.real ** 2 + w.imag ** 2)
+        coeffs.append(sfft.rfft(power) * (nfft / m))
+    width = max(c.size for c in coeffs)
+    stacked = np.zeros((len(coeffs), width), dtype=coeffs[0].dtype)
+    for i, c in enumerate(coeffs):
+        stacked[i, :c.size] = c
+    return sfft.irfft(stacked, n=nfft, axis=-1)[:, :x.size]
+
+
+def sawp_blocked(x: np.ndarray, fs_hz: float, bands_hz: Sequence[Band], dj: float,
+                 block_samples: int = DEFAULT_BLOCK_SAMPLES, dtype: str = 'float64') -> np.ndarray:
+    """`sawp_fast` over blocks of `block_samples` with margins of the longest wavelet support.
+
+    Each block is transformed together with `margin` samples of its neighbours and only its own
+    samples are kept, so the result equals the one-shot transform of the whole recording (to the
+    SPECTRAL_EPS truncation of the wavelet) whatever the block length.
+    """
+    if block_samples <= 0:
+        raise ValueError(f'block_samples must be positive, got {block_samples}')
+    n = len(x)
+    if n <= block_samples:
+        return sawp_fast(x, fs_hz, bands_hz, dj, dtype)
+    s_max = max(band_scales_s(b, dj).max() for b in bands_hz)
+    margin = _cwt.wavelet_half_support_samples(s_max, fs_hz)
+    out = np.empty((len(bands_hz), n), dtype=np.float32 if dtype == 'float32' else np.float64)
+    for a in range(0, n, block_samples):
+        b = min(a + block_samples, n)
+        lo, hi = max(a - margin, 0), min(b + margin, n)
+        out[:, a:b] = sawp_fast(x[lo:hi], fs_hz, bands_hz, dj, dtype)[:, a - lo:b - lo]
+    return out
