@@ -24,7 +24,9 @@ def make_status(name: str, hardware_id: str, level: int, message: str,
     """A DiagnosticStatus with every value rendered as text (floats with 6 significant digits)."""
     def text(v: object) -> str:
         return f'{v:.6g}' if isinstance(v, float) else str(v)
-    return DiagnosticStatus(level=bytes([int(level)]), name=name, message=message, hardware_id=hardware_id,
+    # rclpy defines DiagnosticStatus.OK etc. as bytes (b'\x00'), so accept those as well as ints
+    level_byte = bytes(level[:1]) if isinstance(level, (bytes, bytearray)) else bytes([int(level)])
+    return DiagnosticStatus(level=level_byte, name=name, message=message, hardware_id=hardware_id,
                             values=[KeyValue(key=str(k), value=text(v)) for k, v in (values or {}).items()])
 
 
