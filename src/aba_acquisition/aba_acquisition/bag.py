@@ -447,6 +447,135 @@ def write_metadata_yaml(bag_dir: Path, files: Sequence[_FileStats], topics: Mapp
     return target
 
 
+class BackgroundWriter:
+    """Writes a `BagWriter` on a thread of its own so the caller (an executor) never blocks.
+
+    `submit` only enqueues; a message is dropped (and counted) when the queue holds more than
+    `max_queue_bytes`, after a write error, or once free disk space fell below
+    `min_free_bytes`: then the bag is closed cleanly (summary, metadata.yaml) and the state
+    says why. Memory is bounded by `max_queue_bytes` whatever the run length.
+    """
+
+    STATES = ('recording', 'disk_full', 'error', 'closed')
+
+    def __init__(self, writer: BagWriter, max_queue_bytes: int = 64 << 20, min_free_bytes: int = 500 << 20,
+                 disk_check_period_s: float = 1.0) -> None:
+        import queue
+        import threading
+        self.writer = writer
+        self.max_queue_bytes = int(max_queue_bytes)
+        self.min_free_bytes = int(min_free_bytes)
+        self.disk_check_period_s = disk_check_period_s
+        self.state = 'recording'
+        self.error = ''
+        self.written = 0
+        self.dropped = 0
+        self.free_bytes = self._free_bytes()
+        self._queued_bytes = 0
+        self._lock = threading.Lock()
+        self._queue: queue.SimpleQueue = queue.SimpleQueue()
+        self._empty = queue.Empty
+        self._last_disk_check = 0.0
+        self._rate_t0, self._rate_bytes = time.monotonic(), 0
+        self._bytes_in = 0
+        self._thread = threading.Thread(target=self._run, name='bag-writer', daemon=True)
+        self._check_disk()
+        self._thread.start()
+
+    def submit(self, topic: str, msgtype: str, cdr: bytes, log_time_ns: int) -> bool:
+        """Queue one message; False (and counted as dropped) when it cannot be recorded."""
+        size = len(cdr)
+        with self._lock:
+            if self.state != 'recording' or self._queued_bytes + size > self.max_queue_bytes:
+                self.dropped += 1
+                return False
+            self._queued_bytes += size
+        self._queue.put((topic, msgtype, cdr, log_time_ns))
+        return True
+
+    @property
+    def queued_bytes(self) -> int:
+        return self._queued_bytes
+
+    def stats(self) -> dict[str, Any]:
+        """Counters and the recording rate since the previous call [MB/s of serialized messages]."""
+        now = time.monotonic()
+        with self._lock:
+            rate = (self._bytes_in - self._rate_bytes) / max(now - self._rate_t0, 1e-9) / 1e6
+            self._rate_t0, self._rate_bytes = now, self._bytes_in
+            return {'state': self.state, 'error': self.error, 'written': self.written, 'dropped': self.dropped,
+                    'mb_per_s': rate, 'queued_mb': self._queued_bytes / 1e6,
+                    'file_mb': self.writer.bytes_written / 1e6, 'files': len(self.writer.files),
+                    'free_disk_mb': self.free_bytes / 1e6}
+
+    def close(self, timeout_s: float = 30.0) -> None:
+        """Write what is queued, then close the bag."""
+        self._queue.put(None)
+        self._thread.join(timeout_s)
+        with self._lock:
+            if self.state == 'recording':
+                self.state = 'closed'
+
+    # -- writer thread
+    def _run(self) -> None:
+        while True:
+            try:
+                item = self._queue.get(timeout=0.2)
+            except self._empty:
+                item = ()
+            if item is None:
+                break
+            if item and self.state == 'recording':
+                try:
+                    self.writer.write_cdr(*item)
+                except Exception as exc:   # disk error, bad type: stop, keep what was written
+                    self._stop('error', f'write failed: {exc}')
+                else:
+                    with self._lock:
+                        self.written += 1
+                        self._bytes_in += len(item[2])
+            if item:
+                with self._lock:
+                    self._queued_bytes -= len(item[2])
+                    if self.state != 'recording':
+                        self.dropped += 1
+            elif self.state == 'recording':
+                self._guard(self.writer.maybe_flush)
+            self._check_disk()
+        self._guard(self.writer.close)
+
+    def _guard(self, fn) -> None:
+        try:
+            fn()
+        except Exception as exc:
+            self._stop('error', f'{fn.__name__} failed: {exc}')
+
+    def _free_bytes(self) -> int:
+        import shutil
+        target = self.writer.path if self.writer.path.is_dir() else self.writer.path.parent
+        return shutil.disk_usage(target).free
+
+    def _check_disk(self) -> None:
+        now = time.monotonic()
+        if now - self._last_disk_check < self.disk_check_period_s or self.state != 'recording':
+            return
+        self._last_disk_check = now
+        self.free_bytes = self._free_bytes()
+        if self.free_bytes < self.min_free_bytes:
+            self._stop('disk_full', f'free disk space {self.free_bytes / 1e6:.0f} MB below the limit '
+                                    f'{self.min_free_bytes / 1e6:.0f} MB: recording stopped, bag closed')
+
+    def _stop(self, state: str, error: str) -> None:
+        with self._lock:
+            if self.state != 'recording':
+                return
+            self.state, self.error = state, error
+        try:
+            self.writer.close()
+        except Exception as exc:
+            self.error += f'; closing the bag failed: {exc}'
+
+
 # ----------------------------------------------------------------------------- reading
 
 def bag_files(source: BagSource) -> list[Path]:
@@ -580,6 +709,7 @@ def read_messages(source: BagSource, topics: Iterable[str] | None = None, start_
 class TopicInfo:
     msgtype: str
     count: int = 0
+    qos: list = field(default_factory=list)    # offered QoS profile dicts recorded with the channel
 
 
 @dataclass
@@ -607,29 +737,76 @@ class BagInfo:
         return '\n'.join(lines)
 
 
+def _channel_qos(channel: Channel) -> list:
+    text = channel.metadata.get('offered_qos_profiles', '')
+    try:
+        profiles = yaml.safe_load(text) if text else []
+    except yaml.YAMLError:
+        return []
+    return profiles if isinstance(profiles, list) else []
+
+
+def _file_info(path: Path) -> tuple[dict[str, TopicInfo], int, int | None, int | None,
+                                    dict[str, dict[str, str]], bool]:
+    """(topics, count, start, end, metadata, has_footer) of one file: from its summary when it has
+    one (fast, no chunk decompressed), else by scanning it."""
+    from mcap.reader import SeekingReader
+    topics: dict[str, TopicInfo] = {}
+    try:
+        with open(path, 'rb') as f:
+            reader = SeekingReader(f)
+            summary = reader.get_summary()
+            if summary is not None and summary.statistics is not None:
+                stats = summary.statistics
+                for cid, channel in summary.channels.items():
+                    schema = summary.schemas.get(channel.schema_id)
+                    info = topics.setdefault(channel.topic, TopicInfo(schema.name if schema else '',
+                                                                      qos=_channel_qos(channel)))
+                    info.count += stats.channel_message_counts.get(cid, 0)
+                metadata = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
+                empty = stats.message_count == 0
+                return (topics, stats.message_count, None if empty else stats.message_start_time,
+                        None if empty else stats.message_end_time, metadata, True)
+    except Exception:   # no footer / summary: fall back to scanning what is there
+        topics = {}
+    state = _ScanState(path)
+    count, start, end = 0, None, None
+    for message in _scan_file(path, state):
+        channel = state.channels[message.channel_id]
+        schema = state.schemas.get(channel.schema_id)
+        info = topics.setdefault(channel.topic, TopicInfo(schema.name if schema else '', qos=_channel_qos(channel)))
+        info.count += 1
+        count += 1
+        start = message.log_time if start is None else min(start, message.log_time)
+        end = message.log_time if end is None else max(end, message.log_time)
+    for channel in state.channels.values():   # topics declared without messages
+        schema = state.schemas.get(channel.schema_id)
+        topics.setdefault(channel.topic, TopicInfo(schema.name if schema else '', qos=_channel_qos(channel)))
+    return topics, count, start, end, state.metadata, state.has_footer
+
+
 def bag_info(source: BagSource) -> BagInfo:
-    """Topics, counts, time span, run metadata and truncation of a bag (reads every chunk)."""
+    """Topics (type, count, QoS), time span, run metadata and truncated files of a bag."""
     files = bag_files(source)
     topics: dict[str, TopicInfo] = {}
     metadata: dict[str, dict[str, str]] = {}
     truncated: list[Path] = []
-    start = end = None
-    total = 0
+    starts, ends, total = [], [], 0
     for path in files:
-        state = _ScanState(path)
-        for message in _scan_file(path, state):
-            channel = state.channels[message.channel_id]
-            schema = state.schemas.get(channel.schema_id)
-            info = topics.setdefault(channel.topic, TopicInfo(schema.name if schema else ''))
-            info.count += 1
-            total += 1
-            start = message.log_time if start is None else min(start, message.log_time)
-            end = message.log_time if end is None else max(end, message.log_time)
-        for name, data in state.metadata.items():
+        file_topics, count, start, end, file_meta, has_footer = _file_info(path)
+        for topic, info in file_topics.items():
+            known = topics.setdefault(topic, TopicInfo(info.msgtype, qos=info.qos))
+            known.count += info.count
+        total += count
+        if start is not None:
+            starts.append(start)
+            ends.append(end)
+        for name, data in file_meta.items():
             metadata.setdefault(name, data)
-        if not state.has_footer:
+        if not has_footer:
             truncated.append(path)
-    return BagInfo(files, topics, total, start, end, metadata, truncated, sum(p.stat().st_size for p in files))
+    return BagInfo(files, topics, total, min(starts, default=None), max(ends, default=None), metadata, truncated,
+                   sum(p.stat().st_size for p in files))
 
 
 def repair(source: BagSource, output: PathLike) -> BagInfo:
@@ -644,6 +821,8 @@ def repair(source: BagSource, output: PathLike) -> BagInfo:
     with warnings.catch_warnings():
         warnings.simplefilter('ignore', TruncatedBagWarning)   # bag_info reported it already
         with BagWriter(output, {**run, 'repaired_from': str(Path(info.files[0]).parent)}) as writer:
+            for topic, topic_info in info.topics.items():
+                writer.add_topic(topic, topic_info.msgtype, topic_info.qos or None)
             for m in read_messages(source):
                 writer.write_cdr(m.topic, m.msgtype, m.cdr, m.log_time_ns)
     return bag_info(output)

@@ -1,0 +1,192 @@
+"""`aba-record`: records the suite's topics into a ROS 2 MCAP bag (`ros2 bag record` is not on PyPI).
+
+Thin ROS shell around `bag.BagWriter` + `bag.BackgroundWriter`: raw (CDR) subscriptions with the
+QoS of `aba_acquisition.qos`, messages handed to the writer thread (the executor never waits for
+the disk), size/duration splitting, a free-disk-space guard and `/diagnostics`
+("aba_record: recording": written, dropped, MB/s, free disk).
+
+    aba-record -o run_0612 --coach coach-7 --split-duration-s 600
+    aba-record --topics aba/raw tacho --compression lz4
+    aba-record --params-file record.yaml        # parameters of node "aba_record"
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from datetime import datetime, timezone
+from typing import Any
+
+import rclpy
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+from . import bag, diagnostics
+from .params import Param, declare_all, non_negative, one_of, positive
+from .qos import EVENT_QOS, STREAM_QOS
+
+#: subscription QoS per suite topic (recording must not lose a block: reliable everywhere)
+TOPIC_QOS: dict[str, QoSProfile] = {
+    '/aba/raw': STREAM_QOS, '/gps/fix': STREAM_QOS, '/gps/vel': STREAM_QOS, '/gps/time_reference': STREAM_QOS,
+    '/tacho': STREAM_QOS, '/crossings/passage': EVENT_QOS, '/crossings/assessment': EVENT_QOS,
+    '/diagnostics': QoSProfile(depth=100),
+}
+
+PARAMS = (
+    Param('output', '', 'bag directory to create (a path ending in .mcap: one file); "" = aba_<UTC time>'),
+    Param('topics', list(bag.SUITE_TOPICS), 'topics to record (default: all the suite\'s topics)',
+          lambda v: len(v) > 0, 'at least one topic'),
+    Param('compression', 'zstd', 'MCAP chunk compression', one_of(*bag.COMPRESSIONS), 'zstd, lz4 or none'),
+    Param('chunk_size_kb', 1024, 'uncompressed MCAP chunk size; a SIGKILL loses at most one chunk [kB]',
+          positive, '> 0'),
+    Param('flush_interval_s', 2.0, 'a chunk older than this is written even if not full [s]', positive, '> 0'),
+    Param('split_size_mb', 0.0, 'start a new file above this size, 0 = never [MB]', non_negative, '>= 0'),
+    Param('split_duration_s', 0.0, 'start a new file after this log time span, 0 = never [s]',
+          non_negative, '>= 0'),
+    Param('min_free_disk_mb', 500.0, 'stop recording (ERROR diagnostic) below this free disk space [MB]',
+          non_negative, '>= 0'),
+    Param('max_queue_mb', 64.0, 'messages waiting for the writer thread beyond this are dropped [MB]',
+          positive, '> 0'),
+    Param('coach', '', 'measurement coach, written in the bag\'s aba_run metadata'),
+    Param('run_id', '', 'run identifier for the metadata ("" = run_<UTC time>)'),
+)
+
+
+def message_type_class(msgtype: str):
+    """'sensor_msgs/msg/NavSatFix' -> the rclpy message class."""
+    package, _, name = bag.normalize_msgtype(msgtype).split('/')
+    return getattr(importlib.import_module(f'{package}.msg'), name)
+
+
+def qos_to_dicts(qos: QoSProfile) -> list[dict]:
+    return [bag.qos_profile_dict(reliability=qos.reliability.name.lower(), depth=qos.depth,
+                                 history=qos.history.name.lower(), durability=qos.durability.name.lower())]
+
+
+class RecorderNode(Node):
+    """Subscribes raw to every topic once its type is known and hands the bytes to the writer."""
+
+    def __init__(self, **overrides: Any) -> None:
+        super().__init__('aba_record', parameter_overrides=[rclpy.parameter.Parameter(k, value=v)
+                                                            for k, v in overrides.items()])
+        p = declare_all(self, PARAMS)
+        now = datetime.now(timezone.utc).strftime('%Y%m%dT%H%M%SZ')
+        self.topics = [bag.normalize_topic(self.resolve_topic_name(t)) for t in p['topics']]
+        metadata = bag.run_metadata(coach=p['coach'], run_id=p['run_id'], parameters=p, recorder='aba-record')
+        writer = bag.BagWriter(p['output'] or f'aba_{now}', metadata, compression=p['compression'],
+                               chunk_size=p['chunk_size_kb'] * 1024, flush_interval_s=p['flush_interval_s'],
+                               split_size_bytes=int(p['split_size_mb'] * 1e6) or None,
+                               split_duration_s=p['split_duration_s'] or None)
+        self.background = bag.BackgroundWriter(writer, max_queue_bytes=int(p['max_queue_mb'] * 1e6),
+                                               min_free_bytes=int(p['min_free_disk_mb'] * 1e6))
+        self._subs: dict[str, Any] = {}
+        self._diag = diagnostics.Diagnostics(self, hardware_id='aba-record')
+        self._diag.add_task('recording', self._status)
+        self._subscribe_known()
+        if len(self._subs) < len(self.topics):
+            self._discovery = self.create_timer(0.5, self._subscribe_known)
+        self.get_logger().info(f'recording {len(self.topics)} topics into {writer.path}')
+
+    def _subscribe_known(self) -> None:
+        """Suite topics by their known type; any other topic as soon as a publisher shows its type."""
+        discovered = dict(self.get_topic_names_and_types())
+        for topic in self.topics:
+            if topic in self._subs:
+                continue
+            msgtype = bag.SUITE_TOPICS.get(topic) or next(iter(discovered.get(topic, ())), None)
+            if msgtype is None:
+                continue
+            qos = TOPIC_QOS.get(topic) or self._publisher_qos(topic)
+            self.background.writer.add_topic(topic, msgtype, qos_to_dicts(qos))
+            self._subs[topic] = self.create_subscription(
+                message_type_class(msgtype), topic, self._callback(topic, bag.normalize_msgtype(msgtype)), qos,
+                raw=True)
+        if len(self._subs) == len(self.topics) and hasattr(self, '_discovery'):
+            self._discovery.cancel()
+
+    def _publisher_qos(self, topic: str) -> QoSProfile:
+        """Reliable unless a publisher is best effort (a best-effort one cannot serve a reliable reader)."""
+        infos = self.get_publishers_info_by_topic(topic)
+        best_effort = any(i.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT for i in infos)
+        return QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT if best_effort
+                          else ReliabilityPolicy.RELIABLE)
+
+    def _callback(self, topic: str, msgtype: str):
+        submit, clock = self.background.submit, self.get_clock()
+
+        def on_message(cdr: bytes) -> None:
+            submit(topic, msgtype, cdr, clock.now().nanoseconds)
+        return on_message
+
+    def _status(self):
+        s = self.background.stats()
+        missing = [t for t in self.topics if t not in self._subs]
+        values = {k: v for k, v in s.items() if k != 'error'}
+        values['waiting_for_type'] = ' '.join(missing)
+        if s['state'] != 'recording':
+            return diagnostics.ERROR, s['error'] or f'recording {s["state"]}', values
+        if s['dropped']:
+            return diagnostics.WARN, f'{s["dropped"]} messages dropped', values
+        if missing:
+            return diagnostics.WARN, f'type of {len(missing)} topics not known yet', values
+        return diagnostics.OK, f'recording {s["mb_per_s"]:.3g} MB/s', values
+
+    def close(self) -> None:
+        self.background.close()
+        s = self.background.stats()
+        # printed, not logged: after Ctrl-C the context (and /rosout) is already shut down
+        print(f'aba-record: closed {self.background.writer.path}: {s["written"]} messages written, '
+              f'{s["dropped"]} dropped, {len(self.background.writer.files)} files'
+              + (f'; {s["error"]}' if s['error'] else ''), file=sys.stderr)
+
+
+def parse_args(argv: list[str]) -> tuple[dict[str, Any], list[str]]:
+    """CLI options -> parameter overrides (only those given) and the remaining ROS arguments."""
+    ap = argparse.ArgumentParser(prog='aba-record', description=__doc__.split('\n')[0],
+                                 epilog='Any --ros-args ... are passed to the node (e.g. -p name:=value).')
+    ap.add_argument('-o', '--output', help='bag directory (or NAME.mcap for one file)')
+    ap.add_argument('--topics', nargs='+', help='topics to record (default: all the suite\'s topics)')
+    ap.add_argument('--compression', choices=sorted(bag.COMPRESSIONS))
+    ap.add_argument('--chunk-size-kb', type=int)
+    ap.add_argument('--split-size-mb', type=float)
+    ap.add_argument('--split-duration-s', type=float)
+    ap.add_argument('--min-free-disk-mb', type=float)
+    ap.add_argument('--coach')
+    ap.add_argument('--run-id')
+    ap.add_argument('--params-file', help='YAML with parameters of node "aba_record"')
+    ros_args: list[str] = []
+    if '--ros-args' in argv:
+        i = argv.index('--ros-args')
+        argv, ros_args = argv[:i], argv[i:]
+    ns = vars(ap.parse_args(argv))
+    params_file = ns.pop('params_file')
+    if params_file:
+        ros_args = (ros_args or ['--ros-args']) + ['--params-file', params_file]
+    return {k: v for k, v in ns.items() if v is not None}, ros_args
+
+
+def main(argv: list[str] | None = None) -> int:
+    overrides, ros_args = parse_args(sys.argv[1:] if argv is None else argv)
+    rclpy.init(args=['aba-record'] + ros_args)
+    node = None
+    try:
+        node = RecorderNode(**overrides)
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except (ValueError, FileExistsError) as exc:
+        print(f'aba-record: {exc}', file=sys.stderr)
+        return 2
+    finally:
+        if node is not None:
+            node.close()
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
