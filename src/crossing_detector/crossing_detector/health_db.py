@@ -15,6 +15,12 @@ import json
 import sqlite3
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from .assess import DetectorConfig
+    from .evaluation import Evaluation
+    from .passage import Passage
 
 SCHEMA_VERSION = 1
 
@@ -179,3 +185,28 @@ class HealthDB:
 
     def count(self) -> int:
         return int(self._conn.execute('SELECT COUNT(*) FROM assessments').fetchone()[0])
+
+
+def health_record(passage: 'Passage', evaluation: 'Evaluation', config: 'DetectorConfig',
+                  software_version: str) -> HealthRecord:
+    """The stored row of one evaluated passage; verdict columns NULL when it was not assessed."""
+    a = evaluation.assessment if evaluation.assessed else None
+    return HealthRecord(
+        run_id=passage.run_id, crossing_id=passage.crossing_id, crossing_type=passage.crossing_type,
+        stamp_ns=int(passage.stamp_ns), speed_mps=float(passage.speed_mps), direction=passage.direction,
+        wheel=passage.wheel, channel_name=passage.channel_name, complete=bool(passage.complete),
+        assessed=a is not None, calibration_state=evaluation.calibration_state,
+        band1_hz=config.band1_hz, band2_hz=config.band2_hz,
+        type1_band1_threshold=config.type1_band1_threshold, type1_band2_threshold=config.type1_band2_threshold,
+        type2_band2_threshold=config.type2_band2_threshold, level=int(evaluation.level),
+        message=evaluation.message, software_version=software_version,
+        gamma=None if a is None else a.gamma,
+        sawp_band1_at_impact=None if a is None else a.sawp_band1_at_impact,
+        sawp_band2_at_impact=None if a is None else a.sawp_band2_at_impact,
+        impact_distance_m=float(passage.distance_m[a.impact_index]) if a is not None else None,
+        type1_detected=None if a is None else a.type1_detected,
+        type1_severity=None if a is None else a.type1_severity,
+        type2_detected=None if a is None else a.type2_detected,
+        type2_severity=None if a is None else a.type2_severity,
+        type2_distances_m=[] if a is None else [float(passage.distance_m[i]) for i in a.type2_indices],
+        flags=list(passage.flags))

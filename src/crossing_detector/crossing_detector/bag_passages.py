@@ -1,0 +1,19 @@
+"""`crossings/passage` messages of recorded bags as `Passage` objects (no rclpy needed), for the
+offline tools (calibration, report)."""
+from __future__ import annotations
+
+from typing import Iterator, Sequence
+
+from aba_acquisition.bag import decode, read_messages
+
+from .passage import Passage
+from .passage_conv import passage_from_msg
+
+PASSAGE_TOPIC = 'crossings/passage'
+
+
+def read_passages(bags: Sequence[str]) -> Iterator[Passage]:
+    """Every passage of every bag (file or rosbag2 directory), in file order."""
+    for bag in bags:
+        for m in read_messages(bag, topics=[PASSAGE_TOPIC]):
+            yield passage_from_msg(decode(m.msgtype, m.cdr))

@@ -1,0 +1,172 @@
+"""`detector_node`: crossings/passage -> crossings/assessment, one DiagnosticStatus per crossing on
+/diagnostics, and a row per assessment in the health database (thesis 5.2.1, 5.3.3).
+
+A thin shell: parameters and messages are translated here, the verdict comes from
+`evaluation.evaluate`, the same core the offline tools run. Parameters: see `SPECS` and
+`config/detector.yaml` (`--ros-args --params-file`).
+"""
+from __future__ import annotations
+
+import collections
+import dataclasses
+import sqlite3
+import sys
+import time
+
+import rclpy
+from aba_msgs.msg import CrossingAssessment, CrossingPassage
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+
+from aba_acquisition.diagnostics import ERROR, OK, WARN, Diagnostics, make_status
+from aba_acquisition.params import Param, declare_all, non_negative, positive
+from aba_acquisition.qos import EVENT_QOS
+
+from . import __version__
+from .assess import DEFAULT_CONFIG, DetectorConfig
+from .assessment_conv import assessment_to_msg, diagnostic_values
+from .calibration import Calibration
+from .evaluation import DEFAULT_ERROR_SEVERITY, evaluate
+from .health_db import HealthDB, health_record
+from .passage_conv import passage_from_msg
+
+SOFTWARE_VERSION = f'crossing_detector {__version__}'
+LATENCY_WINDOW = 100          # passages over which the processing time is summarized
+
+
+def _band_ok(v) -> bool:
+    return len(v) == 2 and 0 < v[0] < v[1]
+
+
+SPECS = [
+    Param('calibration_file', '', 'calibration YAML written by crossing-calibrate; empty: every '
+          'crossing is reported "not calibrated"'),
+    Param('band1_hz', list(DEFAULT_CONFIG.band1_hz), 'first SAWP band [Hz] (thesis 5.3.2: 230-350)',
+          _band_ok, 'two frequencies 0 < f1 < f2'),
+    Param('band2_hz', list(DEFAULT_CONFIG.band2_hz), 'second SAWP band [Hz] (thesis 5.3.2: 460-650)',
+          _band_ok, 'two frequencies 0 < f1 < f2'),
+    Param('dj', DEFAULT_CONFIG.dj, 'wavelet scale step [octaves]', positive, '> 0'),
+    Param('type1_band1_threshold', DEFAULT_CONFIG.type1_band1_threshold,
+          'type 1 if normalized SAWP[band1] at the impact >= this (thesis 5.3.3: 1)', positive, '> 0'),
+    Param('type1_band2_threshold', DEFAULT_CONFIG.type1_band2_threshold,
+          '... and SAWP[band2] at the impact >= this (thesis 5.3.3: 0.6)', positive, '> 0'),
+    Param('type2_band2_threshold', DEFAULT_CONFIG.type2_band2_threshold,
+          'type 2 if more than one position has SAWP[band2] >= this (thesis 5.3.3: 0.3)', positive, '> 0'),
+    Param('type2_min_separation_s', DEFAULT_CONFIG.type2_min_separation_s,
+          'band-2 peaks closer than this are one position [s]', positive, '> 0'),
+    Param('type2_min_prominence_ratio', DEFAULT_CONFIG.type2_min_prominence_ratio,
+          'a band-2 peak must stand out of its valley by this fraction of its height', positive, '> 0'),
+    Param('error_severity', DEFAULT_ERROR_SEVERITY,
+          'a detection with severity >= this is ERROR, below it WARN (1 = at the threshold)', positive, '> 0'),
+    Param('db_path', 'crossing_health.sqlite', 'SQLite health history appended with every assessment; '
+          'empty: no database'),
+    Param('run_id', '', 'run id stored with the assessments; empty: the passage\'s own run_id'),
+    Param('diagnostics_period_s', 1.0, 'period of the node\'s own /diagnostics status [s]', positive, '> 0'),
+    Param('warn_latency_s', 1.0, 'own status WARN when a passage took longer than this to assess [s]',
+          non_negative, '>= 0'),
+]
+
+_CONFIG_FIELDS = [f.name for f in dataclasses.fields(DetectorConfig)]
+
+
+class DetectorNode(Node):
+    def __init__(self) -> None:
+        super().__init__('detector_node')
+        p = declare_all(self, SPECS)
+        self._config = DetectorConfig.from_dict(
+            {k: [float(v) for v in p[k]] if k.endswith('_hz') else p[k] for k in _CONFIG_FIELDS})
+        self._calibration = None
+        if p['calibration_file']:
+            self._calibration = Calibration.load(p['calibration_file'])
+            self._calibration.check_config(self._config)
+        self._error_severity = p['error_severity']
+        self._run_id = p['run_id']
+        self._warn_latency_s = p['warn_latency_s']
+        self._calibration_file = p['calibration_file']
+        self._db = HealthDB(p['db_path']) if p['db_path'] else None
+        self._db_path = p['db_path']
+        self._counts = collections.Counter()
+        self._latency_s = collections.deque(maxlen=LATENCY_WINDOW)
+        self._last_db_error = ''
+        self._pub = self.create_publisher(CrossingAssessment, 'crossings/assessment', EVENT_QOS)
+        self._diag = Diagnostics(self, 'detector_node', p['diagnostics_period_s'])
+        self._diag.add_task('detector', self._health)
+        self.create_subscription(CrossingPassage, 'crossings/passage', self._on_passage, EVENT_QOS)
+        keys = 0 if self._calibration is None else len(self._calibration.models)
+        self.get_logger().info(f'detector ready: calibration {self._calibration_file or "none"} ({keys} keys), '
+                               f'health db {self._db_path or "off"}')
+
+    def _on_passage(self, msg: CrossingPassage) -> None:
+        t0 = time.perf_counter()
+        self._counts['passages'] += 1
+        try:
+            passage = passage_from_msg(msg)
+        except (ValueError, IndexError) as exc:   # a malformed passage is reported, not dropped silently
+            self._counts['invalid'] += 1
+            self.get_logger().error(f'invalid passage for crossing {msg.crossing_id!r}: {exc}')
+            self._diag.publish([make_status(msg.crossing_id, msg.crossing_id, ERROR, f'invalid passage: {exc}',
+                                            {'run_id': msg.run_id, 'channel': msg.channel_name})])
+            return
+        if self._run_id:
+            passage = dataclasses.replace(passage, run_id=self._run_id)
+        ev = evaluate(passage, self._calibration, self._config, self._error_severity)
+        out = assessment_to_msg(passage, ev.assessment, ev.calibration_state, ev.level, ev.message,
+                                self._config, SOFTWARE_VERSION)
+        self._pub.publish(out)
+        self._diag.publish([make_status(passage.crossing_id, passage.crossing_id, ev.level, ev.message,
+                                        diagnostic_values(out, passage.flags))])
+        self._counts['assessed' if ev.assessed else 'not_assessed'] += 1
+        if self._db is not None:
+            try:
+                self._db.append(health_record(passage, ev, self._config, SOFTWARE_VERSION))
+                self._counts['db_rows'] += 1
+            except sqlite3.Error as exc:
+                self._counts['db_errors'] += 1
+                self._last_db_error = str(exc)
+                self.get_logger().error(f'health db {self._db_path}: {exc}')
+        self._latency_s.append(time.perf_counter() - t0)
+
+    def _health(self) -> tuple[int, str, dict]:
+        c = self._counts
+        lat = list(self._latency_s)
+        values = {'passages': c['passages'], 'assessed': c['assessed'], 'not_assessed': c['not_assessed'],
+                  'invalid_passages': c['invalid'], 'db_rows': c['db_rows'], 'db_errors': c['db_errors'],
+                  'calibration_file': self._calibration_file or 'none', 'db_path': self._db_path or 'off',
+                  'processing_mean_s': sum(lat) / len(lat) if lat else 0.0,
+                  'processing_max_s': max(lat) if lat else 0.0}
+        if c['db_errors']:
+            return ERROR, f'health db write failed: {self._last_db_error}', values
+        if c['invalid']:
+            return WARN, f'{c["invalid"]} invalid passages', values
+        if self._calibration is None:
+            return WARN, 'no calibration file: crossings are not assessed', values
+        if lat and max(lat) > self._warn_latency_s:
+            return WARN, f'slow: a passage took {max(lat):.2f} s', values
+        return OK, f'{c["passages"]} passages, {c["assessed"]} assessed', values
+
+    def destroy_node(self) -> None:
+        if self._db is not None:
+            self._db.close()
+        super().destroy_node()
+
+
+def main(args: list[str] | None = None) -> int:
+    rclpy.init(args=args)
+    try:
+        node = DetectorNode()
+    except (ValueError, sqlite3.Error) as exc:
+        print(f'detector_node: error: {exc}', file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
