@@ -11,11 +11,11 @@ import numpy as np
 
 from . import rules
 from . import sawp as _sawp
+from .sawp import is_finite_number, require_positive
 
 
 def _band_ok(band) -> bool:
-    return (isinstance(band, tuple) and len(band) == 2
-            and all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in band)
+    return (isinstance(band, tuple) and len(band) == 2 and all(is_finite_number(v) for v in band)
             and 0.0 < band[0] < band[1])
 
 
@@ -51,9 +51,7 @@ class DetectorConfig:
         for f in dataclasses.fields(self):
             if f.name.endswith('_hz'):
                 continue
-            v = getattr(self, f.name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
-                raise ValueError(f'{f.name} must be a positive finite number, got {v!r}')
+            require_positive(f.name, getattr(self, f.name))
         if self.dj > 1.0:
             raise ValueError(f'dj must be at most 1 octave, got {self.dj}')
         if self.type2_min_prominence_ratio > 1.0:
@@ -138,7 +136,7 @@ def sawp_curves(aba: np.ndarray, fs_hz: float, config: DetectorConfig = DEFAULT_
     Raises ValueError on empty, non-1-D, non-finite or too short windows and too low sample rates.
     """
     x = _sawp.validate_signal(aba, fs_hz, config.bands_hz, config.dj)
-    out = _sawp.sawp_blocked(x, float(fs_hz), config.bands_hz, config.dj)
+    out = _sawp.sawp_blocked(x, float(fs_hz), config.bands_hz, config.dj, dtype='float32')
     return out[0], out[1]
 
 
@@ -179,9 +177,8 @@ def assess_window(aba: np.ndarray, fs_hz: float, gamma: float | None,
 
     gamma None means "not calibrated": the raw curves are returned and nothing is detected.
     """
-    if gamma is not None and (isinstance(gamma, bool) or not isinstance(gamma, (int, float, np.floating))
-                              or not math.isfinite(gamma) or gamma <= 0):
-        raise ValueError(f'gamma must be a positive finite number or None, got {gamma!r}')
+    if gamma is not None:
+        gamma = require_positive('gamma', gamma)
     b1, b2 = sawp_curves(aba, fs_hz, config)
     i = _impact_in(b1, None) if impact_index is None else _check_index(impact_index, b1.size)
     calibrated = gamma is not None
@@ -199,5 +196,5 @@ def assess_window(aba: np.ndarray, fs_hz: float, gamma: float | None,
     return Assessment(impact_index=i, sawp_band1=n1, sawp_band2=n2, sawp_band1_at_impact=v1,
                       sawp_band2_at_impact=v2, type1_detected=t1.detected, type1_severity=t1.severity,
                       type2_detected=t2.detected, type2_severity=t2.severity, type2_indices=extra,
-                      calibrated=calibrated, gamma=float(gamma) if calibrated else None,
+                      calibrated=calibrated, gamma=gamma,
                       fs_hz=float(fs_hz), config=config)

@@ -10,8 +10,10 @@ trailing, i.e. power-law exponents of about 1.7-1.9 and 3.3-3.9). Model per key:
 fitted by least squares on log(gamma) vs log(v); v_ref is the geometric mean of the reference
 speeds. References at a single speed give exponent 0 (no speed dependence can be inferred) and,
 like every model, are only used inside the speed range of their references widened by
-`speed_tolerance` (default 5 %). Outside it the lookup is 'out_of_range' and gamma is None: a
-passage is never assessed against an extrapolated guess. An unknown key is 'missing'.
+`speed_tolerance` (default 5 %). Outside it the lookup state is 'out_of_range' and gamma is the
+extrapolated model value, which callers must flag (CrossingAssessment.CALIBRATION_OUT_OF_RANGE).
+An unknown (type, direction, wheel) is 'missing' with gamma None: such a passage is reported
+"not calibrated", never assessed against a guess.
 
 File: YAML, human-readable, versioned (`format: crossing_detector.calibration`, `version: 1`), it
 also records the detector configuration the gammas were computed with.
@@ -28,6 +30,7 @@ import numpy as np
 import yaml
 
 from .assess import DetectorConfig
+from .sawp import is_finite_number, require_positive
 from .passage import DIRECTIONS, WHEELS
 
 FORMAT = 'crossing_detector.calibration'
@@ -47,9 +50,7 @@ class ReferenceSample:
     def __post_init__(self) -> None:
         _check_key(self.crossing_type, self.direction, self.wheel)
         for name in ('speed_mps', 'gamma'):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
-                raise ValueError(f'reference {name} must be a positive finite number, got {v!r}')
+            object.__setattr__(self, name, require_positive(f'reference {name}', getattr(self, name)))
 
 
 @dataclass(frozen=True)
@@ -101,7 +102,7 @@ class Calibration:
 
     def __init__(self, models: dict[tuple[str, str, str], SpeedModel], config: DetectorConfig,
                  speed_tolerance: float = DEFAULT_SPEED_TOLERANCE) -> None:
-        if not (isinstance(speed_tolerance, (int, float)) and 0 <= speed_tolerance < 1):
+        if not (is_finite_number(speed_tolerance) and 0 <= speed_tolerance < 1):
             raise ValueError(f'speed_tolerance must be in [0, 1), got {speed_tolerance!r}')
         self.models = dict(models)
         self.config = config
@@ -125,11 +126,10 @@ class Calibration:
         model = self.models.get((crossing_type, direction, wheel))
         if model is None:
             return CalibrationLookup(None, 'missing')
+        speed_mps = require_positive('speed [m/s]', speed_mps)
         tol = self.speed_tolerance
-        if not (math.isfinite(speed_mps) and
-                model.speed_min_mps * (1 - tol) <= speed_mps <= model.speed_max_mps * (1 + tol)):
-            return CalibrationLookup(None, 'out_of_range')
-        return CalibrationLookup(model.gamma(speed_mps), 'ok')
+        inside = model.speed_min_mps * (1 - tol) <= speed_mps <= model.speed_max_mps * (1 + tol)
+        return CalibrationLookup(model.gamma(speed_mps), 'ok' if inside else 'out_of_range')
 
     def check_config(self, config: DetectorConfig) -> None:
         """gamma is only meaningful with the bands and dj it was computed with."""
@@ -191,7 +191,7 @@ class Calibration:
                 _check_key(e['crossing_type'], e['direction'], e['wheel'])
                 vals = {f: e[f] for f in fields}
                 for f, v in vals.items():
-                    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                    if not is_finite_number(v):
                         raise ValueError(f'{f} must be a finite number, got {v!r}')
                 if not (vals['gamma_ref'] > 0 and vals['speed_ref_mps'] > 0
                         and 0 < vals['speed_min_mps'] <= vals['speed_max_mps']):

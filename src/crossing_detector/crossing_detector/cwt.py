@@ -13,10 +13,11 @@ so s_j = s0 2^(j dj) inside any band and the band scales of the detector are exa
 of the 150-1500 Hz picture (thesis 5.3.2).
 
 Speed: the Morlet spectrum is Gaussian, so every scale's transform is band-limited. `cwt_decimated`
-evaluates W at a coarse, evenly spaced set of instants with a short inverse FFT over the bins the
-wavelet actually covers (shifted to base band; |W| does not depend on the shift). No anti-alias
-filter is involved: the only approximation is dropping spectral bins where the wavelet is below
-SPECTRAL_EPS of its peak.
+evaluates W at every D-th sample with a short inverse FFT over the bins the wavelets actually
+cover (shifted to base band; |W| does not depend on the shift). No anti-alias filter is involved:
+the only approximation is dropping spectral bins where the wavelets are below `eps` of their peak.
+Windows are zero-padded by the time half-support where the envelope falls below SPECTRAL_EPS, so
+the circular FFT convolution equals the linear one (block independence, see sawp.sawp_blocked).
 """
 from __future__ import annotations
 
@@ -31,9 +32,8 @@ C_DELTA = 0.776                       # reconstruction factor for omega0 = 6 (T&
 FOURIER_FACTOR = 4.0 * math.pi / (OMEGA0 + math.sqrt(2.0 + OMEGA0 ** 2))   # ~1.033
 COI_EFOLD = math.sqrt(2.0)            # e-folding time of the Morlet, in scales
 REFERENCE_FREQUENCY_HZ = 1000.0       # anchor of the scale grid
-SPECTRAL_EPS = 1e-9                   # relative wavelet amplitude below which spectral bins are dropped
-# |s w - omega0| beyond which psi_hat < SPECTRAL_EPS of its peak; also the time half-support (in
-# scales) beyond which the Gaussian envelope is below SPECTRAL_EPS.
+SPECTRAL_EPS = 1e-9                   # relative envelope amplitude that bounds the wavelet's time support
+# time half-support (in scales) beyond which the Gaussian envelope is below SPECTRAL_EPS
 SUPPORT_SIGMAS = math.sqrt(-2.0 * math.log(SPECTRAL_EPS))
 _NORM = math.pi ** -0.25
 
@@ -76,30 +76,49 @@ def cone_of_influence_s(n: int, fs_hz: float) -> np.ndarray:
     return FOURIER_FACTOR / COI_EFOLD * dt * edge
 
 
-def fft_length(n: int, fs_hz: float, max_scale_s: float) -> int:
-    """Zero-padded FFT length that keeps the circular convolution free of wrap-around."""
-    return sfft.next_fast_len(n + wavelet_half_support_samples(max_scale_s, fs_hz) + 1, real=True)
+def fft_length(n: int, fs_hz: float, max_scale_s: float, multiple_of: int = 1) -> int:
+    """Zero-padded FFT length (5-smooth, a multiple of `multiple_of`) that keeps the circular
+    convolution free of wrap-around over the window."""
+    need = n + wavelet_half_support_samples(max_scale_s, fs_hz) + 1
+    return multiple_of * sfft.next_fast_len(-(-need // multiple_of), real=True)
+
+
+def spectral_support_hz(scales_s: np.ndarray, eps: float) -> tuple[float, float]:
+    """Frequencies outside which every wavelet of `scales_s` is below `eps` of its spectral peak."""
+    c = math.sqrt(-2.0 * math.log(eps))
+    s = np.asarray(scales_s)
+    return max(OMEGA0 - c, 0.0) / (2 * math.pi * s.max()), (OMEGA0 + c) / (2 * math.pi * s.min())
 
 
 @functools.lru_cache(maxsize=16)
-def _plan(nfft: int, fs_hz: float, scales: tuple[float, ...], dtype_name: str):
-    """Spectral slice [k0, k1), inverse-FFT length m and conjugate wavelet spectra for a set of scales."""
+def _decimated_plan(nfft: int, fs_hz: float, scales: tuple[float, ...], decimation: int, eps: float,
+                    dtype_name: str):
+    """Spectral slice [k0, k1) and conjugate wavelet spectra (T&C eq. 6 normalization) on it."""
     s = np.asarray(scales)
     df = fs_hz / nfft
-    w_lo = np.maximum(OMEGA0 - SUPPORT_SIGMAS, 0.0) / s.max()
-    w_hi = (OMEGA0 + SUPPORT_SIGMAS) / s.min()
-    k0 = max(int(math.floor(w_lo / (2 * math.pi * df))), 0)
-    k1 = min(int(math.ceil(w_hi / (2 * math.pi * df))) + 1, nfft // 2 + 1)
-    bins = k1 - k0
-    # |W|^2 spans +-bins; sample it at >= 2*bins points so its Fourier series is exact
-    m = min(sfft.next_fast_len(2 * bins + 1), nfft)
+    f_lo, f_hi = spectral_support_hz(s, eps)
+    k0 = int(math.floor(f_lo / df))
+    k1 = min(int(math.ceil(f_hi / df)) + 1, nfft // 2 + 1)
+    if k1 - k0 > nfft // decimation:
+        raise ValueError(f'decimation {decimation} too large for scales down to {s.min():g} s')
     omega = 2 * math.pi * df * np.arange(k0, k1)
-    so = s[:, None] * omega[None, :]
-    psi = (np.sqrt(2 * math.pi * s * fs_hz)[:, None] * _NORM) * np.exp(-0.5 * (so - OMEGA0) ** 2)
-    cdtype = np.complex64 if dtype_name == 'float32' else np.complex128
-    psi = psi.astype(cdtype)
+    psi = (np.sqrt(2 * math.pi * s * fs_hz)[:, None] * _NORM) * np.exp(
+        -0.5 * (s[:, None] * omega[None, :] - OMEGA0) ** 2)
+    psi = psi.astype(np.complex64 if dtype_name == 'float32' else np.complex128)
     psi.setflags(write=False)
-    return k0, k1, m, psi
+    return k0, k1, psi
+
+
+def smooth_at_most(v: int) -> int:
+    """Largest 5-smooth integer <= v (v >= 1): decimations that keep FFT lengths fast."""
+    while True:
+        r = v
+        for p in (2, 3, 5):
+            while r % p == 0:
+                r //= p
+        if r == 1:
+            return v
+        v -= 1
 
 
 def spectrum(x: np.ndarray, nfft: int) -> np.ndarray:
@@ -107,18 +126,22 @@ def spectrum(x: np.ndarray, nfft: int) -> np.ndarray:
     return sfft.rfft(x, n=nfft)
 
 
-def cwt_decimated(x_spec: np.ndarray, nfft: int, fs_hz: float, scales_s: np.ndarray,
-                  dtype: str = 'float64') -> tuple[np.ndarray, int]:
-    """W_n(s_j) sampled at m evenly spaced instants t_i = i nfft / (m fs) of the padded period.
+def cwt_decimated(x_spec: np.ndarray, nfft: int, fs_hz: float, scales_s: np.ndarray, decimation: int,
+                  eps: float, dtype: str = 'float64') -> np.ndarray:
+    """|W|-exact Morlet CWT at every `decimation`-th sample of the padded period.
 
-    Only |W| is meaningful (the base-band shift multiplies W by a unit phasor). Returns (W, m) with
-    W of shape (len(scales_s), m).
+    Uses only the spectral bins where the wavelets exceed `eps` of their peak, shifted to base
+    band: W is multiplied by a unit phasor, |W| and |W|^2 are unaffected. Returns an array of shape
+    (len(scales_s), nfft // decimation); `nfft` must be a multiple of `decimation`.
     """
-    k0, k1, m, psi = _plan(nfft, float(fs_hz), tuple(float(v) for v in scales_s), dtype)
-    y = x_spec[k0:k1] * psi
-    w = sfft.ifft(y, n=m, axis=-1, overwrite_x=True)
-    w *= m / nfft
-    return w, m
+    if nfft % decimation:
+        raise ValueError(f'FFT length {nfft} is not a multiple of the decimation {decimation}')
+    m = nfft // decimation
+    k0, k1, psi = _decimated_plan(nfft, float(fs_hz), tuple(float(v) for v in scales_s), int(decimation),
+                                  float(eps), dtype)
+    w = sfft.ifft(x_spec[k0:k1] * psi, n=m, axis=-1, overwrite_x=True)
+    w *= 1.0 / decimation
+    return w
 
 
 def cwt(x: np.ndarray, fs_hz: float, scales_s: np.ndarray) -> np.ndarray:
@@ -143,3 +166,21 @@ def wavelet_power(w: np.ndarray) -> np.ndarray:
 def global_wavelet_power(w: np.ndarray) -> np.ndarray:
     """Global wavelet power spectrum, the WPS averaged over time at each scale (thesis eq. 4.2)."""
     return wavelet_power(w).mean(axis=-1)
+
+
+def wavelet_power_spectrum(x: np.ndarray, fs_hz: float, f_lo_hz: float, f_hi_hz: float, dj: float,
+                           eps: float = 1e-4) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """WPS |W_n(s)|^2 for pictures (thesis 5.3.2: 150-1500 Hz), on a decimated time grid.
+
+    Returns (freqs_hz descending, sample indices of the columns, power of shape (freqs, columns)).
+    """
+    x = np.asarray(x, dtype=np.float32)
+    freqs = band_frequencies_hz(f_lo_hz, f_hi_hz, dj)
+    scales = frequency_to_scale_s(freqs)
+    f_lo, f_hi = spectral_support_hz(scales, eps)
+    dec = smooth_at_most(max(int(fs_hz // (f_hi - f_lo + 2 * fs_hz / x.size)), 1))
+    nfft = fft_length(x.size, fs_hz, scales.max(), multiple_of=dec)
+    w = cwt_decimated(spectrum(x, nfft), nfft, fs_hz, scales, dec, eps, 'float32')
+    cols = -(-x.size // dec)
+    return freqs, np.arange(cols) * dec, wavelet_power(w[:, :cols])
+

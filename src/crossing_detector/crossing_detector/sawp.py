@@ -5,23 +5,37 @@
 in (m/s^2)^2 for ABA in m/s^2. Two paths with one definition:
   * `sawp_reference`: the full-rate CWT (`cwt.cwt`), the accuracy reference;
   * `sawp_fast`: each band's CWT evaluated at a decimated rate with short inverse FFTs
-    (`cwt.cwt_decimated`), the band-limited SAWP brought back to every sample by exact Fourier
-    interpolation. Same numbers as the reference to ~1e-7 (tests), a fraction of the cost.
+    (`cwt.cwt_decimated`), the band-limited SAWP brought back to every sample by windowed-sinc
+    interpolation. Within 1e-4 of the reference (tests), a small fraction of the cost.
 Long recordings go through `sawp_blocked`: blocks with margins of the longest wavelet support, so
 the result does not depend on where the recording is cut, and memory stays bounded.
 """
 from __future__ import annotations
 
+import functools
 import math
+import numbers
 from typing import Sequence
 
 import numpy as np
-import scipy.fft as sfft
+from numpy.lib.stride_tricks import sliding_window_view
 
 from . import cwt as _cwt
 
 Band = tuple[float, float]
 DEFAULT_BLOCK_SAMPLES = 1 << 17
+
+
+def is_finite_number(v) -> bool:
+    """A real, finite number (bools excluded)."""
+    return isinstance(v, numbers.Real) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def require_positive(name: str, v) -> float:
+    """v as float, or ValueError naming the quantity."""
+    if not is_finite_number(v) or v <= 0:
+        raise ValueError(f'{name} must be a positive finite number, got {v!r}')
+    return float(v)
 
 
 def band_scales_s(band_hz: Band, dj: float) -> np.ndarray:
@@ -42,8 +56,7 @@ def min_window_samples(bands_hz: Sequence[Band], dj: float, fs_hz: float) -> int
 
 def validate_signal(x, fs_hz: float, bands_hz: Sequence[Band], dj: float) -> np.ndarray:
     """The window as a 1-D float array, or ValueError with a one-line reason."""
-    if not (isinstance(fs_hz, (int, float)) and math.isfinite(fs_hz) and fs_hz > 0):
-        raise ValueError(f'sample rate must be a positive number, got {fs_hz!r}')
+    require_positive('sample rate', fs_hz)
     top = max(b[1] for b in bands_hz)
     if fs_hz < 2.0 * top:
         raise ValueError(f'sample rate {fs_hz:g} Hz is below twice the top band frequency {top:g} Hz')
@@ -73,23 +86,61 @@ def sawp_reference(x: np.ndarray, fs_hz: float, bands_hz: Sequence[Band], dj: fl
     return out
 
 
+# Fast path (issue 3 "decimation"): |W|^2 of a band is band-limited to the spectral support of its
+# wavelets (cut where they fall below FAST_EPS of their peak). It is evaluated on a grid decimated
+# by D (integer, 5-smooth) with R = fs / D >= FAST_OVERSAMPLING x that support, and brought back
+# to every sample by a Kaiser-windowed sinc interpolator of INTERP_TAPS taps (one matrix product).
+# Tests hold it within 1e-4 of the full-rate reference; the issue allows 0.5 %.
+FAST_EPS = 1e-4
+FAST_OVERSAMPLING = 2.5
+INTERP_TAPS = 16
+INTERP_KAISER_BETA = 8.0
+
+
+@functools.lru_cache(maxsize=8)
+def _interp_kernel(decimation: int, dtype_name: str) -> np.ndarray:
+    """(INTERP_TAPS, D) polyphase weights: column p interpolates at p/D between grid points."""
+    half = INTERP_TAPS // 2
+    d = np.arange(decimation)[None, :] / decimation + (half - 1) - np.arange(INTERP_TAPS)[:, None]
+    window = np.i0(INTERP_KAISER_BETA * np.sqrt(np.clip(1.0 - (d / half) ** 2, 0.0, None)))
+    h = np.sinc(d) * window
+    h /= h.sum(axis=0, keepdims=True)
+    h = h.astype(dtype_name)
+    h.setflags(write=False)
+    return h
+
+
+@functools.lru_cache(maxsize=8)
+def fast_plan(n: int, fs_hz: float, bands_hz: tuple[Band, ...], dj: float):
+    """(nfft, [(scales, weights, decimation), ...]) for windows of n samples."""
+    bands = []
+    for band in bands_hz:
+        s = band_scales_s(band, dj)
+        f_lo, f_hi = _cwt.spectral_support_hz(s, FAST_EPS)
+        dec = _cwt.smooth_at_most(max(int(fs_hz // (FAST_OVERSAMPLING * (f_hi - f_lo))), 1))
+        bands.append((s, sawp_weights(s, dj, fs_hz), dec))
+    lcm = math.lcm(*(b[2] for b in bands))
+    nfft = _cwt.fft_length(n, fs_hz, max(b[0].max() for b in bands), multiple_of=lcm)
+    return nfft, bands
+
+
 def sawp_fast(x: np.ndarray, fs_hz: float, bands_hz: Sequence[Band], dj: float,
               dtype: str = 'float64') -> np.ndarray:
-    """SAWP per band via decimated CWT and Fourier interpolation, shape (len(bands), len(x))."""
-    x = np.asarray(x, dtype=np.float32 if dtype == 'float32' else np.float64)
-    scales = [band_scales_s(b, dj) for b in bands_hz]
-    nfft = _cwt.fft_length(x.size, fs_hz, max(s.max() for s in scales))
+    """SAWP per band from the decimated CWT, interpolated to every sample, shape (len(bands), len(x))."""
+    x = np.asarray(x, dtype=dtype)
+    n = x.size
+    nfft, bands = fast_plan(n, float(fs_hz), tuple(tuple(b) for b in bands_hz), float(dj))
     spec = _cwt.spectrum(x, nfft)
-    coeffs = []
-    for s in scales:
-        w, m = _cwt.cwt_decimated(spec, nfft, fs_hz, s, dtype)
-        power = sawp_weights(s, dj, fs_hz).astype(x.dtype) @ (w.real ** 2 + w.imag ** 2)
-        coeffs.append(sfft.rfft(power) * (nfft / m))
-    width = max(c.size for c in coeffs)
-    stacked = np.zeros((len(coeffs), width), dtype=coeffs[0].dtype)
-    for i, c in enumerate(coeffs):
-        stacked[i, :c.size] = c
-    return sfft.irfft(stacked, n=nfft, axis=-1)[:, :x.size]
+    out = np.empty((len(bands), n), dtype=dtype)
+    half = INTERP_TAPS // 2
+    for i, (s, weights, dec) in enumerate(bands):
+        w = _cwt.cwt_decimated(spec, nfft, fs_hz, s, dec, FAST_EPS, dtype)
+        power = weights.astype(dtype) @ (w.real ** 2 + w.imag ** 2)       # eq. 5.2 on the coarse grid
+        m, rows = power.size, -(-n // dec)
+        ext = np.concatenate([power[m - (half - 1):], power[:rows + half]])   # periodic (zero-padded) extension
+        fine = sliding_window_view(ext, INTERP_TAPS)[:rows] @ _interp_kernel(dec, dtype)
+        out[i] = fine.ravel()[:n]
+    return out
 
 
 def sawp_blocked(x: np.ndarray, fs_hz: float, bands_hz: Sequence[Band], dj: float,
