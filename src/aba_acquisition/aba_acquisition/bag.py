@@ -624,9 +624,11 @@ def _scan_file(path: Path, state: _ScanState, start_ns: int | None = None,
     """Messages of one MCAP file in file order, stopping cleanly at a truncated or corrupt record.
 
     A record is used only when all its bytes are in the file; a chunk only when it decompresses
-    and its CRC matches. Chunks entirely outside [start_ns, end_ns] are not decompressed.
+    and its CRC matches. Chunks entirely outside [start_ns, end_ns] are not decompressed when
+    the file's summary lists every schema and channel (they may live in a skipped chunk).
     """
     size = path.stat().st_size
+    can_skip = (start_ns is not None or end_ns is not None) and _load_summary_channels(path, state)
     with open(path, 'rb') as f:
         if f.read(8) != MCAP_MAGIC:
             raise ValueError(f'{path} is not an MCAP file (bad magic)')
@@ -642,7 +644,8 @@ def _scan_file(path: Path, state: _ScanState, start_ns: int | None = None,
             pos += 9 + length
             if opcode == Opcode.CHUNK:
                 t0, t1 = struct.unpack_from('<QQ', body)
-                if (end_ns is not None and t0 > end_ns) or (start_ns is not None and t1 < start_ns):
+                outside = (end_ns is not None and t0 > end_ns) or (start_ns is not None and t1 < start_ns)
+                if can_skip and outside:
                     state.end_offset = pos
                     continue
                 try:
@@ -662,6 +665,21 @@ def _scan_file(path: Path, state: _ScanState, start_ns: int | None = None,
                 f.seek(size - 8)
                 state.has_footer = size >= 8 + 9 + 8 and f.read(8) == MCAP_MAGIC
                 break
+
+
+def _load_summary_channels(path: Path, state: _ScanState) -> bool:
+    """Fill `state` with the schemas and channels of the file's summary; False without one."""
+    from mcap.reader import SeekingReader
+    try:
+        with open(path, 'rb') as f:
+            summary = SeekingReader(f).get_summary()
+    except Exception:   # truncated: no footer, no summary
+        return False
+    if summary is None:
+        return False
+    state.schemas.update(summary.schemas)
+    state.channels.update(summary.channels)
+    return True
 
 
 def _handle(record, state: _ScanState, start_ns: int | None, end_ns: int | None) -> Iterator[Message]:

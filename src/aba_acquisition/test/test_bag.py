@@ -108,8 +108,9 @@ def test_file_format_profile_schema_compression_and_run_metadata(tmp_path):
     assert '"rate_hz": 25600.0' in run['parameters']
 
 
-def test_decode_gives_numpy_arrays_and_filters_by_topic_and_time(tmp_path):
-    write_run(tmp_path / 'run')
+@pytest.mark.parametrize('chunk_size', [1 << 20, 150_000])   # one chunk; chunks skipped by time
+def test_decode_gives_numpy_arrays_and_filters_by_topic_and_time(tmp_path, chunk_size):
+    write_run(tmp_path / 'run', chunk_size=chunk_size)
     msgs = list(bag.read_messages(tmp_path / 'run', topics=['aba/raw'], start_ns=T0 + 3 * BLOCK_NS,
                                   end_ns=T0 + 5 * BLOCK_NS))
     assert [bag.decode(m.msgtype, m.cdr).sequence for m in msgs] == [3, 4, 5]
