@@ -1,0 +1,154 @@
+"""Time integration of the wheel passing the crossing on the reduced track (thesis 2.2, 3.3.2).
+
+Degrees of freedom (all vertical, downward positive):
+  wheel:  unsprung mass m_u under the primary suspension (k_p, c_p) carrying the sprung share m_s,
+          with (m_u + m_s) g = the static wheel load (84.3 kN, thesis 2.4.1);
+  track:  the modal coordinates of `track.TrackModes` (mass-normalised, modal damping);
+  crossing: the modal crossing subsystem of `crossing_modes`, driven by the contact force at the
+          contact point and seen at the axle box (one-way coupling, see that module).
+Contact: penetration delta = z_u - w_contact + h(s), F = C_H max(delta, 0)^1.5 (loss of contact),
+where h is the wheel trajectory over the crossing (`geometry.wheel_trajectory`).
+
+Integration: Newmark average acceleration (beta = 1/4, gamma = 1/2: unconditionally stable, no
+numerical damping) at a multiple of 25.6 kHz. Every linear DOF is uncoupled except the 2x2 wheel
+block, so the constant effective stiffness is inverted once; each step the free (F = 0)
+prediction is formed and the contact is condensed to one scalar equation in delta, solved by
+Newton (`contact.solve_penetration`). The wheel starts in static equilibrium a lead-in distance
+before the output window, which is discarded.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .contact import solve_penetration
+from .crossing_modes import CrossingModes
+from .track import TrackModes
+
+GRAVITY_MPS2 = 9.81
+CHUNK = 4096
+
+
+@dataclass(frozen=True)
+class VehicleParams:
+    unsprung_mass_kg: float = 750.0
+    static_load_n: float = 84.3e3
+    primary_stiffness_n_per_m: float = 1150e3
+    primary_damping_ns_per_m: float = 2500.0
+
+    def validate(self) -> None:
+        for name, v in self.__dict__.items():
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not v > 0 or not math.isfinite(v):
+                raise ValueError(f'vehicle parameter {name} must be a positive number, got {v!r}')
+        if self.static_load_n <= self.unsprung_mass_kg * GRAVITY_MPS2:
+            raise ValueError('vehicle.static_load_n must exceed the unsprung weight')
+
+    @property
+    def sprung_mass_kg(self) -> float:
+        return self.static_load_n / GRAVITY_MPS2 - self.unsprung_mass_kg
+
+
+@dataclass
+class SimResult:
+    fs_hz: float
+    running_m: np.ndarray         # wheel position in the running direction from the nose tip
+    contact_force_n: np.ndarray
+    wheel_accel_mps2: np.ndarray  # vertical axle-box acceleration, upward positive
+    crossing_part_mps2: np.ndarray  # the part of it carried by the crossing modes
+
+
+def simulate(track: TrackModes, vehicle: VehicleParams, crossing: CrossingModes,
+             c_hertz: float, trajectory_s_m: np.ndarray, trajectory_h_m: np.ndarray,
+             speed_mps: float, direction: str, start_m: float, end_m: float,
+             lead_in_m: float, fs_hz: float) -> SimResult:
+    """Wheel running from start_m - lead_in_m to end_m (running coordinate, nose tip = 0)."""
+    tp = track.params
+    dt = 1.0 / fs_hz
+    n_out = int(math.floor((end_m - start_m) / speed_mps * fs_hz)) + 1
+    n_lead = int(math.ceil(lead_in_m / speed_mps * fs_hz))
+    n = n_out + n_lead
+    p = start_m + (np.arange(n) - n_lead) * (speed_mps * dt)
+    # place the wheel path in the middle of the track, clear of the absorbing end zones
+    span = p[-1] - p[0]
+    usable = tp.length_m - 2.0 * (tp.end_zone_m + tp.sleeper_spacing_m)
+    if span > usable:
+        raise ValueError(f'passage of {span:.1f} m does not fit the {tp.length_m:.1f} m track '
+                         f'(usable {usable:.1f} m): shorten before_m/after_m or add track.n_bays')
+    x0 = 0.5 * tp.length_m - 0.5 * (p[0] + p[-1])
+    x = x0 + p
+    s = p if direction == 'facing' else -p
+    h = np.interp(s, trajectory_s_m, trajectory_h_m)
+
+    # linear DOFs: the track modes (unit modal mass)
+    omega, zeta = track.omega_rad_s, track.damping_ratio
+    c = 2.0 * zeta * omega
+    a0, a1, a2 = 4.0 / dt ** 2, 2.0 / dt, 4.0 / dt
+    inv_k = 1.0 / (omega ** 2 + a0 + a1 * c)
+    au, av, aa = (a0 + a1 * c) * inv_k, (a2 + c) * inv_k, inv_k
+
+    # wheel block
+    mu, ms = vehicle.unsprung_mass_kg, vehicle.sprung_mass_kg
+    kp, cp = vehicle.primary_stiffness_n_per_m, vehicle.primary_damping_ns_per_m
+    mw = np.diag([mu, ms])
+    kw = kp * np.array([[1.0, -1.0], [-1.0, 1.0]])
+    cw = cp * np.array([[1.0, -1.0], [-1.0, 1.0]])
+    iw = np.linalg.inv(kw + a0 * mw + a1 * cw)
+    i00, i01, i10, i11 = iw[0, 0], iw[0, 1], iw[1, 0], iw[1, 1]
+    mwa0, mwa2 = a0 * mw, a2 * mw
+    cwa1 = a1 * cw
+    g_u, g_s = mu * GRAVITY_MPS2, ms * GRAVITY_MPS2
+    c_res = track.residual_compliance_m_per_n
+
+    def gvec(lo: int, hi: int) -> np.ndarray:
+        return track.mode_shapes_at(x[lo:hi])
+
+    # static equilibrium at the first position
+    f0 = vehicle.static_load_n
+    g_first = gvec(0, 1)[0]
+    y = g_first * f0 / omega ** 2
+    yd = np.zeros_like(y)
+    ydd = np.zeros_like(y)
+    delta = (f0 / c_hertz) ** (2.0 / 3.0)
+    zu = g_first @ y + c_res * f0 - h[0] + delta
+    zs = zu + g_s / kp
+    vu = vs = au_w = as_w = 0.0
+
+    force = np.empty(n)
+    accel = np.empty(n)
+    force[0], accel[0] = f0, 0.0
+    for lo in range(1, n, CHUNK):
+        hi = min(lo + CHUNK, n)
+        g_chunk = gvec(lo, hi)
+        gi_chunk = g_chunk * inv_k
+        sg_chunk = np.einsum('ij,ij->i', g_chunk, gi_chunk) + c_res + i00
+        for i in range(hi - lo):
+            k = lo + i
+            g = g_chunk[i]
+            u_hat = au * y + av * yd + aa * ydd
+            # wheel prediction without contact force
+            r0 = mwa0[0, 0] * zu + mwa2[0, 0] * vu + mu * au_w + cwa1[0, 0] * zu + cwa1[0, 1] * zs \
+                + cp * (vu - vs) + g_u
+            r1 = mwa0[1, 1] * zs + mwa2[1, 1] * vs + ms * as_w + cwa1[1, 0] * zu + cwa1[1, 1] * zs \
+                + cp * (vs - vu) + g_s
+            zu_hat = i00 * r0 + i01 * r1
+            zs_hat = i10 * r0 + i11 * r1
+            delta = solve_penetration(zu_hat - g @ u_hat + h[k], sg_chunk[i], c_hertz, delta)
+            f = c_hertz * delta * math.sqrt(delta)
+            y_new = u_hat + f * gi_chunk[i]
+            ydd_new = a0 * (y_new - y) - a2 * yd - ydd
+            yd += (0.5 * dt) * (ydd + ydd_new)
+            y, ydd = y_new, ydd_new
+            zu_new = zu_hat - f * i00
+            zs_new = zs_hat - f * i10
+            au_new = a0 * (zu_new - zu) - a2 * vu - au_w
+            as_new = a0 * (zs_new - zs) - a2 * vs - as_w
+            vu += 0.5 * dt * (au_w + au_new)
+            vs += 0.5 * dt * (as_w + as_new)
+            zu, zs, au_w, as_w = zu_new, zs_new, au_new, as_new
+            force[k] = f
+            accel[k] = -au_new
+    crossing_aba = crossing.axle_box_accel(force - f0, s, fs_hz, direction)
+    return SimResult(fs_hz, p[n_lead:], force[n_lead:], accel[n_lead:] + crossing_aba[n_lead:],
+                     crossing_aba[n_lead:])
