@@ -1,0 +1,113 @@
+"""Scenario files: the shipped ones load, bad ones fail with a message naming the problem."""
+import copy
+from pathlib import Path
+
+import pytest
+import yaml
+
+from crossing_sim_bridge.scenario import ScenarioError, load_scenario, scenario_from_dict
+
+CONFIG = Path(__file__).resolve().parents[1] / 'config'
+SHIPPED = ['scenario_example.yaml', 'scenario_short.yaml', 'scenario_demo.yaml',
+           'scenario_demo_repaired.yaml', 'scenario_calibration.yaml']
+
+
+def short_dict() -> dict:
+    return yaml.safe_load((CONFIG / 'scenario_short.yaml').read_text())
+
+
+@pytest.mark.parametrize('name', SHIPPED)
+def test_shipped_scenarios_load(name):
+    sc = load_scenario(CONFIG / name)
+    assert sc.crossings, name
+    assert sc.duration_s > 0
+    assert all(0 <= c.position_m <= sc.route.length_m for c in sc.crossings)
+
+
+def test_short_scenario_is_short():
+    sc = load_scenario(CONFIG / 'scenario_short.yaml')
+    assert 300 <= sc.run_length_m <= 500
+    assert sc.duration_s < 60
+    assert 2 <= len(sc.crossings) <= 3
+    assert {c.orientation for c in sc.crossings} == {'facing', 'trailing'}
+
+
+def test_demo_covers_states_directions_speeds_and_repair():
+    demo = load_scenario(CONFIG / 'scenario_demo.yaml')
+    repaired = load_scenario(CONFIG / 'scenario_demo_repaired.yaml')
+    assert {'nominal', 'type1', 'type2'} <= {c.state for c in demo.crossings}
+    assert {c.orientation for c in demo.crossings} == {'facing', 'trailing'}
+    speeds = {round(float(demo.kinematics.speed_at_distance(demo.sign * (c.position_m - demo.start_m))) * 3.6)
+              for c in demo.crossings}
+    assert len(speeds) >= 2
+    assert demo.duration_s < 300
+    changed = {c.id: (c.state, r.state) for c, r in zip(demo.crossings, repaired.crossings) if c.state != r.state}
+    assert list(changed.values()) == [('type2', 'repaired')]
+    assert [c.position_m for c in demo.crossings] == [c.position_m for c in repaired.crossings]
+
+
+def test_calibration_has_nominal_at_two_speeds_both_directions():
+    sc = load_scenario(CONFIG / 'scenario_calibration.yaml')
+    assert {c.state for c in sc.crossings} == {'nominal'}
+    combos = {(c.orientation, round(float(sc.kinematics.speed_at_distance(c.position_m - sc.start_m)) * 3.6))
+              for c in sc.crossings}
+    assert combos == {('facing', 28), ('trailing', 28), ('facing', 36), ('trailing', 36)}
+
+
+def _error(mutate) -> str:
+    d = short_dict()
+    mutate(d)
+    with pytest.raises(ScenarioError) as info:
+        scenario_from_dict(d, CONFIG)
+    return str(info.value)
+
+
+@pytest.mark.parametrize('mutate, expected', [
+    (lambda d: d['crossings'][0].update(state='cracked'), "crossings[0].state: unknown crossing state 'cracked'"),
+    (lambda d: d['speed'].update(profile=[[0, 30], [100, 0]]), 'speed 0 km/h must be > 0'),
+    (lambda d: d['speed'].update(profile=[[0, -5]]), 'must be > 0'),
+    (lambda d: d['route'].update(points=[[52.09, 5.11]]), 'route needs at least 2 points'),
+    (lambda d: d['crossings'][1].update(position_m=900.0), "crossing 'S2' at 900 m is off the route"),
+    (lambda d: d['crossings'][0].update(position_m=1.0), 'is not passed completely'),
+    (lambda d: (d['crossings'][0].pop('position_m'), d['crossings'][0].update(lat=52.2, lon=5.3)),
+     'm off the route'),
+    (lambda d: d['crossings'][0].update(orientation='sideways'), "orientation: 'sideways' is not one of"),
+    (lambda d: d['crossings'][0].update(nose_side='middle'), 'nose_side'),
+    (lambda d: d['crossings'][2].update(id='S1'), "'S1' appears twice"),
+    (lambda d: d['crossings'][0].update(colour='red'), "unknown key(s) ['colour']"),
+    (lambda d: d.update(sped={}), "unknown key(s) ['sped']"),
+    (lambda d: d['coach'].update(channels=d['coach']['channels'][:2]), 'need vertical channels on both sides'),
+    (lambda d: d['gps'].update(outages=[[5.0, 0.0]]), 'duration_s > 0'),
+    (lambda d: d['gps'].update(sigma_m='big'), 'gps.sigma_m: expected a number'),
+    (lambda d: d['crossings'][0].update(fe_file='missing.csv', state=None), 'does not exist'),
+    (lambda d: d.update(start_time='yesterday'), 'start_time'),
+])
+def test_validation_errors_name_the_problem(mutate, expected):
+    assert expected in _error(mutate)
+
+
+def test_crossing_given_by_lat_lon_is_projected_onto_the_route():
+    d = short_dict()
+    sc = scenario_from_dict(d, CONFIG)
+    lat, lon, _ = sc.route.position(170.0)
+    d2 = copy.deepcopy(d)
+    d2['crossings'][1].pop('position_m')
+    d2['crossings'][1].update(lat=float(lat[0]), lon=float(lon[0]))
+    sc2 = scenario_from_dict(d2, CONFIG)
+    assert sc2.crossings[1].position_m == pytest.approx(170.0, abs=0.01)
+
+
+def test_base_merges_crossings_by_id(tmp_path):
+    (tmp_path / 'a.yaml').write_text((CONFIG / 'scenario_short.yaml').read_text())
+    (tmp_path / 'b.yaml').write_text('base: a.yaml\nname: b\ncrossings:\n  - {id: S2, state: repaired}\n')
+    sc = load_scenario(tmp_path / 'b.yaml')
+    assert sc.name == 'b'
+    assert [c.state for c in sc.crossings] == ['nominal', 'repaired', 'type2']
+    (tmp_path / 'c.yaml').write_text('base: c.yaml\n')
+    with pytest.raises(ScenarioError, match='loops back'):
+        load_scenario(tmp_path / 'c.yaml')
+
+
+def test_missing_file_is_file_not_found(tmp_path):
+    with pytest.raises(FileNotFoundError):
+        load_scenario(tmp_path / 'nope.yaml')
