@@ -8,8 +8,9 @@ never crashes the caller:
 * lines are split on LF with an optional CR; `#` lines (gpsd log headers, never sent by a
   receiver) are skipped and counted as `comment`; bytes that are not ASCII (NUL padding,
   UTF-8) make a sentence ``binary``;
-* two sentences run together (``...*1E$GPRMC,...``) are split at each ``$``; text before the
-  first ``$`` is ``garbage``;
+* two sentences run together (``...*1E$GPRMC,...``) are split at each ``$``; a sentence not
+  ended by the line end is ``collided`` and dropped even with a correct checksum (as gpsd
+  does), the last one is checked; text before the first ``$`` is ``garbage``;
 * a sentence must end in ``*hh``: without it ``no_checksum``, with a wrong XOR ``bad_checksum``
   (checksum first, as gpsd does: a GGA with a corrupt checksum is dropped before its fields
   are read);
@@ -22,7 +23,9 @@ Conventions (after nmea_navsat_driver where sensible):
   a GGA in between, e.g. firefly-II whose GGA all fail the checksum) from RMC, with altitude
   unknown;
 * status from the GGA quality: 0 -> NO_FIX, 1/6 -> FIX, 2 -> SBAS_FIX (DGPS), 4/5 -> GBAS_FIX
-  (RTK); RMC status V -> NO_FIX. With NO_FIX, latitude, longitude and altitude are NaN;
+  (RTK); a GGA that reports 0 satellites used is no fix whatever its quality (as gpsd: the
+  Hemisphere log does this); RMC status V -> NO_FIX. With NO_FIX, latitude, longitude and
+  altitude are NaN;
 * altitude is ellipsoidal (WGS84): GGA altitude above MSL + geoid separation (gpsd altHAE);
 * covariance (East, North, Up, m^2): from the latest GST of the last `GST_MAX_AGE_S` when
   present (``DIAGONAL_KNOWN``), else from HDOP: (HDOP * UERE)^2 horizontally and
@@ -113,6 +116,7 @@ class DecoderStats:
     bad_checksum: int = 0
     no_checksum: int = 0
     binary: int = 0
+    collided: int = 0
     garbage: int = 0
     too_long: int = 0
     parse_error: int = 0
@@ -121,11 +125,13 @@ class DecoderStats:
 
     @property
     def rejected(self) -> int:
-        return self.bad_checksum + self.no_checksum + self.binary + self.garbage + self.too_long
+        return (self.bad_checksum + self.no_checksum + self.binary + self.collided + self.garbage
+                + self.too_long)
 
     def as_dict(self) -> dict[str, int]:
         out = {k: getattr(self, k) for k in ('lines', 'comment', 'sentences', 'valid', 'bad_checksum',
-                                             'no_checksum', 'binary', 'garbage', 'too_long', 'parse_error')}
+                                             'no_checksum', 'binary', 'collided', 'garbage', 'too_long',
+                                             'parse_error')}
         out['ignored'] = sum(self.ignored.values())
         return out
 
@@ -155,7 +161,7 @@ def _lat_lon(msg) -> tuple[float, float]:
     return float(msg.latitude), float(msg.longitude)
 
 
-SENTENCE_VERDICTS = ('valid', 'bad_checksum', 'no_checksum', 'binary')
+SENTENCE_VERDICTS = ('valid', 'bad_checksum', 'no_checksum', 'binary', 'collided')
 
 
 def classify_sentence(text: bytes) -> str:
@@ -173,8 +179,9 @@ def classify_sentence(text: bytes) -> str:
 
 def classify_line(raw: bytes) -> list[tuple[str, str]]:
     """Frame one line into (verdict, text) pairs: 'comment' (`#` line), 'too_long',
-    'garbage' (text before the first `$`), then one verdict per `$` sentence in it
-    (`classify_sentence`); an empty line gives []. Text is '' unless the verdict is valid."""
+    'garbage' (text before the first `$`), 'collided' for each `$` sentence followed by another
+    on the same line, and the verdict on the last one (`classify_sentence`); an empty line
+    gives []. Text is '' unless the verdict is valid."""
     raw = raw.rstrip(b'\r')
     if not raw:
         return []
@@ -184,7 +191,8 @@ def classify_line(raw: bytes) -> list[tuple[str, str]]:
         return [('too_long', '')]
     head, *parts = raw.split(b'$')
     out = [('garbage', '')] if head.strip(b'\x00 \t') else []
-    for part in parts:
+    out += [('collided', '')] * (len(parts) - 1)
+    for part in parts[-1:]:
         verdict = classify_sentence(b'$' + part)
         out.append((verdict, ('$' + part.decode('ascii')).strip() if verdict == 'valid' else ''))
     return out
@@ -294,7 +302,8 @@ class NmeaDecoder:
         status = GGA_STATUS.get(quality, STATUS_NO_FIX)
         lat, lon = _lat_lon(msg)
         alt_msl, sep = _float(msg.altitude), _float(msg.geo_sep)
-        if status == STATUS_NO_FIX or not (math.isfinite(lat) and math.isfinite(lon)):
+        satellites = _int(msg.num_sats, -1)
+        if status == STATUS_NO_FIX or satellites == 0 or not (math.isfinite(lat) and math.isfinite(lon)):
             status, lat, lon, alt_msl = STATUS_NO_FIX, NAN, NAN, NAN
         hdop = _float(msg.horizontal_dil)
         cov, cov_type = self._covariance(msg.timestamp, hdop)
@@ -303,7 +312,7 @@ class NmeaDecoder:
                        altitude_m=alt_msl + (sep if math.isfinite(sep) else 0.0),
                        altitude_msl_m=alt_msl, geoid_separation_m=sep, quality=quality, status=status,
                        service=TALKER_SERVICE.get(talker, SERVICE_GPS), hdop=hdop,
-                       satellites=_int(msg.num_sats), covariance_enu_m2=cov, covariance_type=cov_type)]
+                       satellites=max(satellites, 0), covariance_enu_m2=cov, covariance_type=cov_type)]
 
     def _on_rmc(self, msg, talker: str) -> list:
         events: list = []
