@@ -46,6 +46,7 @@ CREATE TABLE IF NOT EXISTS assessments (
     gamma                REAL,              -- normalization (eq. 5.3), NULL when not calibrated
     band1_lo_hz REAL NOT NULL, band1_hi_hz REAL NOT NULL,
     band2_lo_hz REAL NOT NULL, band2_hi_hz REAL NOT NULL,
+    dj                   REAL    NOT NULL,  -- wavelet scale step [octaves]
     type1_band1_threshold REAL NOT NULL, type1_band2_threshold REAL NOT NULL,
     type2_band2_threshold REAL NOT NULL,
     sawp_band1_at_impact REAL,              -- normalized SAWP (eq. 5.3) at the impact [-]
@@ -82,6 +83,7 @@ class HealthRecord:
     calibration_state: str
     band1_hz: tuple[float, float]
     band2_hz: tuple[float, float]
+    dj: float
     type1_band1_threshold: float
     type1_band2_threshold: float
     type2_band2_threshold: float
@@ -196,7 +198,7 @@ def health_record(passage: 'Passage', evaluation: 'Evaluation', config: 'Detecto
         stamp_ns=int(passage.stamp_ns), speed_mps=float(passage.speed_mps), direction=passage.direction,
         wheel=passage.wheel, channel_name=passage.channel_name, complete=bool(passage.complete),
         assessed=a is not None, calibration_state=evaluation.calibration_state,
-        band1_hz=config.band1_hz, band2_hz=config.band2_hz,
+        band1_hz=config.band1_hz, band2_hz=config.band2_hz, dj=config.dj,
         type1_band1_threshold=config.type1_band1_threshold, type1_band2_threshold=config.type1_band2_threshold,
         type2_band2_threshold=config.type2_band2_threshold, level=int(evaluation.level),
         message=evaluation.message, software_version=software_version,

@@ -17,8 +17,10 @@ WINDOW_S = 0.4
 IMPACT_S = 0.1
 TYPE2_DELAY_S = 0.03
 
-#: (280 Hz amplitude, 550 Hz amplitude, second 550 Hz burst) per kind, at 30 m/s [m/s^2]
-KINDS = {'nominal': (60.0, 30.0, 0.0), 'type1': (95.0, 75.0, 0.0), 'type2': (60.0, 30.0, 45.0)}
+#: (280 Hz amplitude, 550 Hz amplitude, second 550 Hz burst) per kind, at 30 m/s [m/s^2];
+#: 'degraded' and 'repaired' follow thesis 5.4.2 (repair lowered band 2 at A and B, not band 1)
+KINDS = {'nominal': (60.0, 30.0, 0.0), 'type1': (95.0, 75.0, 0.0), 'type2': (60.0, 30.0, 45.0),
+         'degraded': (95.0, 75.0, 60.0), 'repaired': (95.0, 62.0, 55.0)}
 
 
 def _burst(t_s: np.ndarray, t0_s: float, f_hz: float, amp: float, tau_s: float) -> np.ndarray:

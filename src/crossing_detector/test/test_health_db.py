@@ -13,7 +13,7 @@ def record(**over) -> HealthRecord:
     base = dict(run_id='run-1', crossing_id='X1', crossing_type='54E1-1:9', stamp_ns=1_000,
                 speed_mps=38.0, direction='facing', wheel='leading', channel_name='a1_left_z',
                 complete=True, assessed=True, calibration_state='ok', band1_hz=(230.0, 350.0),
-                band2_hz=(460.0, 650.0), type1_band1_threshold=1.0, type1_band2_threshold=0.6,
+                band2_hz=(460.0, 650.0), dj=1 / 12, type1_band1_threshold=1.0, type1_band2_threshold=0.6,
                 type2_band2_threshold=0.3, level=0, message='nominal', software_version='0.1.0',
                 gamma=2.5, sawp_band1_at_impact=1.02, sawp_band2_at_impact=0.41, impact_distance_m=0.3,
                 type1_detected=False, type1_severity=0.0, type2_detected=False, type2_severity=0.0)
