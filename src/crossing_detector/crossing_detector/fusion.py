@@ -1,0 +1,413 @@
+"""GPS / tachometer position fusion: an extended Kalman filter driven by the odometer (thesis 5.2.1:
+"the tachometer is used to record train speed and ensure optimal positioning of the ABA signals").
+
+State ``x = [east_m, north_m, heading_rad, curvature_1pm, scale]`` in a local plane (`geodesy`):
+
+- ``heading`` is the coach's *forward* orientation (clockwise from north); an odometer increment
+  ``dd`` (signed, + when the coach runs forward) moves the antenna by ``scale * dd`` along it,
+  so running in reverse needs no special case;
+- ``curvature`` (rad per metre of forward travel) follows the track's curves; it is a first-order
+  Gauss-Markov process along the distance run (correlation length ``curvature_length_m``), so in a
+  GPS outage the prediction keeps a curve for a while and then relaxes to straight instead of
+  spiralling on a curvature estimate that the noisy fixes only pin loosely;
+- ``scale`` = true distance / odometer distance: a wheel diameter that is off by 0.5 % is a
+  scale of 1.005 that the GPS fixes estimate.
+
+The prediction step is the odometer (a midpoint arc), its noise grows with distance run, so a
+60 s outage keeps going on the odometer with a growing covariance. A heading error ``dpsi`` makes
+the predicted displacement longer along the predicted heading than along the true path by
+``dpsi^2 / 2`` per metre, always the same way: this second-order term, which a linearised filter
+misses, is accumulated coherently (``slack``) into the along-track variance until the next fix,
+so the position sigma after a long outage on a curvy line is honest. GPS fixes update the position
+with their own covariance (NavSatFix ENU ``position_covariance``), latency-corrected with the
+odometer history (the fix refers to its own stamp); GPS velocity updates the heading (course) and
+the scale (speed). Every update is gated by its Mahalanobis distance (chi-square), so a multipath
+jump is rejected; a long run of rejected fixes resets the position to GPS (the filter was wrong).
+"""
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.stats import chi2
+
+from .geodesy import en_heading_rad, wrap_angle
+
+E, N, PSI, KAPPA, SCALE = range(5)
+
+
+@dataclass(frozen=True)
+class FusionConfig:
+    """Noise model and gates of the filter; defaults suit a measurement coach at 5-40 m/s."""
+
+    odometer_noise_m_per_sqrt_m: float = 0.005     # along-track slip/quantisation noise
+    lateral_noise_m_per_sqrt_m: float = 0.02       # path-model error across the track
+    heading_noise_rad_per_sqrt_m: float = 0.001
+    curvature_sigma_per_m: float = 5e-4             # stationary curvature spread (R ~ 2 km) [1/m]
+    curvature_length_m: float = 150.0               # its correlation length along the track
+    scale_noise_per_sqrt_m: float = 2e-6            # wheel wear / diameter drift
+    initial_scale_sigma: float = 0.02               # prior on the wheel diameter error (2 %)
+    default_fix_sigma_m: float = 5.0                # when a fix has no covariance
+    min_fix_sigma_m: float = 0.3                    # floor on a fix's claimed accuracy
+    course_sigma_mps: float = 0.2                   # GPS velocity noise; course sigma = this / speed
+    min_course_speed_mps: float = 2.0               # below this a GPS course is noise
+    use_gps_speed: bool = True                      # GPS speed updates the odometer scale
+    init_baseline_m: float = 40.0                   # displacement between fixes to initialise heading
+    gate_probability: float = 0.999                 # chi-square gate of every update
+    max_consecutive_rejects: int = 20               # then the filter resets its position to GPS
+    history_size: int = 4096                        # odometer samples kept (tacho at 100 Hz: 40 s)
+
+    def __post_init__(self) -> None:
+        for name, value in self.__dict__.items():
+            if isinstance(value, bool):
+                continue
+            if not value > 0:
+                raise ValueError(f'FusionConfig.{name} must be > 0, got {value!r}')
+        if not self.gate_probability < 1:
+            raise ValueError('FusionConfig.gate_probability must be < 1')
+
+
+class OdometerHistory:
+    """Ring buffer of (stamp_ns, signed odometer distance) pairs: distance at any recent time."""
+
+    def __init__(self, size: int) -> None:
+        self._t = np.zeros(size, dtype=np.int64)
+        self._d = np.zeros(size, dtype=np.float64)
+        self._n = 0
+        self._head = 0            # next write position
+        self.speed_mps: float | None = None   # latest reported signed speed (extrapolation)
+
+    def __len__(self) -> int:
+        return min(self._n, self._t.size)
+
+    def append(self, t_ns: int, d_m: float) -> None:
+        self._t[self._head] = t_ns
+        self._d[self._head] = d_m
+        self._head = (self._head + 1) % self._t.size
+        self._n += 1
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        """(stamps_ns, distances_m) in time order."""
+        n = len(self)
+        idx = (self._head - n + np.arange(n)) % self._t.size
+        return self._t[idx], self._d[idx]
+
+    @property
+    def latest(self) -> tuple[int, float]:
+        i = (self._head - 1) % self._t.size
+        return int(self._t[i]), float(self._d[i])
+
+    @property
+    def earliest_ns(self) -> int:
+        return int(self._t[(self._head - len(self)) % self._t.size])
+
+    def rate_mps(self, t_ns: int | None = None, span_ns: int = 200_000_000) -> float:
+        """Signed odometer rate over `span_ns` centred on `t_ns` as far as the history reaches
+        (default: ending at the latest sample)."""
+        t, d = self.arrays()
+        if t.size < 2:
+            return 0.0
+        if t_ns is None:
+            t1 = int(t[-1])
+        else:
+            t1 = min(int(t_ns) + span_ns // 2, int(t[-1]))
+        t0 = max(t1 - span_ns, int(t[0]))
+        if t1 <= t0:
+            return 0.0
+        d0, d1 = np.interp([t0, t1], t, d)
+        return float((d1 - d0) / ((t1 - t0) * 1e-9))
+
+    def distance_at(self, t_ns) -> np.ndarray:
+        """Odometer at the given stamps: interpolated inside the history, extrapolated with the
+        latest rate after it, clamped before its start."""
+        t, d = self.arrays()
+        q = np.asarray(t_ns, dtype=np.int64)
+        if t.size == 0:
+            raise ValueError('no odometer data yet')
+        out = np.interp(q.astype(np.float64), t.astype(np.float64), d)
+        after = q > t[-1]
+        if np.any(after):
+            rate = self.rate_mps() if self.speed_mps is None else self.speed_mps
+            out = np.where(after, d[-1] + rate * (q - t[-1]) * 1e-9, out)
+        return out
+
+
+@dataclass
+class FilterStats:
+    fixes_accepted: int = 0
+    fixes_rejected: int = 0
+    fixes_ignored: int = 0          # no fix / NaN
+    courses_accepted: int = 0
+    courses_rejected: int = 0
+    resets: int = 0
+    out_of_order_odometer: int = 0
+
+
+class PositionFilter:
+    """The EKF above; feed `odometer`, `fix` and `velocity` in (roughly) stamp order."""
+
+    def __init__(self, config: FusionConfig = FusionConfig()) -> None:
+        self.config = config
+        self.x = np.zeros(5)
+        self.P = np.eye(5)
+        self.initialized = False
+        self.history = OdometerHistory(config.history_size)
+        self.stats = FilterStats()
+        self.motion_sign = 1                  # +1 coach running forward, -1 in reverse
+        self.last_fix_ns: int | None = None   # stamp of the latest accepted fix
+        self.state_ns: int | None = None      # stamp the state refers to
+        self._d_state: float | None = None    # odometer reading the state refers to
+        self._odo_m = 0.0                     # signed cumulative odometer
+        self._last_raw_m: float | None = None
+        self._anchor: tuple[int, float, float, float] | None = None  # (t, e, n, odo) for heading init
+        self._pending_course: tuple[int, float, float] | None = None  # (t, course, speed) before init
+        self._consecutive_rejects = 0
+        self._slack_m = 0.0                   # coherent along-track error bound since the last fix
+        self._gate2 = chi2.ppf(config.gate_probability, 2)
+        self._gate1 = chi2.ppf(config.gate_probability, 1)
+
+    # ---- inputs -------------------------------------------------------------------------------
+    def odometer(self, t_ns: int, distance_m: float, direction: int = 0,
+                 speed_mps: float | None = None) -> None:
+        """A tachometer reading: cumulative distance (signed), direction (+1, -1, 0 unknown) and
+        speed. A known direction overrides the sign of the distance increment (a tacho that counts
+        distance unsigned still runs the filter backwards); the speed, signed the same way,
+        extrapolates the odometer after the latest pulse edge (0 at stand-still)."""
+        delta = 0.0 if self._last_raw_m is None else float(distance_m) - self._last_raw_m
+        if direction in (1, -1):
+            delta = abs(delta) * direction
+        sign = direction if direction in (1, -1) else (1 if delta >= 0 else -1)
+        if speed_mps is not None and math.isfinite(speed_mps):
+            self.history.speed_mps = abs(float(speed_mps)) * sign
+        if self._last_raw_m is None:
+            self._last_raw_m = float(distance_m)
+            self.history.append(int(t_ns), self._odo_m)
+            return
+        if t_ns <= self.history.latest[0]:
+            if t_ns < self.history.latest[0] or float(distance_m) != self._last_raw_m:
+                self.stats.out_of_order_odometer += 1
+            return                                  # same edge again (stand-still): nothing new
+        self._last_raw_m = float(distance_m)
+        if delta:
+            self.motion_sign = 1 if delta > 0 else -1
+        self._odo_m += delta
+        self.history.append(int(t_ns), self._odo_m)
+        if self.initialized:
+            if self._d_state is None:
+                self._d_state = self._odo_m
+            self._predict(self._odo_m - self._d_state)
+            self._d_state = self._odo_m
+            self.state_ns = int(t_ns)
+
+    def fix(self, t_ns: int, east_m: float, north_m: float, cov_en: np.ndarray | None) -> str:
+        """A GPS fix in the local plane with its 2x2 (east, north) covariance [m^2] (None: unknown).
+        Returns 'initialized', 'accepted', 'rejected', 'reset' or 'waiting' (heading not yet known)."""
+        z = np.array([east_m, north_m], dtype=float)
+        R = self._fix_covariance(cov_en)
+        if not np.all(np.isfinite(z)):
+            self.stats.fixes_ignored += 1
+            return 'ignored'
+        if not self.initialized:
+            return self._try_initialize(t_ns, z, R)
+        lag = self._lag_m(t_ns)
+        s, c = math.sin(self.x[PSI]), math.cos(self.x[PSI])
+        k = self.x[SCALE]
+        h = np.array([self.x[E] - k * lag * s, self.x[N] - k * lag * c])
+        H = np.zeros((2, 5))
+        H[0, E] = H[1, N] = 1.0
+        H[0, PSI], H[1, PSI] = -k * lag * c, k * lag * s
+        H[0, SCALE], H[1, SCALE] = -lag * s, -lag * c
+        if self._update(z - h, H, R, self._gate2):
+            self._slack_m = 0.0
+            self.stats.fixes_accepted += 1
+            self._consecutive_rejects = 0
+            self.last_fix_ns = int(t_ns)
+            return 'accepted'
+        self.stats.fixes_rejected += 1
+        self._consecutive_rejects += 1
+        if self._consecutive_rejects >= self.config.max_consecutive_rejects:
+            self.x[E] = z[0] + k * lag * s
+            self.x[N] = z[1] + k * lag * c
+            self.P[:2, :] = 0.0
+            self.P[:, :2] = 0.0
+            self.P[:2, :2] = R
+            self.stats.resets += 1
+            self._consecutive_rejects = 0
+            self.last_fix_ns = int(t_ns)
+            return 'reset'
+        return 'rejected'
+
+    def velocity(self, t_ns: int, v_east_mps: float, v_north_mps: float) -> str:
+        """GPS velocity (ENU): course updates the heading, speed the odometer scale."""
+        speed = math.hypot(v_east_mps, v_north_mps)
+        if not self.initialized:
+            if speed >= self.config.min_course_speed_mps:
+                self._pending_course = (int(t_ns), en_heading_rad(v_east_mps, v_north_mps), speed)
+            return 'waiting'
+        if speed < self.config.min_course_speed_mps or not math.isfinite(speed):
+            return 'ignored'
+        sigma = self.config.course_sigma_mps / speed
+        motion_heading = self.x[PSI] + (0.0 if self.motion_sign > 0 else math.pi)
+        y = np.array([wrap_angle(en_heading_rad(v_east_mps, v_north_mps) - motion_heading)])
+        H = np.zeros((1, 5))
+        H[0, PSI] = 1.0
+        ok = self._update(y, H, np.array([[sigma ** 2]]), self._gate1)
+        if ok and self.config.use_gps_speed:
+            rate = abs(self.history.rate_mps(t_ns))
+            if rate > self.config.min_course_speed_mps:
+                Hs = np.zeros((1, 5))
+                Hs[0, SCALE] = rate
+                self._update(np.array([speed - self.x[SCALE] * rate]), Hs,
+                             np.array([[self.config.course_sigma_mps ** 2]]), self._gate1)
+        if ok:
+            self.stats.courses_accepted += 1
+            return 'accepted'
+        self.stats.courses_rejected += 1
+        return 'rejected'
+
+    def along_track(self, heading_rad: float, along_m: float, sigma_m: float, point_en: np.ndarray) -> bool:
+        """A landmark: the antenna is `along_m` past `point_en` along `heading_rad` now (e.g. a
+        crossing whose impact was found in the ABA). Gated like every update."""
+        if not self.initialized:
+            return False
+        u = np.array([math.sin(heading_rad), math.cos(heading_rad)])
+        H = np.zeros((1, 5))
+        H[0, E], H[0, N] = u
+        y = np.array([along_m - float((self.x[:2] - np.asarray(point_en, float)) @ u)])
+        ok = self._update(y, H, np.array([[sigma_m ** 2]]), self._gate1)
+        if ok:
+            self._slack_m = 0.0
+        return ok
+
+    # ---- outputs ------------------------------------------------------------------------------
+    @property
+    def position_en(self) -> np.ndarray:
+        return self.x[:2].copy()
+
+    @property
+    def heading_rad(self) -> float:
+        """Coach forward orientation."""
+        return float(self.x[PSI])
+
+    @property
+    def motion_heading_rad(self) -> float:
+        """Heading of the running direction (the coach's orientation, flipped when reversing)."""
+        return wrap_angle(self.x[PSI] + (0.0 if self.motion_sign > 0 else math.pi))
+
+    @property
+    def scale(self) -> float:
+        return float(self.x[SCALE])
+
+    @property
+    def odometer_m(self) -> float:
+        """The odometer reading the state refers to."""
+        return float(self._odo_m if self._d_state is None else self._d_state)
+
+    def sigma_along_m(self, heading_rad: float) -> float:
+        """1-sigma position uncertainty along a heading."""
+        u = np.array([math.sin(heading_rad), math.cos(heading_rad)])
+        return float(math.sqrt(max(u @ self.P[:2, :2] @ u, 0.0)))
+
+    def outage_s(self, now_ns: int | None = None) -> float:
+        """Time since the latest accepted fix (stream time), inf before the first."""
+        if self.last_fix_ns is None:
+            return math.inf
+        now = now_ns if now_ns is not None else (self.history.latest[0] if len(self.history) else self.last_fix_ns)
+        return max(0.0, (now - self.last_fix_ns) * 1e-9)
+
+    # ---- internals ----------------------------------------------------------------------------
+    def _fix_covariance(self, cov_en: np.ndarray | None) -> np.ndarray:
+        cfg = self.config
+        if cov_en is None or not np.all(np.isfinite(cov_en)) or np.trace(cov_en) <= 0:
+            return np.eye(2) * cfg.default_fix_sigma_m ** 2
+        R = 0.5 * (np.asarray(cov_en, dtype=float) + np.asarray(cov_en, dtype=float).T)
+        return R + np.eye(2) * max(0.0, cfg.min_fix_sigma_m ** 2 - min(np.linalg.eigvalsh(R)))
+
+    def _lag_m(self, t_ns: int) -> float:
+        """Odometer distance run from `t_ns` to the state's reading (latency of a measurement)."""
+        if len(self.history) == 0 or self._d_state is None:
+            return 0.0
+        return float(self._d_state - self.history.distance_at(int(t_ns)))
+
+    def _try_initialize(self, t_ns: int, z: np.ndarray, R: np.ndarray) -> str:
+        cfg = self.config
+        odo = float(self.history.distance_at(int(t_ns))) if len(self.history) else 0.0
+        heading = None
+        course = self._pending_course
+        if course is not None and abs(course[0] - t_ns) < 2_000_000_000:
+            heading = course[1], cfg.course_sigma_mps / course[2]
+        elif self._anchor is not None:
+            _, e0, n0, odo0 = self._anchor
+            base = math.hypot(z[0] - e0, z[1] - n0)
+            if base >= cfg.init_baseline_m:
+                sigma = 2.0 * math.sqrt(np.trace(R)) / base
+                heading = en_heading_rad(z[0] - e0, z[1] - n0), sigma
+        if heading is None:
+            if self._anchor is None:
+                self._anchor = (int(t_ns), float(z[0]), float(z[1]), odo)
+            return 'waiting'
+        moving_back = self.motion_sign < 0
+        self.x = np.array([z[0], z[1], wrap_angle(heading[0] + (math.pi if moving_back else 0.0)), 0.0, 1.0])
+        self.P = np.diag([0.0, 0.0, heading[1] ** 2, cfg.curvature_sigma_per_m ** 2,
+                          cfg.initial_scale_sigma ** 2])
+        self.P[:2, :2] = R
+        self.initialized = True
+        self._d_state = odo
+        self.state_ns = int(t_ns)
+        self.last_fix_ns = int(t_ns)
+        self.stats.fixes_accepted += 1
+        # catch up with odometer readings newer than the fix
+        if len(self.history) and self.history.latest[1] != odo:
+            self._predict(self.history.latest[1] - odo)
+            self._d_state = self.history.latest[1]
+            self.state_ns = self.history.latest[0]
+        return 'initialized'
+
+    def _predict(self, dd: float) -> None:
+        if dd == 0.0:
+            return
+        cfg = self.config
+        psi, kappa, k = self.x[PSI], self.x[KAPPA], self.x[SCALE]
+        s = k * dd
+        mid = psi + 0.5 * kappa * s
+        sm, cm = math.sin(mid), math.cos(mid)
+        F = np.eye(5)
+        F[E, PSI], F[N, PSI] = s * cm, -s * sm
+        F[E, KAPPA], F[N, KAPPA] = 0.5 * s * s * cm, -0.5 * s * s * sm
+        F[E, SCALE] = dd * sm + 0.5 * s * cm * kappa * dd
+        F[N, SCALE] = dd * cm - 0.5 * s * sm * kappa * dd
+        F[PSI, KAPPA] = s
+        F[PSI, SCALE] = kappa * dd
+        a = abs(s)
+        decay = math.exp(-a / cfg.curvature_length_m)
+        F[KAPPA, KAPPA] = decay
+        self.x[E] += s * sm
+        self.x[N] += s * cm
+        self.x[PSI] = wrap_angle(psi + kappa * s)
+        self.x[KAPPA] = kappa * decay
+        inc = 0.5 * self.P[PSI, PSI] * a
+        coherent = (self._slack_m + inc) ** 2 - self._slack_m ** 2
+        self._slack_m += inc
+        q_pos = np.diag([cfg.odometer_noise_m_per_sqrt_m ** 2 * a + coherent,
+                         cfg.lateral_noise_m_per_sqrt_m ** 2 * a])
+        r = np.array([[sm, -cm], [cm, sm]])          # (along, left) -> (east, north)
+        Q = np.zeros((5, 5))
+        Q[:2, :2] = r @ q_pos @ r.T
+        Q[PSI, PSI] = cfg.heading_noise_rad_per_sqrt_m ** 2 * a
+        Q[KAPPA, KAPPA] = cfg.curvature_sigma_per_m ** 2 * (1.0 - decay ** 2)
+        Q[SCALE, SCALE] = cfg.scale_noise_per_sqrt_m ** 2 * a
+        self.P = F @ self.P @ F.T + Q
+
+    def _update(self, y: np.ndarray, H: np.ndarray, R: np.ndarray, gate2: float) -> bool:
+        S = H @ self.P @ H.T + R
+        Sinv = np.linalg.inv(S)
+        if float(y @ Sinv @ y) > gate2:
+            return False
+        K = self.P @ H.T @ Sinv
+        self.x = self.x + K @ y
+        self.x[PSI] = wrap_angle(self.x[PSI])
+        I_KH = np.eye(5) - K @ H
+        self.P = I_KH @ self.P @ I_KH.T + K @ R @ K.T     # Joseph form: stays symmetric positive
+        return True

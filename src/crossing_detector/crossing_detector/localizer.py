@@ -1,0 +1,337 @@
+"""The localizer core (ROS-free): GPS + tachometer + ABA blocks in, aligned crossing passages out.
+
+Thesis 5.2.1: every analysis starts from an ABA window whose origin is aligned with the
+wheel-crossing impact; the GPS gives the position and the tachometer "ensures optimal positioning
+of the ABA signals". The same `Localizer` runs in `localizer_node` and in `batch.localize_bag`.
+
+Per passage (`passages.PassageTrigger` fires when the antenna is past the nose tip far enough
+that the last instrumented wheel has run the whole window), for every vertical channel on the
+nose rail (`passages.nose_channels`):
+
+1. along-track distance of every buffered sample: the fused antenna position now, run back along
+   the odometer, plus the axle box's offset from the antenna;
+2. the impact is expected ``impact_offset_*_m`` past the nose tip (facing: the wheel lands on the
+   nose about 0.23-0.26 m after its tip, thesis 2.4.2 / 3.3.2 / 5.2.2; trailing: it drops onto the
+   wing rail about as far *before* the tip); `assess.find_impact` (argmax of SAWP[230,350]) looks
+   for it within +-``search_sigmas`` x the along-track position sigma;
+3. every distance is shifted so the found impact sits at the expected offset
+   (``alignment_shift_m``) and the window ``[-window_before_m, window_after_m]`` around the nose tip
+   is cut; ``impact_index`` points at the impact.
+
+A window is never dropped: missing samples, clipping, a window not fully in the ring buffer, a
+position sigma above the limit or an impact at the edge of its search range give
+``complete=False`` with the reason in ``flags``.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any, Callable, Mapping
+
+import numpy as np
+
+from aba_acquisition.channels import Block
+
+from .fusion import SCALE, FusionConfig, PositionFilter
+from .geodesy import LocalPlane
+from .passage import Passage
+from .passages import CrossingGeometry, PassageTrigger, Triggered, nose_channels, wheel_positions_m
+from .register import Register
+from .window import AbaRing
+
+FLAGS = ('missing_samples', 'clipped', 'truncated', 'position_uncertain', 'impact_not_found')
+
+
+@dataclass(frozen=True)
+class LocalizerConfig:
+    window_before_m: float = 1.0          # window start before the nose tip (thesis 5.3: ~1 m)
+    window_after_m: float = 2.0           # window end after the nose tip
+    impact_offset_facing_m: float = 0.25  # expected impact past the nose tip, facing (2.4.2, 3.3.2)
+    impact_offset_trailing_m: float = -0.25  # trailing: onto the wing rail, before the tip
+    search_sigmas: float = 3.0            # impact search half-width in position sigmas
+    min_search_m: float = 0.3             # ... but at least this (impact position varies 0.23-0.35 m)
+    max_search_m: float = 6.0             # ... and at most this
+    position_sigma_limit_m: float = 2.0   # above: flag position_uncertain
+    lateral_tolerance_m: float = 5.0      # antenna abeam of the nose tip within this (or 3 sigma)
+    max_heading_error_deg: float = 30.0   # running direction vs through route
+    rearm_m: float = 30.0                 # a crossing fires again only after the antenna left it
+    buffer_s: float = 10.0                # ABA ring buffer length
+    wait_for_aba_s: float = 2.0           # how long a passage waits for late ABA blocks
+    min_impact_contrast: float = 5.0      # SAWP[band1] peak / its median over the window
+    impact_feedback: bool = True          # a found impact corrects the fused position (landmark)
+    impact_feedback_sigma_m: float = 0.1  # its 1-sigma (impact position spread, thesis 3.3.2)
+    feedback_agreement_m: float = 0.3     # the wheels' shifts must agree this well
+    run_id: str = ''
+    fusion: FusionConfig = field(default_factory=FusionConfig)
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if f.name in ('run_id', 'fusion', 'impact_offset_facing_m', 'impact_offset_trailing_m',
+                          'impact_feedback'):
+                continue
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ValueError(f'LocalizerConfig.{f.name} must be a positive number, got {v!r}')
+        for name in ('impact_offset_facing_m', 'impact_offset_trailing_m'):
+            v = getattr(self, name)
+            if not -self.window_before_m < v < self.window_after_m:
+                raise ValueError(f'LocalizerConfig.{name} = {v} must lie inside the window '
+                                 f'(-{self.window_before_m}, {self.window_after_m})')
+        if self.min_search_m > self.max_search_m:
+            raise ValueError('LocalizerConfig.min_search_m must be <= max_search_m')
+
+    @classmethod
+    def from_mapping(cls, values: Mapping[str, Any]) -> 'LocalizerConfig':
+        """From flat keys (``fusion.<name>`` for the filter), as ROS parameters or YAML give them."""
+        own = {f.name for f in dataclasses.fields(cls)} - {'fusion'}
+        fusion_names = {f.name for f in dataclasses.fields(FusionConfig)}
+        top, fus = {}, {}
+        for key, value in values.items():
+            if key.startswith('fusion.') and key[7:] in fusion_names:
+                fus[key[7:]] = value
+            elif key in own:
+                top[key] = value
+            else:
+                raise ValueError(f'unknown localizer setting {key!r}')
+        return cls(**top, fusion=FusionConfig(**fus))
+
+    def as_mapping(self) -> dict[str, Any]:
+        out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name != 'fusion'}
+        out.update({f'fusion.{f.name}': getattr(self.fusion, f.name) for f in dataclasses.fields(FusionConfig)})
+        return out
+
+
+@dataclass
+class _Pending:
+    trig: Triggered
+    motion_sign: int
+    trigger_ns: int
+
+
+@dataclass
+class LocalizerStats:
+    passages: int = 0
+    incomplete: int = 0
+    without_aba: int = 0           # crossings passed while no ABA channel was known
+    feedback: int = 0              # impacts used to correct the position
+    fixes_no_fix: int = 0          # NavSatFix with status NO_FIX
+
+
+def _impact_tools() -> tuple[Callable[..., int], Callable]:
+    from .assess import find_impact, sawp_curves   # imported here: the detector core is heavier
+    return find_impact, sawp_curves
+
+
+class Localizer:
+    """Feed `on_tacho`, `on_fix`, `on_velocity` and `on_block`; each returns finished passages."""
+
+    def __init__(self, register: Register, config: LocalizerConfig = LocalizerConfig()) -> None:
+        self.register = register
+        self.config = config
+        lat0 = float(np.mean([c.lat_deg for c in register.crossings]))
+        lon0 = float(np.mean([c.lon_deg for c in register.crossings]))
+        self.plane = LocalPlane(lat0, lon0)
+        self.geometry = CrossingGeometry(register, self.plane)
+        self.filter = PositionFilter(config.fusion)
+        self.trigger = PassageTrigger(self.geometry, config.lateral_tolerance_m,
+                                      config.max_heading_error_deg, config.rearm_m)
+        self.ring = AbaRing(config.buffer_s)
+        self.stats = LocalizerStats()
+        self._find_impact, self._sawp_curves = _impact_tools()
+        self._pending: list[_Pending] = []
+        self.last_passage: Passage | None = None
+
+    # ---- inputs -------------------------------------------------------------------------------
+    def on_tacho(self, stamp_ns: int, distance_m: float, direction: int = 0,
+                 speed_mps: float | None = None) -> list[Passage]:
+        self.filter.odometer(stamp_ns, distance_m, direction, speed_mps)
+        if not self.filter.initialized:
+            return []
+        f = self.filter
+        sigma_lat = f.sigma_along_m(f.motion_heading_rad + math.pi / 2)
+        for trig in self.trigger.step(f.position_en, f.motion_heading_rad, self._trigger_m(),
+                                      sigma_lat):
+            if len(self._pending) >= max(8, len(self.register)):
+                self._pending.pop(0)              # bounded: cannot happen with sane settings
+            self._pending.append(_Pending(trig, f.motion_sign, int(stamp_ns)))
+        return self._emit_ready(stamp_ns)
+
+    def on_fix(self, stamp_ns: int, lat_deg: float, lon_deg: float,
+               covariance_enu: np.ndarray | None, has_fix: bool = True) -> str:
+        """A GPS fix; `covariance_enu` is the 3x3 NavSatFix covariance (None if unknown)."""
+        if not has_fix or not (math.isfinite(lat_deg) and math.isfinite(lon_deg)):
+            self.stats.fixes_no_fix += 1
+            return 'no_fix'
+        e, n = self.plane.to_en(lat_deg, lon_deg)
+        cov = None if covariance_enu is None else np.asarray(covariance_enu, float).reshape(3, 3)[:2, :2]
+        return self.filter.fix(stamp_ns, float(e), float(n), cov)
+
+    def on_velocity(self, stamp_ns: int, v_east_mps: float, v_north_mps: float) -> str:
+        return self.filter.velocity(stamp_ns, v_east_mps, v_north_mps)
+
+    def on_block(self, block: Block) -> list[Passage]:
+        self.ring.push(block)
+        if not self._pending or not len(self.filter.history):
+            return []
+        return self._emit_ready(self.filter.history.latest[0])
+
+    def flush(self) -> list[Passage]:
+        """End of input: emit what is pending (flagged truncated if its data never came)."""
+        out = [p for pend in self._pending for p in self._extract(pend)]
+        self._pending.clear()
+        return out
+
+    # ---- status -------------------------------------------------------------------------------
+    def status(self) -> dict[str, Any]:
+        f = self.filter
+        return {
+            'initialized': f.initialized,
+            'outage_s': f.outage_s(),
+            'position_sigma_m': f.sigma_along_m(f.motion_heading_rad) if f.initialized else math.inf,
+            'odometer_scale': f.scale if f.initialized else math.nan,
+            'fixes_accepted': f.stats.fixes_accepted,
+            'fixes_rejected': f.stats.fixes_rejected,
+            'fixes_no_fix': self.stats.fixes_no_fix,
+            'filter_resets': f.stats.resets,
+            'passages': self.stats.passages,
+            'incomplete_passages': self.stats.incomplete,
+            'passed_without_aba': self.stats.without_aba,
+            'impact_feedback_updates': self.stats.feedback,
+            'pending': len(self._pending),
+            'aba_gaps': self.ring.gaps,
+            'register_crossings': len(self.register),
+            'register_warnings': len(self.register.warnings),
+        }
+
+    # ---- internals ----------------------------------------------------------------------------
+    def _half_width_m(self, sigma_m: float) -> float:
+        c = self.config
+        return float(min(max(c.search_sigmas * sigma_m, c.min_search_m), c.max_search_m))
+
+    def _trigger_m(self) -> float:
+        """Antenna distance past a nose tip when the last wheel has run window + search margin."""
+        f = self.filter
+        pos = wheel_positions_m([c for c in self.ring.channels if c.axis == 'vertical'], f.motion_sign)
+        behind = -min(pos.values()) if pos else 0.0
+        return self.config.window_after_m + self._half_width_m(f.sigma_along_m(f.motion_heading_rad)) + behind
+
+    def _emit_ready(self, now_ns: int) -> list[Passage]:
+        out: list[Passage] = []
+        end = self.ring.end_ns
+        wait_ns = int(self.config.wait_for_aba_s * 1e9)
+        for pend in list(self._pending):
+            covered = end is not None and end >= pend.trigger_ns
+            if covered or now_ns - pend.trigger_ns > wait_ns:
+                self._pending.remove(pend)
+                out.extend(self._extract(pend))
+        return out
+
+    def _extract(self, pend: _Pending) -> list[Passage]:
+        cfg, f = self.config, self.filter
+        crossing = self.geometry.crossings[pend.trig.index]
+        direction = pend.trig.direction
+        channels = nose_channels(self.ring.channels, crossing.nose_side, direction, pend.motion_sign)
+        if not channels:
+            self.stats.without_aba += 1
+            return []
+        fs = self.ring.sample_rate_hz
+        heading = self.geometry.heading_rad[pend.trig.index] + (0.0 if direction == 'facing' else math.pi)
+        x_now = self.geometry.along_of(pend.trig.index, f.position_en, direction)
+        sigma = math.hypot(f.sigma_along_m(heading), math.sqrt(max(f.P[SCALE, SCALE], 0.0)) * abs(x_now))
+        hw = self._half_width_m(sigma)
+        k, c, d_now = f.scale, pend.motion_sign, f.odometer_m
+        index = np.arange(self.ring.start_index, self.ring.end_index, dtype=np.int64)
+        stamps = self.ring.stamp_of(index)
+        x_ant = x_now + c * k * (f.history.distance_at(stamps) - d_now)
+        expected = cfg.impact_offset_facing_m if direction == 'facing' else cfg.impact_offset_trailing_m
+        positions = wheel_positions_m([ch for ch, _ in channels], c)
+        out, shifts = [], []
+        for ch, wheel in channels:
+            x = x_ant + positions[ch.name]
+            p, found = self._window(crossing, direction, ch, wheel, index, stamps, x, expected, hw, sigma, fs)
+            self.stats.passages += 1
+            self.stats.incomplete += not p.complete
+            out.append(p)
+            self.last_passage = p
+            if found:
+                shifts.append(p.alignment_shift_m)
+        if cfg.impact_feedback and shifts and max(shifts) - min(shifts) <= cfg.feedback_agreement_m:
+            # the antenna is x_now + shift past the nose tip now: a surveyed landmark
+            if f.along_track(heading, x_now + float(np.mean(shifts)), cfg.impact_feedback_sigma_m,
+                             self.geometry.en[pend.trig.index]):
+                self.stats.feedback += 1
+        return out
+
+    def _window(self, crossing, direction, ch, wheel, index, stamps, x, expected, hw, sigma,
+                fs) -> tuple[Passage, bool]:
+        """One channel's window; also whether its impact was found clearly (for the feedback)."""
+        cfg, f = self.config, self.filter
+        flags: list[str] = []
+        lo_m, hi_m = -cfg.window_before_m - hw, cfg.window_after_m + hw
+        ext = np.flatnonzero((x >= lo_m) & (x <= hi_m))
+        shift = 0.0
+        impact = None
+        if ext.size:
+            a, b = int(ext[0]), int(ext[-1]) + 1
+            cut = self.ring.cut(ch.name, int(index[a]), int(index[b - 1]) + 1)
+            xs = x[a:b]
+            search = np.flatnonzero((xs >= expected - hw) & (xs <= expected + hw))
+            if search.size >= 2:
+                s_lo, s_hi = int(search[0]), int(search[-1]) + 1
+                try:
+                    j = int(self._find_impact(cut.data, fs, search=(s_lo, s_hi)))
+                    band1 = self._sawp_curves(cut.data, fs)[0]
+                except ValueError:          # window too short for the CWT
+                    j, band1 = None, None
+                if j is not None:
+                    edge = max(1, int(0.01 * (s_hi - s_lo)))
+                    median = float(np.median(band1))
+                    contrast = float(band1[j]) / median if median > 0 else math.inf
+                    if j < s_lo + edge or j >= s_hi - edge or contrast < cfg.min_impact_contrast:
+                        flags.append('impact_not_found')
+                    shift = float(expected - xs[j])
+                    impact = a + j
+                else:
+                    flags.append('impact_not_found')
+        corrected = x + shift
+        win = np.flatnonzero((corrected >= -cfg.window_before_m) & (corrected <= cfg.window_after_m))
+        if win.size == 0 or impact is None:
+            a = b = 0
+            data = np.zeros(0, np.float32)
+            dist = np.zeros(0, np.float32)
+            stamp = int(stamps[-1]) if stamps.size else 0
+            first = int(index[0]) if index.size else 0
+            flags.append('truncated')
+            impact_index = 0
+            speed = abs(f.scale * f.history.rate_mps())
+        else:
+            a, b = int(win[0]), int(win[-1]) + 1
+            cut = self.ring.cut(ch.name, int(index[a]), int(index[b - 1]) + 1)
+            data, dist = cut.data, corrected[a:b].astype(np.float32)
+            if a == 0 or b == corrected.size:        # the window runs into the ring's ends
+                flags.append('truncated')
+            if cut.missing:
+                flags.append('missing_samples')
+            if cut.clipped:
+                flags.append('clipped')
+            impact_index = int(np.clip(impact - a, 0, b - a - 1))
+            if not a <= impact < b:
+                flags.append('truncated')
+            stamp = int(stamps[impact])
+            first = int(index[a])
+            span_s = (stamps[b - 1] - stamps[a]) * 1e-9
+            d0, d1 = f.history.distance_at(np.array([stamps[a], stamps[b - 1]]))
+            speed = abs(f.scale * (d1 - d0) / span_s) if span_s > 0 else 0.0
+        if sigma > cfg.position_sigma_limit_m:
+            flags.append('position_uncertain')
+        flags = [fl for fl in FLAGS if fl in flags]
+        found = impact is not None and 'impact_not_found' not in flags and 'missing_samples' not in flags
+        return Passage(
+            crossing_id=crossing.id, crossing_type=crossing.type, direction=direction, wheel=wheel,
+            channel_name=ch.name, speed_mps=float(speed), sample_rate_hz=float(fs), aba=data,
+            distance_m=dist, impact_index=impact_index, stamp_ns=stamp, first_sample_index=first,
+            run_id=cfg.run_id, track=crossing.track, axle=ch.axle, side=ch.side,
+            latitude_deg=crossing.lat_deg, longitude_deg=crossing.lon_deg,
+            impact_distance_m=float(expected), position_sigma_m=float(sigma),
+            alignment_shift_m=shift, complete=not flags, flags=flags), found
