@@ -273,6 +273,7 @@ class BagWriter:
         self._channels: dict[str, int] = {}
         self._schemas: dict[str, int] = {}
         self._chunk_opened = 0.0
+        self._closed_bytes = 0
         self._closed = False
         if not self.single_file:
             self.path.mkdir(parents=True, exist_ok=True)
@@ -370,8 +371,6 @@ class BagWriter:
 
     def _open_file(self) -> None:
         path = self._file_path(len(self._files))
-        if not hasattr(self, '_closed_bytes'):
-            self._closed_bytes = 0
         self._stream = _UnbufferedFile(path)
         self._writer = Writer(self._stream, chunk_size=self.chunk_size, compression=COMPRESSIONS[self.compression])
         self._writer.start(profile='ros2', library=f'aba_acquisition/{software_version()}')

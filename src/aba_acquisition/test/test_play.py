@@ -66,12 +66,13 @@ def test_fast_play_delivers_every_message_with_original_stamps(ros, run_bag):
 
 def test_rate_paces_by_log_time_and_range_selects(ros, run_bag):
     listener = Listener(ros)
-    # bag seconds [0.5, 1.5] hold blocks 4..12 (1 s of bag time); at --rate 2 that takes >= 0.5 s
+    # bag seconds [0.5, 1.5] hold blocks 4..12 (1 s of bag time): 0.5 s at --rate 2, against
+    # a few ms unpaced (the bound leaves room for a late first message)
     code, out = play(ros, lambda: len(listener.blocks) >= 9, str(run_bag), '--rate', '2', '--start-s', '0.5',
                      '--end-s', '1.5', '--topics', 'aba/raw', '--wait-for-subscribers', '1')
     assert code == 0, out
     assert [s for s, _ in listener.blocks] == list(range(4, 13))
-    assert listener.arrival[-1] - listener.arrival[0] >= 0.45
+    assert listener.arrival[-1] - listener.arrival[0] >= 0.3
 
 
 def test_truncated_bag_plays_up_to_last_chunk_with_warning(ros, run_bag, tmp_path):
