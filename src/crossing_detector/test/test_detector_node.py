@@ -4,7 +4,6 @@ nominal, type 1, type 2, incomplete and uncalibrated cases (thesis 5.3.3)."""
 from __future__ import annotations
 
 import math
-import os
 import signal
 import subprocess
 import time
@@ -191,5 +190,5 @@ def test_bad_parameter_stops_node_with_its_name(tmp_path):
     assert proc.returncode == 2
     assert 'band1_hz' in proc.stderr
     proc = subprocess.run(['detector_node', '--ros-args', '-p', f'calibration_file:={tmp_path / "none.yaml"}'],
-                          capture_output=True, text=True, timeout=30, env={**os.environ})
+                          capture_output=True, text=True, timeout=30)
     assert proc.returncode == 2 and 'none.yaml' in proc.stderr
