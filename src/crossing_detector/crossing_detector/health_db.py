@@ -170,10 +170,13 @@ class HealthDB:
                 f'INSERT INTO assessments ({cols}) VALUES ({marks}) '
                 f'ON CONFLICT (run_id, crossing_id, channel_name, stamp_ns) DO UPDATE SET {update}', row)
 
-    def history(self, crossing_id: str) -> list[HealthRecord]:
-        """Every assessment of one crossing, oldest first."""
-        rows = self._conn.execute('SELECT * FROM assessments WHERE crossing_id = ? ORDER BY stamp_ns, id',
-                                  (crossing_id,))
+    def history(self, crossing_id: str, since_ns: int | None = None, until_ns: int | None = None
+                ) -> list[HealthRecord]:
+        """Every assessment of one crossing, oldest first, optionally within [since_ns, until_ns]."""
+        rows = self._conn.execute(
+            'SELECT * FROM assessments WHERE crossing_id = ? AND stamp_ns >= ? AND stamp_ns <= ? '
+            'ORDER BY stamp_ns, id', (crossing_id, -2**63 if since_ns is None else int(since_ns),
+                                      2**63 - 1 if until_ns is None else int(until_ns)))
         return [_from_row(r) for r in rows]
 
     def crossing_ids(self) -> list[str]:

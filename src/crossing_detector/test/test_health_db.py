@@ -33,6 +33,8 @@ def test_round_trip_and_history_order(tmp_path):
                          message='not calibrated'))
         hist = db.history('X1')
         assert [r.run_id for r in hist] == ['run-1', 'run-2']
+        assert [r.run_id for r in db.history('X1', since_ns=2_000)] == ['run-2']
+        assert [r.run_id for r in db.history('X1', until_ns=4_999)] == ['run-1']
         assert hist[0] == record()
         assert hist[1].type2_detected is True and hist[1].type2_distances_m == [0.6123]
         x2 = db.history('X2')[0]
