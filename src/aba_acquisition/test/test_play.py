@@ -42,10 +42,12 @@ class Listener:
         self.arrival.append(time.monotonic())
 
 
-def play(ros, predicate, *args, timeout_s=30.0):
+def play(ros, predicate, *args, interrupt=False, timeout_s=30.0):
+    """Run aba-play while spinning until `predicate` and the player's exit (or, with
+    `interrupt`, SIGINT it once `predicate` holds)."""
     proc = subprocess.Popen(['aba-play', *args], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
-        ros.spin_until(lambda: predicate() or proc.poll() is not None, timeout_s)
+        ros.spin_until(predicate if interrupt else (lambda: proc.poll() is not None), timeout_s)
         ros.spin_until(predicate, 2.0)   # messages still in flight when the player exits
     finally:
         if proc.poll() is None:
@@ -92,7 +94,7 @@ def test_truncated_bag_plays_up_to_last_chunk_with_warning(ros, run_bag, tmp_pat
 def test_loop_replays_until_interrupted(ros, run_bag):
     listener = Listener(ros)
     code, out = play(ros, lambda: len(listener.blocks) >= 2 * N_BLOCKS + 1, str(run_bag), '--fast', '--loop',
-                     '--topics', 'aba/raw', '--wait-for-subscribers', '1', '--quiet')
+                     '--topics', 'aba/raw', '--wait-for-subscribers', '1', '--quiet', interrupt=True)
     assert len(listener.blocks) >= 2 * N_BLOCKS + 1
     assert [s for s, _ in listener.blocks[:2 * N_BLOCKS]] == list(range(N_BLOCKS)) * 2
     assert code == 0, out
