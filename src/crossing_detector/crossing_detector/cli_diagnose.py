@@ -47,6 +47,9 @@ def load_window(path: str, column: int | None = None) -> tuple[np.ndarray, float
             raise ValueError(f'{path}: unsupported file type {suffix!r} (use .npy, .csv or .wav)')
     except (OSError, EOFError) as e:
         raise ValueError(f'{path}: cannot read ({e})') from None
+    except ValueError as e:
+        msg = str(e).splitlines()[0] if str(e) else type(e).__name__
+        raise ValueError(msg if msg.startswith(str(path)) else f'{path}: {msg}') from None
     data = np.asarray(data)
     if column is not None:
         if data.ndim != 2 or not -data.shape[1] <= column < data.shape[1]:
