@@ -38,8 +38,8 @@ import scipy.signal as ss
 @dataclass(frozen=True)
 class CrossingModes:
     frequencies_hz: tuple[float, ...] = (265.0, 490.0, 548.0, 621.0)
-    modal_masses_kg: tuple[float, ...] = (3000.0, 2000.0, 2000.0, 2000.0)
-    damping_ratios: tuple[float, ...] = (0.04, 0.03, 0.03, 0.03)
+    modal_masses_kg: tuple[float, ...] = (600.0, 5000.0, 1500.0, 1000.0)
+    damping_ratios: tuple[float, ...] = (0.08, 0.04, 0.04, 0.04)
     panel_start_m: float = -1.5       # participation window in facing coordinates (nose tip = 0)
     panel_end_m: float = 2.5
     taper_m: float = 0.6

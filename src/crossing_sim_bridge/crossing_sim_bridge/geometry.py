@@ -6,7 +6,7 @@ tip). Heights are of the running surface, upward positive, relative to the nomin
 
 The running surface is the upper envelope of two longitudinal profiles (thesis 5.2.2, Figure 5.7:
 cross-sections W1 along the wing rail and N1 along the nose):
-  wing rail W1: level up to `wing_drop_start_m`, then falling with `wing_slope_rad` (the 1:9
+  wing rail W1: level up to `wing_drop_start_m`, then falling with `wing_slope_rad` (1:9
                 crossing angle times the wheel's tread conicity: the wheel rolls off the wing);
   nose N1:      starting `nose_tip_depth_m` below at the tip and rising with `nose_slope_rad` up to
                 the nominal level.
@@ -20,8 +20,8 @@ States (thesis 5.2.2, 5.3.2, 5.4):
   type1    : uneven deformation, the nose lowered more than the wing rail (measured D_W 0.8 mm at
              102 mm on W1 and D_N1 3.1 mm at 333 mm on N1); the nose loss tapers off beyond its
              maximum so that the nose rises more steeply where the wheel lands on it;
-  type2    : local irregularity in the nose's longitudinal slope beyond about 0.33 m (D_N2), a
-             short dip of the nose running surface;
+  type2    : local irregularity in the nose's longitudinal slope beyond about 0.33 m (D_N2): one
+             tapered sine period (dip then hump, no net height change) of the nose surface;
   repaired : thesis 5.4.3: wing rail restored, nose even lower than degraded, the local
              irregularity still present but smaller.
 Measured profiles: a CSV with columns s_m, wing_height_m, nose_height_m (heights of W1 and N1
@@ -51,7 +51,7 @@ class Degradation:
     nose_loss_at_m: float = 0.333
     nose_loss_start_m: float = 0.0    # loss grows linearly from here to its peak...
     nose_loss_end_m: float = 0.60     # ...and tapers back to zero here (steeper nose rise)
-    irregularity_depth_m: float = 0.0  # D_N2: local dip of the nose slope (raised cosine)
+    irregularity_depth_m: float = 0.0  # D_N2: local wave in the nose slope (one sine period, tapered)
     irregularity_at_m: float = 0.42
     irregularity_length_m: float = 0.04
 
@@ -60,10 +60,11 @@ class Degradation:
 class CrossingGeometry:
     """Nominal 54E1-1:9 crossing as seen by the wheel, plus a degradation."""
     wing_drop_start_m: float = -0.10
-    wing_slope_rad: float = 1.0e-3
-    nose_tip_depth_m: float = 0.72e-3
-    nose_slope_rad: float = 2.4e-3
+    wing_slope_rad: float = 3.0e-3
+    nose_tip_depth_m: float = 2.8e-3
+    nose_slope_rad: float = 7.0e-3
     wheel_radius_m: float = 0.46
+    transition_m: float = 0.15       # parabolic blend where the wing starts to fall / the nose levels
     degradation: Degradation = field(default_factory=Degradation)
 
     def validate(self) -> None:
@@ -74,7 +75,8 @@ class CrossingGeometry:
                     continue
                 if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
                     raise ValueError(f'geometry parameter {f.name} must be a finite number, got {v!r}')
-        for name in ('wing_slope_rad', 'nose_tip_depth_m', 'nose_slope_rad', 'wheel_radius_m'):
+        for name in ('wing_slope_rad', 'nose_tip_depth_m', 'nose_slope_rad', 'wheel_radius_m',
+                     'transition_m'):
             if getattr(self, name) <= 0:
                 raise ValueError(f'geometry parameter {name} must be positive, got {getattr(self, name)!r}')
         d = self.degradation
@@ -90,17 +92,25 @@ class CrossingGeometry:
         """Heights of W1 (wing rail / closure rail) and N1 (nose; -inf before the tip) at s."""
         s = np.asarray(s_m, dtype=float)
         d = self.degradation
-        wing = -self.wing_slope_rad * np.maximum(s - self.wing_drop_start_m, 0.0)
+        wing = -self.wing_slope_rad * _ramp(s - self.wing_drop_start_m, self.transition_m)
         u = np.clip((s - d.wing_loss_at_m) / d.wing_loss_half_width_m, -1.0, 1.0)
         wing = wing - d.wing_loss_m * 0.5 * (1 + np.cos(math.pi * u))
-        nose = np.minimum(-self.nose_tip_depth_m + self.nose_slope_rad * s, 0.0)
+        s_level = self.nose_tip_depth_m / self.nose_slope_rad
+        nose = -self.nose_tip_depth_m + self.nose_slope_rad * (s - _ramp(s - s_level, self.transition_m))
         rise = np.clip((s - d.nose_loss_start_m) / (d.nose_loss_at_m - d.nose_loss_start_m), 0, 1)
         fall = np.clip((d.nose_loss_end_m - s) / (d.nose_loss_end_m - d.nose_loss_at_m), 0, 1)
         nose = nose - d.nose_loss_m * np.minimum(rise, fall)
-        v = np.clip((s - d.irregularity_at_m) / (0.5 * d.irregularity_length_m), -1.0, 1.0)
-        nose = nose - d.irregularity_depth_m * 0.5 * (1 + np.cos(math.pi * v))
+        v = np.clip((s - d.irregularity_at_m) / d.irregularity_length_m + 0.5, 0.0, 1.0)
+        nose = nose - d.irregularity_depth_m * np.sin(2 * math.pi * v) * np.sin(math.pi * v)
         nose = np.where(s >= 0.0, nose, -np.inf)
         return wing, nose
+
+
+def _ramp(u: np.ndarray, length: float) -> np.ndarray:
+    """max(u, 0) with the kink replaced by a parabola over `length` (C1): the wing rail's start of
+    fall and the nose's reaching full height are gradual, only the transfer is a kink."""
+    half = 0.5 * length
+    return np.where(u <= -half, 0.0, np.where(u >= half, u, (u + half) ** 2 / (2 * length)))
 
 
 @dataclass(frozen=True)

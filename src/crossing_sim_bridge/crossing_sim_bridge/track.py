@@ -10,9 +10,8 @@ rail seats, because this model carries one rail of the half-track.
 The assembled system is reduced to its mass-normalised modes below `max_mode_hz`, with modal
 damping taken from the diagonal of the projected damping matrix, plus a constant residual
 (static) compliance of the truncated modes at the contact point. The wheel then sees the rail
-through `mode_shapes_at(x)`, a
-functions. Elements are short (10 mm by default) so that the mesh-passing line V / L_e lies above
-the detection bands at service speeds (fe-model findings: 75 mm at 21 m/s gave 280 Hz).
+through `mode_shapes_at(x)`, a C2 cubic spline through the nodal deflections, which removes the
+mesh-passing line V / L_e the fe-model findings warned about (75 mm elements at 21 m/s: 280 Hz).
 """
 from __future__ import annotations
 
