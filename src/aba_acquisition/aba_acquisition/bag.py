@@ -431,7 +431,6 @@ def write_metadata_yaml(bag_dir: Path, files: Sequence[_FileStats], topics: Mapp
              'message_count': s.count} for t, s in topics.items()],
         'compression_format': '',   # MCAP chunk compression is inside the files (storage level)
         'compression_mode': '',
-        'relative_file_paths_chunk_compression': compression,
         'files': [{'path': f.path.name,
                    'starting_time': {'nanoseconds_since_epoch': f.start_ns or 0},
                    'duration': {'nanoseconds': (f.end_ns - f.start_ns) if f.count else 0},
@@ -481,6 +480,14 @@ class BackgroundWriter:
         self._check_disk()
         self._thread.start()
 
+    def declare(self, topic: str, msgtype: str, qos: Sequence[Mapping] | None = None) -> None:
+        """`BagWriter.add_topic` on the writer thread (the writer is not thread-safe)."""
+        try:
+            message_definition(msgtype)   # an unknown type fails here, in the caller
+        except Exception as exc:
+            raise ValueError(f'topic {topic}: unknown message type {msgtype} ({exc})') from None
+        self._queue.put(('declare', topic, msgtype, qos))
+
     def submit(self, topic: str, msgtype: str, cdr: bytes, log_time_ns: int) -> bool:
         """Queue one message; False (and counted as dropped) when it cannot be recorded."""
         size = len(cdr)
@@ -489,7 +496,7 @@ class BackgroundWriter:
                 self.dropped += 1
                 return False
             self._queued_bytes += size
-        self._queue.put((topic, msgtype, cdr, log_time_ns))
+        self._queue.put(('message', topic, msgtype, cdr, log_time_ns))
         return True
 
     @property
@@ -524,30 +531,36 @@ class BackgroundWriter:
                 item = ()
             if item is None:
                 break
-            if item and self.state == 'recording':
-                try:
-                    self.writer.write_cdr(*item)
-                except Exception as exc:   # disk error, bad type: stop, keep what was written
-                    self._stop('error', f'write failed: {exc}')
-                else:
-                    with self._lock:
-                        self.written += 1
-                        self._bytes_in += len(item[2])
-            if item:
-                with self._lock:
-                    self._queued_bytes -= len(item[2])
-                    if self.state != 'recording':
-                        self.dropped += 1
+            if item and item[0] == 'declare':
+                if self.state == 'recording':
+                    self._guard(lambda: self.writer.add_topic(*item[1:]))
+            elif item:
+                self._write(item[1:])
             elif self.state == 'recording':
                 self._guard(self.writer.maybe_flush)
             self._check_disk()
         self._guard(self.writer.close)
 
+    def _write(self, message: tuple) -> None:
+        if self.state == 'recording':
+            try:
+                self.writer.write_cdr(*message)
+            except Exception as exc:   # disk error, bad type: stop, keep what was written
+                self._stop('error', f'write failed: {exc}')
+            else:
+                with self._lock:
+                    self.written += 1
+                    self._bytes_in += len(message[2])
+        with self._lock:
+            self._queued_bytes -= len(message[2])
+            if self.state != 'recording':
+                self.dropped += 1
+
     def _guard(self, fn) -> None:
         try:
             fn()
         except Exception as exc:
-            self._stop('error', f'{fn.__name__} failed: {exc}')
+            self._stop('error', f'{getattr(fn, "__name__", "bag operation")} failed: {exc}')
 
     def _free_bytes(self) -> int:
         import shutil

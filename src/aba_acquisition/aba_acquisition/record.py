@@ -91,14 +91,19 @@ class RecorderNode(Node):
     def _subscribe_known(self) -> None:
         """Suite topics by their known type; any other topic as soon as a publisher shows its type."""
         discovered = dict(self.get_topic_names_and_types())
-        for topic in self.topics:
+        for topic in list(self.topics):
             if topic in self._subs:
                 continue
             msgtype = bag.SUITE_TOPICS.get(topic) or next(iter(discovered.get(topic, ())), None)
             if msgtype is None:
                 continue
             qos = TOPIC_QOS.get(topic) or self._publisher_qos(topic)
-            self.background.writer.add_topic(topic, msgtype, qos_to_dicts(qos))
+            try:
+                self.background.declare(topic, msgtype, qos_to_dicts(qos))
+            except ValueError as exc:   # a type the bag typestore does not know: say so, record the rest
+                self.get_logger().error(f'not recording {topic}: {exc}')
+                self.topics.remove(topic)
+                continue
             self._subs[topic] = self.create_subscription(
                 message_type_class(msgtype), topic, self._callback(topic, bag.normalize_msgtype(msgtype)), qos,
                 raw=True)

@@ -200,3 +200,17 @@ def test_writer_process_killed_with_sigkill_leaves_readable_file(tmp_path):
         values = [bag.decode(m.msgtype, m.cdr).data for m in bag.read_messages(tmp_path / 'killed')]
     assert any(issubclass(w.category, bag.TruncatedBagWarning) for w in caught)
     assert len(values) >= 1500 and values == list(range(len(values)))
+
+
+def test_background_writer_counts_what_it_cannot_queue(tmp_path):
+    writer = bag.BagWriter(tmp_path / 'bg', chunk_size=1 << 16)
+    background = bag.BackgroundWriter(writer, max_queue_bytes=300_000, min_free_bytes=0)
+    with pytest.raises(ValueError, match='nope_msgs'):
+        background.declare('/y', 'nope_msgs/msg/Nothing')
+    cdr = bag.encode('aba_msgs/msg/AbaBlock', block_to_msg(make_block(0)))   # ~100 kB
+    assert not background.submit('/aba/raw', 'aba_msgs/msg/AbaBlock', cdr * 4, T0)   # larger than the queue
+    accepted = sum(background.submit('/aba/raw', 'aba_msgs/msg/AbaBlock', cdr, T0 + i) for i in range(200))
+    background.close()
+    stats = background.stats()
+    assert stats['written'] == accepted and stats['dropped'] == 201 - accepted and stats['state'] == 'closed'
+    assert bag.bag_info(tmp_path / 'bg').message_count == accepted
