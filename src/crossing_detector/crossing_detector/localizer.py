@@ -58,7 +58,7 @@ class LocalizerConfig:
     rearm_m: float = 30.0                 # a crossing fires again only after the antenna left it
     buffer_s: float = 10.0                # ABA ring buffer length
     wait_for_aba_s: float = 2.0           # how long a passage waits for late ABA blocks
-    min_impact_contrast: float = 5.0      # SAWP[band1] peak / its median over the window
+    min_impact_contrast: float = 25.0     # SAWP[band1] peak / its median over the window (noise: < 11)
     impact_feedback: bool = True          # a found impact corrects the fused position (landmark)
     impact_feedback_sigma_m: float = 0.1  # its 1-sigma (impact position spread, thesis 3.3.2)
     feedback_agreement_m: float = 0.3     # the wheels' shifts must agree this well

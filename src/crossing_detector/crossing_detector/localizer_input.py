@@ -1,0 +1,45 @@
+"""Message -> `Localizer` core calls, shared by `localizer_node` (rclpy messages) and `batch`
+(rosbags-decoded messages): the same field reads, so a replayed bag gives the same passages."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from aba_acquisition.msg_conv import block_from_msg, stamp_to_ns
+
+from .localizer import Localizer
+from .passage import Passage
+
+#: input kind -> (default topic, ROS message type)
+TOPICS = {
+    'aba': ('aba/raw', 'aba_msgs/msg/AbaBlock'),
+    'tacho': ('tacho', 'aba_msgs/msg/Tacho'),
+    'fix': ('gps/fix', 'sensor_msgs/msg/NavSatFix'),
+    'vel': ('gps/vel', 'geometry_msgs/msg/TwistStamped'),
+}
+OUTPUT_TOPIC = 'crossings/passage'
+NAVSAT_NO_FIX = -1
+COVARIANCE_TYPE_UNKNOWN = 0
+
+
+def handle(localizer: Localizer, kind: str, msg) -> list[Passage]:
+    """Feed one message of input `kind` ('aba', 'tacho', 'fix', 'vel'); returns finished passages."""
+    if kind == 'aba':
+        return localizer.on_block(block_from_msg(msg))
+    stamp = stamp_to_ns(msg.header.stamp)
+    if kind == 'tacho':
+        return localizer.on_tacho(stamp, float(msg.distance_m), int(msg.direction), float(msg.speed_mps))
+    if kind == 'fix':
+        cov = None
+        if int(msg.position_covariance_type) != COVARIANCE_TYPE_UNKNOWN:
+            cov = np.asarray(msg.position_covariance, dtype=float)
+        localizer.on_fix(stamp, float(msg.latitude), float(msg.longitude), cov,
+                         has_fix=int(msg.status.status) > NAVSAT_NO_FIX)
+        return []
+    if kind == 'vel':
+        ve, vn = float(msg.twist.linear.x), float(msg.twist.linear.y)
+        if math.isfinite(ve) and math.isfinite(vn):
+            localizer.on_velocity(stamp, ve, vn)
+        return []
+    raise ValueError(f'unknown localizer input {kind!r}')

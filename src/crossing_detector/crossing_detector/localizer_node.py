@@ -1,0 +1,141 @@
+"""`localizer_node`: GPS + tachometer + ABA blocks -> aligned `crossings/passage` (thesis 5.2.1).
+
+A thin shell over `localizer.Localizer`: subscribes ``aba/raw``, ``tacho``, ``gps/fix`` and
+``gps/vel`` (STREAM_QOS), publishes ``crossings/passage`` (EVENT_QOS) and its health on
+``/diagnostics`` (fix state, outage length, position sigma, odometer scale, passages found).
+
+    localizer_node --ros-args -p register_path:=crossings.csv [--params-file localizer.yaml]
+"""
+from __future__ import annotations
+
+import dataclasses
+import sys
+
+import rclpy
+from aba_msgs.msg import AbaBlock, CrossingPassage, Tacho
+from geometry_msgs.msg import TwistStamped
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from sensor_msgs.msg import NavSatFix
+
+from aba_acquisition.diagnostics import ERROR, OK, STALE, WARN, Diagnostics
+from aba_acquisition.params import Param, declare_all, positive
+from aba_acquisition.qos import EVENT_QOS, STREAM_QOS
+
+from .fusion import FusionConfig
+from .localizer import Localizer, LocalizerConfig
+from .localizer_input import OUTPUT_TOPIC, TOPICS, handle
+from .passage_conv import passage_to_msg
+from .register import load_register
+
+_MSG_TYPES = {'aba': AbaBlock, 'tacho': Tacho, 'fix': NavSatFix, 'vel': TwistStamped}
+
+
+def _config_params() -> list[Param]:
+    """One ROS parameter per LocalizerConfig / FusionConfig field (``fusion.<name>``), typed by its
+    default; the dataclasses validate the values."""
+    out = []
+    for cls, prefix in ((LocalizerConfig, ''), (FusionConfig, 'fusion.')):
+        defaults = cls()
+        for f in dataclasses.fields(cls):
+            if f.name == 'fusion':
+                continue
+            value = getattr(defaults, f.name)
+            out.append(Param(prefix + f.name, value, f'{cls.__name__}.{f.name} (see docs/localizer.md)'))
+    return out
+
+
+PARAMS = [
+    Param('register_path', '', 'crossing register file (.csv or .geojson)', lambda v: bool(v.strip()),
+          'a register file path is required'),
+    Param('outage_warn_s', 5.0, 'GPS outage length reported as WARN [s]', positive, '> 0'),
+] + _config_params()
+
+
+class LocalizerNode(Node):
+    def __init__(self) -> None:
+        super().__init__('localizer')
+        self.p = declare_all(self, PARAMS)
+        self.register = load_register(self.p['register_path'])
+        for w in self.register.warnings:
+            self.get_logger().warn(w)
+        config = LocalizerConfig.from_mapping(
+            {k: v for k, v in self.p.items() if k not in ('register_path', 'outage_warn_s')})
+        self.core = Localizer(self.register, config)
+        self.pub = self.create_publisher(CrossingPassage, OUTPUT_TOPIC, EVENT_QOS)
+        for kind, (topic, _) in TOPICS.items():
+            self.create_subscription(_MSG_TYPES[kind], topic, self._callback(kind), STREAM_QOS)
+        diag = Diagnostics(self, hardware_id='localizer')
+        diag.add_task('position', self._position_status)
+        diag.add_task('passages', self._passage_status)
+        diag.add_task('register', self._register_status)
+        self.get_logger().info(f'{len(self.register)} crossings from {self.register.source} '
+                               f'({len(self.register.warnings)} rows skipped)')
+
+    def _callback(self, kind: str):
+        def cb(msg) -> None:
+            for p in handle(self.core, kind, msg):
+                self.pub.publish(passage_to_msg(p))
+                level = self.get_logger().info if p.complete else self.get_logger().warn
+                level(f'passage {p.crossing_id} {p.direction} {p.wheel} {p.channel_name} '
+                      f'{p.speed_mps:.1f} m/s sigma {p.position_sigma_m:.2f} m shift '
+                      f'{p.alignment_shift_m:+.2f} m' + (f' flags {p.flags}' if p.flags else ''))
+        return cb
+
+    # ---- diagnostics --------------------------------------------------------------------------
+    def _position_status(self):
+        s = self.core.status()
+        values = {k: s[k] for k in ('initialized', 'outage_s', 'position_sigma_m', 'odometer_scale',
+                                    'fixes_accepted', 'fixes_rejected', 'fixes_no_fix', 'filter_resets')}
+        values['odometer_samples'] = len(self.core.filter.history)
+        if not values['odometer_samples'] and s['fixes_accepted'] + s['fixes_no_fix']:
+            return ERROR, 'no tachometer data: cannot position the ABA', values
+        if not s['initialized']:
+            return STALE, 'waiting for a GPS fix and heading', values
+        if s['outage_s'] > self.p['outage_warn_s']:
+            return WARN, f"GPS outage {s['outage_s']:.0f} s: odometer only, sigma " \
+                         f"{s['position_sigma_m']:.2f} m", values
+        if s['position_sigma_m'] > self.core.config.position_sigma_limit_m:
+            return WARN, f"position sigma {s['position_sigma_m']:.2f} m above the limit", values
+        return OK, f"fix ok, sigma {s['position_sigma_m']:.2f} m", values
+
+    def _passage_status(self):
+        s = self.core.status()
+        values = {k: s[k] for k in ('passages', 'incomplete_passages', 'passed_without_aba', 'pending',
+                                    'aba_gaps', 'impact_feedback_updates')}
+        last = self.core.last_passage
+        if last is not None:
+            values['last'] = f'{last.crossing_id} {last.direction} {last.wheel} {",".join(last.flags) or "complete"}'
+        if s['passed_without_aba']:
+            return ERROR, f"{s['passed_without_aba']} crossings passed without ABA channels", values
+        if last is not None and not last.complete:
+            return WARN, f"{s['passages']} passages, last incomplete ({','.join(last.flags)})", values
+        return OK, f"{s['passages']} passages ({s['incomplete_passages']} incomplete)", values
+
+    def _register_status(self):
+        values = {'crossings': len(self.register), 'skipped_rows': len(self.register.warnings),
+                  'source': self.register.source}
+        if self.register.warnings:
+            return WARN, f'{len(self.register.warnings)} register rows skipped', values
+        return OK, f'{len(self.register)} crossings', values
+
+
+def main(args=None) -> None:
+    rclpy.init(args=args)
+    try:
+        node = LocalizerNode()
+    except (ValueError, OSError) as exc:
+        print(f'localizer_node: {exc}', file=sys.stderr)
+        rclpy.try_shutdown()
+        sys.exit(2)
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,136 @@
+"""Position filter: GPS outage, multipath jumps, wheel diameter error, reverse running."""
+import heapq
+import math
+
+import numpy as np
+import pytest
+
+from crossing_detector.fusion import FusionConfig, OdometerHistory, PositionFilter
+from crossing_detector.localizer_sim import T0_NS, Scenario, SimConfig
+
+
+def run(cfg: SimConfig, fusion: FusionConfig = FusionConfig(), every_s: float = 1.0):
+    """Feed tacho/fix/vel of a scenario to a filter; sample (t, along error, lateral error, sigma)."""
+    sc = Scenario(cfg)
+    f = PositionFilter(fusion)
+    fixes, vels = sc.gps()
+    events = heapq.merge(((a, 0, ('t',) + tuple(r)) for a, *r in sc.tacho()),
+                         ((a, 1, ('f',) + tuple(r)) for a, *r in fixes),
+                         ((a, 2, ('v',) + tuple(r)) for a, *r in vels), key=lambda x: (x[0], x[1]))
+    samples, next_s, results = [], every_s, []
+    for a, _, ev in events:
+        if ev[0] == 't':
+            f.odometer(ev[1], ev[2], ev[4], ev[3])
+        elif ev[0] == 'f':
+            e, n = sc.plane.to_en(ev[2], ev[3])
+            results.append((a, f.fix(ev[1], e, n, np.array(ev[4]).reshape(3, 3)[:2, :2])))
+        else:
+            f.velocity(ev[1], ev[2], ev[3])
+        if f.initialized and a >= next_s:
+            next_s += every_s
+            t = (f.state_ns - T0_NS) * 1e-9
+            e, n, h = sc.path.at(sc.antenna_s(t))        # errors along / across the true track
+            err = f.position_en - np.array([e, n])
+            h = float(h) if sc.motion_sign(t) > 0 else float(h) + math.pi
+            u = np.array([math.sin(h), math.cos(h)])
+            samples.append((a, float(err @ u), float(err @ [-u[1], u[0]]), f.sigma_along_m(h)))
+    return sc, f, np.array(samples), results
+
+
+STRAIGHT = dict(segments=((4000.0, 0.0),), out_and_back=False, end_s_m=3000.0, seed=4)
+
+
+def test_scale_estimates_a_half_percent_diameter_error():
+    sc, f, s, _ = run(SimConfig(**STRAIGHT, diameter_error=0.005))
+    assert f.scale == pytest.approx(1 / 1.005, abs=3e-4)
+    late = s[s[:, 0] > 60]
+    assert np.sqrt(np.mean(late[:, 1] ** 2)) < 0.4         # 3 m GPS noise averaged by the odometer
+    # the sigma is honest: errors mostly within 3 sigma
+    assert np.mean(np.abs(late[:, 1]) < 3 * late[:, 3]) > 0.95
+
+
+def test_outage_keeps_going_on_the_odometer_with_growing_sigma():
+    sc, f, s, _ = run(SimConfig(**STRAIGHT, outage=(80.0, 60.0)))
+    during = s[(s[:, 0] > 81) & (s[:, 0] < 140)]
+    assert np.all(np.diff(during[:, 3]) > 0)                # uncertainty grows all through the outage
+    assert during[-1, 3] > 2 * during[0, 3]
+    assert np.max(np.abs(during[:, 1])) < 1.5               # 900 m on the odometer alone
+    assert f.outage_s() < 1.0                                # fixes are back at the end
+    after = s[s[:, 0] > 150]
+    assert after[0, 3] < during[-1, 3]                      # the first fixes pull it in again
+    assert np.max(np.abs(after[:, 1])) < 1.5
+
+
+def test_outage_on_a_curve_reports_an_honest_sigma():
+    segs = ((600.0, 0.0), (400.0, 1 / 1200), (600.0, 0.0), (2000.0, -1 / 2500))
+    sc, f, s, _ = run(SimConfig(segments=segs, out_and_back=False, end_s_m=3000.0, seed=5,
+                                outage=(50.0, 60.0)))
+    during = s[(s[:, 0] > 51) & (s[:, 0] < 110)]
+    assert np.mean(np.abs(during[:, 1]) <= 3 * during[:, 3]) > 0.9
+
+
+def test_multipath_jumps_are_rejected():
+    cfg = SimConfig(**{**STRAIGHT, 'seed': 6}, jumps=((60.0, 50.0, 1), (90.0, 30.0, 3)))
+    sc, f, s, results = run(cfg)
+    jump_fixes = {round(60.0 * cfg.gps_hz)} | {round(90.0 * cfg.gps_hz) + k for k in range(3)}
+    by_time = {round((a - cfg.gps_latency_s) * cfg.gps_hz): r for a, r in results}
+    assert all(by_time[k] == 'rejected' for k in jump_fixes)
+    assert f.stats.fixes_rejected < len(jump_fixes) + 5      # hardly any honest fix rejected
+    near = s[(s[:, 0] > 59) & (s[:, 0] < 95)]
+    assert np.max(np.abs(near[:, 1])) < 1.0 and np.max(np.abs(near[:, 2])) < 1.5
+
+
+def test_persistent_offset_resets_the_filter_to_gps():
+    f = PositionFilter(FusionConfig(max_consecutive_rejects=5))
+    t = T0_NS
+    f.odometer(t, 0.0, 1)
+    cov = np.eye(2)
+    f.velocity(t, 0.0, 10.0)
+    assert f.fix(t, 0.0, 0.0, cov) == 'initialized'
+    for k in range(1, 40):                         # run north at 10 m/s with good fixes
+        t += 100_000_000
+        f.odometer(t, k * 1.0, 1, 10.0)
+        f.fix(t, 0.0, k * 1.0, cov)
+    results = []
+    for k in range(40, 50):                        # then GPS says 200 m east
+        t += 100_000_000
+        f.odometer(t, k * 1.0, 1, 10.0)
+        results.append(f.fix(t, 200.0, k * 1.0, cov))
+    assert results[:4] == ['rejected'] * 4 and results[4] == 'reset'
+    assert f.position_en[0] == pytest.approx(200.0, abs=2.0)
+    assert f.stats.resets == 1
+
+
+def test_reverse_running_keeps_the_coach_heading():
+    f = PositionFilter()
+    t = T0_NS
+    f.odometer(t, 0.0, -1)
+    f.velocity(t, 0.0, -10.0)                      # moving south, coach in reverse
+    f.odometer(t + 1, -0.01, -1, 10.0)
+    assert f.fix(t, 0.0, 0.0, np.eye(2)) == 'initialized'
+    for k in range(1, 30):
+        t += 100_000_000
+        f.odometer(t, -1.0 * k, -1, 10.0)          # tacho counts the distance negative
+        f.fix(t, 0.0, -1.0 * k, np.eye(2))
+    assert f.motion_sign == -1
+    assert abs(math.degrees(f.heading_rad)) < 3          # coach faces north
+    assert abs(abs(math.degrees(f.motion_heading_rad)) - 180) < 3
+    assert f.position_en[1] == pytest.approx(-29.0, abs=1.0)
+
+
+def test_unsigned_tacho_with_direction_runs_backwards():
+    f = PositionFilter()
+    for k, d in enumerate([0.0, 1.0, 2.0, 3.0]):   # distance grows, but direction says reverse
+        f.odometer(T0_NS + k * 100_000_000, d, -1)
+    assert f.history.arrays()[1].tolist() == [0.0, -1.0, -2.0, -3.0]
+
+
+def test_odometer_history_is_a_bounded_ring():
+    h = OdometerHistory(8)
+    for k in range(20):
+        h.append(k * 10, float(k))
+    t, d = h.arrays()
+    assert len(h) == 8 and t.tolist() == [120, 130, 140, 150, 160, 170, 180, 190]
+    assert h.distance_at(np.array([125, 190]))[0] == pytest.approx(12.5)
+    h.speed_mps = 0.0                                    # stand-still: no extrapolation
+    assert h.distance_at(np.array([10**9]))[0] == 19.0

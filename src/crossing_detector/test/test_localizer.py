@@ -1,0 +1,188 @@
+"""Localizer core: passage detection both directions and wheels, window alignment and flags."""
+import dataclasses
+
+import numpy as np
+import pytest
+
+from crossing_detector.localizer import Localizer, LocalizerConfig
+from crossing_detector.localizer_sim import T0_NS, Scenario, SimConfig, SimCrossing, feed
+from crossing_detector.passages import nose_channels
+from crossing_detector.register import Register
+from aba_acquisition.channels import ChannelInfo
+
+ROUTE = dict(segments=((700.0, 0.0), (300.0, 1 / 2000)), speed_mps=15.0, accel_mps2=1.5,
+             crossings=(SimCrossing(250.0, True, 'left'), SimCrossing(520.0, False, 'right')),
+             start_s_m=20.0, end_s_m=760.0, seed=11)
+
+
+def scenario(**overrides) -> Scenario:
+    return Scenario(SimConfig(**{**ROUTE, **overrides}))
+
+
+def localize(sc: Scenario, extra_crossings=(), **config):
+    reg = Register(tuple(sc.crossings) + tuple(extra_crossings))
+    loc = Localizer(reg, LocalizerConfig(**config))
+    return loc, feed(loc, sc.events())
+
+
+def origin_error_m(sc: Scenario, p) -> float:
+    """True distance of the window origin from the simulated impact of that wheel passage."""
+    truth = [t for t in sc.truth if t.crossing_id == p.crossing_id and t.channel_name == p.channel_name
+             and t.direction == p.direction]
+    assert len(truth) == 1
+    i = [c.id for c in sc.crossings].index(p.crossing_id)
+    sign = sc.motion_sign((truth[0].stamp_ns - T0_NS) * 1e-9)
+    true_past = sign * (truth[0].impact_s_m - sc.config.crossings[i].s_m)
+    return sc.wheel_distance_past_nose(p.crossing_id, p.channel_name, p.stamp_ns) - true_past
+
+
+@pytest.fixture(scope='module')
+def out_and_back():
+    sc = scenario()
+    return sc, *localize(sc)
+
+
+def test_every_passage_found_with_direction_wheel_and_side(out_and_back):
+    sc, loc, passages = out_and_back
+    got = sorted((p.crossing_id, p.direction, p.wheel, p.channel_name) for p in passages)
+    want = sorted((t.crossing_id, t.direction, t.wheel, t.channel_name) for t in sc.truth)
+    assert got == want and len(got) == 8
+    # X01 is facing up the route, nose on the left: up the route (coach forward) the leading wheel
+    # is axle 1 on the coach's left; back down (coach reversed, trailing) axle 2 leads, and the nose
+    # rail is still the coach's left
+    x1 = {(p.direction, p.wheel): p.channel_name for p in passages if p.crossing_id == 'X01'}
+    assert x1 == {('facing', 'leading'): 'a1_left_z', ('facing', 'rear'): 'a2_left_z',
+                  ('trailing', 'leading'): 'a2_left_z', ('trailing', 'rear'): 'a1_left_z'}
+    # X02 faces down the route with its nose on the right (seen that way) = the coach's left
+    x2 = {(p.direction, p.wheel): p.channel_name for p in passages if p.crossing_id == 'X02'}
+    assert x2 == {('trailing', 'leading'): 'a1_left_z', ('trailing', 'rear'): 'a2_left_z',
+                  ('facing', 'leading'): 'a2_left_z', ('facing', 'rear'): 'a1_left_z'}
+
+
+def test_windows_are_aligned_on_the_impact(out_and_back):
+    sc, loc, passages = out_and_back
+    cfg = loc.config
+    for p in passages:
+        assert p.complete and p.flags == []
+        assert abs(origin_error_m(sc, p)) < 0.05
+        expected = cfg.impact_offset_facing_m if p.direction == 'facing' else cfg.impact_offset_trailing_m
+        assert p.impact_distance_m == pytest.approx(expected)
+        assert p.distance_m[p.impact_index] == pytest.approx(expected, abs=1e-3)
+        assert p.distance_m[0] == pytest.approx(-cfg.window_before_m, abs=0.01)
+        assert p.distance_m[-1] == pytest.approx(cfg.window_after_m, abs=0.01)
+        assert np.all(np.diff(p.distance_m) > 0)
+        assert p.speed_mps == pytest.approx(15.0, rel=0.01)
+        assert p.aba.size == pytest.approx(3.0 / 15.0 * 25600, rel=0.02)
+        assert p.position_sigma_m < 1.0 and abs(p.alignment_shift_m) < 3 * p.position_sigma_m + 0.3
+        # the sample at the origin carries the impact stamp; the burst is in the window
+        assert p.stamp_ns == T0_NS + round((p.first_sample_index + p.impact_index) * 1e9 / 25600)
+        assert np.max(np.abs(p.aba)) > 30.0
+        assert p.crossing_type == '54E1-1:9' and p.track == 'sim' and p.run_id == ''
+        c = loc.register.by_id(p.crossing_id)
+        assert (p.latitude_deg, p.longitude_deg) == (c.lat_deg, c.lon_deg)
+
+
+def test_status_counts(out_and_back):
+    sc, loc, passages = out_and_back
+    s = loc.status()
+    assert s['initialized'] and s['passages'] == 8 and s['incomplete_passages'] == 0
+    assert s['impact_feedback_updates'] == 4 and s['pending'] == 0
+    assert s['odometer_scale'] == pytest.approx(1 / 1.005, abs=2e-3)
+
+
+def test_crossings_off_the_route_are_not_reported():
+    sc = scenario(out_and_back=False)
+    base = sc.crossings[0]
+    lat_off = 30.0 / 111_320.0                       # ~30 m north (the route heads 60 deg)
+    extra = (dataclasses.replace(base, id='PARALLEL', lat_deg=base.lat_deg + lat_off),
+             dataclasses.replace(base, id='ACROSS', heading_deg=(base.heading_deg + 90.0) % 360.0))
+    loc, passages = localize(sc, extra)
+    assert {p.crossing_id for p in passages} == {'X01', 'X02'}
+
+
+def test_missing_blocks_flag_the_window():
+    sc = scenario(out_and_back=False)
+    t_imp = next(t for t in sc.truth if t.crossing_id == 'X01' and t.wheel == 'leading').stamp_ns
+    seq = int((t_imp - T0_NS) * 1e-9 * 25600 // 1280) + 1       # a block right after the impact
+    sc = scenario(out_and_back=False, gaps=(seq,))
+    loc, passages = localize(sc)
+    x1 = [p for p in passages if p.crossing_id == 'X01']
+    assert len(x1) == 2                                # flagged, not dropped
+    lead = next(p for p in x1 if p.wheel == 'leading')
+    assert not lead.complete and 'missing_samples' in lead.flags
+    assert np.count_nonzero(lead.aba == 0.0) >= 1280  # missing samples are zeros, not invented
+    assert all(p.complete for p in passages if p.crossing_id == 'X02')
+
+
+def test_clipping_flags_the_window():
+    loc, passages = localize(scenario(out_and_back=False, clip_range_mps2=100.0))
+    # facing bursts reach 170 m/s^2, trailing ones (half as strong) stay below the range
+    assert len(passages) == 4
+    for p in passages:
+        assert ('clipped' in p.flags) == (p.direction == 'facing')
+        assert p.complete == (p.direction == 'trailing')
+
+
+def test_short_buffer_truncates():
+    # 3 m at 15 m/s are 0.2 s: a 0.15 s ring cannot hold the window
+    loc, passages = localize(scenario(out_and_back=False), buffer_s=0.15)
+    assert len(passages) == 4
+    assert all('truncated' in p.flags and not p.complete for p in passages)
+    assert all(p.aba.size <= 0.15 * 25600 + 1280 for p in passages)
+
+
+def test_outage_over_a_crossing_flags_position_uncertain():
+    sc = scenario(out_and_back=False)
+    t_x1 = next(t for t in sc.truth if t.crossing_id == 'X01').stamp_ns
+    start = (t_x1 - T0_NS) * 1e-9 + 2.0              # from just after X01 to beyond X02
+    sc = scenario(out_and_back=False, outage=(start, 40.0))
+    loc, passages = localize(sc)
+    sigma = {p.crossing_id: p.position_sigma_m for p in passages}
+    assert sigma['X02'] > 1.3 * sigma['X01']          # 270 m on the odometer alone
+    assert all(abs(origin_error_m(sc, p)) < 0.05 for p in passages)   # the signal still aligns them
+    limit = 0.5 * (sigma['X01'] + sigma['X02'])
+    loc, passages = localize(sc, position_sigma_limit_m=limit)
+    for p in passages:
+        assert ('position_uncertain' in p.flags) == (p.crossing_id == 'X02')
+        assert p.complete == (p.crossing_id == 'X01')
+
+
+def test_no_impact_in_the_signal_is_flagged():
+    loc, passages = localize(scenario(out_and_back=False, burst_mps2=(0.0, 0.0)))
+    assert len(passages) == 4
+    assert all('impact_not_found' in p.flags and not p.complete for p in passages)
+    assert loc.status()['impact_feedback_updates'] == 0
+
+
+def test_ring_buffer_memory_is_bounded(out_and_back):
+    sc, loc, passages = out_and_back
+    held = loc.ring.end_index - loc.ring.start_index
+    assert held <= loc.config.buffer_s * 25600 + 1280
+
+
+def test_nose_channels_rules():
+    ch = [ChannelInfo('a1l', axle=1, side='left', offset_from_gps_m=10.0),
+          ChannelInfo('a1r', axle=1, side='right', offset_from_gps_m=10.0),
+          ChannelInfo('a2l', axle=2, side='left', offset_from_gps_m=7.5),
+          ChannelInfo('a2r', axle=2, side='right', offset_from_gps_m=7.5),
+          ChannelInfo('a1x', axle=1, side='left', axis='longitudinal', offset_from_gps_m=10.0)]
+    names = lambda sel: sorted((c.name, w) for c, w in sel)  # noqa: E731
+    assert names(nose_channels(ch, 'left', 'facing', 1)) == [('a1l', 'leading'), ('a2l', 'rear')]
+    assert names(nose_channels(ch, 'left', 'trailing', 1)) == [('a1r', 'leading'), ('a2r', 'rear')]
+    # coach reversed: channel sides and the leading axle swap
+    assert names(nose_channels(ch, 'left', 'facing', -1)) == [('a1r', 'rear'), ('a2r', 'leading')]
+    assert names(nose_channels(ch, 'left', 'trailing', -1)) == [('a1l', 'rear'), ('a2l', 'leading')]
+
+
+def test_config_validation():
+    with pytest.raises(ValueError, match='window_after_m'):
+        LocalizerConfig(window_after_m=0.0)
+    with pytest.raises(ValueError, match='impact_offset_facing_m'):
+        LocalizerConfig(impact_offset_facing_m=5.0)
+    with pytest.raises(ValueError, match='unknown localizer setting'):
+        LocalizerConfig.from_mapping({'window_befor_m': 1.0})
+    with pytest.raises(ValueError, match='unknown localizer setting'):
+        LocalizerConfig.from_mapping({'fusion.no_such_thing': 1.0})
+    cfg = LocalizerConfig.from_mapping({'window_before_m': 0.5, 'fusion.init_baseline_m': 20.0})
+    assert cfg.window_before_m == 0.5 and cfg.fusion.init_baseline_m == 20.0
+    assert LocalizerConfig.from_mapping(cfg.as_mapping()) == cfg
