@@ -27,7 +27,7 @@ from rclpy.executors import SingleThreadedExecutor
 
 from aba_acquisition import bag
 from aba_acquisition.channels import Block, ChannelInfo
-from aba_acquisition.msg_conv import block_to_msg, ns_to_stamp, stamp_to_ns
+from aba_acquisition.msg_conv import block_to_msg, stamp_to_ns
 from aba_acquisition.qos import STREAM_QOS
 
 RATE_HZ, BLOCK, N_CH = 25600.0, 1280, 8

@@ -4,9 +4,7 @@ import signal
 import subprocess
 import sys
 import textwrap
-import time
 import warnings
-from pathlib import Path
 
 import numpy as np
 import pytest

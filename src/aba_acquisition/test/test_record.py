@@ -1,6 +1,5 @@
 """aba-record as a real subprocess on real topics: bags read back by rosbags and mcap-ros2-support,
 SIGKILL, disk-space guard, option errors."""
-import os
 import signal
 import subprocess
 import time
