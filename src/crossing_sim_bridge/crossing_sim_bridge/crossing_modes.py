@@ -44,7 +44,7 @@ class CrossingModes:
     panel_end_m: float = 2.5
     taper_m: float = 0.6
     trailing_frequency_scale: float = 0.95
-    trailing_participation: float = 0.8
+    trailing_participation: tuple[float, ...] = (0.9, 0.6, 0.6, 0.6)   # per mode
 
     def validate(self) -> None:
         n = len(self.frequencies_hz)
@@ -59,9 +59,10 @@ class CrossingModes:
             raise ValueError(f'crossing_modes.damping_ratios must lie in (0, 1), got {self.damping_ratios!r}')
         if not self.panel_start_m < self.panel_end_m or self.taper_m <= 0:
             raise ValueError('crossing_modes: need panel_start_m < panel_end_m and taper_m > 0')
-        if not 0.5 < self.trailing_frequency_scale < 1.5 or not 0 <= self.trailing_participation <= 2:
-            raise ValueError('crossing_modes: trailing_frequency_scale in (0.5, 1.5) and '
-                             'trailing_participation in [0, 2] expected')
+        if not 0.5 < self.trailing_frequency_scale < 1.5 or len(self.trailing_participation) != n \
+                or any(not 0 <= v <= 2 for v in self.trailing_participation):
+            raise ValueError('crossing_modes: trailing_frequency_scale in (0.5, 1.5) and one '
+                             'trailing_participation in [0, 2] per mode expected')
 
     def window(self, s_m: np.ndarray) -> np.ndarray:
         """Spatial participation, cosine-tapered, in facing coordinates."""
@@ -74,15 +75,15 @@ class CrossingModes:
                        direction: str) -> np.ndarray:
         """ABA contribution (upward positive) of the crossing modes for a contact-force history."""
         f = np.asarray(self.frequencies_hz, dtype=float)
-        part = 1.0
+        part = np.ones(f.size)
         if direction == 'trailing':
             f = f * self.trailing_frequency_scale
-            part = self.trailing_participation
-        drive = part * self.window(s_m) * np.asarray(force_dyn_n, dtype=float)
+            part = np.asarray(self.trailing_participation, dtype=float)
+        drive = self.window(s_m) * np.asarray(force_dyn_n, dtype=float)
         out = np.zeros_like(drive)
-        for fj, mj, zj in zip(f, self.modal_masses_kg, self.damping_ratios):
+        for fj, mj, zj, pj in zip(f, self.modal_masses_kg, self.damping_ratios, part):
             wj = 2 * math.pi * fj
-            # accelerance of one mode, (-w^2 ... ) / (Omega^2 + 2 zeta Omega s + s^2) with s -> d/dt
+            # modal accelerance (s^2 / m) / (s^2 + 2 zeta Omega s + Omega^2), bilinear = Newmark
             b, a = ss.bilinear([1.0 / mj, 0.0, 0.0], [1.0, 2 * zj * wj, wj ** 2], fs=fs_hz)
-            out -= ss.lfilter(b, a, drive)
+            out -= pj * ss.lfilter(b, a, drive)
         return out

@@ -14,7 +14,7 @@ CSV with a metadata header (lines `# key: value`, then one header row, then data
     time_s,accel
     0.0,0.12
     ...
-LS-DYNA ASCII `nodout`: parsed by fixed columns (node id in columns 0-9, x-disp 9-22, then
+LS-DYNA ASCII `nodout`: parsed by fixed columns (node id in columns 0-8, x-disp 9-21, then
 12-character fields; x/y/z acceleration in columns 82-94, 94-106, 106-118), rotation blocks
 skipped. LS-DYNA has no units of its own and the vertical axis may be y or z, so the caller gives
 `length_unit_m`, `time_unit_s`, `axis` and `sign`.
@@ -169,7 +169,9 @@ def parse_nodout(path: str | Path) -> tuple[np.ndarray, dict[int, np.ndarray]]:
             m = _TIME_RE.search(line)
             if m is None:
                 raise ValueError(f'{path}:{lineno}: time step header without "( at time ... )"')
-            times.append(float(m.group(1).replace('D', 'E').replace('d', 'e')))
+            t_step = float(m.group(1).replace('D', 'E').replace('d', 'e'))
+            if not times or t_step != times[-1]:     # the rotation block repeats its step header
+                times.append(t_step)
             in_translation = False
             continue
         stripped = line.strip()
@@ -178,7 +180,7 @@ def parse_nodout(path: str | Path) -> tuple[np.ndarray, dict[int, np.ndarray]]:
             continue
         if not in_translation or not stripped:
             continue
-        node_field = line[0:10].strip()
+        node_field = line[0:9].strip()
         if not node_field.lstrip('-').isdigit():
             in_translation = False                     # end of the block
             continue

@@ -58,7 +58,7 @@ DEFAULT_PARAMS: dict = {
                   'irregularity_at_m': 0.38},
         'repaired': {'wing_loss_m': 0.0, 'nose_loss_m': 1.1e-3, 'nose_loss_at_m': 0.22,
                      'nose_loss_end_m': 0.40, 'irregularity_depth_m': 0.018e-3,
-                     'irregularity_length_m': 0.015, 'irregularity_at_m': 0.42},
+                     'irregularity_length_m': 0.015, 'irregularity_at_m': 0.45},
     },
     'crossing_modes': _dataclass_defaults(CrossingModes),
     'numerics': {'oversample': 2, 'lead_in_m': 1.2},

@@ -1,0 +1,34 @@
+"""Hertz contact constant and the condensed contact solve."""
+import math
+
+import pytest
+
+from crossing_sim_bridge.contact import hertz_constant, solve_penetration
+
+
+def test_hertz_constant_in_the_expected_range():
+    # fe-model findings: ~94 GN/m^1.5 for a 300 mm crown, 57-75 GN/m^1.5 for 20-100 mm
+    assert 85e9 < hertz_constant(0.46, 0.3) < 105e9
+    assert 55e9 < hertz_constant(0.46, 0.02) < hertz_constant(0.46, 0.1) < 78e9
+
+
+@pytest.mark.parametrize('free, s', [(1e-4, 1e-9), (3e-4, 5e-10), (2e-5, 2e-9)])
+def test_solve_penetration_satisfies_the_condensed_equation(free, s):
+    c = 7e10
+    for guess in (0.0, free / 2, free * 3):
+        d = solve_penetration(free, s, c, guess)
+        assert 0 < d < free
+        assert d + s * c * d ** 1.5 == pytest.approx(free, rel=1e-9)
+
+
+def test_loss_of_contact_gives_zero():
+    assert solve_penetration(-1e-6, 1e-9, 7e10, 1e-5) == 0.0
+    assert solve_penetration(0.0, 1e-9, 7e10, 1e-5) == 0.0
+
+
+def test_bad_radii():
+    with pytest.raises(ValueError):
+        hertz_constant(0.0, 0.3)
+    with pytest.raises(ValueError):
+        hertz_constant(0.46, 0.3, poisson=0.7)
+    assert math.isfinite(hertz_constant(0.46, 0.3, wheel_transverse_radius_m=math.inf))

@@ -1,0 +1,128 @@
+"""Reduced FE model: numerics, determinism, validation of inputs and the SAWP behaviour per state
+that the detector and the end-to-end demo rely on (thesis 5.3.2, 5.3.3, 5.4.2)."""
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from crossing_sim_bridge.synthesis import DEFAULT_PARAMS, STATES, merge_params, synthesize_passage
+from crossing_sim_bridge.track import TrackParams, timoshenko_element, track_modes
+
+SPEED_MPS = 9.0           # 32.4 km/h, inside the 28-40 km/h the detector is calibrated for
+FLAT = {'geometry': {'wing_slope_rad': 1e-9, 'nose_tip_depth_m': 1e-12, 'nose_slope_rad': 1e-9}}
+
+
+@pytest.fixture(scope='module')
+def facing():
+    return {st: synthesize_passage(st, SPEED_MPS, 'facing') for st in STATES}
+
+
+def test_config_yaml_is_the_defaults():
+    path = Path(__file__).resolve().parents[1] / 'config' / 'fe_model.yaml'
+    assert yaml.safe_load(path.read_text()) == DEFAULT_PARAMS
+
+
+def test_timoshenko_element_rigid_body_modes_carry_no_force():
+    k, m = timoshenko_element(TrackParams())
+    translation = np.array([1.0, 0.0, 1.0, 0.0])
+    L = TrackParams().element_length_m
+    rotation = np.array([-L / 2, 1.0, L / 2, 1.0])
+    assert np.abs(k @ translation).max() < 1e-6 * np.abs(k).max()
+    assert np.abs(k @ rotation).max() < 1e-6 * np.abs(k).max()
+    # consistent mass: total translational mass of the element
+    assert translation @ m @ translation == pytest.approx(TrackParams().mass_kg_per_m * L, rel=1e-9)
+
+
+def test_track_modes_are_mass_normalised_and_stiffness_plausible():
+    modes = track_modes(TrackParams())
+    assert np.all(np.diff(modes.omega_rad_s) >= 0)
+    assert modes.omega_rad_s.max() <= 2 * math.pi * TrackParams().max_mode_hz
+    # static track compliance under a wheel: 1/(80..150 MN/m) for this stiff pad / soft ballast
+    x = np.array([15.0, 15.3])
+    c = modes.static_compliance_modal(x) + modes.residual_compliance_m_per_n
+    assert np.all((c > 1 / 150e6) & (c < 1 / 60e6))
+
+
+def test_output_layout_and_truth(facing):
+    r = facing['nominal']
+    assert r.fs_hz == 25600.0
+    assert r.aba_mps2.dtype == np.float32 and r.contact_force_n.dtype == np.float32
+    assert r.aba_mps2.size == r.contact_force_n.size == r.wheel_position_m.size
+    assert abs(r.wheel_position_m[r.nose_index]) <= SPEED_MPS / r.fs_hz
+    assert r.impact_index > r.nose_index
+    assert 0.23 <= r.impact_position_m <= 0.27          # thesis 2.4.2 / 3.3.2
+    assert r.peak_force_n > 1.2 * r.static_load_n
+    t = r.truth()
+    assert t['impact_index'] == r.impact_index and t['static_load_n'] == 84300.0
+    assert t['direction'] == 'facing' and t['state'] == 'nominal'
+
+
+def test_deterministic():
+    a = synthesize_passage('type2', 8.0, 'trailing', before_m=1.0, after_m=1.0)
+    b = synthesize_passage('type2', 8.0, 'trailing', before_m=1.0, after_m=1.0)
+    assert np.array_equal(a.aba_mps2, b.aba_mps2)
+    assert a.impact_index == b.impact_index
+    assert a.impact_position_m < 0                      # trailing: impact before the nose tip
+
+
+def test_flat_track_static_load_and_no_spurious_band_energy(facing):
+    from crossing_detector.assess import sawp_curves
+    gamma = sawp_curves(facing['nominal'].aba_mps2, 25600.0)[0].max()
+    for v in (7.8, 11.1):
+        r = synthesize_passage('nominal', v, 'facing', FLAT)
+        inner = slice(2000, -2000)
+        assert np.mean(r.contact_force_n[inner]) == pytest.approx(84300.0, rel=0.01)
+        b1, b2 = sawp_curves(r.aba_mps2, 25600.0)
+        assert b1[inner].max() < 0.01 * gamma and b2[inner].max() < 0.01 * gamma
+
+
+def test_sawp_behaviour_per_state(facing):
+    from crossing_detector.assess import assess_window, nominal_gamma
+    gamma = nominal_gamma(facing['nominal'].aba_mps2, 25600.0)
+    a = {st: assess_window(r.aba_mps2, 25600.0, gamma) for st, r in facing.items()}
+    for st, r in facing.items():           # the detector finds the model's impact (within 3 ms)
+        assert abs(a[st].impact_index - r.impact_index) < 0.003 * 25600
+    nom = a['nominal']
+    assert nom.sawp_band1_at_impact == pytest.approx(1.0)
+    assert 0.3 <= nom.sawp_band2_at_impact < 0.6
+    assert not nom.type1_detected and not nom.type2_detected
+    t1 = a['type1']
+    assert t1.sawp_band1_at_impact > 1.5 and t1.sawp_band2_at_impact > 3 * nom.sawp_band2_at_impact
+    assert t1.type1_detected
+    t2 = a['type2']
+    assert t2.type2_detected and not t2.type1_detected
+    assert all(i > t2.impact_index for i in t2.type2_indices)
+    rep = a['repaired']
+    assert rep.type1_detected and rep.type2_detected
+
+
+@pytest.mark.parametrize('kwargs, match', [
+    (dict(state='worn'), 'unknown crossing state'),
+    (dict(direction='sideways'), 'unknown direction'),
+    (dict(speed_mps=0.0), 'speed_mps'),
+    (dict(speed_mps=-3.0), 'speed_mps'),
+    (dict(speed_mps=float('nan')), 'speed_mps'),
+    (dict(params={'track': {'n_bays': 50.0}}), 'integer'),
+    (dict(params={'track': {'pad_stiffness': 1.0}}), 'unknown model parameter'),
+    (dict(params={'vehicle': {'unsprung_mass_kg': -1.0}}), 'positive'),
+    (dict(state='type1', params={'states': {'type1': {'nose_loss_m': -0.001}}}), '>= 0'),
+    (dict(params={'states': {'type1': {'nose_dent': 0.001}}}), 'unknown degradation'),
+    (dict(params={'crossing_modes': {'modal_masses_kg': [1.0, 2.0]}}), 'equal length'),
+    (dict(params=[1, 2]), 'mapping'),
+    (dict(before_m=0.1), 'before_m'),
+    (dict(before_m=20.0, after_m=20.0), 'does not fit'),
+])
+def test_bad_input_raises(kwargs, match):
+    args = dict(state='nominal', speed_mps=9.0, direction='facing')
+    args.update(kwargs)
+    with pytest.raises(ValueError, match=match):
+        synthesize_passage(**args)
+
+
+def test_merge_params_overrides_one_value_only():
+    p = merge_params({'vehicle': {'unsprung_mass_kg': 800}})
+    assert p['vehicle']['unsprung_mass_kg'] == 800.0
+    assert p['vehicle']['static_load_n'] == DEFAULT_PARAMS['vehicle']['static_load_n']
+    assert DEFAULT_PARAMS['vehicle']['unsprung_mass_kg'] == 750.0
