@@ -102,23 +102,17 @@ def _decimated_plan(nfft: int, fs_hz: float, scales: tuple[float, ...], decimati
     if k1 - k0 > nfft // decimation:
         raise ValueError(f'decimation {decimation} too large for scales down to {s.min():g} s')
     omega = 2 * math.pi * df * np.arange(k0, k1)
-    psi = (np.sqrt(2 * math.pi * s * fs_hz)[:, None] * _NORM) * np.exp(
+    # 1/decimation: the inverse FFT of length nfft/decimation is normalized by that length
+    psi = (np.sqrt(2 * math.pi * s * fs_hz)[:, None] * (_NORM / decimation)) * np.exp(
         -0.5 * (s[:, None] * omega[None, :] - OMEGA0) ** 2)
     psi = psi.astype(np.complex64 if dtype_name == 'float32' else np.complex128)
     psi.setflags(write=False)
     return k0, k1, psi
 
 
-def smooth_at_most(v: int) -> int:
-    """Largest 5-smooth integer <= v (v >= 1): decimations that keep FFT lengths fast."""
-    while True:
-        r = v
-        for p in (2, 3, 5):
-            while r % p == 0:
-                r //= p
-        if r == 1:
-            return v
-        v -= 1
+def decimation_for(fs_hz: float, support_hz: float, oversampling: float) -> int:
+    """Largest power-of-two decimation whose rate stays >= oversampling x support_hz (>= 1)."""
+    return 1 << max(int(math.floor(math.log2(max(fs_hz / (oversampling * support_hz), 1.0)))), 0)
 
 
 def spectrum(x: np.ndarray, nfft: int) -> np.ndarray:
@@ -139,9 +133,7 @@ def cwt_decimated(x_spec: np.ndarray, nfft: int, fs_hz: float, scales_s: np.ndar
     m = nfft // decimation
     k0, k1, psi = _decimated_plan(nfft, float(fs_hz), tuple(float(v) for v in scales_s), int(decimation),
                                   float(eps), dtype)
-    w = sfft.ifft(x_spec[k0:k1] * psi, n=m, axis=-1, overwrite_x=True)
-    w *= 1.0 / decimation
-    return w
+    return sfft.ifft(x_spec[k0:k1] * psi, n=m, axis=-1, overwrite_x=True)
 
 
 def cwt(x: np.ndarray, fs_hz: float, scales_s: np.ndarray) -> np.ndarray:
@@ -178,7 +170,7 @@ def wavelet_power_spectrum(x: np.ndarray, fs_hz: float, f_lo_hz: float, f_hi_hz:
     freqs = band_frequencies_hz(f_lo_hz, f_hi_hz, dj)
     scales = frequency_to_scale_s(freqs)
     f_lo, f_hi = spectral_support_hz(scales, eps)
-    dec = smooth_at_most(max(int(fs_hz // (f_hi - f_lo + 2 * fs_hz / x.size)), 1))
+    dec = decimation_for(fs_hz, f_hi - f_lo + 2 * fs_hz / x.size, 1.0)
     nfft = fft_length(x.size, fs_hz, scales.max(), multiple_of=dec)
     w = cwt_decimated(spectrum(x, nfft), nfft, fs_hz, scales, dec, eps, 'float32')
     cols = -(-x.size // dec)

@@ -23,7 +23,7 @@ from numpy.lib.stride_tricks import sliding_window_view
 from . import cwt as _cwt
 
 Band = tuple[float, float]
-DEFAULT_BLOCK_SAMPLES = 1 << 17
+DEFAULT_BLOCK_SAMPLES = 1 << 16
 
 
 def is_finite_number(v) -> bool:
@@ -48,7 +48,8 @@ def sawp_weights(scales_s: np.ndarray, dj: float, fs_hz: float) -> np.ndarray:
     return dj / (fs_hz * _cwt.C_DELTA * np.asarray(scales_s))
 
 
-def min_window_samples(bands_hz: Sequence[Band], dj: float, fs_hz: float) -> int:
+@functools.lru_cache(maxsize=8)
+def min_window_samples(bands_hz: tuple[Band, ...], dj: float, fs_hz: float) -> int:
     """Length of the longest wavelet used (between its e-folding points, the COI width)."""
     s_max = max(band_scales_s(b, dj).max() for b in bands_hz)
     return _cwt.wavelet_efold_length_samples(s_max, fs_hz)
@@ -67,9 +68,11 @@ def validate_signal(x, fs_hz: float, bands_hz: Sequence[Band], dj: float) -> np.
         raise ValueError('ABA window is empty')
     if not np.issubdtype(arr.dtype, np.number) or np.iscomplexobj(arr):
         raise ValueError(f'ABA window must be real numbers, got dtype {arr.dtype}')
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f'ABA window contains {int(np.count_nonzero(~np.isfinite(arr)))} NaN/inf samples')
-    need = min_window_samples(bands_hz, dj, fs_hz)
+    if not math.isfinite(arr.sum()):                   # cheap; exact count only when it fails
+        bad = int(np.count_nonzero(~np.isfinite(arr)))
+        raise ValueError(f'ABA window contains {bad} NaN/inf samples' if bad else
+                         'ABA window values are too large to sum (overflow)')
+    need = min_window_samples(tuple(tuple(b) for b in bands_hz), float(dj), float(fs_hz))
     if arr.size < need:
         raise ValueError(f'ABA window of {arr.size} samples is shorter than the longest wavelet '
                          f'({need} samples at {fs_hz:g} Hz)')
@@ -88,13 +91,17 @@ def sawp_reference(x: np.ndarray, fs_hz: float, bands_hz: Sequence[Band], dj: fl
 
 # Fast path (issue 3 "decimation"): |W|^2 of a band is band-limited to the spectral support of its
 # wavelets (cut where they fall below FAST_EPS of their peak). It is evaluated on a grid decimated
-# by D (integer, 5-smooth) with R = fs / D >= FAST_OVERSAMPLING x that support, and brought back
-# to every sample by a Kaiser-windowed sinc interpolator of INTERP_TAPS taps (one matrix product).
-# Tests hold it within 1e-4 of the full-rate reference; the issue allows 0.5 %.
-FAST_EPS = 1e-4
-FAST_OVERSAMPLING = 2.5
+# by D (a power of two, so FFT lengths stay fast) with R = fs / D >= FAST_OVERSAMPLING x that
+# support, and brought back to every sample by a Kaiser-windowed sinc interpolator of INTERP_TAPS
+# taps (small matrix products). Tests hold it within 1e-3 of pycwt (measured ~1e-4); the issue
+# allows 0.5 %.
+FAST_EPS = 1e-3
+FAST_OVERSAMPLING = 1.6
 INTERP_TAPS = 16
 INTERP_KAISER_BETA = 8.0
+# OpenBLAS multi-threads a GEMM above m*n*k = 262144; on a shared 2-core machine its threads cost
+# more than they give, so the interpolation products are kept below that size.
+BLAS_SINGLE_THREAD_MNK = 262144
 
 
 @functools.lru_cache(maxsize=8)
@@ -117,10 +124,9 @@ def fast_plan(n: int, fs_hz: float, bands_hz: tuple[Band, ...], dj: float):
     for band in bands_hz:
         s = band_scales_s(band, dj)
         f_lo, f_hi = _cwt.spectral_support_hz(s, FAST_EPS)
-        dec = _cwt.smooth_at_most(max(int(fs_hz // (FAST_OVERSAMPLING * (f_hi - f_lo))), 1))
+        dec = _cwt.decimation_for(fs_hz, f_hi - f_lo, FAST_OVERSAMPLING)
         bands.append((s, sawp_weights(s, dj, fs_hz), dec))
-    lcm = math.lcm(*(b[2] for b in bands))
-    nfft = _cwt.fft_length(n, fs_hz, max(b[0].max() for b in bands), multiple_of=lcm)
+    nfft = _cwt.fft_length(n, fs_hz, max(b[0].max() for b in bands), multiple_of=max(b[2] for b in bands))
     return nfft, bands
 
 
@@ -135,10 +141,15 @@ def sawp_fast(x: np.ndarray, fs_hz: float, bands_hz: Sequence[Band], dj: float,
     half = INTERP_TAPS // 2
     for i, (s, weights, dec) in enumerate(bands):
         w = _cwt.cwt_decimated(spec, nfft, fs_hz, s, dec, FAST_EPS, dtype)
-        power = weights.astype(dtype) @ (w.real ** 2 + w.imag ** 2)       # eq. 5.2 on the coarse grid
+        power = np.einsum('j,jm->m', weights.astype(dtype), w.real ** 2 + w.imag ** 2)   # eq. 5.2, coarse grid
         m, rows = power.size, -(-n // dec)
         ext = np.concatenate([power[m - (half - 1):], power[:rows + half]])   # periodic (zero-padded) extension
-        fine = sliding_window_view(ext, INTERP_TAPS)[:rows] @ _interp_kernel(dec, dtype)
+        taps = sliding_window_view(ext, INTERP_TAPS)
+        fine = np.empty((rows, dec), dtype=dtype)
+        kernel = _interp_kernel(dec, dtype)
+        chunk = max(BLAS_SINGLE_THREAD_MNK // (INTERP_TAPS * dec), 1)
+        for r in range(0, rows, chunk):
+            np.matmul(taps[r:r + chunk], kernel, out=fine[r:r + chunk])
         out[i] = fine.ravel()[:n]
     return out
 
