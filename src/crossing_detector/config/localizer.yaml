@@ -8,7 +8,7 @@ localizer:
     window_after_m: 2.0
     impact_offset_facing_m: 0.25
     impact_offset_trailing_m: -0.25
-    search_sigmas: 3.0
+    search_sigmas: 4.0
     min_search_m: 0.3
     max_search_m: 6.0
     position_sigma_limit_m: 2.0

@@ -49,7 +49,7 @@ class LocalizerConfig:
     window_after_m: float = 2.0           # window end after the nose tip
     impact_offset_facing_m: float = 0.25  # expected impact past the nose tip, facing (2.4.2, 3.3.2)
     impact_offset_trailing_m: float = -0.25  # trailing: onto the wing rail, before the tip
-    search_sigmas: float = 3.0            # impact search half-width in position sigmas
+    search_sigmas: float = 4.0            # impact search half-width in position sigmas
     min_search_m: float = 0.3             # ... but at least this (impact position varies 0.23-0.35 m)
     max_search_m: float = 6.0             # ... and at most this
     position_sigma_limit_m: float = 2.0   # above: flag position_uncertain
@@ -263,6 +263,23 @@ class Localizer:
                 self.stats.feedback += 1
         return out
 
+    def _settle(self, channel_name: str, sample_index: int, fs: float, max_steps: int = 4) -> int:
+        """Move an impact estimate to the fixed point of `find_impact` on a window centred on it
+        (+-50 ms, search +-25 ms): the result then depends on the signal around the impact only, not
+        on the window the position estimate happened to cut, so live and replayed runs agree."""
+        half = int(0.05 * fs)
+        for _ in range(max_steps):
+            cut = self.ring.cut(channel_name, sample_index - half, sample_index + half)
+            try:
+                j = int(self._find_impact(cut.data, fs, search=(half // 2, half + half // 2)))
+            except ValueError:
+                return sample_index
+            moved = sample_index - half + j
+            if moved == sample_index:
+                break
+            sample_index = moved
+        return sample_index
+
     def _window(self, crossing, direction, ch, wheel, index, stamps, x, expected, hw, sigma,
                 fs) -> tuple[Passage, bool]:
         """One channel's window; also whether its impact was found clearly (for the feedback)."""
@@ -290,6 +307,8 @@ class Localizer:
                     contrast = float(band1[j]) / median if median > 0 else math.inf
                     if j < s_lo + edge or j >= s_hi - edge or contrast < cfg.min_impact_contrast:
                         flags.append('impact_not_found')
+                    else:
+                        j = int(np.clip(self._settle(ch.name, int(index[a]) + j, fs) - int(index[a]), 0, b - a - 1))
                     shift = float(expected - xs[j])
                     impact = a + j
                 else:

@@ -235,11 +235,12 @@ class Scenario:
     def gps(self) -> tuple[list[tuple], list[tuple]]:
         """Fixes (available_s, stamp_ns, lat, lon, cov9) and velocities (available_s, stamp_ns, ve, vn)."""
         cfg = self.config
+        rng = np.random.default_rng(cfg.seed + 2)       # every call gives the same run
         fixes, vels = [], []
         jumps = {}
         for t_j, size, count in cfg.jumps:
             k0 = int(round(t_j * cfg.gps_hz))
-            ang = self.rng.uniform(0, 2 * math.pi)
+            ang = rng.uniform(0, 2 * math.pi)
             for k in range(count):
                 jumps[k0 + k] = size * np.array([math.sin(ang), math.cos(ang)])
         cov = [cfg.gps_sigma_m ** 2, 0, 0, 0, cfg.gps_sigma_m ** 2, 0, 0, 0, (2 * cfg.gps_sigma_m) ** 2]
@@ -247,14 +248,14 @@ class Scenario:
             if cfg.outage and cfg.outage[0] <= t < cfg.outage[0] + cfg.outage[1]:
                 continue
             e, n, h = self.path.at(self.antenna_s(t))
-            noise = self.rng.normal(0.0, cfg.gps_sigma_m, 2) + jumps.get(k, 0.0)
+            noise = rng.normal(0.0, cfg.gps_sigma_m, 2) + jumps.get(k, 0.0)
             lat, lon = self.plane.to_latlon(float(e) + noise[0], float(n) + noise[1])
             stamp = T0_NS + int(round(t * 1e9))
             fixes.append((float(t + cfg.gps_latency_s), stamp, float(lat), float(lon), cov))
             dt = 0.05
             v = (self.antenna_s(t + dt) - self.antenna_s(t - dt)) / (2 * dt)
             ve, vn = v * math.sin(float(h)), v * math.cos(float(h))
-            vn_noise = self.rng.normal(0.0, cfg.vel_sigma_mps, 2)
+            vn_noise = rng.normal(0.0, cfg.vel_sigma_mps, 2)
             vels.append((float(t + cfg.gps_latency_s), stamp, float(ve + vn_noise[0]), float(vn + vn_noise[1])))
         return fixes, vels
 

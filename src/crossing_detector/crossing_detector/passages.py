@@ -95,12 +95,14 @@ class CrossingGeometry:
 
 
 class PassageTrigger:
-    """Fires once per passage when the antenna crosses ``trigger_m`` past a nose tip, abeam within
+    """Fires once per passage when the antenna reaches ``trigger_m`` past a nose tip, abeam within
     the lateral tolerance and running along the through route within the heading tolerance.
 
-    A crossing fired stays quiet until the antenna is ``rearm_m`` away from it or the running
-    direction changed, so a GPS correction that moves the position back across the trigger line
-    does not invent a second passage.
+    A crossing is armed while the antenna is seen before its trigger line (within ``rearm_m``)
+    and fires when it is seen past it, so a trigger line that moves with the position sigma is
+    never stepped over. A crossing fired stays quiet until the antenna is ``rearm_m`` away from
+    it or the running direction changed, so a GPS correction that moves the position back across
+    the line does not invent a second passage.
     """
 
     def __init__(self, geometry: CrossingGeometry, lateral_tolerance_m: float,
@@ -109,28 +111,30 @@ class PassageTrigger:
         self.lateral_tolerance_m = lateral_tolerance_m
         self.min_cos = math.cos(math.radians(max_heading_error_deg))
         self.rearm_m = rearm_m
-        self._prev: np.ndarray | None = None
+        self._armed: dict[int, str] = {}      # crossing index -> direction it is approached in
         self._quiet: dict[int, str] = {}      # crossing index -> direction it fired for
 
     def step(self, antenna_en: np.ndarray, motion_heading_rad: float, trigger_m: float,
              lateral_sigma_m: float = 0.0) -> list[Triggered]:
-        g = self.geometry
-        facing, along, lateral, cos_dir = g.frame(antenna_en, motion_heading_rad)
-        out: list[Triggered] = []
+        facing, along, lateral, cos_dir = self.geometry.frame(antenna_en, motion_heading_rad)
+        direction = np.where(facing, 'facing', 'trailing')
+        near = np.abs(along) <= self.rearm_m + trigger_m
         for i in list(self._quiet):
-            direction = 'facing' if facing[i] else 'trailing'
-            if abs(along[i]) > self.rearm_m or direction != self._quiet[i]:
+            if not near[i] or direction[i] != self._quiet[i]:
                 del self._quiet[i]
-        if self._prev is not None:
-            _, prev_along, _, _ = g.frame(self._prev, motion_heading_rad)
-            tol = max(self.lateral_tolerance_m, 3.0 * lateral_sigma_m)
-            hit = ((prev_along < trigger_m) & (along >= trigger_m) & (np.abs(lateral) <= tol)
-                   & (cos_dir >= self.min_cos))
-            for i in np.flatnonzero(hit):
-                if int(i) in self._quiet:
-                    continue
-                direction = 'facing' if facing[i] else 'trailing'
-                self._quiet[int(i)] = direction
-                out.append(Triggered(int(i), direction))
-        self._prev = np.asarray(antenna_en, float).copy()
+        tol = max(self.lateral_tolerance_m, 3.0 * lateral_sigma_m)
+        abeam = near & (np.abs(lateral) <= tol) & (cos_dir >= self.min_cos)
+        out: list[Triggered] = []
+        for i in map(int, np.flatnonzero(near)):
+            if i in self._quiet:
+                continue
+            if along[i] < trigger_m:
+                self._armed[i] = str(direction[i])
+            elif self._armed.get(i) == direction[i] and abeam[i]:
+                del self._armed[i]
+                self._quiet[i] = str(direction[i])
+                out.append(Triggered(i, str(direction[i])))
+        for i in list(self._armed):
+            if not near[i] or direction[i] != self._armed[i]:
+                del self._armed[i]
         return out
