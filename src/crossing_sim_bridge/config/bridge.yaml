@@ -5,7 +5,7 @@ sim_bridge_node:
     scenario: src/crossing_sim_bridge/config/scenario_demo.yaml
     rate: 1.0                  # x real time; 0.0 = fast (as fast as subscribers acknowledge)
     max_rate: 50.0             # fast mode cap, x real time; 0.0 = none
-    ack_every_s: 0.5           # fast mode: back-pressure every this much simulated time [s]
+    ack_every_s: 2.0           # fast mode: back-pressure every this much simulated time [s]
     ack_timeout_s: 10.0
     wait_for_subscribers: 1    # matched aba/raw subscriptions before the first message; 0 = none
     wait_timeout_s: 60.0

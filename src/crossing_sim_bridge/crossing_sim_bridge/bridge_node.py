@@ -5,8 +5,8 @@ runs unchanged with no coach (DESIGN.md "Simulation bridge").
 Pacing: `rate` x real time on the events' availability times (1.0 = real time). `rate: 0.0` is
 the fast mode: as fast as the subscribers take it, at most `max_rate` x real time, and every
 `ack_every_s` of simulated time the node waits until every reliable subscriber has acknowledged
-the ABA blocks (back-pressure, so a KEEP_LAST writer never overwrites a block a slow reader has
-not got). Before the first event the node waits for `wait_for_subscribers` matched subscriptions
+every message (back-pressure, so a KEEP_LAST writer never overwrites a message a slow reader has
+not got; `wait_for_all_acked` holds the GIL and costs up to a DDS heartbeat, hence not per block). Before the first event the node waits for `wait_for_subscribers` matched subscriptions
 on `aba/raw` (0: start at once). The truth JSON, register CSV and GeoJSON are written at start;
 at the end the node exits (`on_end: exit`) after the last messages are acknowledged, or stays idle.
 """
@@ -39,7 +39,8 @@ PARAMS = [
     Param('rate', 1.0, 'replay speed, x real time; 0 = fast: as fast as the subscribers take it',
           non_negative, '>= 0'),
     Param('max_rate', 50.0, 'fast mode: at most this many x real time; 0 = no limit', non_negative, '>= 0'),
-    Param('ack_every_s', 0.5, 'fast mode: wait for subscribers to acknowledge every this much simulated time [s]',
+    Param('ack_every_s', 2.0, 'fast mode: wait for subscribers to acknowledge every this much simulated time; '
+          'keep it below the STREAM_QOS depth (200) / the highest message rate (tacho 50 Hz) [s]',
           lambda v: v > 0, '> 0'),
     Param('ack_timeout_s', 10.0, 'longest wait for acknowledgements before going on (and counting it) [s]',
           lambda v: v > 0, '> 0'),
@@ -82,6 +83,7 @@ class SimBridgeNode(Node):
         self.published = {t: 0 for t in self.pubs}
         self.sim_time_s = 0.0
         self.ack_timeouts = 0
+        self.ack_wait_s = 0.0
         self.error = ''
         self._wall_start = 0.0
         diag = Diagnostics(self, hardware_id=f'sim_bridge/{scenario.name}')
@@ -101,7 +103,8 @@ class SimBridgeNode(Node):
             self.state = 'failed'
             self.get_logger().error(f'replay failed: {exc}')
         if self.p['on_end'] == 'exit' and not self._stop.is_set():
-            self.get_logger().info(f'scenario {self.state}; exiting')
+            self.get_logger().info(f'scenario {self.state} ({self.ack_wait_s:.1f} s waiting for '
+                                   f'acknowledgements); exiting')
             rclpy.try_shutdown()
 
     def _wait_for_subscribers(self) -> None:
@@ -142,10 +145,13 @@ class SimBridgeNode(Node):
         self.state = 'complete'
 
     def _wait_acked(self) -> None:
-        if self.pubs[TOPIC_ABA].get_subscription_count() == 0:
-            return
-        if not self.pubs[TOPIC_ABA].wait_for_all_acked(Duration(seconds=self.p['ack_timeout_s'])):
-            self.ack_timeouts += 1
+        """Until every reliable subscriber of every topic has everything published so far."""
+        t = time.monotonic()
+        for pub in self.pubs.values():
+            if pub.get_subscription_count() and not pub.wait_for_all_acked(
+                    Duration(seconds=self.p['ack_timeout_s'])):
+                self.ack_timeouts += 1
+        self.ack_wait_s += time.monotonic() - t
 
     # -- diagnostics -----------------------------------------------------------------------------
     def _status(self):
@@ -153,7 +159,7 @@ class SimBridgeNode(Node):
         values = {'state': self.state, 'sim_time_s': self.sim_time_s,
                   'duration_s': self.run.n_samples / self.run.fs,
                   'x_real_time': self.sim_time_s / elapsed if elapsed > 0 else 0.0,
-                  'ack_timeouts': self.ack_timeouts,
+                  'ack_timeouts': self.ack_timeouts, 'ack_wait_s': self.ack_wait_s,
                   'subscribers': self.pubs[TOPIC_ABA].get_subscription_count(),
                   **{f'published_{t.replace("/", "_")}': n for t, n in self.published.items()}}
         if self.state == 'failed':
