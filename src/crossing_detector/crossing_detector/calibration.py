@@ -12,6 +12,7 @@ speeds. References at a single speed give exponent 0 (no speed dependence can be
 like every model, are only used inside the speed range of their references widened by
 `speed_tolerance` (default 5 %). Outside it the lookup state is 'out_of_range' and gamma is the
 extrapolated model value, which callers must flag (CrossingAssessment.CALIBRATION_OUT_OF_RANGE).
+An unknown, non-finite or non-positive speed is 'out_of_range' with gamma None.
 An unknown (type, direction, wheel) is 'missing' with gamma None: such a passage is reported
 "not calibrated", never assessed against a guess.
 
@@ -21,6 +22,7 @@ also records the detector configuration the gammas were computed with.
 from __future__ import annotations
 
 import math
+import numbers
 from collections import defaultdict
 from dataclasses import dataclass
 from pathlib import Path
@@ -126,7 +128,10 @@ class Calibration:
         model = self.models.get((crossing_type, direction, wheel))
         if model is None:
             return CalibrationLookup(None, 'missing')
-        speed_mps = require_positive('speed [m/s]', speed_mps)
+        if not is_finite_number(speed_mps) or speed_mps <= 0:     # unknown speed: no model value
+            if not isinstance(speed_mps, numbers.Real) or isinstance(speed_mps, bool):
+                raise ValueError(f'speed must be a number [m/s], got {speed_mps!r}')
+            return CalibrationLookup(None, 'out_of_range')
         tol = self.speed_tolerance
         inside = model.speed_min_mps * (1 - tol) <= speed_mps <= model.speed_max_mps * (1 + tol)
         return CalibrationLookup(model.gamma(speed_mps), 'ok' if inside else 'out_of_range')

@@ -68,9 +68,10 @@ def test_lookup_states(references):
     assert fast.state == 'out_of_range' and fast.gamma > cal.lookup(TYPE, 'facing', 'rear', kmh(36)).gamma
     assert cal.lookup(TYPE, 'facing', 'rear', kmh(36) * 1.04).state == 'ok'      # inside the 5 % tolerance
     assert cal.lookup(TYPE, 'facing', 'rear', kmh(26) * 0.9).state == 'out_of_range'
-    for bad in (0.0, -3.0, float('nan')):
-        with pytest.raises(ValueError):
-            cal.lookup(TYPE, 'facing', 'rear', bad)
+    for unknown in (0.0, -3.0, float('nan')):          # no speed: no gamma, never a guess
+        assert cal.lookup(TYPE, 'facing', 'rear', unknown) == CalibrationLookup(None, 'out_of_range')
+    with pytest.raises(ValueError):
+        cal.lookup(TYPE, 'facing', 'rear', '30')
 
 
 def test_single_speed_references_give_a_flat_model_valid_near_that_speed():
