@@ -4,7 +4,6 @@ offline tool call this."""
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass, field
 
 import numpy as np

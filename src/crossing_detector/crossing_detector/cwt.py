@@ -71,9 +71,8 @@ def wavelet_efold_length_samples(scale_s: float, fs_hz: float) -> int:
 
 def cone_of_influence_s(n: int, fs_hz: float) -> np.ndarray:
     """Cone of influence as a Fourier period [s] per sample (T&C 3g): periods above it feel the edges."""
-    dt = 1.0 / fs_hz
-    edge = np.minimum(np.arange(n), np.arange(n)[::-1]) + 1.0
-    return FOURIER_FACTOR / COI_EFOLD * dt * edge
+    edge = n / 2.0 - np.abs(np.arange(n) - (n - 1) / 2.0)   # distance to the nearer edge [samples]
+    return FOURIER_FACTOR / COI_EFOLD / fs_hz * edge
 
 
 def fft_length(n: int, fs_hz: float, max_scale_s: float, multiple_of: int = 1) -> int:

@@ -133,6 +133,8 @@ def test_cone_of_influence_grows_to_the_centre():
     assert coi.shape == (1001,)
     assert np.argmax(coi) == 500 and coi[0] < coi[100] < coi[500]
     np.testing.assert_allclose(coi, coi[::-1])
+    *_, pycwt_coi, _, _ = pycwt.cwt(np.random.default_rng(0).normal(size=1001), 1 / FS_HZ, freqs=np.array([300.0]))
+    np.testing.assert_allclose(coi, pycwt_coi, rtol=1e-12)
 
 
 @pytest.mark.parametrize('bad, fs, fragment', [
