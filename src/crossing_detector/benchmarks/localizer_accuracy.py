@@ -30,6 +30,7 @@ def run(seed: int, n_crossings: int, speed_mps: float, outage_start_s: float) ->
     truth = {(t.crossing_id, t.direction, t.channel_name): t for t in sc.truth}
     s_of = {c.id: sc_c.s_m for c, sc_c in zip(sc.crossings, cfg.crossings)}
     found, invented, wrong_dir, wrong_wheel, errors, incomplete, flags = set(), 0, 0, 0, [], 0, {}
+    fused, sigmas = [], []
     def running_sign(stamp_ns: int) -> int:            # +1 up the route (first leg), -1 back
         return sc.motion_sign((stamp_ns - T0_NS) * 1e-9)
 
@@ -45,6 +46,9 @@ def run(seed: int, n_crossings: int, speed_mps: float, outage_start_s: float) ->
         true_impact_past_nose = running_sign(t.stamp_ns) * (t.impact_s_m - s_of[t.crossing_id])
         origin_past_nose = sc.wheel_distance_past_nose(p.crossing_id, p.channel_name, p.stamp_ns)
         errors.append(origin_past_nose - true_impact_past_nose)
+        # where the fused position alone put the origin (before the signal-based refinement)
+        fused.append(p.impact_distance_m - p.alignment_shift_m - origin_past_nose)
+        sigmas.append(p.position_sigma_m)
         incomplete += not p.complete
         for fl in p.flags:
             flags[fl] = flags.get(fl, 0) + 1
@@ -53,6 +57,7 @@ def run(seed: int, n_crossings: int, speed_mps: float, outage_start_s: float) ->
     return dict(seed=seed, truth=len(truth), passages=len(passages), found=len(found), missed=len(missed),
                 invented=invented, wrong_direction=wrong_dir, wrong_wheel=wrong_wheel,
                 incomplete=incomplete, flags=flags, errors=e, status=loc.status(), elapsed_s=elapsed,
+                fused=np.array(fused), sigmas=np.array(sigmas),
                 duration_s=sc.duration_s,
                 crossing_passes=len({(t.crossing_id, t.direction) for t in sc.truth}))
 
@@ -76,6 +81,10 @@ def main() -> None:
         print(f"  found {r['found']}/{r['truth']}, missed {r['missed']}, invented {r['invented']}, "
               f"wrong direction {r['wrong_direction']}, wrong wheel {r['wrong_wheel']}")
         print(f"  impact origin error [m]: mean {e.mean():+.4f}, std {e.std():.4f}, max |e| {np.abs(e).max():.4f}")
+        fz = r['fused']
+        print(f"  fused position error at the crossings before refinement [m]: rms {np.sqrt(np.mean(fz ** 2)):.3f}, "
+              f"max |e| {np.abs(fz).max():.3f}; |e| <= 3 sigma for {np.mean(np.abs(fz) <= 3 * r['sigmas']):.0%}; "
+              f"sigma median {np.median(r['sigmas']):.2f} m, max {r['sigmas'].max():.2f} m")
         print(f"  incomplete {r['incomplete']} (flags {r['flags']}); fixes accepted {s['fixes_accepted']}, "
               f"rejected {s['fixes_rejected']}, filter resets {s['filter_resets']}, impact feedback "
               f"{s['impact_feedback_updates']}, odometer scale {s['odometer_scale']:.5f} (truth {1/1.005:.5f})")

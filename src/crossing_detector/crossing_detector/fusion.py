@@ -27,7 +27,6 @@ jump is rejected; a long run of rejected fixes resets the position to GPS (the f
 from __future__ import annotations
 
 import math
-from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
@@ -98,10 +97,6 @@ class OdometerHistory:
     def latest(self) -> tuple[int, float]:
         i = (self._head - 1) % self._t.size
         return int(self._t[i]), float(self._d[i])
-
-    @property
-    def earliest_ns(self) -> int:
-        return int(self._t[(self._head - len(self)) % self._t.size])
 
     def rate_mps(self, t_ns: int | None = None, span_ns: int = 200_000_000) -> float:
         """Signed odometer rate over `span_ns` centred on `t_ns` as far as the history reaches

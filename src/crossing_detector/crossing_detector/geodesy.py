@@ -49,11 +49,3 @@ def wrap_angle(a_rad: float) -> float:
 def en_heading_rad(d_east: float, d_north: float) -> float:
     """Heading (radians clockwise from north) of a displacement."""
     return math.atan2(d_east, d_north)
-
-
-def rotate_covariance_en(cov_along_lat: np.ndarray, heading_rad: float) -> np.ndarray:
-    """2x2 covariance given along/left-lateral of a heading, expressed in (east, north)."""
-    s, c = math.sin(heading_rad), math.cos(heading_rad)
-    # columns: unit along = (s, c), unit left = (-c, s)
-    r = np.array([[s, -c], [c, s]])
-    return r @ cov_along_lat @ r.T

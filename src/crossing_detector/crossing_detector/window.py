@@ -18,7 +18,6 @@ from aba_acquisition.channels import Block, ChannelInfo
 @dataclass
 class Cut:
     data: np.ndarray          # float32 samples of the channel, zeros where missing
-    stamps_ns: np.ndarray     # int64 time of every sample (missing ones from the nominal rate)
     missing: int              # samples the ring did not hold
     clipped: bool             # a block overlapping the cut was clipped on this channel
 
@@ -107,5 +106,4 @@ class AbaRing:
             data[lo - start_index:hi - start_index] = b.data[ch, lo - b.first_sample_index:hi - b.first_sample_index]
             have[lo - start_index:hi - start_index] = True
             clipped = clipped or bool(b.clipped[ch])
-        stamps = self.stamp_of(np.arange(start_index, stop_index)) if self._blocks else np.zeros(n, np.int64)
-        return Cut(data=data, stamps_ns=stamps, missing=int(n - have.sum()), clipped=clipped)
+        return Cut(data=data, missing=int(n - have.sum()), clipped=clipped)

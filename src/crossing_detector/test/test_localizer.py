@@ -186,3 +186,28 @@ def test_config_validation():
     cfg = LocalizerConfig.from_mapping({'window_before_m': 0.5, 'fusion.init_baseline_m': 20.0})
     assert cfg.window_before_m == 0.5 and cfg.fusion.init_baseline_m == 20.0
     assert LocalizerConfig.from_mapping(cfg.as_mapping()) == cfg
+
+
+def test_trigger_fires_once_despite_a_moving_line_and_position_jumps():
+    from crossing_detector.geodesy import LocalPlane
+    from crossing_detector.passages import CrossingGeometry, PassageTrigger
+    from crossing_detector.register import Crossing
+    reg = Register((Crossing('N', 't', 52.0, 4.0, 0.0, 'left'),))   # through route heading north
+    plane = LocalPlane(52.0, 4.0)
+    trig = PassageTrigger(CrossingGeometry(reg, plane), 5.0, 30.0, 30.0)
+    fired = []
+    north = 0.0
+    for k in range(200):                               # run north at 0.1 m per step
+        north = -10.0 + 0.1 * k
+        line = 2.0 if k < 60 else -8.0                 # the line jumps back past us (sigma fell)
+        jump = -3.0 if k == 150 else 0.0               # a GPS correction pulls us back once
+        fired += trig.step(np.array([0.5, north + jump]), 0.0, line)
+    assert [(f.index, f.direction) for f in fired] == [(0, 'facing')]
+    # southbound on the same crossing: trailing, after leaving it far behind
+    trig2 = PassageTrigger(CrossingGeometry(reg, plane), 5.0, 30.0, 30.0)
+    fired = [f for k in range(100) for f in trig2.step(np.array([0.0, 10.0 - 0.2 * k]), np.pi, 0.0)]
+    assert [(f.index, f.direction) for f in fired] == [(0, 'trailing')]
+    # 6 m to the side (a parallel track) or across: nothing
+    trig3 = PassageTrigger(CrossingGeometry(reg, plane), 5.0, 30.0, 30.0)
+    assert not [f for k in range(100) for f in trig3.step(np.array([6.0, -10.0 + 0.2 * k]), 0.0, 0.0)]
+    assert not [f for k in range(100) for f in trig3.step(np.array([-10.0 + 0.2 * k, 0.0]), np.pi / 2, 0.0)]
