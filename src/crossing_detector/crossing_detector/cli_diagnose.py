@@ -193,7 +193,8 @@ def _text(a: Assessment, state: str) -> str:
              f'type 1 (uneven deformation wing rail/nose): {"DETECTED" if a.type1_detected else "no"}'
              f' severity {a.type1_severity:.3f}',
              f'type 2 (local irregularity of the nose): {"DETECTED" if a.type2_detected else "no"}'
-             f' severity {a.type2_severity:.3f} positions {a.type2_indices}']
+             f' severity {a.type2_severity:.3f} positions {a.type2_indices}'
+             + ''.join(f' ({(i - a.impact_index) / a.fs_hz * 1e3:+.1f} ms)' for i in a.type2_indices)]
     return '\n'.join(lines)
 
 
