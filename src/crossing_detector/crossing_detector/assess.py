@@ -24,8 +24,8 @@ class DetectorConfig:
 
     dj: scale step in octaves, 1/12 (12 voices per octave: 7 scales in 230-350 Hz, 6 in 460-650 Hz).
     type2_min_separation_s: two band-2 peaks are distinct positions only if at least 6 ms apart;
-      that is the e-folding width 2 sqrt(2) s of the longest band-2 wavelet (5.8 ms at 472 Hz, twice
-      its e-folding time), so one wavelet response never counts twice, while the thesis' arrow B, ~0.1 m after arrow A
+      that is the e-folding width 2 sqrt(2) s of the longest band-2 wavelet (5.8 ms at 472 Hz),
+      so one wavelet response never counts twice, while the thesis' arrow B, ~0.1 m after arrow A
       (Fig. 5.10/5.12), is 9 ms away even at the 40 km/h line speed.
     type2_min_prominence_ratio: a peak must rise above the valley to its neighbour by this fraction
       of its height (a beat ripple on one hump is not a second position).
