@@ -238,6 +238,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.json:
         d = result.to_dict()
         d['calibration_state'] = 'missing' if not result.calibrated else state
+        d['gamma_source'] = next((f'{n}:{getattr(args, n)}' for n in ('gamma', 'reference', 'calibration')
+                                  if getattr(args, n) is not None), None)
         d['window'] = str(args.window)
         print(json.dumps(d))
     else:

@@ -62,6 +62,7 @@ def test_json_with_reference_matches_the_core(files):
     assert out['type1'] == {'detected': True, 'severity': pytest.approx(core.type1_severity, rel=1e-6)}
     assert out['type2']['detected'] and out['type2']['positions'] == core.type2_indices
     assert out['calibrated'] is True and out['calibration_state'] == 'ok'
+    assert out['gamma_source'] == f"reference:{d / 'nominal.npy'}"
     assert out['parameters']['fs_hz'] == FS_HZ and out['parameters']['band1_hz'] == [230.0, 350.0]
 
 
