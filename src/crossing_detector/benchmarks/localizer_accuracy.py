@@ -5,6 +5,12 @@ directions. Prints found / missed / invented passages, direction and wheel corre
 impact origin error (the window origin's true distance from the simulated impact).
 
     python benchmarks/localizer_accuracy.py [--crossings 12] [--speed 15] [--seeds 1 2 3]
+    python benchmarks/localizer_accuracy.py --bridge ../crossing_sim_bridge/config/scenario_demo.yaml
+
+The default generator is `crossing_detector.localizer_sim` (damped 280/550 Hz bursts); with
+``--bridge`` the run comes from the simulation bridge (`crossing_sim_bridge.coach_run`: FE-based
+crossing responses, welds, plain-track vibration, Gauss-Markov GPS error) and is scored against its
+impact truth (sample index of each wheel's impact).
 """
 from __future__ import annotations
 
@@ -18,8 +24,10 @@ from crossing_detector.localizer_sim import T0_NS, Scenario, feed, two_way_route
 from crossing_detector.register import Register
 
 
-def run(seed: int, n_crossings: int, speed_mps: float, outage_start_s: float) -> dict:
+def run(seed: int, n_crossings: int, speed_mps: float, outage_start_s: float,
+        gps_correlation_s: float = 0.0) -> dict:
     cfg = two_way_route(n_crossings, seed=seed, speed_mps=speed_mps, gps_sigma_m=3.0,
+                        gps_correlation_s=gps_correlation_s,
                         diameter_error=0.005, outage=(outage_start_s, 60.0),
                         jumps=((40.0, 40.0, 1), (outage_start_s + 150.0, 25.0, 3), (350.0, 60.0, 2)))
     sc = Scenario(cfg)
@@ -62,34 +70,96 @@ def run(seed: int, n_crossings: int, speed_mps: float, outage_start_s: float) ->
                 crossing_passes=len({(t.crossing_id, t.direction) for t in sc.truth}))
 
 
+def run_bridge(scenario_path: str) -> dict:
+    """The bridge's run through the localizer core, scored against the bridge's impact truth."""
+    from crossing_sim_bridge.coach_run import CoachRun, GpsFix, GpsVelocity, TachoMessage
+    from crossing_sim_bridge.scenario import load_scenario
+    run_ = CoachRun(load_scenario(scenario_path))
+    loc = Localizer(Register(tuple(run_.register())), LocalizerConfig())
+    passages = []
+    t0 = time.perf_counter()
+    for ev in run_.events():
+        m = ev.payload
+        if isinstance(m, TachoMessage):
+            r = m.reading
+            passages += loc.on_tacho(r.stamp_ns, r.distance_m, r.direction, r.speed_mps)
+        elif isinstance(m, GpsFix):
+            cov = None if m.covariance_type == 0 else np.array(m.covariance_m2, float)
+            loc.on_fix(m.stamp_ns, m.latitude_deg, m.longitude_deg, cov, has_fix=m.status >= 0)
+        elif isinstance(m, GpsVelocity):
+            loc.on_velocity(m.stamp_ns, m.east_mps, m.north_mps)
+        else:
+            passages += loc.on_block(m)
+    passages += loc.flush()
+    elapsed = time.perf_counter() - t0
+    truth = {(i.crossing_id, i.direction, ch): i for i in run_.impacts for ch in i.channels}
+    found, invented, wrong_dir, wrong_wheel, errors, fused, sigmas, flags = set(), 0, 0, 0, [], [], [], {}
+    for p in passages:
+        t = truth.get((p.crossing_id, p.direction, p.channel_name))
+        if t is None:
+            invented += 1
+            continue
+        found.add((t.crossing_id, t.direction, p.channel_name))
+        wrong_wheel += p.wheel != t.wheel
+        offset_m = (p.first_sample_index + p.impact_index - t.sample_index) / run_.fs * t.speed_mps
+        errors.append(offset_m)
+        fused.append(p.impact_distance_m - p.alignment_shift_m - (t.distance_from_nose_m + offset_m))
+        sigmas.append(p.position_sigma_m)
+        for fl in p.flags:
+            flags[fl] = flags.get(fl, 0) + 1
+    vertical = {c.name for c in run_.channels if c.axis == 'vertical'}
+    expected = {k for k in truth if k[2] in vertical}
+    directions = {c.id: c.orientation for c in run_.sc.crossings}
+    wrong_dir = sum(p.direction != directions.get(p.crossing_id, p.direction) for p in passages)
+    return dict(seed=run_.sc.seed, truth=len(expected), passages=len(passages), found=len(found & expected),
+                missed=len(expected - found), invented=invented, wrong_direction=wrong_dir,
+                wrong_wheel=wrong_wheel, incomplete=sum(not p.complete for p in passages), flags=flags,
+                errors=np.array(errors), fused=np.array(fused), sigmas=np.array(sigmas),
+                status=loc.status(), elapsed_s=elapsed, duration_s=run_.duration_s,
+                crossing_passes=len({(k[0], k[1]) for k in expected}))
+
+
+def report(r: dict, scale_truth: float | None) -> bool:
+    e, s = r['errors'], r['status']
+    print(f"seed {r['seed']}: {r['crossing_passes']} crossing passes ({r['truth']} wheel windows expected), "
+          f"{r['duration_s']:.0f} s simulated in {r['elapsed_s']:.1f} s")
+    print(f"  found {r['found']}/{r['truth']}, missed {r['missed']}, invented {r['invented']}, "
+          f"wrong direction {r['wrong_direction']}, wrong wheel {r['wrong_wheel']}")
+    print(f"  impact origin error [m]: mean {e.mean():+.4f}, std {e.std():.4f}, max |e| {np.abs(e).max():.4f}")
+    fz = r['fused']
+    print(f"  fused position error at the crossings before refinement [m]: rms {np.sqrt(np.mean(fz ** 2)):.3f}, "
+          f"max |e| {np.abs(fz).max():.3f}; |e| <= 3 sigma for {np.mean(np.abs(fz) <= 3 * r['sigmas']):.0%}; "
+          f"sigma median {np.median(r['sigmas']):.2f} m, max {r['sigmas'].max():.2f} m")
+    truth = f' (truth {scale_truth:.5f})' if scale_truth else ''
+    print(f"  incomplete {r['incomplete']} (flags {r['flags']}); fixes accepted {s['fixes_accepted']}, "
+          f"rejected {s['fixes_rejected']}, filter resets {s['filter_resets']}, impact feedback "
+          f"{s['impact_feedback_updates']}, odometer scale {s['odometer_scale']:.5f}{truth}")
+    return (r['missed'] == 0 and r['invented'] == 0 and r['wrong_direction'] == 0
+            and bool(np.abs(e).max() <= 0.05))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--crossings', type=int, default=12)
     ap.add_argument('--speed', type=float, default=15.0, help='line speed [m/s] (thesis: 28-36 km/h)')
     ap.add_argument('--seeds', type=int, nargs='+', default=[1, 2, 3])
     ap.add_argument('--outage-start', type=float, default=120.0, help='60 s outage starts at [s]')
+    ap.add_argument('--gps-correlation', type=float, default=0.0,
+                    help='Gauss-Markov correlation time of the 3 m GPS error [s] (0: white)')
+    ap.add_argument('--bridge', metavar='SCENARIO_YAML', help='score a crossing_sim_bridge scenario instead')
     args = ap.parse_args()
+    if args.bridge:
+        r = run_bridge(args.bridge)
+        ok = report(r, None)
+        print('target (all found, none invented, direction right, |origin error| <= 0.05 m):',
+              'MET' if ok else 'NOT MET')
+        return
     all_e = []
     ok = True
     for seed in args.seeds:
-        r = run(seed, args.crossings, args.speed, args.outage_start)
-        e = r['errors']
-        all_e.append(e)
-        s = r['status']
-        print(f"seed {seed}: {r['crossing_passes']} crossing passes ({r['truth']} wheel windows expected), "
-              f"{r['duration_s']:.0f} s simulated in {r['elapsed_s']:.1f} s")
-        print(f"  found {r['found']}/{r['truth']}, missed {r['missed']}, invented {r['invented']}, "
-              f"wrong direction {r['wrong_direction']}, wrong wheel {r['wrong_wheel']}")
-        print(f"  impact origin error [m]: mean {e.mean():+.4f}, std {e.std():.4f}, max |e| {np.abs(e).max():.4f}")
-        fz = r['fused']
-        print(f"  fused position error at the crossings before refinement [m]: rms {np.sqrt(np.mean(fz ** 2)):.3f}, "
-              f"max |e| {np.abs(fz).max():.3f}; |e| <= 3 sigma for {np.mean(np.abs(fz) <= 3 * r['sigmas']):.0%}; "
-              f"sigma median {np.median(r['sigmas']):.2f} m, max {r['sigmas'].max():.2f} m")
-        print(f"  incomplete {r['incomplete']} (flags {r['flags']}); fixes accepted {s['fixes_accepted']}, "
-              f"rejected {s['fixes_rejected']}, filter resets {s['filter_resets']}, impact feedback "
-              f"{s['impact_feedback_updates']}, odometer scale {s['odometer_scale']:.5f} (truth {1/1.005:.5f})")
-        ok &= (r['missed'] == 0 and r['invented'] == 0 and r['wrong_direction'] == 0
-               and np.abs(e).max() <= 0.05)
+        r = run(seed, args.crossings, args.speed, args.outage_start, args.gps_correlation)
+        all_e.append(r['errors'])
+        ok &= report(r, 1 / 1.005)
     e = np.concatenate(all_e)
     print(f"all seeds: {e.size} windows, origin error mean {e.mean():+.4f} m, std {e.std():.4f} m, "
           f"95% |e| {np.percentile(np.abs(e), 95):.4f} m, max |e| {np.abs(e).max():.4f} m")

@@ -32,6 +32,8 @@ localizer:
       initial_scale_sigma: 0.02
       default_fix_sigma_m: 5.0
       min_fix_sigma_m: 0.3
+      fix_error_correlation_s: 5.0
+      fix_white_fraction: 0.25
       course_sigma_mps: 0.2
       min_course_speed_mps: 2.0
       use_gps_speed: true

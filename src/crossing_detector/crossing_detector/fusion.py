@@ -1,7 +1,8 @@
 """GPS / tachometer position fusion: an extended Kalman filter driven by the odometer (thesis 5.2.1:
 "the tachometer is used to record train speed and ensure optimal positioning of the ABA signals").
 
-State ``x = [east_m, north_m, heading_rad, curvature_1pm, scale]`` in a local plane (`geodesy`):
+State ``x = [east_m, north_m, heading_rad, curvature_1pm, scale, bias_east_m, bias_north_m]`` in a
+local plane (`geodesy`):
 
 - ``heading`` is the coach's *forward* orientation (clockwise from north); an odometer increment
   ``dd`` (signed, + when the coach runs forward) moves the antenna by ``scale * dd`` along it,
@@ -11,7 +12,12 @@ State ``x = [east_m, north_m, heading_rad, curvature_1pm, scale]`` in a local pl
   GPS outage the prediction keeps a curve for a while and then relaxes to straight instead of
   spiralling on a curvature estimate that the noisy fixes only pin loosely;
 - ``scale`` = true distance / odometer distance: a wheel diameter that is off by 0.5 % is a
-  scale of 1.005 that the GPS fixes estimate.
+  scale of 1.005 that the GPS fixes estimate;
+- ``bias``: the slowly varying part of the GPS error (multipath, atmosphere), a Gauss-Markov
+  process in time (``fix_error_correlation_s``); a fix's covariance is split into this part and a
+  white part (``fix_white_fraction``). Treating correlated fixes as independent would average them
+  into a confident wrong position; 0 s models white fixes. The gate judges a fix against its whole
+  covariance, so white noise is not mistaken for jumps.
 
 The prediction step is the odometer (a midpoint arc), its noise grows with distance run, so a
 60 s outage keeps going on the odometer with a growing covariance. A heading error ``dpsi`` makes
@@ -34,7 +40,8 @@ from scipy.stats import chi2
 
 from .geodesy import en_heading_rad, wrap_angle
 
-E, N, PSI, KAPPA, SCALE = range(5)
+E, N, PSI, KAPPA, SCALE, BE, BN = range(7)
+NS = 7
 
 
 @dataclass(frozen=True)
@@ -49,7 +56,9 @@ class FusionConfig:
     scale_noise_per_sqrt_m: float = 2e-6            # wheel wear / diameter drift
     initial_scale_sigma: float = 0.02               # prior on the wheel diameter error (2 %)
     default_fix_sigma_m: float = 5.0                # when a fix has no covariance
-    min_fix_sigma_m: float = 0.3                    # floor on a fix's claimed accuracy
+    min_fix_sigma_m: float = 0.3                    # floor on a fix's claimed accuracy (its white part)
+    fix_error_correlation_s: float = 5.0            # GPS error correlation time (0: white fixes)
+    fix_white_fraction: float = 0.25                # share of a fix's covariance that is white
     course_sigma_mps: float = 0.2                   # GPS velocity noise; course sigma = this / speed
     min_course_speed_mps: float = 2.0               # below this a GPS course is noise
     use_gps_speed: bool = True                      # GPS speed updates the odometer scale
@@ -62,8 +71,12 @@ class FusionConfig:
         for name, value in self.__dict__.items():
             if isinstance(value, bool):
                 continue
+            if name == 'fix_error_correlation_s' and value == 0:
+                continue
             if not value > 0:
                 raise ValueError(f'FusionConfig.{name} must be > 0, got {value!r}')
+        if not self.fix_white_fraction <= 1:
+            raise ValueError('FusionConfig.fix_white_fraction must be in (0, 1]')
         if not self.gate_probability < 1:
             raise ValueError('FusionConfig.gate_probability must be < 1')
 
@@ -145,8 +158,8 @@ class PositionFilter:
 
     def __init__(self, config: FusionConfig = FusionConfig()) -> None:
         self.config = config
-        self.x = np.zeros(5)
-        self.P = np.eye(5)
+        self.x = np.zeros(NS)
+        self.P = np.eye(NS)
         self.initialized = False
         self.history = OdometerHistory(config.history_size)
         self.stats = FilterStats()
@@ -160,6 +173,7 @@ class PositionFilter:
         self._pending_course: tuple[int, float, float] | None = None  # (t, course, speed) before init
         self._consecutive_rejects = 0
         self._slack_m = 0.0                   # coherent along-track error bound since the last fix
+        self._bias_ns = 0                     # stamp the GPS bias estimate refers to
         self._gate2 = chi2.ppf(config.gate_probability, 2)
         self._gate1 = chi2.ppf(config.gate_probability, 1)
 
@@ -206,15 +220,17 @@ class PositionFilter:
             return 'ignored'
         if not self.initialized:
             return self._try_initialize(t_ns, z, R)
+        R_white, R_bias = self._split(R)
+        self._propagate_bias(t_ns, R_bias)
         lag = self._lag_m(t_ns)
         s, c = math.sin(self.x[PSI]), math.cos(self.x[PSI])
         k = self.x[SCALE]
-        h = np.array([self.x[E] - k * lag * s, self.x[N] - k * lag * c])
-        H = np.zeros((2, 5))
-        H[0, E] = H[1, N] = 1.0
+        h = np.array([self.x[E] - k * lag * s + self.x[BE], self.x[N] - k * lag * c + self.x[BN]])
+        H = np.zeros((2, NS))
+        H[0, E] = H[1, N] = H[0, BE] = H[1, BN] = 1.0
         H[0, PSI], H[1, PSI] = -k * lag * c, k * lag * s
         H[0, SCALE], H[1, SCALE] = -lag * s, -lag * c
-        if self._update(z - h, H, R, self._gate2):
+        if self._update(z - h, H, R_white, self._gate2, gate_R=R):
             self._slack_m = 0.0
             self.stats.fixes_accepted += 1
             self._consecutive_rejects = 0
@@ -223,11 +239,7 @@ class PositionFilter:
         self.stats.fixes_rejected += 1
         self._consecutive_rejects += 1
         if self._consecutive_rejects >= self.config.max_consecutive_rejects:
-            self.x[E] = z[0] + k * lag * s
-            self.x[N] = z[1] + k * lag * c
-            self.P[:2, :] = 0.0
-            self.P[:, :2] = 0.0
-            self.P[:2, :2] = R
+            self._set_position(z + k * lag * np.array([s, c]), R)
             self.stats.resets += 1
             self._consecutive_rejects = 0
             self.last_fix_ns = int(t_ns)
@@ -246,13 +258,13 @@ class PositionFilter:
         sigma = self.config.course_sigma_mps / speed
         motion_heading = self.x[PSI] + (0.0 if self.motion_sign > 0 else math.pi)
         y = np.array([wrap_angle(en_heading_rad(v_east_mps, v_north_mps) - motion_heading)])
-        H = np.zeros((1, 5))
+        H = np.zeros((1, NS))
         H[0, PSI] = 1.0
         ok = self._update(y, H, np.array([[sigma ** 2]]), self._gate1)
         if ok and self.config.use_gps_speed:
             rate = abs(self.history.rate_mps(t_ns))
             if rate > self.config.min_course_speed_mps:
-                Hs = np.zeros((1, 5))
+                Hs = np.zeros((1, NS))
                 Hs[0, SCALE] = rate
                 self._update(np.array([speed - self.x[SCALE] * rate]), Hs,
                              np.array([[self.config.course_sigma_mps ** 2]]), self._gate1)
@@ -268,7 +280,7 @@ class PositionFilter:
         if not self.initialized:
             return False
         u = np.array([math.sin(heading_rad), math.cos(heading_rad)])
-        H = np.zeros((1, 5))
+        H = np.zeros((1, NS))
         H[0, E], H[0, N] = u
         y = np.array([along_m - float((self.x[:2] - np.asarray(point_en, float)) @ u)])
         ok = self._update(y, H, np.array([[sigma_m ** 2]]), self._gate1)
@@ -344,10 +356,13 @@ class PositionFilter:
                 self._anchor = (int(t_ns), float(z[0]), float(z[1]), odo)
             return 'waiting'
         moving_back = self.motion_sign < 0
-        self.x = np.array([z[0], z[1], wrap_angle(heading[0] + (math.pi if moving_back else 0.0)), 0.0, 1.0])
+        self.x = np.zeros(NS)
+        self.x[PSI] = wrap_angle(heading[0] + (math.pi if moving_back else 0.0))
+        self.x[SCALE] = 1.0
         self.P = np.diag([0.0, 0.0, heading[1] ** 2, cfg.curvature_sigma_per_m ** 2,
-                          cfg.initial_scale_sigma ** 2])
-        self.P[:2, :2] = R
+                          cfg.initial_scale_sigma ** 2, 0.0, 0.0])
+        self._set_position(z, R)
+        self._bias_ns = int(t_ns)
         self.initialized = True
         self._d_state = odo
         self.state_ns = int(t_ns)
@@ -360,6 +375,40 @@ class PositionFilter:
             self.state_ns = self.history.latest[0]
         return 'initialized'
 
+    def _split(self, R: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """A fix covariance as (white part, correlated part); all white without correlation."""
+        if self.config.fix_error_correlation_s == 0:
+            return R, np.zeros((2, 2))
+        w = self.config.fix_white_fraction
+        return w * R, (1.0 - w) * R
+
+    def _set_position(self, z: np.ndarray, R: np.ndarray) -> None:
+        """Position := a fix (error = bias + white), bias estimate 0; other correlations dropped."""
+        _, R_bias = self._split(R)
+        pos, bias = slice(E, N + 1), slice(BE, BN + 1)
+        self.x[pos] = z
+        self.x[bias] = 0.0
+        for sl in (pos, bias):
+            self.P[sl, :] = 0.0
+            self.P[:, sl] = 0.0
+        self.P[pos, pos] = R
+        self.P[bias, bias] = R_bias
+        self.P[pos, bias] = self.P[bias, pos] = -R_bias
+
+    def _propagate_bias(self, t_ns: int, R_bias: np.ndarray) -> None:
+        """Gauss-Markov step of the GPS bias from the previous fix to this one."""
+        tau = self.config.fix_error_correlation_s
+        dt = max(0.0, (int(t_ns) - self._bias_ns) * 1e-9)
+        self._bias_ns = max(self._bias_ns, int(t_ns))
+        if tau == 0:
+            return
+        a = math.exp(-dt / tau)
+        F = np.eye(NS)
+        F[BE, BE] = F[BN, BN] = a
+        self.x[BE:BN + 1] *= a
+        self.P = F @ self.P @ F.T
+        self.P[BE:BN + 1, BE:BN + 1] += (1.0 - a * a) * R_bias
+
     def _predict(self, dd: float) -> None:
         if dd == 0.0:
             return
@@ -368,7 +417,7 @@ class PositionFilter:
         s = k * dd
         mid = psi + 0.5 * kappa * s
         sm, cm = math.sin(mid), math.cos(mid)
-        F = np.eye(5)
+        F = np.eye(NS)
         F[E, PSI], F[N, PSI] = s * cm, -s * sm
         F[E, KAPPA], F[N, KAPPA] = 0.5 * s * s * cm, -0.5 * s * s * sm
         F[E, SCALE] = dd * sm + 0.5 * s * cm * kappa * dd
@@ -388,21 +437,23 @@ class PositionFilter:
         q_pos = np.diag([cfg.odometer_noise_m_per_sqrt_m ** 2 * a + coherent,
                          cfg.lateral_noise_m_per_sqrt_m ** 2 * a])
         r = np.array([[sm, -cm], [cm, sm]])          # (along, left) -> (east, north)
-        Q = np.zeros((5, 5))
+        Q = np.zeros((NS, NS))
         Q[:2, :2] = r @ q_pos @ r.T
         Q[PSI, PSI] = cfg.heading_noise_rad_per_sqrt_m ** 2 * a
         Q[KAPPA, KAPPA] = cfg.curvature_sigma_per_m ** 2 * (1.0 - decay ** 2)
         Q[SCALE, SCALE] = cfg.scale_noise_per_sqrt_m ** 2 * a
         self.P = F @ self.P @ F.T + Q
 
-    def _update(self, y: np.ndarray, H: np.ndarray, R: np.ndarray, gate2: float) -> bool:
+    def _update(self, y: np.ndarray, H: np.ndarray, R: np.ndarray, gate2: float,
+                gate_R: np.ndarray | None = None) -> bool:
         S = H @ self.P @ H.T + R
         Sinv = np.linalg.inv(S)
-        if float(y @ Sinv @ y) > gate2:
+        G = Sinv if gate_R is None else np.linalg.inv(H @ self.P @ H.T + gate_R)
+        if float(y @ G @ y) > gate2:
             return False
         K = self.P @ H.T @ Sinv
         self.x = self.x + K @ y
         self.x[PSI] = wrap_angle(self.x[PSI])
-        I_KH = np.eye(5) - K @ H
+        I_KH = np.eye(NS) - K @ H
         self.P = I_KH @ self.P @ I_KH.T + K @ R @ K.T     # Joseph form: stays symmetric positive
         return True

@@ -60,6 +60,7 @@ class SimConfig:
     diameter_error: float = 0.005       # the tacho believes diameter * (1 + error)
     gps_hz: float = 5.0
     gps_sigma_m: float = 3.0
+    gps_correlation_s: float = 0.0      # Gauss-Markov correlation time of the GPS error (0: white)
     gps_latency_s: float = 0.08
     outage: tuple[float, float] | None = None   # (start_s, duration_s) after the run start
     jumps: Sequence[tuple[float, float, int]] = ()  # (time_s, jump_m, n_fixes): multipath
@@ -244,11 +245,14 @@ class Scenario:
             for k in range(count):
                 jumps[k0 + k] = size * np.array([math.sin(ang), math.cos(ang)])
         cov = [cfg.gps_sigma_m ** 2, 0, 0, 0, cfg.gps_sigma_m ** 2, 0, 0, 0, (2 * cfg.gps_sigma_m) ** 2]
+        a = math.exp(-1.0 / (cfg.gps_hz * cfg.gps_correlation_s)) if cfg.gps_correlation_s > 0 else 0.0
+        error = rng.normal(0.0, cfg.gps_sigma_m, 2)
         for k, t in enumerate(np.arange(0.0, self.duration_s, 1.0 / cfg.gps_hz)):
+            error = a * error + math.sqrt(1 - a * a) * rng.normal(0.0, cfg.gps_sigma_m, 2)
             if cfg.outage and cfg.outage[0] <= t < cfg.outage[0] + cfg.outage[1]:
                 continue
             e, n, h = self.path.at(self.antenna_s(t))
-            noise = rng.normal(0.0, cfg.gps_sigma_m, 2) + jumps.get(k, 0.0)
+            noise = error + jumps.get(k, 0.0)
             lat, lon = self.plane.to_latlon(float(e) + noise[0], float(n) + noise[1])
             stamp = T0_NS + int(round(t * 1e9))
             fixes.append((float(t + cfg.gps_latency_s), stamp, float(lat), float(lon), cov))

@@ -73,7 +73,8 @@ def test_windows_are_aligned_on_the_impact(out_and_back):
         assert np.all(np.diff(p.distance_m) > 0)
         assert p.speed_mps == pytest.approx(15.0, rel=0.01)
         assert p.aba.size == pytest.approx(3.0 / 15.0 * 25600, rel=0.02)
-        assert p.position_sigma_m < 1.0 and abs(p.alignment_shift_m) < 3 * p.position_sigma_m + 0.3
+        assert p.position_sigma_m < cfg.position_sigma_limit_m
+        assert abs(p.alignment_shift_m) < cfg.search_sigmas * p.position_sigma_m + cfg.min_search_m
         # the sample at the origin carries the impact stamp; the burst is in the window
         assert p.stamp_ns == T0_NS + round((p.first_sample_index + p.impact_index) * 1e9 / 25600)
         assert np.max(np.abs(p.aba)) > 30.0
@@ -132,13 +133,15 @@ def test_short_buffer_truncates():
 
 
 def test_outage_over_a_crossing_flags_position_uncertain():
-    sc = scenario(out_and_back=False)
+    late = dict(out_and_back=False, segments=((1300.0, 0.0),), end_s_m=1250.0,
+                crossings=(SimCrossing(450.0, True, 'left'), SimCrossing(1000.0, False, 'right')))
+    sc = scenario(**late)
     t_x1 = next(t for t in sc.truth if t.crossing_id == 'X01').stamp_ns
     start = (t_x1 - T0_NS) * 1e-9 + 2.0              # from just after X01 to beyond X02
-    sc = scenario(out_and_back=False, outage=(start, 40.0))
+    sc = scenario(**late, outage=(start, 45.0))
     loc, passages = localize(sc)
     sigma = {p.crossing_id: p.position_sigma_m for p in passages}
-    assert sigma['X02'] > 1.3 * sigma['X01']          # 270 m on the odometer alone
+    assert sigma['X02'] > 1.3 * sigma['X01']          # 550 m on the odometer alone
     assert all(abs(origin_error_m(sc, p)) < 0.05 for p in passages)   # the signal still aligns them
     limit = 0.5 * (sigma['X01'] + sigma['X02'])
     loc, passages = localize(sc, position_sigma_limit_m=limit)
