@@ -44,7 +44,7 @@ class CrossingModes:
     panel_end_m: float = 2.5
     taper_m: float = 0.6
     trailing_frequency_scale: float = 0.95
-    trailing_participation: tuple[float, ...] = (0.9, 0.6, 0.6, 0.6)   # per mode
+    trailing_participation: tuple[float, ...] = (0.9, 0.75, 0.75, 0.75)   # per mode
 
     def validate(self) -> None:
         n = len(self.frequencies_hz)

@@ -49,7 +49,7 @@ class Degradation:
     wing_loss_half_width_m: float = 0.25
     nose_loss_m: float = 0.0          # D_N1 peak on N1
     nose_loss_at_m: float = 0.333
-    nose_loss_start_m: float = 0.0    # loss grows linearly from here to its peak...
+    nose_loss_start_m: float = 0.0    # loss grows smoothly from here to its peak...
     nose_loss_end_m: float = 0.60     # ...and tapers back to zero here (steeper nose rise)
     irregularity_depth_m: float = 0.0  # D_N2: local wave in the nose slope (one sine period, tapered)
     irregularity_at_m: float = 0.42
@@ -99,11 +99,16 @@ class CrossingGeometry:
         nose = -self.nose_tip_depth_m + self.nose_slope_rad * (s - _ramp(s - s_level, self.transition_m))
         rise = np.clip((s - d.nose_loss_start_m) / (d.nose_loss_at_m - d.nose_loss_start_m), 0, 1)
         fall = np.clip((d.nose_loss_end_m - s) / (d.nose_loss_end_m - d.nose_loss_at_m), 0, 1)
-        nose = nose - d.nose_loss_m * np.minimum(rise, fall)
+        nose = nose - d.nose_loss_m * _smoothstep(np.minimum(rise, fall))
         v = np.clip((s - d.irregularity_at_m) / d.irregularity_length_m + 0.5, 0.0, 1.0)
         nose = nose - d.irregularity_depth_m * np.sin(2 * math.pi * v) * np.sin(math.pi * v)
         nose = np.where(s >= 0.0, nose, -np.inf)
         return wing, nose
+
+
+def _smoothstep(u: np.ndarray) -> np.ndarray:
+    """3u^2 - 2u^3 on [0, 1]: a C1 rise and fall of the nose loss (no extra kinks)."""
+    return u * u * (3.0 - 2.0 * u)
 
 
 def _ramp(u: np.ndarray, length: float) -> np.ndarray:

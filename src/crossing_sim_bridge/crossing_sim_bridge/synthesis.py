@@ -52,13 +52,13 @@ DEFAULT_PARAMS: dict = {
     # degradations per state (thesis 5.2.2 Figure 5.7, 5.4.3 Figure 5.13); see geometry.py
     'states': {
         'nominal': {},
-        'type1': {'wing_loss_m': 0.8e-3, 'nose_loss_m': 1.5e-3, 'nose_loss_at_m': 0.22,
+        'type1': {'wing_loss_m': 0.8e-3, 'nose_loss_m': 1.0e-3, 'nose_loss_at_m': 0.22,
                   'nose_loss_end_m': 0.40},
-        'type2': {'irregularity_depth_m': 0.02e-3, 'irregularity_length_m': 0.015,
+        'type2': {'irregularity_depth_m': 0.02e-3, 'irregularity_length_m': 0.018,
                   'irregularity_at_m': 0.38},
-        'repaired': {'wing_loss_m': 0.0, 'nose_loss_m': 1.1e-3, 'nose_loss_at_m': 0.22,
-                     'nose_loss_end_m': 0.40, 'irregularity_depth_m': 0.018e-3,
-                     'irregularity_length_m': 0.015, 'irregularity_at_m': 0.45},
+        'repaired': {'wing_loss_m': 0.0, 'nose_loss_m': 0.85e-3, 'nose_loss_at_m': 0.22,
+                     'nose_loss_end_m': 0.50, 'irregularity_depth_m': 0.022e-3,
+                     'irregularity_length_m': 0.018, 'irregularity_at_m': 0.48},
     },
     'crossing_modes': _dataclass_defaults(CrossingModes),
     'numerics': {'oversample': 2, 'lead_in_m': 1.2},

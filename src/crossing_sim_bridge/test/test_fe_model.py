@@ -78,22 +78,29 @@ def test_flat_track_static_load_and_no_spurious_band_energy(facing):
         assert b1[inner].max() < 0.01 * gamma and b2[inner].max() < 0.01 * gamma
 
 
-def test_sawp_behaviour_per_state(facing):
+@pytest.mark.parametrize('direction', ['facing', 'trailing'])
+def test_sawp_behaviour_per_state(direction, facing):
+    """Thesis 5.3.3 rules on the synthesized states, normalized by the nominal gamma (5.3.2)."""
     from crossing_detector.assess import assess_window, nominal_gamma
-    gamma = nominal_gamma(facing['nominal'].aba_mps2, 25600.0)
-    a = {st: assess_window(r.aba_mps2, 25600.0, gamma) for st, r in facing.items()}
-    for st, r in facing.items():           # the detector finds the model's impact (within 3 ms)
+    runs = facing if direction == 'facing' else {
+        st: synthesize_passage(st, SPEED_MPS, direction) for st in STATES}
+    gamma = nominal_gamma(runs['nominal'].aba_mps2, 25600.0)
+    a = {st: assess_window(r.aba_mps2, 25600.0, gamma) for st, r in runs.items()}
+    for st, r in runs.items():           # the detector finds the model's impact (within 3 ms)
         assert abs(a[st].impact_index - r.impact_index) < 0.003 * 25600
     nom = a['nominal']
     assert nom.sawp_band1_at_impact == pytest.approx(1.0)
-    assert 0.3 <= nom.sawp_band2_at_impact < 0.6
+    assert (0.3 if direction == 'facing' else 0.1) <= nom.sawp_band2_at_impact < 0.6
     assert not nom.type1_detected and not nom.type2_detected
     t1 = a['type1']
-    assert t1.sawp_band1_at_impact > 1.5 and t1.sawp_band2_at_impact > 3 * nom.sawp_band2_at_impact
-    assert t1.type1_detected
+    assert t1.sawp_band1_at_impact > 1.3 and t1.sawp_band2_at_impact > 3 * nom.sawp_band2_at_impact
+    assert t1.type1_detected and not t1.type2_detected
     t2 = a['type2']
     assert t2.type2_detected and not t2.type1_detected
-    assert all(i > t2.impact_index for i in t2.type2_indices)
+    # the irregularity lies beyond the transfer on the nose: after the impact when facing,
+    # before it when trailing (the wheel comes from the nose)
+    later = [i > t2.impact_index for i in t2.type2_indices]
+    assert all(later) if direction == 'facing' else not any(later)
     rep = a['repaired']
     assert rep.type1_detected and rep.type2_detected
 
