@@ -14,6 +14,7 @@ import numpy as np
 
 from crossing_detector import cwt
 from crossing_detector.assess import DetectorConfig, assess_window, nominal_gamma, sawp_curves
+from crossing_sim_bridge.geometry import CrossingGeometry, transfer_position_m
 from crossing_sim_bridge.synthesis import load_params_file, merge_params, synthesize_passage
 
 FS = 25600.0
@@ -42,14 +43,13 @@ def top_peaks(f: np.ndarray, g: np.ndarray, n: int = 2) -> list[float]:
     return sorted(float(f[k]) for k in sorted(idx, key=lambda k: -g[k])[:n])
 
 
-def rise_time_ms(r) -> float:
-    """Time from the last up-crossing of the static load to the peak force at the impact."""
-    f = r.contact_force_n
-    i = r.impact_index
-    j = i
-    while j > 0 and f[j] > r.static_load_n:
-        j -= 1
-    return (i - j) / FS * 1e3
+def rise_time_ms(r, params: dict | None) -> float:
+    """Time from the wheel reaching the wing-to-nose transfer (first nose contact in the thesis's
+    3-D model, 2.4.1) to the peak contact force."""
+    geom = CrossingGeometry(**merge_params(params)['geometry'])
+    s_transfer = transfer_position_m(geom)
+    j = int(np.argmin(np.abs(r.wheel_position_m - s_transfer)))
+    return (r.impact_index - j) / FS * 1e3
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -69,12 +69,12 @@ def main(argv: list[str] | None = None) -> int:
     rows.append(('peak nose contact force, 21 m/s facing', '167.1 kN (2.0x static)',
                  f'{r21.peak_force_n / 1e3:.1f} kN ({r21.peak_force_n / r21.static_load_n:.2f}x)',
                  'nominal geometry (3+7 mrad dip)'))
-    rows.append(('  rise to the peak', 'within 2 ms', f'{rise_time_ms(r21):.2f} ms', ''))
+    rows.append(('  rise to the peak', 'within 2 ms', f'{rise_time_ms(r21, base):.2f} ms', 'from the transfer point to the peak'))
     ch2 = merge_params(base)
     ch2['geometry'].update(CH2_GEOMETRY['geometry'])
     r21b = synthesize_passage('nominal', 21.0, 'facing', ch2)
     rows.append(('  same, chapter-2 geometry (4+8.5 mrad)', '167.1 kN',
-                 f'{r21b.peak_force_n / 1e3:.1f} kN, rise {rise_time_ms(r21b):.2f} ms',
+                 f'{r21b.peak_force_n / 1e3:.1f} kN, rise {rise_time_ms(r21b, ch2):.2f} ms',
                  'steeper transfer the thesis ch. 2 implies'))
     r40 = run('nominal', 40.0)
     rows.append(('peak contact force, 40 km/h nominal', '97 kN (3.3.2)', f'{r40.peak_force_n / 1e3:.1f} kN', ''))
@@ -138,6 +138,27 @@ def main(argv: list[str] | None = None) -> int:
         rows.append((f'repaired vs degraded, {kmh:.0f} km/h', 'impact [230,350] similar, [460,650] -31 %, '
                      'type-2 peak -15 % (5.4.2)', f'{d_b1:+.0f} %, {d_b2:+.0f} %, {d_p:+.0f} %',
                      f'type1 {rp.type1_detected}, type2 {rp.type2_detected}'))
+
+    # the thesis's degraded crossing carries both types (5.2.2): type 1 geometry + the irregularity
+    both = merge_params(base)
+    both['states']['type1'].update({k: v for k, v in both['states']['type2'].items()
+                                    if k.startswith('irregularity')})
+    for kmh in (28.0, 36.0):
+        gamma = nominal_gamma(run('nominal', kmh).aba_mps2, FS, cfg)
+        nom_b2 = assess_window(run('nominal', kmh).aba_mps2, FS, gamma, cfg).sawp_band2_at_impact
+        deg = assess_window(synthesize_passage('type1', kmh * KMH, 'facing', both).aba_mps2, FS, gamma, cfg)
+        rep = assess_window(run('repaired', kmh).aba_mps2, FS, gamma, cfg)
+        pk_d = max((float(deg.sawp_band2[i]) for i in deg.type2_indices), default=float('nan'))
+        pk_r = max((float(rep.sawp_band2[i]) for i in rep.type2_indices), default=float('nan'))
+        rows.append((f'degraded (type 1 + type 2), {kmh:.0f} km/h', '+121 %, +631 %, arrow B 1.8 (5.3.2)',
+                     f'{(deg.sawp_band1_at_impact - 1) * 100:+.0f} %, '
+                     f'{(deg.sawp_band2_at_impact / nom_b2 - 1) * 100:+.0f} %, B {pk_d:.2f}',
+                     f'type1 {deg.type1_detected}, type2 {deg.type2_detected}'))
+        rows.append((f'  repaired vs that degraded, {kmh:.0f} km/h', '[230,350] similar, [460,650] -31 %, '
+                     'B -15 % (5.4.2)',
+                     f'{(rep.sawp_band1_at_impact / deg.sawp_band1_at_impact - 1) * 100:+.0f} %, '
+                     f'{(rep.sawp_band2_at_impact / deg.sawp_band2_at_impact - 1) * 100:+.0f} %, '
+                     f'B {(pk_r / pk_d - 1) * 100:+.0f} %', ''))
 
     # flat track: no spurious band energy from the moving load on the mesh
     flat = merge_params(base)
