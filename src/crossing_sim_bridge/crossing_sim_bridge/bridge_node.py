@@ -13,6 +13,8 @@ at the end the node exits (`on_end: exit`) after the last messages are acknowled
 from __future__ import annotations
 
 import dataclasses
+import os
+import tempfile
 import threading
 import time
 
@@ -177,8 +179,39 @@ class SimBridgeNode(Node):
         super().destroy_node()
 
 
+#: Fast DDS writer profile: a 50 ms heartbeat period instead of 3 s, so `wait_for_all_acked`
+#: returns as soon as the readers have the data (measured: fast-mode ack waits 7 s -> 0.2 s over
+#: a 33 s scenario on a loaded 2-core machine)
+FASTDDS_PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
+<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <data_writer profile_name="sim_bridge_writer" is_default_profile="true">
+    <times><heartbeatPeriod><sec>0</sec><nanosec>50000000</nanosec></heartbeatPeriod></times>
+  </data_writer>
+</profiles>
+"""
+_PROFILE_VARS = ('FASTRTPS_DEFAULT_PROFILES_FILE', 'FASTDDS_DEFAULT_PROFILES_FILE')
+
+
+def _use_short_heartbeat() -> str | None:
+    """Point Fast DDS at FASTDDS_PROFILE for this process unless the user has a profile file."""
+    if any(os.environ.get(v) for v in _PROFILE_VARS) or \
+            os.environ.get('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp') != 'rmw_fastrtps_cpp':
+        return None
+    fd, path = tempfile.mkstemp(prefix='sim_bridge_fastdds_', suffix='.xml')
+    with os.fdopen(fd, 'w') as f:
+        f.write(FASTDDS_PROFILE)
+    for v in _PROFILE_VARS:
+        os.environ[v] = path
+    return path
+
+
 def main(argv=None) -> int:
-    return run_node(SimBridgeNode, argv)
+    profile = _use_short_heartbeat()
+    try:
+        return run_node(SimBridgeNode, argv)
+    finally:
+        if profile:
+            os.unlink(profile)
 
 
 if __name__ == '__main__':

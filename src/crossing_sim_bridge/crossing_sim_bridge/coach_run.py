@@ -109,8 +109,9 @@ class Impact:
     s_m: float                   # route distance of the impact
     distance_from_nose_m: float  # along the running direction, + after the nose tip
     nose_s_m: float
-    speed_mps: float
-    peak_force_n: float
+    speed_mps: float             # train speed at the impact
+    passage_speed_mps: float     # speed the inserted passage was computed at (synthesis step, FE file)
+    peak_force_n: float          # peak contact force of the passage (0 when an FE file has none)
     gain: float                  # amplitude factor applied (rear wheel, scatter)
 
 
@@ -211,7 +212,8 @@ class CoachRun:
                     time_ns=sample_stamp_ns(sc.start_time_ns, idx, self.fs), sample_index=idx,
                     s_m=c.position_m + sc.sign * passage.impact_position_m,
                     distance_from_nose_m=passage.impact_position_m, nose_s_m=c.position_m,
-                    speed_mps=float(kin.state(t_imp)[1]), peak_force_n=passage.peak_force_n, gain=gain))
+                    speed_mps=float(kin.state(t_imp)[1]), passage_speed_mps=passage.speed_mps,
+                    peak_force_n=passage.peak_force_n, gain=gain))
         self._crossing_insertions.sort(key=lambda ins: ins.start)
         self.impacts = tuple(sorted(impacts, key=lambda i: i.sample_index))
 

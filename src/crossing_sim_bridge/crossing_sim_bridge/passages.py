@@ -9,8 +9,10 @@ its cache entries by itself.
 from __future__ import annotations
 
 import hashlib
+import math
 import json
 import os
+import warnings
 from dataclasses import dataclass
 from fractions import Fraction
 from pathlib import Path
@@ -33,7 +35,7 @@ class Passage:
     wheel_position_m: np.ndarray    # wheel position relative to the nose tip, per sample [m]
     impact_index: int               # sample of the wheel-crossing impact
     peak_force_n: float
-    speed_mps: float
+    speed_mps: float                # speed of the passage itself (synthesis, or the FE file's)
     direction: str                  # facing | trailing
 
     @property
@@ -72,6 +74,32 @@ def _resampled(aba: np.ndarray, pos: np.ndarray, impact: int, fs_in: float, fs_o
     return out.astype(np.float32), pos_out, int(round(impact * fs_out / fs_in))
 
 
+def _import_fe(spec: CrossingSpec):
+    """An external FE result (`fe_import`): CSV, or LS-DYNA nodout with `fe_options` node, axis,
+    length_unit_m, time_unit_s, sign. Returns (PassageResult, impact position from the nose tip
+    when the file cannot place it, else None); `fe_options.impact_position_m` gives that
+    position (default 0: the impact at the nose tip)."""
+    from . import fe_import
+    opts = dict(spec.fe_options)
+    fmt = opts.pop('format', 'csv' if spec.fe_file.lower().endswith('.csv') else 'nodout')
+    impact_m = float(opts.pop('impact_position_m', 0.0))
+    try:
+        if fmt == 'csv':
+            if opts:
+                raise ValueError(f'unknown fe_options for a CSV file: {sorted(opts)}')
+            result = fe_import.read_csv(spec.fe_file)
+        elif fmt == 'nodout':
+            result = fe_import.read_nodout(spec.fe_file, **opts)
+        else:
+            raise ValueError(f'fe_options.format must be csv or nodout, got {fmt!r}')
+    except TypeError as exc:       # missing or unknown keyword for the importer
+        raise ValueError(f'crossing {spec.id!r}: fe_options do not fit the {fmt} importer: {exc}') from None
+    except ValueError as exc:
+        raise ValueError(f'crossing {spec.id!r}: {exc}') from None
+    pos = np.asarray(result.wheel_position_m, dtype=float)
+    return result, (None if np.isfinite(pos[result.impact_index]) else impact_m)
+
+
 class PassageSource:
     """Gives the `Passage` of a crossing spec at a speed; one synthesis per distinct key."""
 
@@ -107,18 +135,22 @@ class PassageSource:
 
     def _compute(self, spec: CrossingSpec, speed_mps: float, synthesis: SynthesisSpec) -> Passage:
         if spec.fe_file:
-            from .fe_import import import_passage
-            result = import_passage(spec.fe_file, speed_mps=speed_mps, direction=spec.orientation,
-                                    **spec.fe_options)
+            result, impact_m = _import_fe(spec)
+            speed = float(result.speed_mps) if math.isfinite(result.speed_mps) else float(speed_mps)
         else:
             from .synthesis import synthesize_passage
             result = synthesize_passage(spec.state, speed_mps, spec.orientation,
                                         before_m=synthesis.before_m, after_m=synthesis.after_m)
-        aba, pos, impact = _resampled(np.asarray(result.aba_mps2, dtype=np.float32),
-                                      np.asarray(result.wheel_position_m, dtype=np.float64),
-                                      int(result.impact_index), float(result.fs_hz), self.fs_hz)
+            impact_m, speed = None, float(speed_mps)
+        aba = np.asarray(result.aba_mps2, dtype=np.float32)
+        pos = np.asarray(result.wheel_position_m, dtype=np.float64)
+        impact = int(result.impact_index)
+        if impact_m is not None:   # FE file without nose time: positions from the given impact position
+            pos = impact_m + (np.arange(aba.size) - impact) * speed / float(result.fs_hz)
+        aba, pos, impact = _resampled(aba, pos, impact, float(result.fs_hz), self.fs_hz)
+        peak = float(result.peak_force_n)
         return Passage(aba_mps2=aba, wheel_position_m=pos, impact_index=impact,
-                       peak_force_n=float(result.peak_force_n), speed_mps=float(speed_mps),
+                       peak_force_n=peak if math.isfinite(peak) else 0.0, speed_mps=speed,
                        direction=spec.orientation)
 
     @staticmethod
@@ -140,5 +172,5 @@ class PassageSource:
                      impact_index=p.impact_index, peak_force_n=p.peak_force_n, speed_mps=p.speed_mps,
                      direction=p.direction, key=json.dumps(key, sort_keys=True))
             os.replace(tmp, path)
-        except OSError:
-            pass                 # a read-only cache only costs time
+        except OSError as exc:   # a read-only cache only costs time
+            warnings.warn(f'passage cache {path.parent} not writable ({exc}); synthesizing each run')

@@ -163,20 +163,22 @@ def test_reverse_run_rear_first_coach_swaps_wheels_and_sides(run):
     d = yaml.safe_load(SHORT.read_text())
     d['route']['direction'] = 'reverse'
     d['coach']['front_leading'] = False
-    d['crossings'] = [c for c in d['crossings'] if c['id'] == 'S2']   # one passage to synthesize
-    d['crossings'][0]['orientation'] = 'facing'        # the same crossing seen from the other side
+    # S3 only, nominal and facing: reached at 34 km/h, the passage S1 of the forward run uses
+    d['crossings'] = [dict(c, state='nominal', orientation='facing') for c in d['crossings'] if c['id'] == 'S3']
     rev = CoachRun(scenario_from_dict(d, CONFIG), cache_dir=CACHE)
-    fwd_row = next(c for c in run.register() if c.id == 'S2')
-    (rev_row,) = rev.register()
-    assert rev_row.heading_deg == pytest.approx(fwd_row.heading_deg, abs=1e-6)   # same register
-    assert rev_row.nose_side == fwd_row.nose_side
+    assert rev.passages.synthesized == 0
+    (row,) = rev.register()
+    along = rev.sc.route.heading_deg(260.0)
+    assert row.heading_deg == pytest.approx((along + 180.0) % 360.0, abs=1e-6)   # running against the route
+    assert row.nose_side == 'right'
     assert {(i.axle, i.wheel) for i in rev.impacts} == {(2, 'leading'), (1, 'rear')}
-    # backwards along the route with the coach turned round: the coach's sides are the route's
-    # rails again, so the nose is under the same coach side as in the forward run
-    assert {i.side for i in rev.impacts} == {i.side for i in run.impacts if i.crossing_id == 'S2'}
+    # the nose (right looking along the heading) is on the route's left rail; backwards along the
+    # route with the coach turned round, the coach's left is the route's left
+    assert {i.side for i in rev.impacts} == {'left'}
     lead = next(i for i in rev.impacts if i.wheel == 'leading')
     rear = next(i for i in rev.impacts if i.wheel == 'rear')
-    assert lead.sample_index < rear.sample_index and lead.direction == 'facing'
+    assert lead.sample_index < rear.sample_index
+    assert lead.s_m == pytest.approx(260.0 - lead.distance_from_nose_m)          # beyond the nose, running down
     tacho = next(e.payload.reading for e in rev.tacho() if e.payload.reading.pulses > 10)
     assert tacho.direction == -1 and tacho.distance_m < 0
 
@@ -210,3 +212,31 @@ def test_memory_stays_flat_over_the_run(run):
     tracemalloc.stop()
     block_bytes = 4 * len(run.channels) * run.sc.block_samples
     assert current - base < 20 * block_bytes      # 400 blocks went through, a few are alive
+
+
+def test_crossing_from_an_external_fe_csv_is_placed_at_its_impact(tmp_path):
+    fs_fe, t_imp, t_nose = 51200.0, 0.05, 0.03
+    t = np.arange(int(0.2 * fs_fe)) / fs_fe
+    burst = np.where(t >= t_imp, 80.0 * np.exp(-(t - t_imp) / 0.01) * np.sin(2 * np.pi * 290 * (t - t_imp)), 0.0)
+    lines = ['# source: test', '# node: 1', '# units: m/s^2', '# axis: z', '# sign: +1',
+             f'# sample_rate_hz: {fs_fe}', '# speed_mps: 10.0', '# direction: facing',
+             f'# impact_time_s: {t_imp}', f'# nose_time_s: {t_nose}', 'accel'] + [f'{v:.6f}' for v in burst]
+    (tmp_path / 'fe.csv').write_text('\n'.join(lines) + '\n')
+    d = yaml.safe_load(SHORT.read_text())
+    d['crossings'] = [{'id': 'F1', 'position_m': 170.0, 'nose_side': 'left', 'orientation': 'facing',
+                       'fe_file': 'fe.csv'}]
+    d['welds'] = {'spacing_m': 0.0, 'beside_crossings_m': []}
+    d['background'] = {'level': 0.0}
+    fe_run = CoachRun(scenario_from_dict(d, tmp_path), cache_dir=tmp_path / 'cache')
+    lead = next(i for i in fe_run.impacts if i.wheel == 'leading')
+    assert lead.fe_file == str(tmp_path / 'fe.csv') and lead.state == ''
+    assert lead.distance_from_nose_m == pytest.approx((t_imp - t_nose) * 10.0, abs=1e-3)
+    assert lead.passage_speed_mps == pytest.approx(10.0)
+    n = fe_run.sc.block_samples
+    b0 = lead.sample_index // n
+    blocks = [b for b in fe_run.blocks() if b0 - 1 <= b.sequence <= b0 + 2]
+    data = np.concatenate([b.data for b in blocks], axis=1)
+    ch = [c.name for c in fe_run.channels].index(lead.channels[0])
+    k = lead.sample_index - blocks[0].first_sample_index
+    onset = np.argmax(np.abs(data[ch]) > 1.0)      # silent background: the burst starts at the impact
+    assert abs(onset - k) <= 3
