@@ -19,7 +19,7 @@ from crossing_detector.localizer_sim import T0_NS, Scenario, SimConfig, SimCross
 from crossing_detector.passage_conv import passage_from_msg
 from crossing_detector.register import Register, write_csv
 
-SPEEDUP = 8.0          # publish the run this many times faster than real time
+SPEEDUP = 4.0          # publish the run this many times faster than real time (2 cores, shared)
 ROUTE = SimConfig(segments=((700.0, 0.0),), speed_mps=15.0, accel_mps2=1.5,
                   crossings=(SimCrossing(180.0, True, 'left'), SimCrossing(420.0, False, 'right')),
                   start_s_m=20.0, end_s_m=560.0, stop_s=2.0, seed=21)
