@@ -10,8 +10,8 @@ from rclpy.executors import ExternalShutdownException
 def run_node(node_class, argv=None) -> int:
     """Construct and spin `node_class`; a failure in its constructor (a parameter that breaks
     its check, a wrong type from a params file, a missing driver) prints one line and returns 2."""
-    rclpy.init(args=argv)
     try:
+        rclpy.init(args=argv)
         node = node_class()
     except Exception as exc:
         print(f'{node_class.__name__}: {exc}', file=sys.stderr)

@@ -6,6 +6,7 @@ import signal
 import subprocess
 import threading
 import time
+import itertools
 from typing import Callable
 
 import rclpy
@@ -13,11 +14,15 @@ from rclpy.executors import SingleThreadedExecutor
 
 from aba_acquisition.qos import STREAM_QOS
 
+_serial = itertools.count()
+
 
 def start_node(executable: str, params: dict | None = None, params_file: str | None = None,
-               env: dict | None = None) -> subprocess.Popen:
+               env: dict | None = None, namespace: str | None = None) -> subprocess.Popen:
     """The node as a subprocess (`--ros-args -p name:=value ...`), stderr captured."""
     args = [executable, '--ros-args']
+    if namespace:
+        args += ['-r', f'__ns:={namespace}']
     if params_file:
         args += ['--params-file', str(params_file)]
     for k, v in (params or {}).items():
@@ -48,7 +53,7 @@ class Collector:
     def __init__(self, topics: dict[str, type], qos=STREAM_QOS) -> None:
         self.context = rclpy.Context()
         rclpy.init(context=self.context)
-        self.node = rclpy.create_node('acq_test_collector', context=self.context)
+        self.node = rclpy.create_node(f'acq_test_collector_{os.getpid()}_{next(_serial)}', context=self.context)
         self.messages: dict[str, list] = {t: [] for t in topics}
         self._lock = threading.Lock()
         for topic, msg_type in topics.items():
