@@ -87,7 +87,7 @@ def run_bridge(scenario_path: str) -> dict:
             cov = None if m.covariance_type == 0 else np.array(m.covariance_m2, float)
             loc.on_fix(m.stamp_ns, m.latitude_deg, m.longitude_deg, cov, has_fix=m.status >= 0)
         elif isinstance(m, GpsVelocity):
-            loc.on_velocity(m.stamp_ns, m.east_mps, m.north_mps)
+            passages += loc.on_velocity(m.stamp_ns, m.east_mps, m.north_mps)
         else:
             passages += loc.on_block(m)
     passages += loc.flush()

@@ -49,6 +49,7 @@ class FusionConfig:
     """Noise model and gates of the filter; defaults suit a measurement coach at 5-40 m/s."""
 
     odometer_noise_m_per_sqrt_m: float = 0.005     # along-track slip/quantisation noise
+    gps_odometer_noise_m_per_sqrt_m: float = 0.05  # the same for distance integrated from GPS speed
     lateral_noise_m_per_sqrt_m: float = 0.02       # path-model error across the track
     heading_noise_rad_per_sqrt_m: float = 0.001
     curvature_sigma_per_m: float = 5e-4             # stationary curvature spread (R ~ 2 km) [1/m]
@@ -164,6 +165,7 @@ class PositionFilter:
         self.history = OdometerHistory(config.history_size)
         self.stats = FilterStats()
         self.motion_sign = 1                  # +1 coach running forward, -1 in reverse
+        self.source: str | None = None        # 'tacho' | 'gps': what drives the odometer
         self.last_fix_ns: int | None = None   # stamp of the latest accepted fix
         self.state_ns: int | None = None      # stamp the state refers to
         self._d_state: float | None = None    # odometer reading the state refers to
@@ -179,11 +181,18 @@ class PositionFilter:
 
     # ---- inputs -------------------------------------------------------------------------------
     def odometer(self, t_ns: int, distance_m: float, direction: int = 0,
-                 speed_mps: float | None = None) -> None:
+                 speed_mps: float | None = None, source: str = 'tacho') -> None:
         """A tachometer reading: cumulative distance (signed), direction (+1, -1, 0 unknown) and
         speed. A known direction overrides the sign of the distance increment (a tacho that counts
         distance unsigned still runs the filter backwards); the speed, signed the same way,
-        extrapolates the odometer after the latest pulse edge (0 at stand-still)."""
+        extrapolates the odometer after the latest pulse edge (0 at stand-still).
+
+        ``source='gps'``: distance integrated from GPS speed while the tachometer is silent; it is
+        not scaled by the odometer scale and has its own, larger noise. A change of source starts
+        a new baseline (no jump)."""
+        if source != self.source:
+            self.source = source
+            self._last_raw_m = None
         delta = 0.0 if self._last_raw_m is None else float(distance_m) - self._last_raw_m
         if direction in (1, -1):
             delta = abs(delta) * direction
@@ -192,7 +201,8 @@ class PositionFilter:
             self.history.speed_mps = abs(float(speed_mps)) * sign
         if self._last_raw_m is None:
             self._last_raw_m = float(distance_m)
-            self.history.append(int(t_ns), self._odo_m)
+            if not len(self.history) or t_ns > self.history.latest[0]:
+                self.history.append(int(t_ns), self._odo_m)
             return
         if t_ns <= self.history.latest[0]:
             if t_ns < self.history.latest[0] or float(distance_m) != self._last_raw_m:
@@ -224,12 +234,13 @@ class PositionFilter:
         self._propagate_bias(t_ns, R_bias)
         lag = self._lag_m(t_ns)
         s, c = math.sin(self.x[PSI]), math.cos(self.x[PSI])
-        k = self.x[SCALE]
+        k = self.distance_scale
         h = np.array([self.x[E] - k * lag * s + self.x[BE], self.x[N] - k * lag * c + self.x[BN]])
         H = np.zeros((2, NS))
         H[0, E] = H[1, N] = H[0, BE] = H[1, BN] = 1.0
         H[0, PSI], H[1, PSI] = -k * lag * c, k * lag * s
-        H[0, SCALE], H[1, SCALE] = -lag * s, -lag * c
+        if self.source != 'gps':
+            H[0, SCALE], H[1, SCALE] = -lag * s, -lag * c
         if self._update(z - h, H, R_white, self._gate2, gate_R=R):
             self._slack_m = 0.0
             self.stats.fixes_accepted += 1
@@ -261,7 +272,7 @@ class PositionFilter:
         H = np.zeros((1, NS))
         H[0, PSI] = 1.0
         ok = self._update(y, H, np.array([[sigma ** 2]]), self._gate1)
-        if ok and self.config.use_gps_speed:
+        if ok and self.config.use_gps_speed and self.source != 'gps':
             rate = abs(self.history.rate_mps(t_ns))
             if rate > self.config.min_course_speed_mps:
                 Hs = np.zeros((1, NS))
@@ -306,6 +317,11 @@ class PositionFilter:
     @property
     def scale(self) -> float:
         return float(self.x[SCALE])
+
+    @property
+    def distance_scale(self) -> float:
+        """True distance per odometer metre: the scale for the tachometer, 1 for GPS speed."""
+        return 1.0 if self.source == 'gps' else float(self.x[SCALE])
 
     @property
     def odometer_m(self) -> float:
@@ -413,17 +429,20 @@ class PositionFilter:
         if dd == 0.0:
             return
         cfg = self.config
-        psi, kappa, k = self.x[PSI], self.x[KAPPA], self.x[SCALE]
+        scaled = self.source != 'gps'             # GPS-speed distance is not the wheel's
+        psi, kappa = self.x[PSI], self.x[KAPPA]
+        k = self.x[SCALE] if scaled else 1.0
         s = k * dd
         mid = psi + 0.5 * kappa * s
         sm, cm = math.sin(mid), math.cos(mid)
         F = np.eye(NS)
         F[E, PSI], F[N, PSI] = s * cm, -s * sm
         F[E, KAPPA], F[N, KAPPA] = 0.5 * s * s * cm, -0.5 * s * s * sm
-        F[E, SCALE] = dd * sm + 0.5 * s * cm * kappa * dd
-        F[N, SCALE] = dd * cm - 0.5 * s * sm * kappa * dd
+        if scaled:
+            F[E, SCALE] = dd * sm + 0.5 * s * cm * kappa * dd
+            F[N, SCALE] = dd * cm - 0.5 * s * sm * kappa * dd
+            F[PSI, SCALE] = kappa * dd
         F[PSI, KAPPA] = s
-        F[PSI, SCALE] = kappa * dd
         a = abs(s)
         decay = math.exp(-a / cfg.curvature_length_m)
         F[KAPPA, KAPPA] = decay
@@ -434,7 +453,8 @@ class PositionFilter:
         inc = 0.5 * self.P[PSI, PSI] * a
         coherent = (self._slack_m + inc) ** 2 - self._slack_m ** 2
         self._slack_m += inc
-        q_pos = np.diag([cfg.odometer_noise_m_per_sqrt_m ** 2 * a + coherent,
+        noise = cfg.odometer_noise_m_per_sqrt_m if scaled else cfg.gps_odometer_noise_m_per_sqrt_m
+        q_pos = np.diag([noise ** 2 * a + coherent,
                          cfg.lateral_noise_m_per_sqrt_m ** 2 * a])
         r = np.array([[sm, -cm], [cm, sm]])          # (along, left) -> (east, north)
         Q = np.zeros((NS, NS))

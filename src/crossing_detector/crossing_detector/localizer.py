@@ -58,6 +58,7 @@ class LocalizerConfig:
     rearm_m: float = 30.0                 # a crossing fires again only after the antenna left it
     buffer_s: float = 10.0                # ABA ring buffer length
     wait_for_aba_s: float = 2.0           # how long a passage waits for late ABA blocks
+    tacho_timeout_s: float = 1.0          # no tachometer for this long: GPS speed drives the odometer
     min_impact_contrast: float = 25.0     # SAWP[band1] peak / its median over the window (noise: < 11)
     impact_feedback: bool = True          # a found impact corrects the fused position (landmark)
     impact_feedback_sigma_m: float = 0.1  # its 1-sigma (impact position spread, thesis 3.3.2)
@@ -141,25 +142,36 @@ class Localizer:
         self._find_impact, self._sawp_curves = _impact_tools()
         self._pending: list[_Pending] = []
         self.last_passage: Passage | None = None
+        self._stream_ns = 0                   # latest stamp seen on any input
+        self._tacho_seen_ns: int | None = None
+        self._gps_odo_m = 0.0                 # distance integrated from GPS speed (no tacho)
+        self._last_vel_ns: int | None = None
 
     # ---- inputs -------------------------------------------------------------------------------
     def on_tacho(self, stamp_ns: int, distance_m: float, direction: int = 0,
                  speed_mps: float | None = None) -> list[Passage]:
+        self._stream_ns = max(self._stream_ns, int(stamp_ns))
+        self._tacho_seen_ns = self._stream_ns
         self.filter.odometer(stamp_ns, distance_m, direction, speed_mps)
+        return self._after_odometer(stamp_ns)
+
+    def _after_odometer(self, stamp_ns: int) -> list[Passage]:
         if not self.filter.initialized:
             return []
         f = self.filter
         sigma_lat = f.sigma_along_m(f.motion_heading_rad + math.pi / 2)
+        out: list[Passage] = []
         for trig in self.trigger.step(f.position_en, f.motion_heading_rad, self._trigger_m(),
                                       sigma_lat):
-            if len(self._pending) >= max(8, len(self.register)):
-                self._pending.pop(0)              # bounded: cannot happen with sane settings
+            if len(self._pending) >= max(8, len(self.register)):   # bounded: emit, never drop
+                out.extend(self._extract(self._pending.pop(0)))
             self._pending.append(_Pending(trig, f.motion_sign, int(stamp_ns)))
-        return self._emit_ready(stamp_ns)
+        return out + self._emit_ready(stamp_ns)
 
     def on_fix(self, stamp_ns: int, lat_deg: float, lon_deg: float,
                covariance_enu: np.ndarray | None, has_fix: bool = True) -> str:
         """A GPS fix; `covariance_enu` is the 3x3 NavSatFix covariance (None if unknown)."""
+        self._stream_ns = max(self._stream_ns, int(stamp_ns))
         if not has_fix or not (math.isfinite(lat_deg) and math.isfinite(lon_deg)):
             self.stats.fixes_no_fix += 1
             return 'no_fix'
@@ -167,8 +179,25 @@ class Localizer:
         cov = None if covariance_enu is None else np.asarray(covariance_enu, float).reshape(3, 3)[:2, :2]
         return self.filter.fix(stamp_ns, float(e), float(n), cov)
 
-    def on_velocity(self, stamp_ns: int, v_east_mps: float, v_north_mps: float) -> str:
-        return self.filter.velocity(stamp_ns, v_east_mps, v_north_mps)
+    def on_velocity(self, stamp_ns: int, v_east_mps: float, v_north_mps: float) -> list[Passage]:
+        """GPS velocity; while the tachometer is silent its speed also drives the odometer (a
+        GPS-only position: larger noise, flagged `position_uncertain` above the sigma limit)."""
+        self._stream_ns = max(self._stream_ns, int(stamp_ns))
+        f = self.filter
+        f.velocity(stamp_ns, v_east_mps, v_north_mps)
+        last, self._last_vel_ns = self._last_vel_ns, int(stamp_ns)
+        silent = self._tacho_seen_ns is None or \
+            self._stream_ns - self._tacho_seen_ns > self.config.tacho_timeout_s * 1e9
+        if not silent or last is None or stamp_ns <= last:
+            return []
+        speed = math.hypot(v_east_mps, v_north_mps)
+        sign = 1
+        if f.initialized and speed > 0:
+            course = math.atan2(v_east_mps, v_north_mps)
+            sign = 1 if math.cos(course - f.heading_rad) >= 0 else -1
+        self._gps_odo_m += sign * speed * min((stamp_ns - last) * 1e-9, 1.0)
+        f.odometer(stamp_ns, self._gps_odo_m, sign, speed, source='gps')
+        return self._after_odometer(stamp_ns)
 
     def on_block(self, block: Block) -> list[Passage]:
         self.ring.push(block)
@@ -190,6 +219,7 @@ class Localizer:
             'outage_s': f.outage_s(),
             'position_sigma_m': f.sigma_along_m(f.motion_heading_rad) if f.initialized else math.inf,
             'odometer_scale': f.scale if f.initialized else math.nan,
+            'odometer_source': f.source or 'none',
             'fixes_accepted': f.stats.fixes_accepted,
             'fixes_rejected': f.stats.fixes_rejected,
             'fixes_no_fix': self.stats.fixes_no_fix,
@@ -240,7 +270,7 @@ class Localizer:
         x_now = self.geometry.along_of(pend.trig.index, f.position_en, direction)
         sigma = math.hypot(f.sigma_along_m(heading), math.sqrt(max(f.P[SCALE, SCALE], 0.0)) * abs(x_now))
         hw = self._half_width_m(sigma)
-        k, c, d_now = f.scale, pend.motion_sign, f.odometer_m
+        k, c, d_now = f.distance_scale, pend.motion_sign, f.odometer_m
         index = np.arange(self.ring.start_index, self.ring.end_index, dtype=np.int64)
         stamps = self.ring.stamp_of(index)
         x_ant = x_now + c * k * (f.history.distance_at(stamps) - d_now)
@@ -323,7 +353,7 @@ class Localizer:
             first = int(index[0]) if index.size else 0
             flags.append('truncated')
             impact_index = 0
-            speed = abs(f.scale * f.history.rate_mps())
+            speed = abs(f.distance_scale * f.history.rate_mps())
         else:
             a, b = int(win[0]), int(win[-1]) + 1
             cut = self.ring.cut(ch.name, int(index[a]), int(index[b - 1]) + 1)
@@ -341,7 +371,7 @@ class Localizer:
             first = int(index[a])
             span_s = (stamps[b - 1] - stamps[a]) * 1e-9
             d0, d1 = f.history.distance_at(np.array([stamps[a], stamps[b - 1]]))
-            speed = abs(f.scale * (d1 - d0) / span_s) if span_s > 0 else 0.0
+            speed = abs(f.distance_scale * (d1 - d0) / span_s) if span_s > 0 else 0.0
         if sigma > cfg.position_sigma_limit_m:
             flags.append('position_uncertain')
         flags = [fl for fl in FLAGS if fl in flags]

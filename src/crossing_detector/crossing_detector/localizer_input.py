@@ -40,6 +40,6 @@ def handle(localizer: Localizer, kind: str, msg) -> list[Passage]:
     if kind == 'vel':
         ve, vn = float(msg.twist.linear.x), float(msg.twist.linear.y)
         if math.isfinite(ve) and math.isfinite(vn):
-            localizer.on_velocity(stamp, ve, vn)
+            return localizer.on_velocity(stamp, ve, vn)
         return []
     raise ValueError(f'unknown localizer input {kind!r}')

@@ -86,10 +86,13 @@ class LocalizerNode(Node):
     def _position_status(self):
         s = self.core.status()
         values = {k: s[k] for k in ('initialized', 'outage_s', 'position_sigma_m', 'odometer_scale',
-                                    'fixes_accepted', 'fixes_rejected', 'fixes_no_fix', 'filter_resets')}
+                                    'odometer_source', 'fixes_accepted', 'fixes_rejected', 'fixes_no_fix',
+                                    'filter_resets')}
         values['odometer_samples'] = len(self.core.filter.history)
         if not values['odometer_samples'] and s['fixes_accepted'] + s['fixes_no_fix']:
-            return ERROR, 'no tachometer data: cannot position the ABA', values
+            return ERROR, 'no tachometer and no GPS speed: cannot position the ABA', values
+        if s['odometer_source'] == 'gps':
+            return WARN, f"no tachometer: GPS-only position, sigma {s['position_sigma_m']:.2f} m", values
         if not s['initialized']:
             return STALE, 'waiting for a GPS fix and heading', values
         if s['outage_s'] > self.p['outage_warn_s']:

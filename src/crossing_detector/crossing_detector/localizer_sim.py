@@ -317,7 +317,7 @@ def feed(localizer, events) -> list:
         elif kind == 'fix':
             localizer.on_fix(ev[1], ev[2], ev[3], np.array(ev[4]))
         elif kind == 'vel':
-            localizer.on_velocity(ev[1], ev[2], ev[3])
+            out += localizer.on_velocity(ev[1], ev[2], ev[3])
         else:
             out += localizer.on_block(ev[1])
     return out + localizer.flush()

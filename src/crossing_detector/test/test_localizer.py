@@ -214,3 +214,20 @@ def test_trigger_fires_once_despite_a_moving_line_and_position_jumps():
     trig3 = PassageTrigger(CrossingGeometry(reg, plane), 5.0, 30.0, 30.0)
     assert not [f for k in range(100) for f in trig3.step(np.array([6.0, -10.0 + 0.2 * k]), 0.0, 0.0)]
     assert not [f for k in range(100) for f in trig3.step(np.array([-10.0 + 0.2 * k, 0.0]), np.pi / 2, 0.0)]
+
+
+def test_gps_only_without_tachometer_still_localizes():
+    sc = scenario(out_and_back=False)
+    loc = Localizer(Register(sc.crossings), LocalizerConfig())
+    passages = feed(loc, (ev for ev in sc.events() if ev[0] != 'tacho'))
+    assert loc.status()['odometer_source'] == 'gps'
+    assert sorted((p.crossing_id, p.wheel) for p in passages) == \
+        [('X01', 'leading'), ('X01', 'rear'), ('X02', 'leading'), ('X02', 'rear')]
+    for p in passages:
+        assert abs(origin_error_m(sc, p)) < 0.05               # the impact still aligns it
+        assert p.speed_mps == pytest.approx(15.0, rel=0.03)
+        assert ('position_uncertain' in p.flags) == (p.position_sigma_m > loc.config.position_sigma_limit_m)
+    # a tight limit flags the GPS-only windows incomplete
+    loc = Localizer(Register(sc.crossings), LocalizerConfig(position_sigma_limit_m=0.2))
+    passages = feed(loc, (ev for ev in sc.events() if ev[0] != 'tacho'))
+    assert len(passages) == 4 and all('position_uncertain' in p.flags and not p.complete for p in passages)
