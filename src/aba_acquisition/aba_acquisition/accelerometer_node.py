@@ -65,6 +65,8 @@ PARAMS = [
     Param('daq_excitation_current_a', 0.002, 'nidaqmx: IEPE excitation current [A] (NI 9234: 2 mA)',
           non_negative, '>= 0'),
     Param('daq_buffer_s', 10.0, 'nidaqmx: driver buffer length [s]', positive, '> 0'),
+    Param('wait_for_subscribers', 0, 'start acquiring only once this many subscribers matched (file '
+          'replay from the first sample, benchmarks); 0 starts at once', non_negative, '>= 0'),
     Param('restart_backoff_s', 1.0, 'wait before restarting a failed source [s]', positive, '> 0'),
 ]
 
@@ -122,6 +124,9 @@ class AccelerometerNode(Node):
 
     # -- acquisition thread ---------------------------------------------------------------------
     def _run(self) -> None:
+        while self.pub.get_subscription_count() < self.p['wait_for_subscribers']:
+            if self._stop.wait(0.05):
+                return
         start_ns = self.source.start()
         clock = SampleClock(start_ns, self.fs, self.n, self.p['max_backlog_s'])
         index = seq = 0

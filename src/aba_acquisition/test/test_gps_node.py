@@ -241,10 +241,15 @@ def test_starts_with_the_params_file_and_reports_no_fix():
     assert rc == 0, err
 
 
-@pytest.mark.parametrize('params,text', [({'baud': 0}, "'baud'"), ({'stamp_source': 'gpsd'}, "'stamp_source'"),
-                                         ({'uere_m': -1.0}, "'uere_m'"), ({'baud': 'fast'}, 'baud')])
-def test_nonsense_parameters_exit_non_zero(params, text):
-    proc = start_node('gps_node', params)
-    proc.wait(20)
-    err = proc.stderr.read()
-    assert proc.returncode != 0 and text in err
+NONSENSE = [({'baud': 0}, "'baud'"), ({'stamp_source': 'gpsd'}, "'stamp_source'"),
+            ({'uere_m': -1.0}, "'uere_m'"), ({'baud': 'fast'}, 'baud')]
+
+
+def test_nonsense_parameters_exit_non_zero():
+    """Each bad parameter set stops the node at start-up with exit code 2 and a clear line
+    (the processes run in parallel to keep the test short)."""
+    procs = [start_node('gps_node', params) for params, _ in NONSENSE]
+    for proc, (params, text) in zip(procs, NONSENSE):
+        proc.wait(60)
+        err = proc.stderr.read()
+        assert proc.returncode == 2 and text in err, (params, err)
