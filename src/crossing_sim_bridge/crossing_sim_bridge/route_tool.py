@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from pathlib import Path
 
 from .coach_run import CoachRun
 from .scenario import load_scenario
@@ -55,6 +56,8 @@ def write_bag(run: CoachRun, path: str, compression: str = 'zstd') -> int:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.bag and Path(args.bag).exists():
+        raise ValueError(f'bag {args.bag} exists already; choose a new name')
     scenario = load_scenario(args.scenario)
     t0 = time.monotonic()
     coach_run = CoachRun(scenario, cache_dir=args.cache_dir)

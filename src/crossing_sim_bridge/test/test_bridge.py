@@ -220,3 +220,7 @@ def test_bad_scenario_stops_node_and_tool(tmp_path):
                          capture_output=True, text=True, timeout=60)
     assert res.returncode == 2 and 'cracked' in res.stderr
     assert not (tmp_path / 'x.mcap').exists()
+    (tmp_path / 'taken.mcap').write_bytes(b'')
+    res = subprocess.run(['crossing-sim', 'route', str(SHORT), '--bag', str(tmp_path / 'taken.mcap')],
+                         capture_output=True, text=True, timeout=60)
+    assert res.returncode == 2 and 'exists already' in res.stderr

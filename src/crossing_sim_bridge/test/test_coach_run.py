@@ -181,6 +181,12 @@ def test_reverse_run_rear_first_coach_swaps_wheels_and_sides(run):
     assert lead.s_m == pytest.approx(260.0 - lead.distance_from_nose_m)          # beyond the nose, running down
     tacho = next(e.payload.reading for e in rev.tacho() if e.payload.reading.pulses > 10)
     assert tacho.direction == -1 and tacho.distance_m < 0
+    vel = next(e.payload for e in rev.gps() if e.topic == TOPIC_VEL and e.payload.stamp_ns > rev.sc.start_time_ns)
+    t = (vel.stamp_ns - rev.sc.start_time_ns) / 1e9
+    s_antenna = rev.sc.start_m - float(rev.sc.kinematics.state(t)[0])
+    course = math.degrees(math.atan2(vel.east_mps, vel.north_mps)) % 360
+    expect = (rev.sc.route.heading_deg(s_antenna) + 180.0) % 360
+    assert abs((course - expect + 180) % 360 - 180) < 1.0
 
 
 def test_welds_lie_beside_crossings_and_respond_outside_the_crossing_bands(run):
