@@ -328,7 +328,8 @@ def scenario_from_dict(data: dict, base_dir: Path | str = '.', source: str = '<d
     name = top.text('name', Path(source).stem)
     seed = top.integer('seed', 1, minimum=0)
     start_ns = _start_time_ns(top.raw('start_time', '2026-03-01T10:00:00Z'), 'start_time')
-    fs = top.number('sample_rate_hz', 25600.0, _positive, '> 0')
+    fs = top.number('sample_rate_hz', 25600.0, lambda v: v > 6000.0,
+                    '> 6000 Hz (the plain-track vibration reaches 3 kHz, thesis 4.2.1)')
     block_samples = top.integer('block_samples', 1280, minimum=16)
 
     rsec = top.section('route')

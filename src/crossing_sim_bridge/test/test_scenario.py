@@ -81,6 +81,7 @@ def _error(mutate) -> str:
     (lambda d: d['gps'].update(sigma_m='big'), 'gps.sigma_m: expected a number'),
     (lambda d: d['crossings'][0].update(fe_file='missing.csv', state=None), 'does not exist'),
     (lambda d: d.update(start_time='yesterday'), 'start_time'),
+    (lambda d: d.update(sample_rate_hz=4000.0), 'sample_rate_hz: 4000.0 is invalid'),
 ])
 def test_validation_errors_name_the_problem(mutate, expected):
     assert expected in _error(mutate)
