@@ -17,9 +17,9 @@ geometry: {wing_drop_start_m: -0.1, wing_slope_rad: 0.003, nose_tip_depth_m: 0.0
 states:
   nominal: {}
   type1: {wing_loss_m: 0.0008, nose_loss_m: 0.001, nose_loss_at_m: 0.22, nose_loss_end_m: 0.4}
-  type2: {irregularity_depth_m: 2.0e-05, irregularity_length_m: 0.018, irregularity_at_m: 0.38}
+  type2: {irregularity_depth_m: 2.3e-05, irregularity_length_m: 0.018, irregularity_at_m: 0.38}
   repaired: {wing_loss_m: 0.0, nose_loss_m: 0.00085, nose_loss_at_m: 0.22, nose_loss_end_m: 0.5,
-    irregularity_depth_m: 2.2e-05, irregularity_length_m: 0.018, irregularity_at_m: 0.48}
+    irregularity_depth_m: 2.8e-05, irregularity_length_m: 0.018, irregularity_at_m: 0.48}
 crossing_modes:
   frequencies_hz: [265.0, 490.0, 548.0, 621.0]
   modal_masses_kg: [600.0, 5000.0, 1500.0, 1000.0]
