@@ -219,6 +219,9 @@ class AccelerometerNode(Node):
         self._stop.set()
         self._thread.join(timeout=2.0)
         self.source.close()
+        self.get_logger().info(
+            f'stopped: {self.published} blocks published, {self.late_blocks} late, {self.lost_blocks} lost '
+            f'({self.lost_samples} samples), {self.read_errors} read errors')
         super().destroy_node()
 
 
