@@ -116,10 +116,7 @@ def _merge(base: dict, over: dict, path: str) -> None:
     for key, val in over.items():
         where = f'{path}{key}'
         if key not in base:
-            if path == 'states.' and key in STATES:
-                base[key] = {}
-            else:
-                raise ValueError(f'unknown model parameter {where!r}')
+            raise ValueError(f'unknown model parameter {where!r}')
         ref = base[key]
         if isinstance(ref, dict):
             if not isinstance(val, dict):
@@ -248,12 +245,3 @@ def _to_output(sim: SimResult, oversample: int, state: str, speed_mps: float, di
         peak_force_n=float(force[impact_index]), static_load_n=float(vehicle.static_load_n),
         state=state, speed_mps=speed_mps, direction=direction,
         impact_position_m=float(pos[impact_index]))
-
-
-def with_overrides(params: dict | None, **sections) -> dict:
-    """Convenience: params with some sections' keys replaced (used by the benchmarks)."""
-    out = copy.deepcopy(params) if params else {}
-    for sec, vals in sections.items():
-        out.setdefault(sec, {}).update(vals)
-    return out
-
