@@ -35,6 +35,45 @@ def test_timoshenko_element_rigid_body_modes_carry_no_force():
     assert translation @ m @ translation == pytest.approx(TrackParams().mass_kg_per_m * L, rel=1e-9)
 
 
+def test_timoshenko_pinned_span_matches_the_analytic_frequencies():
+    """A 0.6 m pinned-pinned rail span (the pinned-pinned mode of a track, ~1 kHz for UIC54)
+    against the closed-form Timoshenko frequencies."""
+    from dataclasses import replace
+    import scipy.linalg as sla
+    L, ne = 0.6, 24
+    p = replace(TrackParams(), element_length_m=L / ne)
+    k, m = timoshenko_element(p)
+    n = 2 * (ne + 1)
+    K, M = np.zeros((n, n)), np.zeros((n, n))
+    for e in range(ne):
+        K[2 * e:2 * e + 4, 2 * e:2 * e + 4] += k
+        M[2 * e:2 * e + 4, 2 * e:2 * e + 4] += m
+    keep = [d for d in range(n) if d not in (0, n - 2)]
+    f_fe = np.sqrt(sla.eigh(K[np.ix_(keep, keep)], M[np.ix_(keep, keep)], eigvals_only=True)[:2]) / (2 * math.pi)
+    rho_a, ei = p.mass_kg_per_m, p.young_pa * p.inertia_m4
+    rho_i = p.mass_kg_per_m / p.area_m2 * p.inertia_m4
+    kga = p.shear_coefficient * p.shear_modulus_pa * p.area_m2
+    for mode, f in zip((1, 2), f_fe):
+        kk = mode * math.pi / L
+        a = rho_i * rho_a / kga
+        b = -(rho_a + rho_i * kk ** 2 + ei * kk ** 2 * rho_a / kga)
+        w2 = (-b - math.sqrt(b * b - 4 * a * ei * kk ** 4)) / (2 * a)
+        assert f == pytest.approx(math.sqrt(w2) / (2 * math.pi), rel=0.005)
+    assert 950 < f_fe[0] < 1100
+
+
+def test_time_step_converged_at_the_impact():
+    """Newmark at 2 x 25.6 kHz gives the impact force and band energy of a 4 x finer step."""
+    from crossing_detector.assess import sawp_curves
+    kw = dict(before_m=0.8, after_m=0.8)
+    a = synthesize_passage('type1', 10.0, 'facing', **kw)
+    b = synthesize_passage('type1', 10.0, 'facing', {'numerics': {'oversample': 8}}, **kw)
+    assert a.peak_force_n == pytest.approx(b.peak_force_n, rel=0.01)
+    sa, sb = sawp_curves(a.aba_mps2, 25600.0), sawp_curves(b.aba_mps2, 25600.0)
+    for x, y in zip(sa, sb):
+        assert x.max() == pytest.approx(y.max(), rel=0.03)
+
+
 def test_track_modes_are_mass_normalised_and_stiffness_plausible():
     modes = track_modes(TrackParams())
     assert np.all(np.diff(modes.omega_rad_s) >= 0)
