@@ -270,3 +270,16 @@ def test_formatted_sentences_round_trip(lat, lon):
     vel = of(events, nmea.GpsVelocity)[-1]
     assert vel.speed_mps == pytest.approx(21.0, abs=1e-3) and vel.course_deg == pytest.approx(123.4)
     assert of(events, nmea.GpsTime)[0].utc == utc
+
+
+@pytest.mark.parametrize('talker,service', [('GP', nmea.SERVICE_GPS), ('GL', nmea.SERVICE_GLONASS),
+                                            ('GA', nmea.SERVICE_GALILEO), ('GB', nmea.SERVICE_COMPASS),
+                                            ('BD', nmea.SERVICE_COMPASS)])
+def test_single_constellation_talkers(talker, service):
+    utc = dt.datetime(2024, 5, 1, 10, 0, 0, tzinfo=dt.timezone.utc)
+    d = nmea.NmeaDecoder()
+    events = d.feed(''.join(s + '\n' for s in nmea.format_sentences(utc, 10.0, 20.0, 5.0, 3.0, 45.0,
+                                                                    talker=talker)).encode())
+    fix = of(events, nmea.GpsFix)[0]
+    assert fix.talker == talker and fix.service == service and fix.status == nmea.STATUS_FIX
+    assert d.stats.used['GGA'] == 1 and d.stats.used['RMC'] == 1
