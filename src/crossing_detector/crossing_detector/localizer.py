@@ -115,6 +115,7 @@ class LocalizerStats:
     passages: int = 0
     incomplete: int = 0
     without_aba: int = 0           # crossings passed while no ABA channel was known
+    no_nose_channel: int = 0       # crossings whose nose rail has no instrumented vertical channel
     feedback: int = 0              # impacts used to correct the position
     fixes_no_fix: int = 0          # NavSatFix with status NO_FIX
 
@@ -227,6 +228,7 @@ class Localizer:
             'passages': self.stats.passages,
             'incomplete_passages': self.stats.incomplete,
             'passed_without_aba': self.stats.without_aba,
+            'passed_without_nose_channel': self.stats.no_nose_channel,
             'impact_feedback_updates': self.stats.feedback,
             'pending': len(self._pending),
             'aba_gaps': self.ring.gaps,
@@ -261,9 +263,12 @@ class Localizer:
         cfg, f = self.config, self.filter
         crossing = self.geometry.crossings[pend.trig.index]
         direction = pend.trig.direction
-        channels = nose_channels(self.ring.channels, crossing.nose_side, direction, pend.motion_sign)
-        if not channels:
+        if not self.ring.channels:
             self.stats.without_aba += 1
+            return []
+        channels = nose_channels(self.ring.channels, crossing.nose_side, direction, pend.motion_sign)
+        if not channels:                      # no instrumented wheel runs over this nose
+            self.stats.no_nose_channel += 1
             return []
         fs = self.ring.sample_rate_hz
         heading = self.geometry.heading_rad[pend.trig.index] + (0.0 if direction == 'facing' else math.pi)

@@ -104,8 +104,9 @@ class LocalizerNode(Node):
 
     def _passage_status(self):
         s = self.core.status()
-        values = {k: s[k] for k in ('passages', 'incomplete_passages', 'passed_without_aba', 'pending',
-                                    'aba_gaps', 'impact_feedback_updates')}
+        values = {k: s[k] for k in ('passages', 'incomplete_passages', 'passed_without_aba',
+                                    'passed_without_nose_channel', 'pending', 'aba_gaps',
+                                    'impact_feedback_updates')}
         last = self.core.last_passage
         if last is not None:
             values['last'] = f'{last.crossing_id} {last.direction} {last.wheel} {",".join(last.flags) or "complete"}'

@@ -8,7 +8,7 @@ from crossing_detector.localizer import Localizer, LocalizerConfig
 from crossing_detector.localizer_sim import T0_NS, Scenario, SimConfig, SimCrossing, feed
 from crossing_detector.passages import nose_channels
 from crossing_detector.register import Register
-from aba_acquisition.channels import ChannelInfo
+from aba_acquisition.channels import Block, ChannelInfo
 
 ROUTE = dict(segments=((700.0, 0.0), (300.0, 1 / 2000)), speed_mps=15.0, accel_mps2=1.5,
              crossings=(SimCrossing(250.0, True, 'left'), SimCrossing(520.0, False, 'right')),
@@ -231,3 +231,25 @@ def test_gps_only_without_tachometer_still_localizes():
     loc = Localizer(Register(sc.crossings), LocalizerConfig(position_sigma_limit_m=0.2))
     passages = feed(loc, (ev for ev in sc.events() if ev[0] != 'tacho'))
     assert len(passages) == 4 and all('position_uncertain' in p.flags and not p.complete for p in passages)
+
+
+def test_crossings_without_a_nose_channel_or_aba_are_counted():
+    # X02 faces down the route with its nose on the left seen that way: the coach's right rail
+    sc = scenario(out_and_back=False, crossings=(SimCrossing(250.0, True, 'left'), SimCrossing(520.0, False, 'left')))
+    left_only = tuple(c for c in sc.channels if c.side == 'left')
+
+    def only_left(events):
+        for ev in events:
+            if ev[0] == 'block':
+                b = ev[1]
+                rows = [i for i, c in enumerate(b.channels) if c.side == 'left']
+                ev = ('block', Block(b.sequence, b.first_sample_index, b.sample_rate_hz, b.stamp_ns,
+                                     left_only, b.data[rows]))
+            yield ev
+    loc = Localizer(Register(sc.crossings))
+    passages = feed(loc, only_left(sc.events()))
+    assert {p.crossing_id for p in passages} == {'X01'}
+    assert loc.status()['passed_without_nose_channel'] == 1
+    loc = Localizer(Register(sc.crossings))
+    assert feed(loc, (ev for ev in sc.events() if ev[0] != 'block')) == []
+    assert loc.status()['passed_without_aba'] == 2
