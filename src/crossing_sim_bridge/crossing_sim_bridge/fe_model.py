@@ -81,12 +81,18 @@ def simulate(track: TrackModes, vehicle: VehicleParams, crossing: CrossingModes,
     s = p if direction == 'facing' else -p
     h = np.interp(s, trajectory_s_m, trajectory_h_m)
 
-    # linear DOFs: the track modes (unit modal mass)
+    # linear DOFs: the track modes (unit modal mass). Newmark average acceleration on a linear
+    # mode is the trapezoidal rule, i.e. the bilinear transform of 1/(s^2 + 2 zeta w s + w^2):
+    #   y[n+1] = (q[n+1] + 2 q[n] + q[n-1]) / d0 - c1 y[n] - c2 y[n-1],   q = modal force,
+    # the same numbers with fewer operations per step (no velocity/acceleration states needed)
     omega, zeta = track.omega_rad_s, track.damping_ratio
-    c = 2.0 * zeta * omega
-    a0, a1, a2 = 4.0 / dt ** 2, 2.0 / dt, 4.0 / dt
-    inv_k = 1.0 / (omega ** 2 + a0 + a1 * c)
-    au, av, aa = (a0 + a1 * c) * inv_k, (a2 + c) * inv_k, inv_k
+    kb = 2.0 / dt
+    a0, a2 = kb ** 2, 2.0 * kb                       # Newmark constants 4/dt^2, 4/dt (wheel)
+    a1 = kb
+    d0 = kb ** 2 + 2 * zeta * omega * kb + omega ** 2
+    inv_k = 1.0 / d0
+    c1 = (2 * omega ** 2 - 2 * kb ** 2) * inv_k
+    c2 = (kb ** 2 - 2 * zeta * omega * kb + omega ** 2) * inv_k
 
     # wheel block
     mu, ms = vehicle.unsprung_mass_kg, vehicle.sprung_mass_kg
@@ -96,9 +102,10 @@ def simulate(track: TrackModes, vehicle: VehicleParams, crossing: CrossingModes,
     cw = cp * np.array([[1.0, -1.0], [-1.0, 1.0]])
     iw = np.linalg.inv(kw + a0 * mw + a1 * cw)
     i00, i01, i10, i11 = iw[0, 0], iw[0, 1], iw[1, 0], iw[1, 1]
-    mwa0, mwa2 = a0 * mw, a2 * mw
-    cwa1 = a1 * cw
     g_u, g_s = mu * GRAVITY_MPS2, ms * GRAVITY_MPS2
+    # Newmark right-hand side of the wheel block, M (a0 u + a2 v + a) + C (a1 u + v) + f, expanded
+    ru_zu, ru_zs, ru_vu, ru_vs = a0 * mu + a1 * cp, -a1 * cp, a2 * mu + cp, -cp
+    rs_zs, rs_zu, rs_vs, rs_vu = a0 * ms + a1 * cp, -a1 * cp, a2 * ms + cp, -cp
     c_res = track.residual_compliance_m_per_n
 
     def gvec(lo: int, hi: int) -> np.ndarray:
@@ -107,9 +114,10 @@ def simulate(track: TrackModes, vehicle: VehicleParams, crossing: CrossingModes,
     # static equilibrium at the first position
     f0 = vehicle.static_load_n
     g_first = gvec(0, 1)[0]
-    y = g_first * f0 / omega ** 2
-    yd = np.zeros_like(y)
-    ydd = np.zeros_like(y)
+    q = g_first * f0                   # modal force at step n
+    q_prev = q.copy()                  # ... and n-1
+    y = q / omega ** 2
+    y_prev = y.copy()
     delta = (f0 / c_hertz) ** (2.0 / 3.0)
     zu = g_first @ y + c_res * f0 - h[0] + delta
     zs = zu + g_s / kp
@@ -126,20 +134,16 @@ def simulate(track: TrackModes, vehicle: VehicleParams, crossing: CrossingModes,
         for i in range(hi - lo):
             k = lo + i
             g = g_chunk[i]
-            u_hat = au * y + av * yd + aa * ydd
+            y_hat = (2.0 * q + q_prev) * inv_k - c1 * y - c2 * y_prev
             # wheel prediction without contact force
-            r0 = mwa0[0, 0] * zu + mwa2[0, 0] * vu + mu * au_w + cwa1[0, 0] * zu + cwa1[0, 1] * zs \
-                + cp * (vu - vs) + g_u
-            r1 = mwa0[1, 1] * zs + mwa2[1, 1] * vs + ms * as_w + cwa1[1, 0] * zu + cwa1[1, 1] * zs \
-                + cp * (vs - vu) + g_s
+            r0 = ru_zu * zu + ru_zs * zs + ru_vu * vu + ru_vs * vs + mu * au_w + g_u
+            r1 = rs_zs * zs + rs_zu * zu + rs_vs * vs + rs_vu * vu + ms * as_w + g_s
             zu_hat = i00 * r0 + i01 * r1
             zs_hat = i10 * r0 + i11 * r1
-            delta = solve_penetration(zu_hat - g @ u_hat + h[k], sg_chunk[i], c_hertz, delta)
+            delta = solve_penetration(zu_hat - g @ y_hat + h[k], sg_chunk[i], c_hertz, delta)
             f = c_hertz * delta * math.sqrt(delta)
-            y_new = u_hat + f * gi_chunk[i]
-            ydd_new = a0 * (y_new - y) - a2 * yd - ydd
-            yd += (0.5 * dt) * (ydd + ydd_new)
-            y, ydd = y_new, ydd_new
+            y_prev, y = y, y_hat + f * gi_chunk[i]
+            q_prev, q = q, f * g
             zu_new = zu_hat - f * i00
             zs_new = zs_hat - f * i10
             au_new = a0 * (zu_new - zu) - a2 * vu - au_w
