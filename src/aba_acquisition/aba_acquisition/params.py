@@ -44,3 +44,31 @@ def declare_all(node, specs: Iterable[Param]) -> dict[str, Any]:
             raise ValueError(f'parameter {spec.name!r} = {value!r} is invalid: {spec.check_text or "check failed"}')
         values[spec.name] = value
     return values
+
+
+def load_node_params(path: str, node_name: str) -> dict[str, Any]:
+    """The parameters a ROS 2 `--params-file` YAML gives node `node_name`, flattened as ROS
+    flattens them (`fusion: {a: 1}` -> `fusion.a`), with `/**` entries applied first.
+
+    Lets the offline tools read the very file the nodes run with, without rclpy.
+    """
+    import yaml
+
+    with open(path) as f:
+        doc = yaml.safe_load(f) or {}
+    if not isinstance(doc, dict):
+        raise ValueError(f'{path}: not a ROS 2 parameter file (top level is not a mapping)')
+
+    def flatten(prefix: str, value: Any, out: dict[str, Any]) -> None:
+        if isinstance(value, dict):
+            for k, v in value.items():
+                flatten(f'{prefix}{k}.', v, out)
+        else:
+            out[prefix[:-1]] = value
+
+    params: dict[str, Any] = {}
+    for key in ('/**', node_name, '/' + node_name):
+        section = doc.get(key)
+        if isinstance(section, dict):
+            flatten('', section.get('ros__parameters', {}), params)
+    return params

@@ -24,23 +24,27 @@ from typing import Iterable, Iterator
 import numpy as np
 import yaml
 
+from aba_acquisition.params import load_node_params
+
 from .assess import DetectorConfig, nominal_gamma
 from .calibration import DEFAULT_SPEED_TOLERANCE, Calibration, ReferenceSample
+from .evaluation import detector_settings
 
 NODE_NAME = 'detector_node'
 
 
 def load_detector_config(path: str | None) -> DetectorConfig:
-    """DetectorConfig from a detector_node params YAML or a plain mapping; defaults when None."""
+    """DetectorConfig from a ROS 2 params YAML (its detector_node section) or a plain mapping;
+    defaults when None."""
     if not path:
         return DetectorConfig()
-    data = yaml.safe_load(Path(path).read_text()) or {}
-    if isinstance(data, dict) and NODE_NAME in data:
-        data = data[NODE_NAME].get('ros__parameters', {})
-    if not isinstance(data, dict):
-        raise ValueError(f'{path}: expected a mapping of detector parameters')
-    names = DetectorConfig.__dataclass_fields__
-    return DetectorConfig.from_dict({k: v for k, v in data.items() if k in names})
+    params = load_node_params(path, NODE_NAME)
+    if not params:   # a plain mapping of detector settings
+        data = yaml.safe_load(Path(path).read_text()) or {}
+        if not isinstance(data, dict):
+            raise ValueError(f'{path}: expected a mapping of detector parameters')
+        params = data
+    return detector_settings(params)[0]
 
 
 def truth_sample(npy_path: str, config: DetectorConfig, crossing_type: str, wheel: str) -> ReferenceSample:

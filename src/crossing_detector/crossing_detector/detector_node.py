@@ -23,10 +23,10 @@ from aba_acquisition.params import Param, declare_all, non_negative, positive
 from aba_acquisition.qos import EVENT_QOS
 
 from . import __version__
-from .assess import DEFAULT_CONFIG, DetectorConfig
+from .assess import DEFAULT_CONFIG
 from .assessment_conv import assessment_to_msg, diagnostic_values
 from .calibration import Calibration
-from .evaluation import DEFAULT_ERROR_SEVERITY, evaluate
+from .evaluation import DEFAULT_ERROR_SEVERITY, detector_settings, evaluate
 from .health_db import HealthDB, health_record
 from .passage_conv import passage_from_msg
 
@@ -66,20 +66,15 @@ SPECS = [
           non_negative, '>= 0'),
 ]
 
-_CONFIG_FIELDS = [f.name for f in dataclasses.fields(DetectorConfig)]
-
-
 class DetectorNode(Node):
     def __init__(self) -> None:
         super().__init__('detector_node')
         p = declare_all(self, SPECS)
-        self._config = DetectorConfig.from_dict(
-            {k: [float(v) for v in p[k]] if k.endswith('_hz') else p[k] for k in _CONFIG_FIELDS})
+        self._config, self._error_severity = detector_settings(p)
         self._calibration = None
         if p['calibration_file']:
             self._calibration = Calibration.load(p['calibration_file'])
             self._calibration.check_config(self._config)
-        self._error_severity = p['error_severity']
         self._run_id = p['run_id']
         self._warn_latency_s = p['warn_latency_s']
         self._calibration_file = p['calibration_file']

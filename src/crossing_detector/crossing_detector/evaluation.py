@@ -20,8 +20,9 @@ Nothing that was not assessed is ever OK.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
-from typing import NamedTuple
+from typing import Any, Mapping, NamedTuple
 
 from .assess import Assessment, DetectorConfig, assess_window
 from .calibration import Calibration
@@ -34,6 +35,15 @@ LEVEL_NAMES = {OK: 'OK', WARN: 'WARN', ERROR: 'ERROR', STALE: 'STALE'}
 DEFAULT_ERROR_SEVERITY = 2.0
 
 CALIBRATION_STATES = ('ok', 'missing', 'out_of_range')   # index = CrossingAssessment.CALIBRATION_*
+
+
+def detector_settings(params: Mapping[str, Any]) -> tuple[DetectorConfig, float]:
+    """DetectorConfig and error severity from detector_node parameters (a flat mapping, e.g. from
+    `aba_acquisition.params.load_node_params`); keys that are not detector settings are ignored."""
+    names = {f.name for f in dataclasses.fields(DetectorConfig)}
+    config = DetectorConfig.from_dict({k: [float(x) for x in v] if k.endswith('_hz') else v
+                                       for k, v in params.items() if k in names})
+    return config, float(params.get('error_severity', DEFAULT_ERROR_SEVERITY))
 
 
 class Evaluation(NamedTuple):

@@ -1,0 +1,139 @@
+"""`crossing-batch BAG --register REG --params PROFILE.yaml`: a whole bag through the batch path.
+
+The raw topics of the bag (aba/raw, tacho, gps/fix, gps/vel) go through the same localizer core
+as `localizer_node` and every passage through the same `evaluate` as `detector_node`, with the
+settings of the same ROS 2 parameter file the nodes run with (sections `localizer_node` and
+`detector_node`), so an office replay gives the numbers of the onboard run. Writes the health
+database (`--db`), a JSON list of the assessments (`--json`), a bag of the passages and
+assessments (`--out-bag`, which `crossing-report` and `crossing-calibrate` read) and prints the
+health table. `--recorded-passages` skips the localizer and assesses the bag's own
+`crossings/passage` messages.
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import sys
+from pathlib import Path
+from typing import Iterator
+
+from aba_acquisition.params import load_node_params
+
+from .assess import DetectorConfig
+from .calibration import Calibration
+from .evaluation import LEVEL_NAMES, detector_settings, evaluate
+from .health_db import HealthDB, health_record
+from .health_table import format_table
+from .localizer import LocalizerConfig
+from .passage import Passage
+
+SOFTWARE_VERSION_PREFIX = 'crossing_detector'
+LOCALIZER_NODE, DETECTOR_NODE = 'localizer_node', 'detector_node'
+NODE_ONLY = ('register_path', 'outage_warn_s')   # localizer_node parameters that are not LocalizerConfig
+
+
+def localizer_config(params: dict) -> LocalizerConfig:
+    return LocalizerConfig.from_mapping({k: v for k, v in params.items() if k not in NODE_ONLY})
+
+
+def passages(args, register_path: str, loc_config: LocalizerConfig) -> Iterator[Passage]:
+    if args.recorded_passages:
+        from .bag_passages import read_passages
+        yield from read_passages(args.bags)
+        return
+    from .batch import iter_bag_passages
+    from .register import load_register
+    register = load_register(register_path)
+    for w in register.warnings:
+        print(f'crossing-batch: warning: {w}', file=sys.stderr)
+    for bag in args.bags:
+        yield from iter_bag_passages(bag, register, loc_config)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog='crossing-batch', description=__doc__.split('\n\n')[0])
+    p.add_argument('bags', nargs='+', help='bags (rosbag2 directories or .mcap files) of one or more runs')
+    p.add_argument('--params', help='ROS 2 parameter file of the live run (localizer_node, detector_node)')
+    p.add_argument('--register', help='crossing register (.csv/.geojson); default: localizer_node.register_path')
+    p.add_argument('--calibration', help='calibration file; default: detector_node.calibration_file')
+    p.add_argument('--run-id', default=None, help='run id stored with the assessments')
+    p.add_argument('--db', help='append the assessments to this SQLite health database')
+    p.add_argument('--json', help='write the assessments as a JSON list here')
+    p.add_argument('--out-bag', help='write crossings/passage and crossings/assessment to this new bag')
+    p.add_argument('--recorded-passages', action='store_true',
+                   help='assess the bag\'s crossings/passage messages instead of localizing its raw topics')
+    p.add_argument('--quiet', action='store_true', help='no health table')
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        loc_params = load_node_params(args.params, LOCALIZER_NODE) if args.params else {}
+        det_params = load_node_params(args.params, DETECTOR_NODE) if args.params else {}
+        loc_config = localizer_config(loc_params)
+        if args.run_id is not None:
+            loc_config = dataclasses.replace(loc_config, run_id=args.run_id)
+        det_config, error_severity = detector_settings(det_params)
+        register_path = args.register or loc_params.get('register_path', '')
+        if not args.recorded_passages and not register_path:
+            raise ValueError('no register: give --register or localizer_node.register_path in --params')
+        cal_path = args.calibration if args.calibration is not None else det_params.get('calibration_file', '')
+        calibration = Calibration.load(cal_path) if cal_path else None
+        if calibration is not None:
+            calibration.check_config(det_config)
+        return run(args, register_path, loc_config, det_config, error_severity, calibration)
+    except (OSError, ValueError) as exc:
+        print(f'crossing-batch: error: {exc}', file=sys.stderr)
+        return 2
+
+
+def run(args, register_path: str, loc_config: LocalizerConfig, det_config: DetectorConfig,
+        error_severity: float, calibration: Calibration | None) -> int:
+    from . import __version__
+    version = f'{SOFTWARE_VERSION_PREFIX} {__version__}'
+    db = HealthDB(args.db) if args.db else None
+    writer = None
+    if args.out_bag:
+        from aba_acquisition.bag import BagWriter, run_metadata
+        writer = BagWriter(args.out_bag, metadata=run_metadata(run_id=loc_config.run_id, parameters={
+            'tool': 'crossing-batch', 'inputs': [str(b) for b in args.bags]}))
+    records, out_json = [], []
+    try:
+        for passage in passages(args, register_path, loc_config):
+            if args.run_id is not None:
+                passage = dataclasses.replace(passage, run_id=args.run_id)
+            ev = evaluate(passage, calibration, det_config, error_severity)
+            rec = health_record(passage, ev, det_config, version)
+            records.append(rec)
+            if db is not None:
+                db.append(rec)
+            if writer is not None:
+                _write(writer, passage, ev, det_config, version)
+            out_json.append({**dataclasses.asdict(rec), 'level_name': LEVEL_NAMES[ev.level]})
+    finally:
+        if db is not None:
+            db.close()
+        if writer is not None:
+            writer.close()
+    if args.json:
+        Path(args.json).write_text(json.dumps(out_json, indent=1))
+    if not args.quiet:
+        print(format_table(records))
+    print(f'crossing-batch: {len(records)} passages, '
+          f'{sum(r.assessed for r in records)} assessed', file=sys.stderr)
+    return 0
+
+
+def _write(writer, passage: Passage, ev, det_config: DetectorConfig, version: str) -> None:
+    from .assessment_conv import assessment_to_msg
+    from .passage_conv import passage_to_msg
+    pmsg = passage_to_msg(passage)
+    amsg = assessment_to_msg(passage, ev.assessment, ev.calibration_state, ev.level, ev.message, det_config, version)
+    writer.write('crossings/passage', 'aba_msgs/msg/CrossingPassage', pmsg, passage.stamp_ns)
+    writer.write('crossings/assessment', 'aba_msgs/msg/CrossingAssessment', amsg, passage.stamp_ns)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

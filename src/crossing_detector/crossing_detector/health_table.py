@@ -1,0 +1,34 @@
+"""The per-crossing health table an operator reads at the end of a run (one line per wheel
+passage), from health-database records."""
+from __future__ import annotations
+
+from typing import Iterable
+
+from .evaluation import LEVEL_NAMES
+from .health_db import HealthRecord
+
+
+def _num(v: float | None, fmt: str = '.2f') -> str:
+    return '-' if v is None else format(v, fmt)
+
+
+def _verdict(detected: bool | None, severity: float | None) -> str:
+    if detected is None:
+        return 'n/a'
+    return f'YES {severity:.1f}' if detected else 'no'
+
+
+def format_table(records: Iterable[HealthRecord]) -> str:
+    """Fixed-width text table sorted by crossing, time and wheel."""
+    head = ('crossing', 'type', 'dir', 'km/h', 'wheel', 'channel', 'SAWP1', 'SAWP2', 'type 1', 'type 2',
+            'level', 'message')
+    rows = [head]
+    for r in sorted(records, key=lambda r: (r.crossing_id, r.stamp_ns, r.wheel)):
+        rows.append((r.crossing_id, r.crossing_type, r.direction, f'{r.speed_mps * 3.6:.1f}', r.wheel,
+                     r.channel_name, _num(r.sawp_band1_at_impact), _num(r.sawp_band2_at_impact),
+                     _verdict(r.type1_detected, r.type1_severity), _verdict(r.type2_detected, r.type2_severity),
+                     LEVEL_NAMES.get(r.level, str(r.level)), r.message))
+    widths = [max(len(row[i]) for row in rows) for i in range(len(head) - 1)]
+    lines = ['  '.join(cell.ljust(w) for cell, w in zip(row[:-1], widths)) + '  ' + row[-1] for row in rows]
+    lines.insert(1, '-' * min(len(lines[0]) + 20, 160))
+    return '\n'.join(lines)

@@ -1,0 +1,211 @@
+"""`make demo`: the main job, end to end on the simulated coach (no hardware).
+
+1. calibration: nominal crossings (both directions, both speeds) synthesized to a bag, localized
+   and assessed by the batch path, gamma fitted per type/direction/wheel with its speed model;
+2. the previous inspection run (crossing D6 degraded, thesis 5.4) through the batch path into
+   the health database;
+3. today's run LIVE: `aba-bringup` starts the bridge, localizer, detector and recorder as
+   separate processes over DDS; every assessment is printed as it arrives;
+4. the recorded bag replayed offline through the batch path: same assessments as live;
+5. the per-crossing health table, the HTML report, and where the bag and the report are.
+
+`--scenario short` runs the same on the short test route (used by the system test).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+SIM_CONFIG = ROOT / 'src' / 'crossing_sim_bridge' / 'config'
+PROFILE = ROOT / 'src' / 'crossing_detector' / 'config' / 'simulated.yaml'
+ROUTES = {   # name: (calibration scenario, previous run or None, live run)
+    'demo': ('scenario_calibration.yaml', 'scenario_demo.yaml', 'scenario_demo_repaired.yaml'),
+    'short': ('scenario_short_calibration.yaml', None, 'scenario_short.yaml'),
+}
+COMPARED = ('crossing_id', 'channel_name', 'direction', 'wheel', 'assessed', 'level', 'type1_detected',
+            'type2_detected')
+#: live and replay see the topics interleaved in a different order (arrival at the localizer vs
+#: the recorder's log time), so the fused speed, hence gamma, may differ in the last digits
+SAWP_REL_TOL = 1e-3
+T0 = time.monotonic()
+
+
+def say(text: str) -> None:
+    print(f'[demo {time.monotonic() - T0:6.1f} s] {text}', flush=True)
+
+
+def tool(*cmd: str, quiet: bool = True) -> str:
+    """Run one of the suite's tools; its output is shown only when it fails (or not quiet)."""
+    proc = subprocess.run([str(c) for c in cmd], capture_output=True, text=True)
+    if proc.returncode != 0:
+        sys.stderr.write(proc.stdout + proc.stderr)
+        raise SystemExit(f'demo: {cmd[0]} failed with exit code {proc.returncode}')
+    if not quiet:
+        print(proc.stdout, end='')
+    return proc.stdout
+
+
+def scenario_path(name: str) -> Path:
+    for folder in (SIM_CONFIG, ROOT / 'tests' / 'data'):
+        if (folder / name).exists():
+            return folder / name
+    raise SystemExit(f'demo: scenario {name} not found')
+
+
+def calibrate(out: Path, scenario: str) -> Path:
+    say(f'1/5 calibration from nominal crossings ({scenario})')
+    tool('crossing-sim', 'route', scenario_path(scenario), '--bag', out / 'calibration_raw',
+         '--register', out / 'calibration_register.csv')
+    tool('crossing-batch', out / 'calibration_raw', '--register', out / 'calibration_register.csv',
+         '--run-id', 'calibration', '--out-bag', out / 'calibration_passages', '--quiet')
+    cal = out / 'calibration.yaml'
+    print(tool('crossing-calibrate', '--bag', out / 'calibration_passages', '--out', cal), end='')
+    return cal
+
+
+def previous_run(out: Path, scenario: str, calibration: Path, db: Path) -> Path:
+    say(f'2/5 previous inspection run through the batch path ({scenario})')
+    tool('crossing-sim', 'route', scenario_path(scenario), '--bag', out / 'previous_raw',
+         '--register', out / 'register.csv', '--truth', out / 'previous_truth.json')
+    tool('crossing-batch', out / 'previous_raw', '--register', out / 'register.csv', '--calibration', calibration,
+         '--db', db, '--run-id', 'previous', '--out-bag', out / 'previous_assessed', '--quiet')
+    return out / 'previous_assessed'
+
+
+def live_profile(out: Path, scenario: str, calibration: Path, db: Path, rate: float) -> Path:
+    """A copy of the 'simulated' bring-up profile with this run's paths."""
+    doc = yaml.safe_load(PROFILE.read_text())
+    doc['sim_bridge_node']['ros__parameters'].update(
+        scenario=str(scenario_path(scenario)), rate=float(rate), truth_path=str(out / 'live_truth.json'))
+    doc['localizer_node']['ros__parameters'].update(register_path=str(out / 'register.csv'), run_id='live')
+    doc['detector_node']['ros__parameters'].update(calibration_file=str(calibration), db_path=str(db))
+    doc['aba_record']['ros__parameters'].update(output=str(out / 'live_bag'), run_id='live')
+    path = out / 'simulated.yaml'
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    return path
+
+
+def live_run(out: Path, profile: Path) -> list:
+    """Bring up the chain, print each assessment as it arrives, return them."""
+    import rclpy
+    from aba_msgs.msg import CrossingAssessment
+
+    from aba_acquisition.qos import EVENT_QOS
+    from crossing_detector.evaluation import LEVEL_NAMES
+    from crossing_detector.passage import DIRECTIONS, WHEELS
+
+    say('3/5 live run: aba-bringup (bridge -> localizer -> detector, recorder) over DDS')
+    rclpy.init()
+    node = rclpy.create_node('aba_demo_monitor')
+    got: list = []
+
+    def on_assessment(m) -> None:
+        got.append(m)
+        expected = ''
+        truth = out / 'live_truth.json'
+        if truth.exists():
+            expected = f'/{len(json.loads(truth.read_text())["impacts"])}'
+        say(f'   {len(got)}{expected} {m.crossing_id} {DIRECTIONS[m.direction]:8s} {WHEELS[m.wheel]:7s} '
+            f'{m.speed_mps * 3.6:4.1f} km/h  {LEVEL_NAMES[m.level]:5s} {m.message}')
+
+    node.create_subscription(CrossingAssessment, 'crossings/assessment', on_assessment, EVENT_QOS)
+    bringup = subprocess.Popen(['aba-bringup', str(profile), '--log-dir', str(out / 'logs')])
+    try:
+        while bringup.poll() is None:
+            rclpy.spin_once(node, timeout_sec=0.1)
+    except KeyboardInterrupt:
+        bringup.send_signal(2)
+        bringup.wait()
+        raise
+    finally:
+        node.destroy_node()
+        rclpy.shutdown()
+    if bringup.returncode != 0:
+        raise SystemExit(f'demo: aba-bringup failed (exit {bringup.returncode}); logs in {out / "logs"}')
+    return got
+
+
+def live_records(db: Path) -> list:
+    from crossing_detector.health_db import HealthDB
+    with HealthDB(db) as h:
+        return [r for cid in h.crossing_ids() for r in h.history(cid) if r.run_id == 'live']
+
+
+def same(a: dict, b: dict) -> bool:
+    if any(a[k] != b[k] for k in COMPARED):
+        return False
+    for k in ('sawp_band1_at_impact', 'sawp_band2_at_impact'):
+        if (a[k] is None) != (b[k] is None) or (a[k] is not None and not math.isclose(a[k], b[k], rel_tol=SAWP_REL_TOL)):
+            return False
+    return True
+
+
+def replay(out: Path, profile: Path, live: list) -> tuple[int, int]:
+    say('4/5 offline replay of the recorded bag through the batch path')
+    replay_json = out / 'replay.json'
+    tool('crossing-batch', out / 'live_bag', '--params', profile, '--run-id', 'live', '--json', replay_json,
+         '--quiet')
+    offline = json.loads(replay_json.read_text())
+    key = lambda r: (r['crossing_id'], r['channel_name'], r['stamp_ns'])   # noqa: E731
+    live_by = {key(r): r for r in live}
+    matched = sum(1 for r in offline if key(r) in live_by and same(live_by[key(r)], r))
+    return matched, max(len(offline), len(live))
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    ap.add_argument('--scenario', choices=sorted(ROUTES), default='demo')
+    ap.add_argument('--out', default=str(ROOT / 'out' / 'demo'))
+    ap.add_argument('--rate', type=float, default=float(os.environ.get('DEMO_RATE', '1.0')),
+                    help='live run pace, x real time (default 1; env DEMO_RATE)')
+    args = ap.parse_args(argv)
+    out = Path(args.out).resolve()
+    if out.exists():
+        shutil.rmtree(out)
+    out.mkdir(parents=True)
+    db = out / 'crossing_health.sqlite'
+    cal_scn, previous_scn, live_scn = ROUTES[args.scenario]
+
+    calibration = calibrate(out, cal_scn)
+    bags = [out / 'live_bag']
+    if previous_scn:
+        bags.append(previous_run(out, previous_scn, calibration, db))
+    else:   # the register of the live route
+        tool('crossing-sim', 'route', scenario_path(live_scn), '--check', '--register', out / 'register.csv')
+    profile = live_profile(out, live_scn, calibration, db, args.rate)
+    messages = live_run(out, profile)
+    from dataclasses import asdict
+
+    from crossing_detector.health_table import format_table
+    records = live_records(db)
+    live = [asdict(r) for r in records]
+    matched, total = replay(out, profile, live)
+    say(f'   offline replay: {matched}/{total} assessments identical to the live run')
+    say('5/5 health table of the live run, report')
+    print(format_table(records))
+    report = out / 'report.html'
+    tool('crossing-report', '--db', db, *[a for b in bags for a in ('--bag', b)], '--out', report)
+    summary = {'assessments_live': len(messages), 'db_rows_live': len(records), 'replay_matched': matched,
+               'replay_total': total, 'bag': str(out / 'live_bag'), 'report': str(report), 'db': str(db),
+               'truth': str(out / 'live_truth.json'), 'wall_time_s': round(time.monotonic() - T0, 1)}
+    (out / 'summary.json').write_text(json.dumps(summary, indent=1))
+    say(f'bag:    {out / "live_bag"}')
+    say(f'report: {report}')
+    say(f'health database: {db}')
+    ok = len(messages) == len(records) > 0 and matched == total
+    say('done' if ok else 'done, with differences (see above)')
+    return 0 if ok else 1
+
+
+if __name__ == '__main__':
+    sys.exit(main())
