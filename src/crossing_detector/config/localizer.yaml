@@ -1,6 +1,6 @@
 # localizer_node parameters (docs/localizer.md). Types are strict: keep the decimal points.
 # Start: localizer_node --ros-args --params-file localizer.yaml -p register_path:=crossings.csv
-localizer:
+localizer_node:
   ros__parameters:
     # register_path: crossings.csv  # required: the crossing register (.csv or .geojson); give it with -p
     outage_warn_s: 5.0             # GPS outage length reported as WARN [s]

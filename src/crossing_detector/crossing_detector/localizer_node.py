@@ -54,7 +54,7 @@ PARAMS = [
 
 class LocalizerNode(Node):
     def __init__(self) -> None:
-        super().__init__('localizer')
+        super().__init__('localizer_node')
         self.p = declare_all(self, PARAMS)
         self.register = load_register(self.p['register_path'])
         for w in self.register.warnings:

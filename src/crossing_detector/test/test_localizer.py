@@ -253,3 +253,13 @@ def test_crossings_without_a_nose_channel_or_aba_are_counted():
     loc = Localizer(Register(sc.crossings))
     assert feed(loc, (ev for ev in sc.events() if ev[0] != 'block')) == []
     assert loc.status()['passed_without_aba'] == 2
+
+
+def test_shipped_params_yaml_is_the_defaults():
+    from pathlib import Path
+    from aba_acquisition.params import load_node_params
+    yaml_path = Path(__file__).resolve().parents[1] / 'config' / 'localizer.yaml'
+    params = load_node_params(str(yaml_path), 'localizer_node')
+    assert params.pop('outage_warn_s') == 5.0 and 'register_path' not in params
+    assert LocalizerConfig.from_mapping(params) == LocalizerConfig()
+    assert set(params) == set(LocalizerConfig().as_mapping())

@@ -81,7 +81,7 @@ def test_node_publishes_aligned_passages_over_dds(ros, tmp_path):
     def on_diag(msg):
         with lock:
             for s in msg.status:
-                if s.name.startswith('localizer: '):
+                if s.name.startswith('localizer_node: '):
                     diagnostics[s.name] = (s.level[0] if isinstance(s.level, bytes) else s.level,
                                            {kv.key: kv.value for kv in s.values})
 
@@ -102,7 +102,7 @@ def test_node_publishes_aligned_passages_over_dds(ros, tmp_path):
             kind, msg = to_message(ev)
             pubs[kind].publish(msg)
         wait_for(lambda: len(received) >= len(sc.truth), 30.0, f'{len(sc.truth)} passages')
-        wait_for(lambda: diagnostics.get('localizer: passages', (0, {}))[1].get('passages') == str(len(sc.truth)),
+        wait_for(lambda: diagnostics.get('localizer_node: passages', (0, {}))[1].get('passages') == str(len(sc.truth)),
                  10.0, 'diagnostics with the passage count')
     finally:
         log = stop_node(proc)
@@ -123,9 +123,9 @@ def test_node_publishes_aligned_passages_over_dds(ros, tmp_path):
     core_impacts = {key(p): p.first_sample_index + p.impact_index for p in core}
     for p in received:
         assert abs(p.first_sample_index + p.impact_index - core_impacts[key(p)]) <= 2
-    level, values = diagnostics['localizer: position']
+    level, values = diagnostics['localizer_node: position']
     assert level == 0 and values['initialized'] == 'True', diagnostics
-    assert diagnostics['localizer: register'][1]['crossings'] == '2'
+    assert diagnostics['localizer_node: register'][1]['crossings'] == '2'
 
 
 def timed_events(sc: Scenario):
