@@ -17,6 +17,7 @@ localizer_node:
     rearm_m: 30.0
     buffer_s: 10.0
     wait_for_aba_s: 2.0
+    tacho_timeout_s: 1.0
     min_impact_contrast: 25.0
     impact_feedback: true
     impact_feedback_sigma_m: 0.1
@@ -24,6 +25,7 @@ localizer_node:
     run_id: ''
     fusion:
       odometer_noise_m_per_sqrt_m: 0.005
+      gps_odometer_noise_m_per_sqrt_m: 0.05
       lateral_noise_m_per_sqrt_m: 0.02
       heading_noise_rad_per_sqrt_m: 0.001
       curvature_sigma_per_m: 0.0005
