@@ -93,25 +93,24 @@ def main(argv: list[str] | None = None) -> int:
     print(f'aba-bringup: started {", ".join(names)}', flush=True)
     missing = wait_ready(group, names, ready_timeout_s)
     rc = 0
-    if missing:
+    if not group.failures() and missing:
         print(f'aba-bringup: error: not up after {ready_timeout_s:g} s: {", ".join(missing)}', file=sys.stderr)
         rc = 1
-    else:
+    elif not group.failures():
         print('aba-bringup: all nodes up', flush=True)
-        while not stop_requested:
-            failed = group.failures()
-            if failed:
-                for name, code in failed:
-                    print(f'aba-bringup: error: node {name} exited with code {code}', file=sys.stderr)
-                rc = 1
-                break
-            if group.finished():
-                print(f'aba-bringup: run finished; stopping the other nodes in {grace_s:g} s', flush=True)
-                deadline = time.monotonic() + grace_s
-                while time.monotonic() < deadline and not stop_requested and not group.failures():
-                    time.sleep(0.1)
-                break
-            time.sleep(0.1)
+    while not rc and not stop_requested:
+        if group.finished():
+            print(f'aba-bringup: run finished; stopping the other nodes in {grace_s:g} s', flush=True)
+            deadline = time.monotonic() + grace_s
+            while time.monotonic() < deadline and not stop_requested and not group.failures():
+                time.sleep(0.1)
+            break
+        if group.failures():
+            break
+        time.sleep(0.1)
+    for name, code in group.failures():
+        print(f'aba-bringup: error: node {name} exited with code {code}', file=sys.stderr)
+        rc = 1
     codes = group.stop()
     print('aba-bringup: stopped (' + ', '.join(f'{n}={c}' for n, c in codes.items()) + ')', flush=True)
     return rc
