@@ -212,8 +212,23 @@ def track_modes(p: TrackParams) -> TrackModes:
 
 
 def _modes_below(k: sp.csr_matrix, m: sp.csr_matrix, lam_max: float) -> tuple[np.ndarray, np.ndarray]:
-    """All eigenpairs K v = lam M v with lam < lam_max, M-normalised, ascending (dense LAPACK)."""
-    if k.shape[0] > 6000:
-        raise ValueError(f'track model too large for the dense eigen-solver ({k.shape[0]} DOFs): '
-                         'use fewer bays or longer elements')
-    return sla.eigh(k.toarray(), m.toarray(), subset_by_value=(-np.inf, lam_max), driver='gvx')
+    """All eigenpairs K v = lam M v with lam < lam_max, M-normalised, ascending.
+
+    Shift-invert Lanczos (ARPACK) from just below zero, asking for more pairs until the largest
+    one found lies above lam_max; small models use dense LAPACK."""
+    n = k.shape[0]
+    if n <= 600:
+        return sla.eigh(k.toarray(), m.toarray(), subset_by_value=(-np.inf, lam_max))
+    want = 256
+    while True:
+        want = min(want, n - 2)
+        vals, vecs = spla.eigsh(k.tocsc(), k=want, M=m.tocsc(), sigma=-1.0, which='LM')
+        order = np.argsort(vals)
+        vals, vecs = vals[order], vecs[:, order]
+        if vals[-1] >= lam_max or want == n - 2:
+            break
+        want *= 2
+    keep = vals < lam_max
+    vals, vecs = vals[keep], vecs[:, keep]
+    vecs = vecs / np.sqrt(np.einsum('ij,ij->j', vecs, m @ vecs))
+    return vals, vecs
