@@ -76,10 +76,14 @@ class LocalizerNode(Node):
         def cb(msg) -> None:
             for p in handle(self.core, kind, msg):
                 self.pub.publish(passage_to_msg(p))
-                level = self.get_logger().info if p.complete else self.get_logger().warn
-                level(f'passage {p.crossing_id} {p.direction} {p.wheel} {p.channel_name} '
-                      f'{p.speed_mps:.1f} m/s sigma {p.position_sigma_m:.2f} m shift '
-                      f'{p.alignment_shift_m:+.2f} m' + (f' flags {p.flags}' if p.flags else ''))
+                text = (f'passage {p.crossing_id} {p.direction} {p.wheel} {p.channel_name} '
+                        f'{p.speed_mps:.1f} m/s sigma {p.position_sigma_m:.2f} m shift '
+                        f'{p.alignment_shift_m:+.2f} m')
+                # rclpy refuses one call site logging at two severities: two call sites
+                if p.complete:
+                    self.get_logger().info(text)
+                else:
+                    self.get_logger().warn(f'{text} incomplete: {",".join(p.flags)}')
         return cb
 
     # ---- diagnostics --------------------------------------------------------------------------

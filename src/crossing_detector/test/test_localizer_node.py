@@ -1,5 +1,6 @@
 """System test over DDS: `localizer_node` as a subprocess with a register file; this process
 publishes a synthetic run (AbaBlock, Tacho, NavSatFix, TwistStamped) and receives the passages."""
+import dataclasses
 import signal
 import subprocess
 import threading
@@ -68,7 +69,10 @@ def stop_node(proc) -> str:
 
 
 def test_node_publishes_aligned_passages_over_dds(ros, tmp_path):
-    sc = Scenario(ROUTE)
+    # one block lost right after X01's first impact: that window is flagged, the others complete
+    first = Scenario(ROUTE).truth[0]
+    lost = int((first.stamp_ns - T0_NS) * 1e-9 * ROUTE.fs_hz // ROUTE.block_samples) + 1
+    sc = Scenario(dataclasses.replace(ROUTE, gaps=(lost,)))
     register = tmp_path / 'crossings.csv'
     write_csv(sc.crossings, register)
     received, diagnostics = [], {}
@@ -109,8 +113,10 @@ def test_node_publishes_aligned_passages_over_dds(ros, tmp_path):
     assert len(received) == len(sc.truth) == 8, log
     got = sorted((p.crossing_id, p.direction, p.wheel, p.channel_name) for p in received)
     assert got == sorted((t.crossing_id, t.direction, t.wheel, t.channel_name) for t in sc.truth)
+    flagged = [(p.crossing_id, p.channel_name, p.direction) for p in received if not p.complete]
+    assert flagged == [(first.crossing_id, first.channel_name, first.direction)], log
     for p in received:
-        assert p.complete, (p.crossing_id, p.flags, log)
+        assert p.complete or p.flags == ['missing_samples'], (p.crossing_id, p.flags, log)
         assert p.run_id == 'node-test' and p.crossing_type == '54E1-1:9'
         t = next(t for t in sc.truth if (t.crossing_id, t.channel_name, t.direction)
                  == (p.crossing_id, p.channel_name, p.direction))
