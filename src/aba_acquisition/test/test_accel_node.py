@@ -4,14 +4,13 @@ import time
 from pathlib import Path
 
 import numpy as np
-import pytest
 import yaml
 from diagnostic_msgs.msg import DiagnosticArray
 from scipy.io import wavfile
 
 from aba_msgs.msg import AbaBlock
 from acq_ros import Collector, start_node, stop_node
-from aba_acquisition.msg_conv import block_from_msg, stamp_to_ns
+from aba_acquisition.msg_conv import block_from_msg
 from test_accel_sources import install_fake_nidaqmx
 
 CONFIG = Path(__file__).resolve().parents[1] / 'config' / 'accelerometer.yaml'

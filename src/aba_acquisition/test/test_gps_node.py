@@ -10,11 +10,11 @@ from pathlib import Path
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import TwistStamped
-from rclpy.qos import QoSProfile
 from sensor_msgs.msg import NavSatFix, TimeReference
 
 from acq_ros import Collector, start_node, stop_node
 from aba_acquisition import nmea
+from aba_acquisition.gps_node import STANDSTILL_SPEED_MPS
 from aba_acquisition.msg_conv import stamp_to_ns
 from test_nmea_parser import CORPUS, LOGS, gpsd_tpv, valid_sentences
 
@@ -168,6 +168,10 @@ def test_node_velocity_and_time_reference(replay, name):
     for msg, v in zip(msgs, vels):
         if math.isfinite(v.course_deg):
             assert math.hypot(msg.twist.linear.x, msg.twist.linear.y) == pytest.approx(v.speed_mps, abs=1e-9)
+        elif v.speed_mps < STANDSTILL_SPEED_MPS:     # stationary receivers leave the course empty
+            assert msg.twist.linear.x == 0.0 and msg.twist.linear.y == 0.0
+        else:
+            assert math.isnan(msg.twist.linear.x) and math.isnan(msg.twist.linear.y)
         if math.isfinite(v.course_deg) and v.speed_mps > 0:
             assert math.degrees(math.atan2(msg.twist.linear.x, msg.twist.linear.y)) % 360 == \
                 pytest.approx(v.course_deg % 360, abs=1e-6)
