@@ -23,6 +23,9 @@ GWPS_HALF_S = 0.028          # thesis 4.3.1: GWPS over -28..28 ms around the imp
 # thesis chapter 2 geometry: 167 kN at 21 m/s needs ~12 mrad of total dip angle (fe-model findings)
 CH2_GEOMETRY = {'geometry': {'wing_slope_rad': 4.0e-3, 'nose_slope_rad': 8.5e-3,
                              'nose_tip_depth_m': 2.75e-3}}
+# thesis 3.3.2 geometry: 97 kN at 40 km/h needs ~3.4 mrad (transfer kept at ~0.24 m)
+CH3_GEOMETRY = {'geometry': {'wing_slope_rad': 1.0e-3, 'nose_slope_rad': 2.4e-3,
+                             'nose_tip_depth_m': 0.72e-3}}
 
 
 def gwps(aba: np.ndarray, centre: int, dj: float = 1 / 24) -> tuple[np.ndarray, np.ndarray]:
@@ -78,6 +81,11 @@ def main(argv: list[str] | None = None) -> int:
                  'steeper transfer the thesis ch. 2 implies'))
     r40 = run('nominal', 40.0)
     rows.append(('peak contact force, 40 km/h nominal', '97 kN (3.3.2)', f'{r40.peak_force_n / 1e3:.1f} kN', ''))
+    ch3 = merge_params(base)
+    ch3['geometry'].update(CH3_GEOMETRY['geometry'])
+    r40b = synthesize_passage('nominal', 40.0 * KMH, 'facing', ch3)
+    rows.append(('  same, chapter-3 geometry (1+2.4 mrad)', '97 kN', f'{r40b.peak_force_n / 1e3:.1f} kN',
+                 'shallower transfer the thesis 3.3.2 implies'))
     r40t1 = run('type1', 40.0)
     rows.append(('peak contact force, 40 km/h degraded', '104 kN (3.3.2 serviced)',
                  f'{r40t1.peak_force_n / 1e3:.1f} kN (type1)', ''))
