@@ -143,11 +143,14 @@ class TrackModes:
         return (phi ** 2 / self.omega_rad_s ** 2).sum(axis=1)
 
 
+def _spline_through_nodes(p: TrackParams, rail_shapes: np.ndarray) -> CubicSpline:
+    x_nodes = np.arange(rail_shapes.shape[0] // 2) * p.element_length_m
+    return CubicSpline(x_nodes, rail_shapes[0::2], axis=0)
+
+
 @functools.lru_cache(maxsize=4)
 def _rail_spline(modes: TrackModes) -> CubicSpline:
-    p = modes.params
-    x_nodes = np.arange(modes.rail_shapes.shape[0] // 2) * p.element_length_m
-    return CubicSpline(x_nodes, modes.rail_shapes[0::2], axis=0)
+    return _spline_through_nodes(modes.params, modes.rail_shapes)
 
 
 def assemble(p: TrackParams) -> tuple[sp.csr_matrix, sp.csr_matrix, sp.csr_matrix, int]:
@@ -194,7 +197,7 @@ def track_modes(p: TrackParams) -> TrackModes:
     omega = np.sqrt(np.maximum(vals, 0.0))
     cm = vecs.T @ (c @ vecs)
     zeta = np.diag(cm) / (2 * omega)
-    modes = TrackModes(p, omega, zeta, np.ascontiguousarray(vecs[:n_rail]), 0.0)
+    rail_shapes = np.ascontiguousarray(vecs[:n_rail])
     # residual compliance: exact static compliance minus the modal sum, averaged over one bay
     # in the middle of the track (it varies by a few per cent between sleeper and mid-span)
     x_mid = (p.n_bays // 2) * p.sleeper_spacing_m
@@ -207,8 +210,9 @@ def track_modes(p: TrackParams) -> TrackModes:
         f = np.zeros(n)
         f[2 * e:2 * e + 4] = shape_functions(np.array([xi]), p)[0]
         exact.append(f @ lu.solve(f))
-    residual = float(np.mean(np.array(exact) - modes.static_compliance_modal(xs)))
-    return TrackModes(p, omega, zeta, modes.rail_shapes, max(residual, 0.0))
+    modal = (_spline_through_nodes(p, rail_shapes)(xs) ** 2 / omega ** 2).sum(axis=1)
+    residual = float(np.mean(np.array(exact) - modal))
+    return TrackModes(p, omega, zeta, rail_shapes, max(residual, 0.0))
 
 
 def _modes_below(k: sp.csr_matrix, m: sp.csr_matrix, lam_max: float) -> tuple[np.ndarray, np.ndarray]:
