@@ -85,7 +85,7 @@ def run_bridge(scenario_path: str) -> dict:
             passages += loc.on_tacho(r.stamp_ns, r.distance_m, r.direction, r.speed_mps)
         elif isinstance(m, GpsFix):
             cov = None if m.covariance_type == 0 else np.array(m.covariance_m2, float)
-            loc.on_fix(m.stamp_ns, m.latitude_deg, m.longitude_deg, cov, has_fix=m.status >= 0)
+            passages += loc.on_fix(m.stamp_ns, m.latitude_deg, m.longitude_deg, cov, has_fix=m.status >= 0)
         elif isinstance(m, GpsVelocity):
             passages += loc.on_velocity(m.stamp_ns, m.east_mps, m.north_mps)
         else:

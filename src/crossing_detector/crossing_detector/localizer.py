@@ -25,6 +25,8 @@ position sigma above the limit or an impact at the edge of its search range give
 from __future__ import annotations
 
 import dataclasses
+import heapq
+import itertools
 import math
 from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping
@@ -40,6 +42,7 @@ from .passages import CrossingGeometry, PassageTrigger, Triggered, nose_channels
 from .register import Register
 from .window import AbaRing
 
+MAX_QUEUED = 20_000          # bound of the reorder queue (a stream stamped far ahead cannot grow it)
 FLAGS = ('missing_samples', 'clipped', 'truncated', 'position_uncertain', 'impact_not_found')
 
 
@@ -59,6 +62,7 @@ class LocalizerConfig:
     buffer_s: float = 10.0                # ABA ring buffer length
     wait_for_aba_s: float = 2.0           # how long a passage waits for late ABA blocks
     tacho_timeout_s: float = 1.0          # no tachometer for this long: GPS speed drives the odometer
+    reorder_s: float = 0.3                # inputs are processed in stamp order after this delay
     min_impact_contrast: float = 25.0     # SAWP[band1] peak / its median over the window (noise: < 11)
     impact_feedback: bool = True          # a found impact corrects the fused position (landmark)
     impact_feedback_sigma_m: float = 0.1  # its 1-sigma (impact position spread, thesis 3.3.2)
@@ -147,10 +151,56 @@ class Localizer:
         self._tacho_seen_ns: int | None = None
         self._gps_odo_m = 0.0                 # distance integrated from GPS speed (no tacho)
         self._last_vel_ns: int | None = None
+        self._queue: list[tuple] = []         # inputs waiting for stamp-ordered processing
+        self._arrivals = itertools.count()
+        self._newest_ns = 0
 
     # ---- inputs -------------------------------------------------------------------------------
+    # Inputs wait `reorder_s` in a queue and are processed in stamp order (ABA blocks by the time
+    # their last sample is complete), so the result does not depend on how the topics happened
+    # to interleave on arrival: a bag replayed offline gives the live run's passages exactly.
     def on_tacho(self, stamp_ns: int, distance_m: float, direction: int = 0,
                  speed_mps: float | None = None) -> list[Passage]:
+        return self._queue_input(int(stamp_ns), 0, self._tacho, (int(stamp_ns), distance_m, direction, speed_mps))
+
+    def on_fix(self, stamp_ns: int, lat_deg: float, lon_deg: float,
+               covariance_enu: np.ndarray | None, has_fix: bool = True) -> list[Passage]:
+        """A GPS fix; `covariance_enu` is the 3x3 NavSatFix covariance (None if unknown)."""
+        return self._queue_input(int(stamp_ns), 1, self._fix,
+                                 (int(stamp_ns), lat_deg, lon_deg, covariance_enu, has_fix))
+
+    def on_velocity(self, stamp_ns: int, v_east_mps: float, v_north_mps: float) -> list[Passage]:
+        """GPS velocity; while the tachometer is silent its speed also drives the odometer (a
+        GPS-only position: larger noise, flagged `position_uncertain` above the sigma limit)."""
+        return self._queue_input(int(stamp_ns), 2, self._velocity, (int(stamp_ns), v_east_mps, v_north_mps))
+
+    def on_block(self, block: Block) -> list[Passage]:
+        end = block.stamp_ns + int(round(block.n_samples * 1e9 / block.sample_rate_hz))
+        return self._queue_input(end, 3, self._block, (block,))
+
+    def flush(self) -> list[Passage]:
+        """End of input: process the queue, emit what is pending (flagged truncated if its data
+        never came)."""
+        out = self._release(None)
+        out += [p for pend in self._pending for p in self._extract(pend)]
+        self._pending.clear()
+        return out
+
+    def _queue_input(self, key_ns: int, rank: int, fn, args: tuple) -> list[Passage]:
+        heapq.heappush(self._queue, (key_ns, rank, next(self._arrivals), fn, args))
+        self._newest_ns = max(self._newest_ns, key_ns)
+        return self._release(self._newest_ns - int(self.config.reorder_s * 1e9))
+
+    def _release(self, up_to_ns: int | None) -> list[Passage]:
+        out: list[Passage] = []
+        while self._queue and (up_to_ns is None or self._queue[0][0] <= up_to_ns
+                               or len(self._queue) > MAX_QUEUED):
+            _, _, _, fn, args = heapq.heappop(self._queue)
+            out += fn(*args) or []
+        return out
+
+    def _tacho(self, stamp_ns: int, distance_m: float, direction: int = 0,
+               speed_mps: float | None = None) -> list[Passage]:
         self._stream_ns = max(self._stream_ns, int(stamp_ns))
         self._tacho_seen_ns = self._stream_ns
         self.filter.odometer(stamp_ns, distance_m, direction, speed_mps)
@@ -169,20 +219,17 @@ class Localizer:
             self._pending.append(_Pending(trig, f.motion_sign, int(stamp_ns)))
         return out + self._emit_ready(stamp_ns)
 
-    def on_fix(self, stamp_ns: int, lat_deg: float, lon_deg: float,
-               covariance_enu: np.ndarray | None, has_fix: bool = True) -> str:
-        """A GPS fix; `covariance_enu` is the 3x3 NavSatFix covariance (None if unknown)."""
+    def _fix(self, stamp_ns: int, lat_deg: float, lon_deg: float,
+             covariance_enu: np.ndarray | None, has_fix: bool) -> None:
         self._stream_ns = max(self._stream_ns, int(stamp_ns))
         if not has_fix or not (math.isfinite(lat_deg) and math.isfinite(lon_deg)):
             self.stats.fixes_no_fix += 1
-            return 'no_fix'
+            return
         e, n = self.plane.to_en(lat_deg, lon_deg)
         cov = None if covariance_enu is None else np.asarray(covariance_enu, float).reshape(3, 3)[:2, :2]
-        return self.filter.fix(stamp_ns, float(e), float(n), cov)
+        self.filter.fix(stamp_ns, float(e), float(n), cov)
 
-    def on_velocity(self, stamp_ns: int, v_east_mps: float, v_north_mps: float) -> list[Passage]:
-        """GPS velocity; while the tachometer is silent its speed also drives the odometer (a
-        GPS-only position: larger noise, flagged `position_uncertain` above the sigma limit)."""
+    def _velocity(self, stamp_ns: int, v_east_mps: float, v_north_mps: float) -> list[Passage]:
         self._stream_ns = max(self._stream_ns, int(stamp_ns))
         f = self.filter
         f.velocity(stamp_ns, v_east_mps, v_north_mps)
@@ -200,17 +247,11 @@ class Localizer:
         f.odometer(stamp_ns, self._gps_odo_m, sign, speed, source='gps')
         return self._after_odometer(stamp_ns)
 
-    def on_block(self, block: Block) -> list[Passage]:
+    def _block(self, block: Block) -> list[Passage]:
         self.ring.push(block)
         if not self._pending or not len(self.filter.history):
             return []
         return self._emit_ready(self.filter.history.latest[0])
-
-    def flush(self) -> list[Passage]:
-        """End of input: emit what is pending (flagged truncated if its data never came)."""
-        out = [p for pend in self._pending for p in self._extract(pend)]
-        self._pending.clear()
-        return out
 
     # ---- status -------------------------------------------------------------------------------
     def status(self) -> dict[str, Any]:

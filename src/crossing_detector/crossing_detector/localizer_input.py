@@ -34,9 +34,8 @@ def handle(localizer: Localizer, kind: str, msg) -> list[Passage]:
         cov = None
         if int(msg.position_covariance_type) != COVARIANCE_TYPE_UNKNOWN:
             cov = np.asarray(msg.position_covariance, dtype=float)
-        localizer.on_fix(stamp, float(msg.latitude), float(msg.longitude), cov,
-                         has_fix=int(msg.status.status) > NAVSAT_NO_FIX)
-        return []
+        return localizer.on_fix(stamp, float(msg.latitude), float(msg.longitude), cov,
+                                has_fix=int(msg.status.status) > NAVSAT_NO_FIX)
     if kind == 'vel':
         ve, vn = float(msg.twist.linear.x), float(msg.twist.linear.y)
         if math.isfinite(ve) and math.isfinite(vn):

@@ -315,7 +315,7 @@ def feed(localizer, events) -> list:
         if kind == 'tacho':
             out += localizer.on_tacho(ev[1], ev[2], ev[4], ev[3])
         elif kind == 'fix':
-            localizer.on_fix(ev[1], ev[2], ev[3], np.array(ev[4]))
+            out += localizer.on_fix(ev[1], ev[2], ev[3], np.array(ev[4]))
         elif kind == 'vel':
             out += localizer.on_velocity(ev[1], ev[2], ev[3])
         else:

@@ -263,3 +263,26 @@ def test_shipped_params_yaml_is_the_defaults():
     assert params.pop('outage_warn_s') == 5.0 and 'register_path' not in params
     assert LocalizerConfig.from_mapping(params) == LocalizerConfig()
     assert set(params) == set(LocalizerConfig().as_mapping())
+
+
+def test_arrival_order_jitter_does_not_change_the_passages():
+    sc = scenario(out_and_back=False)
+    events = list(sc.events())
+    rng = np.random.default_rng(5)
+
+    def stamp_s(ev):
+        b = ev[1] if ev[0] == 'block' else None
+        return ((b.stamp_ns if b is not None else ev[1]) - T0_NS) * 1e-9
+
+    # the same messages, arriving up to 0.2 s late and so interleaved differently
+    jittered = [ev for _, ev in sorted(((i * 1e-9 + stamp_s(ev) + rng.uniform(0.0, 0.2), ev)
+                                        for i, ev in enumerate(events)), key=lambda x: x[0])]
+    assert [e[0] for e in jittered] != [e[0] for e in events]
+    a = feed(Localizer(Register(sc.crossings)), events)
+    b = feed(Localizer(Register(sc.crossings)), jittered)
+    assert len(a) == len(b) == 4
+    for p, q in zip(a, b):
+        assert (p.crossing_id, p.channel_name, p.first_sample_index, p.impact_index, p.flags) == \
+               (q.crossing_id, q.channel_name, q.first_sample_index, q.impact_index, q.flags)
+        np.testing.assert_array_equal(p.distance_m, q.distance_m)
+        assert p.speed_mps == q.speed_mps and p.position_sigma_m == q.position_sigma_m
