@@ -95,10 +95,9 @@ class AccelerometerNode(Node):
         self.channels = channels_from_lists(
             self.p['channel_names'], self.p['channel_axles'], self.p['channel_sides'],
             self.p['channel_axes'], self.p['channel_offsets_from_gps_m'], self.p['channel_ranges_mps2'])
-        self.fs = self.p['sample_rate_hz']
         self.n = self.p['block_samples']
         self.source = build_source(self.p, len(self.channels))
-        self.fs = self.source.sample_rate_hz
+        self.fs = self.source.sample_rate_hz      # a DAQ reports the rate it really runs at
         self.pub = self.create_publisher(AbaBlock, self.p['topic'], STREAM_QOS)
 
         self.published = 0
