@@ -59,6 +59,11 @@ class SimResult:
     crossing_part_mps2: np.ndarray  # the part of it carried by the crossing modes
 
 
+#: nose tip position relative to the middle of the modelled track [m]; the value the crossing modes
+#: were fitted with (docs/fe-model.md), which centred the default 2 m + 1.2 m lead-in / 2 m window
+NOSE_TIP_FROM_TRACK_MIDDLE_M = 0.6
+
+
 def simulate(track: TrackModes, vehicle: VehicleParams, crossing: CrossingModes,
              c_hertz: float, trajectory_s_m: np.ndarray, trajectory_h_m: np.ndarray,
              speed_mps: float, direction: str, start_m: float, end_m: float,
@@ -66,18 +71,23 @@ def simulate(track: TrackModes, vehicle: VehicleParams, crossing: CrossingModes,
     """Wheel running from start_m - lead_in_m to end_m (running coordinate, nose tip = 0)."""
     tp = track.params
     dt = 1.0 / fs_hz
-    n_out = int(math.floor((end_m - start_m) / speed_mps * fs_hz)) + 1
-    n_lead = int(math.ceil(lead_in_m / speed_mps * fs_hz))
+    # samples on a grid anchored at the nose tip (p = 0 is a sample), so windows that overlap
+    # share their sample positions
+    step_m = speed_mps * dt
+    n_before = int(math.ceil(-start_m / step_m - 1e-9))
+    n_out = n_before + int(math.floor(end_m / step_m + 1e-9)) + 1
+    n_lead = int(math.ceil(lead_in_m / step_m))
     n = n_out + n_lead
-    p = start_m + (np.arange(n) - n_lead) * (speed_mps * dt)
-    # place the wheel path in the middle of the track, clear of the absorbing end zones
-    span = p[-1] - p[0]
-    usable = tp.length_m - 2.0 * (tp.end_zone_m + tp.sleeper_spacing_m)
-    if span > usable:
-        raise ValueError(f'passage of {span:.1f} m does not fit the {tp.length_m:.1f} m track '
-                         f'(usable {usable:.1f} m): shorten before_m/after_m or add track.n_bays')
-    x0 = 0.5 * tp.length_m - 0.5 * (p[0] + p[-1])
+    p = (np.arange(n) - n_lead - n_before) * step_m
+    # the nose tip sits at a fixed place on the track (relative to the sleepers), whatever window is
+    # asked for: the response must not depend on where the caller starts and ends the window
+    x0 = 0.5 * tp.length_m + NOSE_TIP_FROM_TRACK_MIDDLE_M
     x = x0 + p
+    lo_x, hi_x = tp.end_zone_m + tp.sleeper_spacing_m, tp.length_m - tp.end_zone_m - tp.sleeper_spacing_m
+    if x[0] < lo_x or x[-1] > hi_x:
+        raise ValueError(f'passage from {p[0]:.1f} m to {p[-1]:.1f} m around the nose tip does not fit the '
+                         f'{tp.length_m:.1f} m track (usable {lo_x - x0:.1f} to {hi_x - x0:.1f} m): '
+                         f'shorten before_m/after_m or add track.n_bays')
     s = p if direction == 'facing' else -p
     h = np.interp(s, trajectory_s_m, trajectory_h_m)
 

@@ -172,3 +172,18 @@ def test_merge_params_overrides_one_value_only():
     assert p['vehicle']['unsprung_mass_kg'] == 800.0
     assert p['vehicle']['static_load_n'] == DEFAULT_PARAMS['vehicle']['static_load_n']
     assert DEFAULT_PARAMS['vehicle']['unsprung_mass_kg'] == 750.0
+
+
+def test_response_does_not_depend_on_the_window_asked_for():
+    """The nose tip sits at one place on the track: a window starting 1 m earlier or later gives the
+    same samples where the two windows overlap (the bridge asks for 1.5 m before / 2.5 m after),
+    up to what is left of the start-up transient after the lead-in (< 0.1 %)."""
+    a = synthesize_passage('type1', 10.5, 'trailing', before_m=1.5, after_m=2.5)
+    b = synthesize_passage('type1', 10.5, 'trailing', before_m=2.0, after_m=2.0)
+    assert a.peak_force_n == pytest.approx(b.peak_force_n, rel=1e-3)
+    assert a.impact_position_m == pytest.approx(b.impact_position_m, abs=1e-9)
+    shift = a.impact_index - b.impact_index           # the same impact in both windows
+    lo, hi = max(0, shift), min(a.aba_mps2.size, b.aba_mps2.size + shift)
+    ref = b.aba_mps2[lo - shift:hi - shift]
+    core = slice(2000, ref.size - 2000)                # away from the resampling filter's edges
+    assert np.max(np.abs(a.aba_mps2[lo:hi][core] - ref[core])) < 1e-2 * np.max(np.abs(ref))
