@@ -83,6 +83,9 @@ class TachoNode(Node):
             f"wheel {self.p['wheel_diameter_m']} m, {'two' if self.source.two_phase else 'one'} phase(s)")
 
     def _tick(self) -> None:
+        # the source has been looked at up to now: the low-speed bound must not count the time
+        # this callback waited afterwards
+        observed_ns = self.get_clock().now().nanoseconds
         try:
             for t_ns, direction in self.source.poll():
                 self.odometer.add_pulse(t_ns, direction)
@@ -92,8 +95,7 @@ class TachoNode(Node):
             if str(exc) != self._last_error:
                 self.get_logger().error(f'reading pulses failed: {exc}')
             self._last_error = str(exc)
-        now_ns = self.get_clock().now().nanoseconds
-        r = self.odometer.reading(now_ns)
+        r = self.odometer.reading(observed_ns)
         msg = Tacho(pulses=r.pulses, distance_m=r.distance_m, speed_mps=r.speed_mps, direction=r.direction,
                     pulses_per_revolution=self.p['pulses_per_revolution'],
                     wheel_diameter_m=self.p['wheel_diameter_m'])

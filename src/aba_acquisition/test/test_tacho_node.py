@@ -29,7 +29,7 @@ def runs(tmp_path_factory):
                      env=env | {'FAKE_GPIOD_PULSE_HZ': '500', 'FAKE_GPIOD_DIRECTION': '-1'}),
         'daq': dict(params={'source': 'nidaqmx', 'daq_two_phase': False, 'direction': 'reverse'},
                     env=env | {'FAKE_NIDAQMX_PULSE_HZ': '1000'}),
-        'stop': dict(params={'sim_profile_times_s': [0.0, 0.5], 'sim_profile_speeds_mps': [10.0, 0.0],
+        'stop': dict(params={'sim_profile_times_s': [0.0, 4.0], 'sim_profile_speeds_mps': [10.0, 0.0],
                              'standstill_timeout_s': 0.5}),
     }
     col = Collector({f'/{ns}/tacho': Tacho for ns in specs})
@@ -37,6 +37,9 @@ def runs(tmp_path_factory):
     try:
         for ns, proc in procs.items():
             assert len(col.wait_count(f'/{ns}/tacho', 75, 40.0, proc)) >= 75, stop_node(proc)
+        # the ramp to stand-still: wait until the speed has dropped to 0 after pulses, and 2 more
+        assert col.wait_for(lambda: sum(m.pulses > 0 and m.speed_mps == 0.0 for m in col.get('/stop/tacho')) > 2,
+                            40.0, procs['stop'])
         yield {ns: col.get(f'/{ns}/tacho') for ns in specs}
     finally:
         results = {ns: stop_node(p) for ns, p in procs.items()}
@@ -81,12 +84,12 @@ def test_nidaqmx_counter_single_phase_configured_direction(runs):
 
 def test_standstill_gives_zero_speed_and_constant_distance(runs):
     msgs = runs['stop']
-    total = 10.0 * 0.5 / 2               # integral of the ramp 10 -> 0 m/s over 0.5 s
+    total = 10.0 * 4.0 / 2               # integral of the ramp 10 -> 0 m/s over 4 s
     final = msgs[-1]
     assert final.speed_mps == 0.0
     assert final.distance_m == pytest.approx(total, abs=2 * DPP)
     assert msgs[-2].distance_m == final.distance_m
-    assert max(m.speed_mps for m in msgs) > 5.0
+    assert max(m.speed_mps for m in msgs) > 3.0          # received during the ramp (after discovery)
 
 
 NONSENSE = [
