@@ -14,9 +14,9 @@ from .report import build_report
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog='crossing-report', description=__doc__)
     ap.add_argument('--db', required=True, help='health database written by detector_node / crossing-batch')
-    ap.add_argument('--bag', nargs='+', default=[], help='bags (files or rosbag2 directories) with the passages')
+    ap.add_argument('--bag', nargs='+', action='extend', default=[], help='bags (files or rosbag2 directories) with the passages')
     ap.add_argument('--out', required=True, help='HTML file to write')
-    ap.add_argument('--crossing-id', nargs='+', default=None, help='only these crossings')
+    ap.add_argument('--crossing-id', nargs='+', action='extend', default=None, help='only these crossings')
     ap.add_argument('--title', default='Crossing health report')
     return ap
 
