@@ -328,10 +328,11 @@ class PositionFilter:
         """The odometer reading the state refers to."""
         return float(self._odo_m if self._d_state is None else self._d_state)
 
-    def sigma_along_m(self, heading_rad: float) -> float:
-        """1-sigma position uncertainty along a heading."""
+    def sigma_along_m(self, heading_rad: float, P: np.ndarray | None = None) -> float:
+        """1-sigma position uncertainty along a heading (of this state, or of a saved `P`)."""
         u = np.array([math.sin(heading_rad), math.cos(heading_rad)])
-        return float(math.sqrt(max(u @ self.P[:2, :2] @ u, 0.0)))
+        P = self.P if P is None else P
+        return float(math.sqrt(max(u @ P[:2, :2] @ u, 0.0)))
 
     def outage_s(self, now_ns: int | None = None) -> float:
         """Time since the latest accepted fix (stream time), inf before the first."""

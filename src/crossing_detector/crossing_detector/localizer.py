@@ -42,6 +42,7 @@ from .passages import CrossingGeometry, PassageTrigger, Triggered, nose_channels
 from .register import Register
 from .window import AbaRing
 
+GPS_AFTER_ODOMETER_NS = 150_000_000   # > half the span of `OdometerHistory.rate_mps`
 MAX_QUEUED = 20_000          # bound of the reorder queue (a stream stamped far ahead cannot grow it)
 FLAGS = ('missing_samples', 'clipped', 'truncated', 'position_uncertain', 'impact_not_found')
 
@@ -62,7 +63,7 @@ class LocalizerConfig:
     buffer_s: float = 10.0                # ABA ring buffer length
     wait_for_aba_s: float = 2.0           # how long a passage waits for late ABA blocks
     tacho_timeout_s: float = 1.0          # no tachometer for this long: GPS speed drives the odometer
-    reorder_s: float = 0.3                # inputs are processed in stamp order after this delay
+    reorder_s: float = 2.0                # inputs are processed in stamp order after this delay (topic skew)
     min_impact_contrast: float = 25.0     # SAWP[band1] peak / its median over the window (noise: < 11)
     impact_feedback: bool = True          # a found impact corrects the fused position (landmark)
     impact_feedback_sigma_m: float = 0.1  # its 1-sigma (impact position spread, thesis 3.3.2)
@@ -109,9 +110,15 @@ class LocalizerConfig:
 
 @dataclass
 class _Pending:
+    """A fired passage waiting for its ABA, with the fused state when it fired: the window is
+    placed from this snapshot, so when the ABA blocks happen to arrive does not matter."""
     trig: Triggered
     motion_sign: int
     trigger_ns: int
+    position_en: np.ndarray
+    P: np.ndarray
+    odometer_m: float
+    distance_scale: float
 
 
 @dataclass
@@ -157,8 +164,10 @@ class Localizer:
 
     # ---- inputs -------------------------------------------------------------------------------
     # Inputs wait `reorder_s` in a queue and are processed in stamp order (ABA blocks by the time
-    # their last sample is complete), so the result does not depend on how the topics happened
-    # to interleave on arrival: a bag replayed offline gives the live run's passages exactly.
+    # their last sample is complete; GPS fixes and velocity once the odometer has run
+    # `GPS_AFTER_ODOMETER_NS` past their stamp, so their latency correction and speed comparison
+    # see the odometer around them), so the result does not depend on how the topics happened
+    # to interleave on arrival: a bag replayed offline gives the live run's passages.
     def on_tacho(self, stamp_ns: int, distance_m: float, direction: int = 0,
                  speed_mps: float | None = None) -> list[Passage]:
         return self._queue_input(int(stamp_ns), 0, self._tacho, (int(stamp_ns), distance_m, direction, speed_mps))
@@ -166,13 +175,14 @@ class Localizer:
     def on_fix(self, stamp_ns: int, lat_deg: float, lon_deg: float,
                covariance_enu: np.ndarray | None, has_fix: bool = True) -> list[Passage]:
         """A GPS fix; `covariance_enu` is the 3x3 NavSatFix covariance (None if unknown)."""
-        return self._queue_input(int(stamp_ns), 1, self._fix,
+        return self._queue_input(int(stamp_ns) + GPS_AFTER_ODOMETER_NS, 1, self._fix,
                                  (int(stamp_ns), lat_deg, lon_deg, covariance_enu, has_fix))
 
     def on_velocity(self, stamp_ns: int, v_east_mps: float, v_north_mps: float) -> list[Passage]:
         """GPS velocity; while the tachometer is silent its speed also drives the odometer (a
         GPS-only position: larger noise, flagged `position_uncertain` above the sigma limit)."""
-        return self._queue_input(int(stamp_ns), 2, self._velocity, (int(stamp_ns), v_east_mps, v_north_mps))
+        return self._queue_input(int(stamp_ns) + GPS_AFTER_ODOMETER_NS, 2, self._velocity,
+                                 (int(stamp_ns), v_east_mps, v_north_mps))
 
     def on_block(self, block: Block) -> list[Passage]:
         end = block.stamp_ns + int(round(block.n_samples * 1e9 / block.sample_rate_hz))
@@ -188,7 +198,7 @@ class Localizer:
 
     def _queue_input(self, key_ns: int, rank: int, fn, args: tuple) -> list[Passage]:
         heapq.heappush(self._queue, (key_ns, rank, next(self._arrivals), fn, args))
-        self._newest_ns = max(self._newest_ns, key_ns)
+        self._newest_ns = max(self._newest_ns, int(args[0].stamp_ns if rank == 3 else args[0]))
         return self._release(self._newest_ns - int(self.config.reorder_s * 1e9))
 
     def _release(self, up_to_ns: int | None) -> list[Passage]:
@@ -216,7 +226,8 @@ class Localizer:
                                       sigma_lat):
             if len(self._pending) >= max(8, len(self.register)):   # bounded: emit, never drop
                 out.extend(self._extract(self._pending.pop(0)))
-            self._pending.append(_Pending(trig, f.motion_sign, int(stamp_ns)))
+            self._pending.append(_Pending(trig, f.motion_sign, int(stamp_ns), f.position_en, f.P.copy(),
+                                          f.odometer_m, f.distance_scale))
         return out + self._emit_ready(stamp_ns)
 
     def _fix(self, stamp_ns: int, lat_deg: float, lon_deg: float,
@@ -313,10 +324,10 @@ class Localizer:
             return []
         fs = self.ring.sample_rate_hz
         heading = self.geometry.heading_rad[pend.trig.index] + (0.0 if direction == 'facing' else math.pi)
-        x_now = self.geometry.along_of(pend.trig.index, f.position_en, direction)
-        sigma = math.hypot(f.sigma_along_m(heading), math.sqrt(max(f.P[SCALE, SCALE], 0.0)) * abs(x_now))
+        x_now = self.geometry.along_of(pend.trig.index, pend.position_en, direction)
+        sigma = math.hypot(f.sigma_along_m(heading, pend.P), math.sqrt(max(pend.P[SCALE, SCALE], 0.0)) * abs(x_now))
         hw = self._half_width_m(sigma)
-        k, c, d_now = f.distance_scale, pend.motion_sign, f.odometer_m
+        k, c, d_now = pend.distance_scale, pend.motion_sign, pend.odometer_m
         index = np.arange(self.ring.start_index, self.ring.end_index, dtype=np.int64)
         stamps = self.ring.stamp_of(index)
         x_ant = x_now + c * k * (f.history.distance_at(stamps) - d_now)
@@ -325,7 +336,7 @@ class Localizer:
         out, shifts = [], []
         for ch, wheel in channels:
             x = x_ant + positions[ch.name]
-            p, found = self._window(crossing, direction, ch, wheel, index, stamps, x, expected, hw, sigma, fs)
+            p, found = self._window(crossing, direction, ch, wheel, index, stamps, x, expected, hw, sigma, fs, k)
             self.stats.passages += 1
             self.stats.incomplete += not p.complete
             out.append(p)
@@ -333,9 +344,10 @@ class Localizer:
             if found:
                 shifts.append(p.alignment_shift_m)
         if cfg.impact_feedback and shifts and max(shifts) - min(shifts) <= cfg.feedback_agreement_m:
-            # the antenna is x_now + shift past the nose tip now: a surveyed landmark
-            if f.along_track(heading, x_now + float(np.mean(shifts)), cfg.impact_feedback_sigma_m,
-                             self.geometry.en[pend.trig.index]):
+            # the antenna was x_now + shift past the nose tip at the snapshot: a surveyed landmark,
+            # carried to the current state along the odometer
+            along = x_now + float(np.mean(shifts)) + c * k * (f.odometer_m - d_now)
+            if f.along_track(heading, along, cfg.impact_feedback_sigma_m, self.geometry.en[pend.trig.index]):
                 self.stats.feedback += 1
         return out
 
@@ -357,7 +369,7 @@ class Localizer:
         return sample_index
 
     def _window(self, crossing, direction, ch, wheel, index, stamps, x, expected, hw, sigma,
-                fs) -> tuple[Passage, bool]:
+                fs, k) -> tuple[Passage, bool]:
         """One channel's window; also whether its impact was found clearly (for the feedback)."""
         cfg, f = self.config, self.filter
         flags: list[str] = []
@@ -399,7 +411,7 @@ class Localizer:
             first = int(index[0]) if index.size else 0
             flags.append('truncated')
             impact_index = 0
-            speed = abs(f.distance_scale * f.history.rate_mps())
+            speed = abs(k * f.history.rate_mps())
         else:
             a, b = int(win[0]), int(win[-1]) + 1
             cut = self.ring.cut(ch.name, int(index[a]), int(index[b - 1]) + 1)
@@ -417,7 +429,7 @@ class Localizer:
             first = int(index[a])
             span_s = (stamps[b - 1] - stamps[a]) * 1e-9
             d0, d1 = f.history.distance_at(np.array([stamps[a], stamps[b - 1]]))
-            speed = abs(f.distance_scale * (d1 - d0) / span_s) if span_s > 0 else 0.0
+            speed = abs(k * (d1 - d0) / span_s) if span_s > 0 else 0.0
         if sigma > cfg.position_sigma_limit_m:
             flags.append('position_uncertain')
         flags = [fl for fl in FLAGS if fl in flags]
