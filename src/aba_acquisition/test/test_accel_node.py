@@ -103,6 +103,10 @@ def test_file_source_replays_the_file_at_sample_pace(tmp_path):
     assert time.monotonic() - t0 > 0.45
 
 
+def lost_samples(status) -> int:
+    return int({kv.key: kv.value for kv in status.values}.get('lost_samples', 0))
+
+
 def test_nidaqmx_source_with_fake_driver_restarts_after_overflow(tmp_path):
     install_fake_nidaqmx(tmp_path)
     env = {'PYTHONPATH': f"{tmp_path}{os.pathsep}{os.environ.get('PYTHONPATH', '')}",
@@ -116,7 +120,9 @@ def test_nidaqmx_source_with_fake_driver_restarts_after_overflow(tmp_path):
     proc = start_node('accelerometer_node', params, env=env)
     try:
         msgs = col.wait_count('/aba/raw', 20, 30.0, proc)
-        assert col.wait_for(lambda: any(s.level[0] == 1 for s in statuses(col, 'drops')), 10.0, proc)
+        # the read error is reported at once, the lost samples when data flows again: wait for both
+        assert col.wait_for(lambda: any(s.level[0] == 1 and lost_samples(s) > 0 for s in statuses(col, 'drops')),
+                            10.0, proc)
     finally:
         rc, err = stop_node(proc)
         col.close()
@@ -131,7 +137,7 @@ def test_nidaqmx_source_with_fake_driver_restarts_after_overflow(tmp_path):
     for b in blocks[:4]:       # the fake's sine, continuous in the sample index
         idx = b.first_sample_index + np.arange(1280)
         np.testing.assert_allclose(b.data[1], 2 * np.sin(2 * np.pi * 100 * idx / FS), atol=1e-5)
-    drops = [s for s in statuses(col, 'drops') if s.level[0] == 1][-1]
+    drops = [s for s in statuses(col, 'drops') if s.level[0] == 1 and lost_samples(s) > 0][-1]
     values = {kv.key: kv.value for kv in drops.values}
     assert int(values['read_errors']) == 1 and int(values['lost_samples']) == gap.first_sample_index - 4 * 1280
 
