@@ -13,11 +13,10 @@ import sqlite3
 import sys
 import time
 
-import rclpy
 from aba_msgs.msg import CrossingAssessment, CrossingPassage
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
+from aba_acquisition.node_runner import run_node
 from aba_acquisition.diagnostics import ERROR, OK, WARN, Diagnostics, make_status
 from aba_acquisition.params import Param, declare_all, non_negative, positive
 from aba_acquisition.qos import EVENT_QOS
@@ -146,21 +145,7 @@ class DetectorNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    rclpy.init(args=args)
-    try:
-        node = DetectorNode()
-    except (ValueError, sqlite3.Error) as exc:
-        print(f'detector_node: error: {exc}', file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node(DetectorNode, args)
 
 
 if __name__ == '__main__':

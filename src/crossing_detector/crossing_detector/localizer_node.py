@@ -11,13 +11,12 @@ from __future__ import annotations
 import dataclasses
 import sys
 
-import rclpy
 from aba_msgs.msg import AbaBlock, CrossingPassage, Tacho
 from geometry_msgs.msg import TwistStamped
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import NavSatFix
 
+from aba_acquisition.node_runner import run_node
 from aba_acquisition.diagnostics import ERROR, OK, STALE, WARN, Diagnostics
 from aba_acquisition.params import Param, declare_all, positive
 from aba_acquisition.qos import EVENT_QOS, STREAM_QOS
@@ -128,22 +127,9 @@ class LocalizerNode(Node):
         return OK, f'{len(self.register)} crossings', values
 
 
-def main(args=None) -> None:
-    rclpy.init(args=args)
-    try:
-        node = LocalizerNode()
-    except (ValueError, OSError) as exc:
-        print(f'localizer_node: {exc}', file=sys.stderr)
-        rclpy.try_shutdown()
-        sys.exit(2)
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+def main(args=None) -> int:
+    return run_node(LocalizerNode, args)
 
 
 if __name__ == '__main__':
-    main()
+    sys.exit(main())
