@@ -40,7 +40,7 @@ def _config_params() -> list[Param]:
             if f.name == 'fusion':
                 continue
             value = getattr(defaults, f.name)
-            out.append(Param(prefix + f.name, value, f'{cls.__name__}.{f.name} (see docs/localizer.md)'))
+            out.append(Param(prefix + f.name, value, f'{cls.__name__}.{f.name} (see README, "Localizer")'))
     return out
 
 
