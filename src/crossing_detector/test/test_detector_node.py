@@ -20,6 +20,7 @@ from crossing_detector.calibration import Calibration, ReferenceSample
 from crossing_detector.health_db import HealthDB
 from crossing_detector.passage_conv import passage_to_msg
 
+from node_process import stop_node
 from synthetic_passages import synthetic_passage
 
 CONFIG_YAML = Path(__file__).resolve().parents[1] / 'config' / 'detector.yaml'
@@ -75,13 +76,7 @@ def detector(tmp_path_factory):
     finally:
         node.destroy_node()
         rclpy.shutdown()
-        if proc.poll() is None:
-            proc.send_signal(signal.SIGINT)
-            try:
-                proc.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait()
+        stop_node(proc)
 
 
 @pytest.fixture(scope='module')

@@ -1,7 +1,6 @@
 """System test over DDS: `localizer_node` as a subprocess with a register file; this process
 publishes a synthetic run (AbaBlock, Tacho, NavSatFix, TwistStamped) and receives the passages."""
 import dataclasses
-import signal
 import subprocess
 import threading
 import time
@@ -19,6 +18,7 @@ from crossing_detector.localizer import Localizer
 from crossing_detector.localizer_sim import T0_NS, Scenario, SimConfig, SimCrossing, feed, to_message
 from crossing_detector.passage_conv import passage_from_msg
 from crossing_detector.register import Register, write_csv
+from node_process import stop_node
 
 SPEEDUP = 4.0          # publish the run this many times faster than real time (2 cores, shared)
 ROUTE = SimConfig(segments=((700.0, 0.0),), speed_mps=15.0, accel_mps2=1.5,
@@ -55,17 +55,6 @@ def start_node(register_path, *extra):
     return subprocess.Popen(['localizer_node', '--ros-args', '-p', f'register_path:={register_path}',
                              '-p', 'run_id:=node-test', *extra],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-
-
-def stop_node(proc) -> str:
-    if proc.poll() is None:
-        proc.send_signal(signal.SIGINT)
-        try:
-            proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
-    return proc.stdout.read()
 
 
 def test_node_publishes_aligned_passages_over_dds(ros, tmp_path):
