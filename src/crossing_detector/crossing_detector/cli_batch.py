@@ -20,6 +20,7 @@ from typing import Iterator
 
 from aba_acquisition.params import load_node_params
 
+from . import SOFTWARE_VERSION
 from .assess import DetectorConfig
 from .calibration import Calibration
 from .evaluation import LEVEL_NAMES, detector_settings, evaluate
@@ -28,7 +29,6 @@ from .health_table import format_table
 from .localizer import LocalizerConfig
 from .passage import Passage
 
-SOFTWARE_VERSION_PREFIX = 'crossing_detector'
 LOCALIZER_NODE, DETECTOR_NODE = 'localizer_node', 'detector_node'
 NODE_ONLY = ('register_path', 'outage_warn_s')   # localizer_node parameters that are not LocalizerConfig
 
@@ -91,8 +91,6 @@ def main(argv: list[str] | None = None) -> int:
 
 def run(args, register_path: str, loc_config: LocalizerConfig, det_config: DetectorConfig,
         error_severity: float, calibration: Calibration | None) -> int:
-    from . import __version__
-    version = f'{SOFTWARE_VERSION_PREFIX} {__version__}'
     db = HealthDB(args.db) if args.db else None
     writer = None
     if args.out_bag:
@@ -105,12 +103,12 @@ def run(args, register_path: str, loc_config: LocalizerConfig, det_config: Detec
             if args.run_id is not None:
                 passage = dataclasses.replace(passage, run_id=args.run_id)
             ev = evaluate(passage, calibration, det_config, error_severity)
-            rec = health_record(passage, ev, det_config, version)
+            rec = health_record(passage, ev, det_config, SOFTWARE_VERSION)
             records.append(rec)
             if db is not None:
                 db.append(rec)
             if writer is not None:
-                _write(writer, passage, ev, det_config, version)
+                _write(writer, passage, ev, det_config, SOFTWARE_VERSION)
             out_json.append({**dataclasses.asdict(rec), 'level_name': LEVEL_NAMES[ev.level]})
     finally:
         if db is not None:

@@ -21,7 +21,7 @@ from aba_acquisition.diagnostics import ERROR, OK, WARN, Diagnostics, make_statu
 from aba_acquisition.params import Param, declare_all, non_negative, positive
 from aba_acquisition.qos import EVENT_QOS
 
-from . import __version__
+from . import SOFTWARE_VERSION
 from .assess import DEFAULT_CONFIG
 from .assessment_conv import assessment_to_msg, diagnostic_values
 from .calibration import Calibration
@@ -29,7 +29,6 @@ from .evaluation import DEFAULT_ERROR_SEVERITY, detector_settings, evaluate
 from .health_db import HealthDB, health_record
 from .passage_conv import passage_from_msg
 
-SOFTWARE_VERSION = f'crossing_detector {__version__}'
 LATENCY_WINDOW = 100          # passages over which the processing time is summarized
 
 

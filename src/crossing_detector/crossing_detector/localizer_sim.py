@@ -271,7 +271,6 @@ class Scenario:
         names = [c.name for c in self.channels]
         rng = np.random.default_rng(cfg.seed + 1)
         impacts = [(ti.stamp_ns, names.index(ti.channel_name), ti.direction) for ti in self.truth]
-        nose_ch = {ti.channel_name for ti in self.truth}
         n_blocks = int(self.duration_s * fs / n)
         for seq in range(n_blocks):
             first = seq * n

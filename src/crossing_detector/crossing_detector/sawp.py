@@ -142,7 +142,7 @@ def sawp_fast(x: np.ndarray, fs_hz: float, bands_hz: Sequence[Band], dj: float,
     for i, (s, weights, dec) in enumerate(bands):
         w = _cwt.cwt_decimated(spec, nfft, fs_hz, s, dec, FAST_EPS, dtype)
         power = np.einsum('j,jm->m', weights.astype(dtype), w.real ** 2 + w.imag ** 2)   # eq. 5.2, coarse grid
-        m, rows = power.size, -(-n // dec)
+        rows = -(-n // dec)
         ext = power.take(np.arange(1 - half, rows + half), mode='wrap')    # the padded period is periodic
         taps = sliding_window_view(ext, INTERP_TAPS)
         fine = np.empty((rows, dec), dtype=dtype)
