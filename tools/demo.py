@@ -34,9 +34,11 @@ ROUTES = {   # name: (calibration scenario, previous run or None, live run)
 }
 COMPARED = ('crossing_id', 'channel_name', 'direction', 'wheel', 'assessed', 'level', 'type1_detected',
             'type2_detected')
-#: live and replay see the topics interleaved in a different order (arrival at the localizer vs
-#: the recorder's log time), so the fused speed, hence gamma, may differ in the last digits
-SAWP_REL_TOL = 1e-3
+#: live and replay see the topics interleaved differently (arrival at the localizer vs the
+#: recorder's log time), but the localizer merges them in stamp order: the same numbers, up to
+#: the health database's float storage
+REL_TOL = 1e-9
+NUMBERS = ('speed_mps', 'gamma', 'sawp_band1_at_impact', 'sawp_band2_at_impact')
 T0 = time.monotonic()
 
 
@@ -144,8 +146,8 @@ def live_records(db: Path) -> list:
 def same(a: dict, b: dict) -> bool:
     if any(a[k] != b[k] for k in COMPARED):
         return False
-    for k in ('sawp_band1_at_impact', 'sawp_band2_at_impact'):
-        if (a[k] is None) != (b[k] is None) or (a[k] is not None and not math.isclose(a[k], b[k], rel_tol=SAWP_REL_TOL)):
+    for k in NUMBERS:
+        if (a[k] is None) != (b[k] is None) or (a[k] is not None and not math.isclose(a[k], b[k], rel_tol=REL_TOL)):
             return False
     return True
 
@@ -158,7 +160,18 @@ def replay(out: Path, profile: Path, live: list) -> tuple[int, int]:
     offline = json.loads(replay_json.read_text())
     key = lambda r: (r['crossing_id'], r['channel_name'], r['stamp_ns'])   # noqa: E731
     live_by = {key(r): r for r in live}
-    matched = sum(1 for r in offline if key(r) in live_by and same(live_by[key(r)], r))
+    matched = 0
+    for r in offline:
+        other = live_by.get(key(r))
+        if other is not None and same(other, r):
+            matched += 1
+            continue
+        diff = 'no live assessment' if other is None else ', '.join(
+            f'{k} {other[k]} live vs {r[k]} replay' for k in COMPARED + NUMBERS if other[k] != r[k])
+        say(f'   replay differs: {r["crossing_id"]} {r["channel_name"]} at {r["stamp_ns"]}: {diff}')
+    missing = set(live_by) - {key(r) for r in offline}
+    for k in sorted(missing):
+        say(f'   replay differs: {k[0]} {k[1]} at {k[2]}: not found by the offline replay')
     return matched, max(len(offline), len(live))
 
 

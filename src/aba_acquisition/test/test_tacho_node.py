@@ -29,7 +29,9 @@ def runs(tmp_path_factory):
                      env=env | {'FAKE_GPIOD_PULSE_HZ': '500', 'FAKE_GPIOD_DIRECTION': '-1'}),
         'daq': dict(params={'source': 'nidaqmx', 'daq_two_phase': False, 'direction': 'reverse'},
                     env=env | {'FAKE_NIDAQMX_PULSE_HZ': '1000'}),
-        'stop': dict(params={'sim_profile_times_s': [0.0, 4.0], 'sim_profile_speeds_mps': [10.0, 0.0],
+        # 10 m/s held for 8 s (long enough for the node to come up and be discovered on a loaded
+        # machine), then a ramp to stand-still over 4 s
+        'stop': dict(params={'sim_profile_times_s': [0.0, 8.0, 12.0], 'sim_profile_speeds_mps': [10.0, 10.0, 0.0],
                              'standstill_timeout_s': 0.5}),
     }
     col = Collector({f'/{ns}/tacho': Tacho for ns in specs})
@@ -84,12 +86,12 @@ def test_nidaqmx_counter_single_phase_configured_direction(runs):
 
 def test_standstill_gives_zero_speed_and_constant_distance(runs):
     msgs = runs['stop']
-    total = 10.0 * 4.0 / 2               # integral of the ramp 10 -> 0 m/s over 4 s
+    total = 10.0 * 8.0 + 10.0 * 4.0 / 2  # integral of the hold and of the ramp 10 -> 0 m/s over 4 s
     final = msgs[-1]
     assert final.speed_mps == 0.0
     assert final.distance_m == pytest.approx(total, abs=2 * DPP)
     assert msgs[-2].distance_m == final.distance_m
-    assert max(m.speed_mps for m in msgs) > 3.0          # received during the ramp (after discovery)
+    assert max(m.speed_mps for m in msgs) == pytest.approx(10.0, rel=0.02)   # received during the hold
 
 
 NONSENSE = [

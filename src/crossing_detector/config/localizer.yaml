@@ -18,7 +18,7 @@ localizer_node:
     buffer_s: 10.0
     wait_for_aba_s: 2.0
     tacho_timeout_s: 1.0
-    reorder_s: 2.0
+    stream_silence_s: 10.0
     min_impact_contrast: 25.0
     impact_feedback: true
     impact_feedback_sigma_m: 0.1

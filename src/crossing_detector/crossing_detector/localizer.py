@@ -63,7 +63,7 @@ class LocalizerConfig:
     buffer_s: float = 10.0                # ABA ring buffer length
     wait_for_aba_s: float = 2.0           # how long a passage waits for late ABA blocks
     tacho_timeout_s: float = 1.0          # no tachometer for this long: GPS speed drives the odometer
-    reorder_s: float = 2.0                # inputs are processed in stamp order after this delay (topic skew)
+    stream_silence_s: float = 10.0        # a stream this far behind the others is not waited for
     min_impact_contrast: float = 25.0     # SAWP[band1] peak / its median over the window (noise: < 11)
     impact_feedback: bool = True          # a found impact corrects the fused position (landmark)
     impact_feedback_sigma_m: float = 0.1  # its 1-sigma (impact position spread, thesis 3.3.2)
@@ -160,14 +160,20 @@ class Localizer:
         self._last_vel_ns: int | None = None
         self._queue: list[tuple] = []         # inputs waiting for stamp-ordered processing
         self._arrivals = itertools.count()
-        self._newest_ns = 0
+        self._stream_key_ns: dict[int, int] = {}   # newest queue key seen per input rank
+        self._first_key_ns: int | None = None      # a stream not seen yet counts as silent since then
 
     # ---- inputs -------------------------------------------------------------------------------
-    # Inputs wait `reorder_s` in a queue and are processed in stamp order (ABA blocks by the time
-    # their last sample is complete; GPS fixes and velocity once the odometer has run
-    # `GPS_AFTER_ODOMETER_NS` past their stamp, so their latency correction and speed comparison
-    # see the odometer around them), so the result does not depend on how the topics happened
-    # to interleave on arrival: a bag replayed offline gives the live run's passages.
+    # Inputs wait in a queue and are processed in stamp order (ABA blocks by the time their last
+    # sample is complete; GPS fixes and velocity once the odometer has run `GPS_AFTER_ODOMETER_NS`
+    # past their stamp, so their latency correction and speed comparison see the odometer around
+    # them). An input leaves the queue once every stream (tacho, fix, velocity, ABA) has delivered
+    # a later one, as a k-way merge of time-ordered streams; a stream more than `stream_silence_s`
+    # behind the newest is not waited for (a dead sensor, the GPS velocity in an outage, a tacho at
+    # stand-still whose stamp is its last pulse; a stream not seen yet counts from the first
+    # input, so a topic that starts late is waited for too). So the result does not
+    # depend on how the topics interleave on arrival, however far one topic lags the others (a
+    # loaded executor in fast replay): a bag replayed offline gives the live run's passages.
     def on_tacho(self, stamp_ns: int, distance_m: float, direction: int = 0,
                  speed_mps: float | None = None) -> list[Passage]:
         return self._queue_input(int(stamp_ns), 0, self._tacho, (int(stamp_ns), distance_m, direction, speed_mps))
@@ -198,10 +204,18 @@ class Localizer:
 
     def _queue_input(self, key_ns: int, rank: int, fn, args: tuple) -> list[Passage]:
         heapq.heappush(self._queue, (key_ns, rank, next(self._arrivals), fn, args))
-        self._newest_ns = max(self._newest_ns, int(args[0].stamp_ns if rank == 3 else args[0]))
-        return self._release(self._newest_ns - int(self.config.reorder_s * 1e9))
+        keys = self._stream_key_ns
+        keys[rank] = max(keys.get(rank, key_ns), key_ns)
+        if self._first_key_ns is None:
+            self._first_key_ns = key_ns
+        newest = max(keys.values())
+        silent_before = newest - int(self.config.stream_silence_s * 1e9)
+        progress = [keys.get(r, self._first_key_ns) for r in range(4)]
+        watermark = min(k for k in progress if k >= silent_before)   # the newest stream is in
+        return self._release(max(watermark - 1, silent_before))
 
     def _release(self, up_to_ns: int | None) -> list[Passage]:
+        """Process the queued inputs with keys up to `up_to_ns` (all of them for None)."""
         out: list[Passage] = []
         while self._queue and (up_to_ns is None or self._queue[0][0] <= up_to_ns
                                or len(self._queue) > MAX_QUEUED):

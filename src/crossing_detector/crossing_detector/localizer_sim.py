@@ -306,19 +306,23 @@ class Scenario:
             yield ev
 
 
+def feed_one(localizer, ev) -> list:
+    """One event of `Scenario.events` into a `Localizer` core; returns the passages it released."""
+    kind = ev[0]
+    if kind == 'tacho':
+        return localizer.on_tacho(ev[1], ev[2], ev[4], ev[3])
+    if kind == 'fix':
+        return localizer.on_fix(ev[1], ev[2], ev[3], np.array(ev[4]))
+    if kind == 'vel':
+        return localizer.on_velocity(ev[1], ev[2], ev[3])
+    return localizer.on_block(ev[1])
+
+
 def feed(localizer, events) -> list:
     """Run events through a `Localizer` core; returns every passage (with the final flush)."""
     out = []
     for ev in events:
-        kind = ev[0]
-        if kind == 'tacho':
-            out += localizer.on_tacho(ev[1], ev[2], ev[4], ev[3])
-        elif kind == 'fix':
-            out += localizer.on_fix(ev[1], ev[2], ev[3], np.array(ev[4]))
-        elif kind == 'vel':
-            out += localizer.on_velocity(ev[1], ev[2], ev[3])
-        else:
-            out += localizer.on_block(ev[1])
+        out += feed_one(localizer, ev)
     return out + localizer.flush()
 
 

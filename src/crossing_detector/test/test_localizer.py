@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from crossing_detector.localizer import Localizer, LocalizerConfig
-from crossing_detector.localizer_sim import T0_NS, Scenario, SimConfig, SimCrossing, feed
+from crossing_detector.localizer_sim import T0_NS, Scenario, SimConfig, SimCrossing, feed, feed_one
 from crossing_detector.passages import nose_channels
 from crossing_detector.register import Register
 from aba_acquisition.channels import Block, ChannelInfo
@@ -265,7 +265,15 @@ def test_shipped_params_yaml_is_the_defaults():
     assert set(params) == set(LocalizerConfig().as_mapping())
 
 
-def test_arrival_order_jitter_does_not_change_the_passages():
+def _arrival_delay_s(kind: str, lag_s: dict, rng) -> float:
+    return lag_s.get(kind, 0.0) + (rng.uniform(0.0, 0.2) if 'jitter' in lag_s else 0.0)
+
+
+@pytest.mark.parametrize('lag_s', [{'jitter': True}, {'block': 4.0}, {'fix': 4.0, 'vel': 4.0}, {'tacho': 4.0}],
+                         ids=['jitter 0.2 s', 'ABA 4 s late', 'GPS 4 s late', 'tacho 4 s late'])
+def test_arrival_order_does_not_change_the_passages(lag_s):
+    """Arrival jitter, or one topic lagging the others by 4 s (a loaded executor draining a
+    backlog in fast replay), gives the passages of the stamp-ordered stream bit for bit."""
     sc = scenario(out_and_back=False)
     events = list(sc.events())
     rng = np.random.default_rng(5)
@@ -274,15 +282,37 @@ def test_arrival_order_jitter_does_not_change_the_passages():
         b = ev[1] if ev[0] == 'block' else None
         return ((b.stamp_ns if b is not None else ev[1]) - T0_NS) * 1e-9
 
-    # the same messages, arriving up to 0.2 s late and so interleaved differently
-    jittered = [ev for _, ev in sorted(((i * 1e-9 + stamp_s(ev) + rng.uniform(0.0, 0.2), ev)
-                                        for i, ev in enumerate(events)), key=lambda x: x[0])]
-    assert [e[0] for e in jittered] != [e[0] for e in events]
+    # the same messages, arriving late and so interleaved differently; each topic stays in order
+    # (DDS delivers a reliable topic in order)
+    arrival, last = [], {}
+    for i, ev in enumerate(events):
+        last[ev[0]] = max(last.get(ev[0], -1.0), i * 1e-9 + stamp_s(ev) + _arrival_delay_s(ev[0], lag_s, rng))
+        arrival.append((last[ev[0]], i, ev))
+    late = [ev for _, _, ev in sorted(arrival, key=lambda x: x[:2])]
+    assert [e[0] for e in late] != [e[0] for e in events]
     a = feed(Localizer(Register(sc.crossings)), events)
-    b = feed(Localizer(Register(sc.crossings)), jittered)
+    b = feed(Localizer(Register(sc.crossings)), late)
     assert len(a) == len(b) == 4
     for p, q in zip(a, b):
         assert (p.crossing_id, p.channel_name, p.first_sample_index, p.impact_index, p.flags) == \
                (q.crossing_id, q.channel_name, q.first_sample_index, q.impact_index, q.flags)
         np.testing.assert_array_equal(p.distance_m, q.distance_m)
         assert p.speed_mps == q.speed_mps and p.position_sigma_m == q.position_sigma_m
+
+
+def test_a_silent_stream_is_not_waited_for_beyond_stream_silence_s():
+    """The tacho dies: passages still leave the queue, about `stream_silence_s` after the data."""
+    sc = scenario(out_and_back=False)
+    loc = Localizer(Register(sc.crossings), LocalizerConfig(stream_silence_s=3.0))
+    events = list(sc.events())
+    stamp = lambda ev: ev[1].stamp_ns if ev[0] == 'block' else ev[1]   # noqa: E731
+    cut_ns = stamp(events[len(events) // 3])
+    # the tacho stops a third of the way; GPS speed then drives the odometer
+    found = []
+    for ev in events:
+        if ev[0] == 'tacho' and stamp(ev) > cut_ns:
+            continue
+        got = feed_one(loc, ev)
+        found += [(p, stamp(ev)) for p in got]
+    assert found, 'nothing left the queue without the tacho'
+    assert all(fed_ns - p.stamp_ns < 3.0e9 + 2.5e9 for p, fed_ns in found)
