@@ -18,11 +18,11 @@ from datetime import datetime, timezone
 from typing import Any
 
 import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from . import bag, diagnostics
+from .node_runner import run_node
 from .params import Param, declare_all, non_negative, one_of, positive
 from .qos import EVENT_QOS, STREAM_QOS
 
@@ -137,10 +137,15 @@ class RecorderNode(Node):
             return diagnostics.WARN, f'type of {len(missing)} topics not known yet', values
         return diagnostics.OK, f'recording {s["mb_per_s"]:.3g} MB/s', values
 
+    def destroy_node(self) -> None:
+        """After `run_node` has run the callbacks of what had arrived: close the bag."""
+        self.close()
+        super().destroy_node()
+
     def close(self) -> None:
         self.background.close()
         s = self.background.stats()
-        # printed, not logged: after Ctrl-C the context (and /rosout) is already shut down
+        # printed, not logged: the last line of the run, also when /rosout has no subscriber left
         print(f'aba-record: closed {self.background.writer.path}: {s["written"]} messages written, '
               f'{s["dropped"]} dropped, {len(self.background.writer.files)} files'
               + (f'; {s["error"]}' if s['error'] else ''), file=sys.stderr)
@@ -173,25 +178,7 @@ def parse_args(argv: list[str]) -> tuple[dict[str, Any], list[str]]:
 
 def main(argv: list[str] | None = None) -> int:
     overrides, ros_args = parse_args(sys.argv[1:] if argv is None else argv)
-    rclpy.init(args=['aba-record'] + ros_args)
-    node = None
-    try:
-        node = RecorderNode(**overrides)
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except (ValueError, FileExistsError) as exc:
-        print(f'aba-record: {exc}', file=sys.stderr)
-        return 2
-    finally:
-        if node is not None:
-            node.close()
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
-
+    return run_node(RecorderNode, ['aba-record'] + ros_args, name='aba-record', **overrides)
 
 if __name__ == '__main__':
     sys.exit(main())

@@ -8,6 +8,7 @@ aba_bringup:
     nodes: [aba_record, accelerometer_node, gps_node, tacho_node, localizer_node, detector_node]
     executables: [aba-record, accelerometer_node, gps_node, tacho_node, localizer_node, detector_node]
     finite_nodes: []
+    stop_order: [accelerometer_node, gps_node, tacho_node, localizer_node, detector_node, aba_record]   # sources first
     ready_timeout_s: 30.0
 
 accelerometer_node:

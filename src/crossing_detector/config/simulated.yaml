@@ -9,6 +9,7 @@ aba_bringup:
     nodes: [aba_record, localizer_node, detector_node, sim_bridge_node]
     executables: [aba-record, localizer_node, detector_node, sim_bridge_node]
     finite_nodes: [sim_bridge_node]       # the run ends with the scenario
+    stop_order: [sim_bridge_node, localizer_node, detector_node, aba_record]   # sources first: the chain drains
     ready_timeout_s: 60.0
     finish_grace_s: 8.0                   # let the last passages through the chain
 
@@ -17,6 +18,8 @@ sim_bridge_node:
     scenario: src/crossing_sim_bridge/config/scenario_demo_repaired.yaml
     rate: 1.0                             # x real time
     wait_for_subscribers: 2               # localizer and recorder on aba/raw before the first block
+    wait_for_passage_subscribers: 2       # detector and recorder on crossings/passage
+    wait_for_assessment_subscribers: 1    # recorder on crossings/assessment
     wait_timeout_s: 120.0
     truth_path: out/simulated/truth.json
     register_path: ''                     # the localizer reads the register given below

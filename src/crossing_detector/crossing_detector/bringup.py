@@ -8,12 +8,15 @@ its `aba_bringup` entry lists what to start:
         nodes: [sim_bridge_node, localizer_node, detector_node, aba_record]
         executables: [sim_bridge_node, localizer_node, detector_node, aba-record]
         finite_nodes: [sim_bridge_node]   # may exit 0 by themselves; then the run is over
+        stop_order: [sim_bridge_node, localizer_node, detector_node, aba_record]
         ready_timeout_s: 30.0
         finish_grace_s: 5.0               # after the finite nodes end, time for the rest to drain
 
 Every node gets `--ros-args -r __node:=<name> --params-file PROFILE.yaml`. The tool waits until
 every node is on the ROS graph, forwards SIGINT/SIGTERM, stops all nodes when a finite node has
-finished, and exits non-zero naming the node when one dies or does not come up.
+finished, and exits non-zero naming the node when one dies or does not come up. Nodes are
+stopped one at a time in `stop_order` (default: the reverse of `nodes`), sources first, so what
+a node flushes on its way out (the localizer's last passages) reaches the nodes after it.
 """
 from __future__ import annotations
 
@@ -28,7 +31,7 @@ import yaml
 from .supervisor import NodeSpec, ProcessGroup
 
 
-def load_profile(path: str) -> tuple[list[NodeSpec], float, float]:
+def load_profile(path: str) -> tuple[list[NodeSpec], list[str], float, float]:
     with open(path) as f:
         doc = yaml.safe_load(f) or {}
     try:
@@ -43,10 +46,14 @@ def load_profile(path: str) -> tuple[list[NodeSpec], float, float]:
     unknown = finite - set(nodes)
     if unknown:
         raise ValueError(f'{path}: finite_nodes not in nodes: {sorted(unknown)}')
+    stop_order = list(cfg.get('stop_order', nodes[::-1]))
+    if sorted(stop_order) != sorted(nodes):
+        raise ValueError(f'{path}: stop_order must list every node once: {stop_order} vs {nodes}')
     timeout_s = float(cfg.get('ready_timeout_s', 30.0))
     grace_s = float(cfg.get('finish_grace_s', 5.0))
     params = os.path.abspath(path)
-    return [NodeSpec(n, e, params, finite=n in finite) for n, e in zip(nodes, executables)], timeout_s, grace_s
+    specs = [NodeSpec(n, e, params, finite=n in finite) for n, e in zip(nodes, executables)]
+    return specs, stop_order, timeout_s, grace_s
 
 
 def wait_ready(group: ProcessGroup, names: list[str], timeout_s: float) -> list[str]:
@@ -79,7 +86,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--log-dir', help='write each node\'s output to LOG_DIR/<node>.log')
     args = parser.parse_args(argv)
     try:
-        specs, ready_timeout_s, grace_s = load_profile(args.profile)
+        specs, stop_order, ready_timeout_s, grace_s = load_profile(args.profile)
     except (OSError, ValueError, yaml.YAMLError) as exc:
         print(f'aba-bringup: error: {exc}', file=sys.stderr)
         return 2
@@ -111,7 +118,7 @@ def main(argv: list[str] | None = None) -> int:
     for name, code in group.failures():
         print(f'aba-bringup: error: node {name} exited with code {code}', file=sys.stderr)
         rc = 1
-    codes = group.stop()
+    codes = group.stop(stop_order)
     print('aba-bringup: stopped (' + ', '.join(f'{n}={c}' for n, c in codes.items()) + ')', flush=True)
     return rc
 

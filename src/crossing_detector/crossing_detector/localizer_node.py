@@ -13,6 +13,7 @@ import sys
 
 from aba_msgs.msg import AbaBlock, CrossingPassage, Tacho
 from geometry_msgs.msg import TwistStamped
+from rclpy.duration import Duration
 from rclpy.node import Node
 from sensor_msgs.msg import NavSatFix
 
@@ -27,6 +28,7 @@ from .localizer_input import OUTPUT_TOPIC, TOPICS, handle
 from .passage_conv import passage_to_msg
 from .register import load_register
 
+FLUSH_ACK_TIMEOUT_S = 5.0   # on stop: how long to wait for the subscribers to take the last passages
 _MSG_TYPES = {'aba': AbaBlock, 'tacho': Tacho, 'fix': NavSatFix, 'vel': TwistStamped}
 
 
@@ -73,17 +75,30 @@ class LocalizerNode(Node):
 
     def _callback(self, kind: str):
         def cb(msg) -> None:
-            for p in handle(self.core, kind, msg):
-                self.pub.publish(passage_to_msg(p))
-                text = (f'passage {p.crossing_id} {p.direction} {p.wheel} {p.channel_name} '
-                        f'{p.speed_mps:.1f} m/s sigma {p.position_sigma_m:.2f} m shift '
-                        f'{p.alignment_shift_m:+.2f} m')
-                # rclpy refuses one call site logging at two severities: two call sites
-                if p.complete:
-                    self.get_logger().info(text)
-                else:
-                    self.get_logger().warn(f'{text} incomplete: {",".join(p.flags)}')
+            self._publish(handle(self.core, kind, msg))
         return cb
+
+    def _publish(self, passages) -> None:
+        for p in passages:
+            self.pub.publish(passage_to_msg(p))
+            text = (f'passage {p.crossing_id} {p.direction} {p.wheel} {p.channel_name} '
+                    f'{p.speed_mps:.1f} m/s sigma {p.position_sigma_m:.2f} m shift '
+                    f'{p.alignment_shift_m:+.2f} m')
+            # rclpy refuses one call site logging at two severities: two call sites
+            if p.complete:
+                self.get_logger().info(text)
+            else:
+                self.get_logger().warn(f'{text} incomplete: {",".join(p.flags)}')
+
+    def finish(self) -> None:
+        """On SIGINT/SIGTERM (`run_node`): the inputs still in the stamp-order queue and the
+        passages waiting for ABA are processed and published (flagged `truncated` where their
+        data never came), and delivery is awaited, so stopping the node loses no passage."""
+        passages = self.core.flush()
+        self._publish(passages)
+        if passages:
+            self.get_logger().info(f'stopping: {len(passages)} passages flushed')
+            self.pub.wait_for_all_acked(Duration(seconds=FLUSH_ACK_TIMEOUT_S))
 
     # ---- diagnostics --------------------------------------------------------------------------
     def _position_status(self):

@@ -54,18 +54,21 @@ class ProcessGroup:
         finite = [s.name for s in self.specs if s.finite]
         return bool(finite) and all(self.procs[n].poll() == 0 for n in finite)
 
-    def stop(self, timeout_s: float = 10.0) -> dict[str, int]:
-        """SIGINT every running process, then SIGTERM, then SIGKILL after `timeout_s` each."""
-        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
-            alive = [p for p in self.procs.values() if p.poll() is None]
-            if not alive:
-                break
-            for p in alive:
+    def stop(self, order: list[str] | None = None, timeout_s: float = 10.0) -> dict[str, int]:
+        """Stop the processes one after the other in `order` (default: the reverse of the start
+        order), each with SIGINT, then SIGTERM, then SIGKILL after `timeout_s` each: sources
+        first, so every node can pass on what it still holds to the ones after it."""
+        for name in order or [s.name for s in reversed(self.specs)]:
+            p = self.procs[name]
+            for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
+                if p.poll() is not None:
+                    break
                 try:
                     os.killpg(p.pid, sig)
                 except ProcessLookupError:
                     pass
-            deadline = time.monotonic() + timeout_s
-            while time.monotonic() < deadline and any(p.poll() is None for p in alive):
-                time.sleep(0.05)
+                try:
+                    p.wait(timeout_s)
+                except subprocess.TimeoutExpired:
+                    pass
         return {name: p.wait() for name, p in self.procs.items()}

@@ -7,6 +7,7 @@ import time
 
 import pytest
 import rclpy
+import rclpy.duration
 from aba_msgs.msg import AbaBlock, CrossingPassage, Tacho
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import TwistStamped
@@ -15,6 +16,7 @@ from sensor_msgs.msg import NavSatFix
 
 from aba_acquisition.qos import EVENT_QOS, STREAM_QOS
 from crossing_detector.localizer import Localizer
+from crossing_detector.localizer_input import handle
 from crossing_detector.localizer_sim import T0_NS, Scenario, SimConfig, SimCrossing, feed, to_message
 from crossing_detector.passage_conv import passage_from_msg
 from crossing_detector.register import Register, write_csv
@@ -154,3 +156,47 @@ def test_node_rejects_a_bad_parameter(tmp_path):
     finally:
         out = stop_node(proc)
     assert rc != 0 and 'window_after_m' in out
+
+
+def test_stopping_the_node_publishes_the_passages_still_queued(ros, tmp_path):
+    """The run ends right after X01: its passages are still in the stamp-order queue when the
+    node gets SIGINT; it publishes them before it exits (the batch path's flush, live)."""
+    sc = Scenario(ROUTE)
+    timed = list(timed_events(sc))
+    messages = [to_message(ev) for ev, _ in timed]
+    core = Localizer(Register(sc.crossings))      # through the node's own message reads
+    cut = next(i for i, (kind, msg) in enumerate(messages) if handle(core, kind, msg))
+    messages = messages[:cut]                     # up to the input that would release X01
+    ref = Localizer(Register(sc.crossings))
+    assert [p for kind, msg in messages for p in handle(ref, kind, msg)] == []
+    held = ref.flush()                            # what the end of input gives
+    assert [p.crossing_id for p in held] == ['X01', 'X01']
+    register = tmp_path / 'crossings.csv'
+    write_csv(sc.crossings, register)
+    received = []
+    ros.create_subscription(CrossingPassage, 'crossings/passage', lambda m: received.append(passage_from_msg(m)),
+                            EVENT_QOS)
+    pubs = {kind: ros.create_publisher(cls, topic, STREAM_QOS) for kind, (topic, cls) in TOPICS.items()}
+    proc = start_node(register)
+    try:
+        wait_for(lambda: all(p.get_subscription_count() >= 1 for p in pubs.values()) or proc.poll() is not None,
+                 60.0, 'localizer_node to subscribe')
+        wait_for(lambda: ros.count_publishers('/crossings/passage') >= 1, 30.0, 'passage publisher')
+        start = time.monotonic()         # paced: STREAM_QOS keeps the last 200 messages per topic
+        for (kind, msg), (_, avail_s) in zip(messages, timed):
+            delay = start + avail_s / SPEEDUP - time.monotonic()
+            if delay > 0:
+                time.sleep(delay)
+            pubs[kind].publish(msg)
+        for pub in pubs.values():
+            assert pub.wait_for_all_acked(rclpy.duration.Duration(seconds=30))
+        time.sleep(1.0)
+        assert received == []            # held in the queue: no later input on every stream yet
+    finally:
+        log = stop_node(proc)
+    assert proc.returncode == 0, log
+    wait_for(lambda: len(received) == 2, 10.0, 'the two flushed passages')
+    assert 'stopping: 2 passages flushed' in log
+    for p, q in zip(sorted(received, key=lambda p: p.channel_name), sorted(held, key=lambda p: p.channel_name)):
+        assert (p.crossing_id, p.channel_name, p.first_sample_index, p.impact_index, p.complete) == \
+               (q.crossing_id, q.channel_name, q.first_sample_index, q.impact_index, q.complete)
