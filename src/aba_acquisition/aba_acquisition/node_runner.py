@@ -2,6 +2,7 @@
 SIGINT/SIGTERM stop a node with its ROS context still up, so it can publish what it still holds."""
 from __future__ import annotations
 
+import os
 import signal
 import sys
 import threading
@@ -18,7 +19,7 @@ DRAIN_MAX_S = 10.0    # on stop: at most this long for the callbacks of what has
 def run_node(node_class, argv=None, name: str | None = None, **kwargs) -> int:
     """Construct `node_class(**kwargs)` and spin it; a failure in its constructor (a parameter
     that breaks its check, a wrong type from a params file, a missing driver) prints one line,
-    prefixed `name` (default: the class name), and returns 2.
+    prefixed `name` (default: the class name), and ends the process with exit code 2.
 
     rclpy's own signal handlers would shut the context down on SIGINT, before the node could
     publish its last messages. Here SIGINT and SIGTERM only set a flag; the callbacks of the
@@ -30,9 +31,13 @@ def run_node(node_class, argv=None, name: str | None = None, **kwargs) -> int:
         rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
         node = node_class(**kwargs)
     except Exception as exc:
-        print(f'{name or node_class.__name__}: {exc}', file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
+        print(f'{name or node_class.__name__}: {exc}', file=sys.stderr, flush=True)
+        sys.stdout.flush()
+        # Exit without tearing DDS down: Fast DDS 2.14 can deadlock destroying a participant
+        # that other participants are still discovering (seen with six nodes failing at once:
+        # DomainParticipant::set_listener spinning against onReaderDiscovery). A node that
+        # failed to start has nothing to save.
+        os._exit(2)
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda _s, _f: stop.set())

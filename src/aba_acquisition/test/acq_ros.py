@@ -35,6 +35,22 @@ def start_node(executable: str, params: dict | None = None, params_file: str | N
                             env={**os.environ, **(env or {})})
 
 
+def assert_nonsense_exits(executable: str, cases: list[tuple[dict, str]], timeout_s: float = 60.0) -> None:
+    """Each (params, text): the node stops at start-up with exit code 2 and `text` on stderr.
+    The processes run in parallel to keep the test short; none is left running."""
+    procs = [start_node(executable, params) for params, _ in cases]
+    try:
+        for proc, (params, text) in zip(procs, cases):
+            proc.wait(timeout_s)
+            err = proc.stderr.read()
+            assert proc.returncode == 2 and text in err, (params, err)
+    finally:
+        for proc in procs:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+
+
 def stop_node(proc: subprocess.Popen, timeout_s: float = 10.0) -> tuple[int, str]:
     """SIGINT, wait; returns (exit code, stderr)."""
     if proc.poll() is None:

@@ -9,7 +9,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from scipy.io import wavfile
 
 from aba_msgs.msg import AbaBlock
-from acq_ros import Collector, start_node, stop_node
+from acq_ros import Collector, assert_nonsense_exits, start_node, stop_node
 from aba_acquisition.msg_conv import block_from_msg
 from test_accel_sources import install_fake_nidaqmx
 
@@ -154,10 +154,5 @@ NONSENSE = [
 
 
 def test_nonsense_parameters_exit_non_zero():
-    """Each bad parameter set stops the node at start-up with exit code 2 and a clear line
-    (the processes run in parallel to keep the test short)."""
-    procs = [start_node('accelerometer_node', params) for params, _ in NONSENSE]
-    for proc, (params, text) in zip(procs, NONSENSE):
-        proc.wait(60)
-        err = proc.stderr.read()
-        assert proc.returncode == 2 and text in err, (params, err)
+    """Each bad parameter set stops the node at start-up with exit code 2 and a clear line."""
+    assert_nonsense_exits('accelerometer_node', NONSENSE)

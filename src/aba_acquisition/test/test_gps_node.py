@@ -12,7 +12,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import TwistStamped
 from sensor_msgs.msg import NavSatFix, TimeReference
 
-from acq_ros import Collector, start_node, stop_node
+from acq_ros import Collector, assert_nonsense_exits, start_node, stop_node
 from aba_acquisition import nmea
 from aba_acquisition.gps_node import STANDSTILL_SPEED_MPS
 from aba_acquisition.msg_conv import stamp_to_ns
@@ -250,10 +250,5 @@ NONSENSE = [({'baud': 0}, "'baud'"), ({'stamp_source': 'gpsd'}, "'stamp_source'"
 
 
 def test_nonsense_parameters_exit_non_zero():
-    """Each bad parameter set stops the node at start-up with exit code 2 and a clear line
-    (the processes run in parallel to keep the test short)."""
-    procs = [start_node('gps_node', params) for params, _ in NONSENSE]
-    for proc, (params, text) in zip(procs, NONSENSE):
-        proc.wait(60)
-        err = proc.stderr.read()
-        assert proc.returncode == 2 and text in err, (params, err)
+    """Each bad parameter set stops the node at start-up with exit code 2 and a clear line."""
+    assert_nonsense_exits('gps_node', NONSENSE)

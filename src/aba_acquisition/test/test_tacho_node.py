@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from aba_msgs.msg import Tacho
-from acq_ros import Collector, start_node, stop_node
+from acq_ros import Collector, assert_nonsense_exits, start_node, stop_node
 from aba_acquisition.msg_conv import stamp_to_ns
 from test_accel_sources import install_fake_nidaqmx
 from test_tacho_sources import install_fake_gpiod
@@ -105,8 +105,5 @@ NONSENSE = [
 
 
 def test_nonsense_parameters_exit_non_zero():
-    procs = [start_node('tacho_node', params) for params, _ in NONSENSE]
-    for proc, (params, text) in zip(procs, NONSENSE):
-        proc.wait(60)
-        err = proc.stderr.read()
-        assert proc.returncode == 2 and text in err, (params, err)
+    """Each bad parameter set stops the node at start-up with exit code 2 and a clear line."""
+    assert_nonsense_exits('tacho_node', NONSENSE)

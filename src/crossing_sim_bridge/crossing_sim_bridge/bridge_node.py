@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
+import sys
 import tempfile
 import threading
 import time
@@ -208,28 +209,26 @@ FASTDDS_PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
 _PROFILE_VARS = ('FASTRTPS_DEFAULT_PROFILES_FILE', 'FASTDDS_DEFAULT_PROFILES_FILE')
 
 
-def _use_short_heartbeat() -> str | None:
-    """Point Fast DDS at FASTDDS_PROFILE for this process unless the user has a profile file."""
+def _use_short_heartbeat() -> None:
+    """Point Fast DDS at FASTDDS_PROFILE for this process unless the user has a profile file.
+    The file has a fixed name per user and fixed content, written atomically: concurrent bridges
+    share it and nothing is left behind per run (a node that fails to start exits at once)."""
     if any(os.environ.get(v) for v in _PROFILE_VARS) or \
             os.environ.get('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp') != 'rmw_fastrtps_cpp':
-        return None
-    fd, path = tempfile.mkstemp(prefix='sim_bridge_fastdds_', suffix='.xml')
+        return
+    path = os.path.join(tempfile.gettempdir(), f'aba_sim_bridge_fastdds_{os.getuid()}.xml')
+    fd, tmp = tempfile.mkstemp(prefix='aba_sim_bridge_fastdds_', suffix='.tmp')
     with os.fdopen(fd, 'w') as f:
         f.write(FASTDDS_PROFILE)
+    os.replace(tmp, path)
     for v in _PROFILE_VARS:
         os.environ[v] = path
-    return path
 
 
 def main(argv=None) -> int:
-    profile = _use_short_heartbeat()
-    try:
-        return run_node(SimBridgeNode, argv)
-    finally:
-        if profile:
-            os.unlink(profile)
+    _use_short_heartbeat()
+    return run_node(SimBridgeNode, argv)
 
 
 if __name__ == '__main__':
-    import sys
     sys.exit(main())
