@@ -88,10 +88,10 @@ def live_profile(out: Path, scenario: str, calibration: Path, db: Path, rate: fl
     """A copy of the 'simulated' bring-up profile with this run's paths."""
     doc = yaml.safe_load(PROFILE.read_text())
     doc['sim_bridge_node']['ros__parameters'].update(
-        scenario=str(scenario_path(scenario)), rate=float(rate), truth_path=str(out / 'live_truth.json'),
-        wait_for_assessment_subscribers=2)   # the recorder and this script's monitor
+        scenario=str(scenario_path(scenario)), rate=float(rate), truth_path=str(out / 'live_truth.json'))
     doc['localizer_node']['ros__parameters'].update(register_path=str(out / 'register.csv'), run_id='live')
-    doc['detector_node']['ros__parameters'].update(calibration_file=str(calibration), db_path=str(db))
+    doc['detector_node']['ros__parameters'].update(calibration_file=str(calibration), db_path=str(db),
+                                                   wait_for_subscribers=2)   # the recorder and this monitor
     doc['aba_record']['ros__parameters'].update(output=str(out / 'live_bag'), run_id='live')
     path = out / 'simulated.yaml'
     path.write_text(yaml.safe_dump(doc, sort_keys=False))

@@ -43,11 +43,13 @@ localizer_node:
   ros__parameters:
     register_path: /etc/aba/crossings.csv
     run_id: ''
+    wait_for_subscribers: 2        # detector and recorder: no passage published before they listen
 
 detector_node:
   ros__parameters:
     calibration_file: /etc/aba/calibration.yaml
     db_path: /var/lib/aba/crossing_health.sqlite
+    wait_for_subscribers: 1        # the recorder
 
 aba_record:
   ros__parameters:

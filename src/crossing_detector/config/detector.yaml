@@ -16,3 +16,5 @@ detector_node:
     run_id: ''                           # empty: the run id the localizer put in each passage
     diagnostics_period_s: 1.0
     warn_latency_s: 1.0
+    wait_for_subscribers: 0              # hold the assessments until this many subscriptions matched
+    wait_timeout_s: 30.0                 # ... then publish anyway [s]

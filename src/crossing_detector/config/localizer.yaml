@@ -4,6 +4,8 @@ localizer_node:
   ros__parameters:
     # register_path: crossings.csv  # required: the crossing register (.csv or .geojson); give it with -p
     outage_warn_s: 5.0             # GPS outage length reported as WARN [s]
+    wait_for_subscribers: 0        # hold the passages until this many subscriptions matched
+    wait_timeout_s: 30.0           # ... then publish anyway [s]
     window_before_m: 1.0
     window_after_m: 2.0
     impact_offset_facing_m: 0.25

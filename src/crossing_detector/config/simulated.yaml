@@ -18,8 +18,6 @@ sim_bridge_node:
     scenario: src/crossing_sim_bridge/config/scenario_demo_repaired.yaml
     rate: 1.0                             # x real time
     wait_for_subscribers: 2               # localizer and recorder on aba/raw before the first block
-    wait_for_passage_subscribers: 2       # detector and recorder on crossings/passage
-    wait_for_assessment_subscribers: 1    # recorder on crossings/assessment
     wait_timeout_s: 120.0
     truth_path: out/simulated/truth.json
     register_path: ''                     # the localizer reads the register given below
@@ -29,12 +27,14 @@ localizer_node:
   ros__parameters:
     register_path: out/simulated/register.csv   # crossing-sim route SCENARIO --register ... writes it
     run_id: simulated
+    wait_for_subscribers: 2               # detector and recorder on crossings/passage: none missed
 
 detector_node:
   ros__parameters:
     calibration_file: out/simulated/calibration.yaml
     db_path: out/simulated/crossing_health.sqlite
     run_id: ''                            # the localizer's run id
+    wait_for_subscribers: 1               # the recorder on crossings/assessment
 
 aba_record:
   ros__parameters:

@@ -27,14 +27,14 @@ from .evaluation import LEVEL_NAMES, detector_settings, evaluate
 from .health_db import HealthDB, health_record
 from .health_table import format_table
 from .localizer import LocalizerConfig
+from .localizer_input import NODE_ONLY_PARAMS
 from .passage import Passage
 
 LOCALIZER_NODE, DETECTOR_NODE = 'localizer_node', 'detector_node'
-NODE_ONLY = ('register_path', 'outage_warn_s')   # localizer_node parameters that are not LocalizerConfig
 
 
 def localizer_config(params: dict) -> LocalizerConfig:
-    return LocalizerConfig.from_mapping({k: v for k, v in params.items() if k not in NODE_ONLY})
+    return LocalizerConfig.from_mapping({k: v for k, v in params.items() if k not in NODE_ONLY_PARAMS})
 
 
 def passages(args, register_path: str, loc_config: LocalizerConfig) -> Iterator[Passage]:

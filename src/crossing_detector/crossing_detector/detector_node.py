@@ -16,6 +16,7 @@ import time
 from aba_msgs.msg import CrossingAssessment, CrossingPassage
 from rclpy.node import Node
 
+from aba_acquisition.held_publisher import HeldPublisher
 from aba_acquisition.node_runner import run_node
 from aba_acquisition.diagnostics import ERROR, OK, WARN, Diagnostics, make_status
 from aba_acquisition.params import Param, declare_all, non_negative, positive
@@ -62,6 +63,9 @@ SPECS = [
     Param('diagnostics_period_s', 1.0, 'period of the node\'s own /diagnostics status [s]', positive, '> 0'),
     Param('warn_latency_s', 1.0, 'own status WARN when a passage took longer than this to assess [s]',
           non_negative, '>= 0'),
+    Param('wait_for_subscribers', 0, 'hold the assessments until this many subscriptions matched (recorder, '
+          'monitor); 0 = publish at once', non_negative, '>= 0'),
+    Param('wait_timeout_s', 30.0, 'then publish anyway [s]', positive, '> 0'),
 ]
 
 class DetectorNode(Node):
@@ -81,7 +85,8 @@ class DetectorNode(Node):
         self._counts = collections.Counter()
         self._latency_s = collections.deque(maxlen=LATENCY_WINDOW)
         self._last_db_error = ''
-        self._pub = self.create_publisher(CrossingAssessment, 'crossings/assessment', EVENT_QOS)
+        self._pub = HeldPublisher(self, CrossingAssessment, 'crossings/assessment', EVENT_QOS,
+                                  p['wait_for_subscribers'], p['wait_timeout_s'])
         self._diag = Diagnostics(self, 'detector_node', p['diagnostics_period_s'])
         self._diag.add_task('detector', self._health)
         self.create_subscription(CrossingPassage, 'crossings/passage', self._on_passage, EVENT_QOS)

@@ -19,6 +19,8 @@ TOPICS = {
     'vel': ('gps/vel', 'geometry_msgs/msg/TwistStamped'),
 }
 OUTPUT_TOPIC = 'crossings/passage'
+#: localizer_node parameters that are not `LocalizerConfig` settings (the batch path skips them)
+NODE_ONLY_PARAMS = ('register_path', 'outage_warn_s', 'wait_for_subscribers', 'wait_timeout_s')
 NAVSAT_NO_FIX = -1
 COVARIANCE_TYPE_UNKNOWN = 0
 

@@ -17,14 +17,15 @@ from rclpy.duration import Duration
 from rclpy.node import Node
 from sensor_msgs.msg import NavSatFix
 
+from aba_acquisition.held_publisher import HeldPublisher
 from aba_acquisition.node_runner import run_node
 from aba_acquisition.diagnostics import ERROR, OK, STALE, WARN, Diagnostics
-from aba_acquisition.params import Param, declare_all, positive
+from aba_acquisition.params import Param, declare_all, non_negative, positive
 from aba_acquisition.qos import EVENT_QOS, STREAM_QOS
 
 from .fusion import FusionConfig
 from .localizer import Localizer, LocalizerConfig
-from .localizer_input import OUTPUT_TOPIC, TOPICS, handle
+from .localizer_input import NODE_ONLY_PARAMS, OUTPUT_TOPIC, TOPICS, handle
 from .passage_conv import passage_to_msg
 from .register import load_register
 
@@ -50,6 +51,9 @@ PARAMS = [
     Param('register_path', '', 'crossing register file (.csv or .geojson)', lambda v: bool(v.strip()),
           'a register file path is required'),
     Param('outage_warn_s', 5.0, 'GPS outage length reported as WARN [s]', positive, '> 0'),
+    Param('wait_for_subscribers', 0, 'hold the passages until this many subscriptions matched (detector, '
+          'recorder); 0 = publish at once', non_negative, '>= 0'),
+    Param('wait_timeout_s', 30.0, 'then publish anyway [s]', positive, '> 0'),
 ] + _config_params()
 
 
@@ -61,9 +65,10 @@ class LocalizerNode(Node):
         for w in self.register.warnings:
             self.get_logger().warn(w)
         config = LocalizerConfig.from_mapping(
-            {k: v for k, v in self.p.items() if k not in ('register_path', 'outage_warn_s')})
+            {k: v for k, v in self.p.items() if k not in NODE_ONLY_PARAMS})
         self.core = Localizer(self.register, config)
-        self.pub = self.create_publisher(CrossingPassage, OUTPUT_TOPIC, EVENT_QOS)
+        self.pub = HeldPublisher(self, CrossingPassage, OUTPUT_TOPIC, EVENT_QOS, self.p['wait_for_subscribers'],
+                                 self.p['wait_timeout_s'])
         for kind, (topic, _) in TOPICS.items():
             self.create_subscription(_MSG_TYPES[kind], topic, self._callback(kind), STREAM_QOS)
         diag = Diagnostics(self, hardware_id='localizer')
@@ -96,9 +101,10 @@ class LocalizerNode(Node):
         data never came), and delivery is awaited, so stopping the node loses no passage."""
         passages = self.core.flush()
         self._publish(passages)
+        self.pub.release('stopping' if self.pub.held else '')
         if passages:
             self.get_logger().info(f'stopping: {len(passages)} passages flushed')
-            self.pub.wait_for_all_acked(Duration(seconds=FLUSH_ACK_TIMEOUT_S))
+            self.pub.publisher.wait_for_all_acked(Duration(seconds=FLUSH_ACK_TIMEOUT_S))
 
     # ---- diagnostics --------------------------------------------------------------------------
     def _position_status(self):

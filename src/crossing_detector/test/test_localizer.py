@@ -261,6 +261,7 @@ def test_shipped_params_yaml_is_the_defaults():
     yaml_path = Path(__file__).resolve().parents[1] / 'config' / 'localizer.yaml'
     params = load_node_params(str(yaml_path), 'localizer_node')
     assert params.pop('outage_warn_s') == 5.0 and 'register_path' not in params
+    assert (params.pop('wait_for_subscribers'), params.pop('wait_timeout_s')) == (0, 30.0)
     assert LocalizerConfig.from_mapping(params) == LocalizerConfig()
     assert set(params) == set(LocalizerConfig().as_mapping())
 

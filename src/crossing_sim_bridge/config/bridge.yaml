@@ -8,8 +8,6 @@ sim_bridge_node:
     ack_every_s: 2.0           # fast mode: back-pressure every this much simulated time [s]
     ack_timeout_s: 10.0
     wait_for_subscribers: 1    # matched aba/raw subscriptions before the first message; 0 = none
-    wait_for_passage_subscribers: 0      # crossings/passage subscriptions on the graph (detector, recorder)
-    wait_for_assessment_subscribers: 0   # crossings/assessment subscriptions on the graph (recorder, monitor)
     wait_timeout_s: 60.0
     start_time_now: false      # true: stamps from the wall clock instead of the scenario start_time
     truth_path: ""             # e.g. /tmp/demo_truth.json

@@ -49,11 +49,6 @@ PARAMS = [
           lambda v: v > 0, '> 0'),
     Param('wait_for_subscribers', 1, 'matched aba/raw subscriptions to wait for before starting; 0 = none',
           non_negative, '>= 0'),
-    Param('wait_for_passage_subscribers', 0, 'crossings/passage subscriptions on the ROS graph to wait for before '
-          'starting (the detector, the recorder): the chain is connected before the first crossing', non_negative,
-          '>= 0'),
-    Param('wait_for_assessment_subscribers', 0, 'crossings/assessment subscriptions on the ROS graph to wait for '
-          'before starting (the recorder, a monitor)', non_negative, '>= 0'),
     Param('wait_timeout_s', 60.0, 'give up waiting for subscribers after this long and start anyway [s]',
           lambda v: v > 0, '> 0'),
     Param('start_time_now', False, 'stamp the run from the wall clock at start instead of the scenario start_time'),
@@ -116,23 +111,12 @@ class SimBridgeNode(Node):
             rclpy.try_shutdown()
 
     def _wait_for_subscribers(self) -> None:
-        """Until `aba/raw` has its matched subscriptions and the chain's event topics theirs on
-        the graph, or `wait_timeout_s` has passed."""
-        deadline = time.monotonic() + self.p['wait_timeout_s']
+        need, deadline = self.p['wait_for_subscribers'], time.monotonic() + self.p['wait_timeout_s']
         pub = self.pubs[TOPIC_ABA]
-        need = {'aba/raw': self.p['wait_for_subscribers'],
-                'crossings/passage': self.p['wait_for_passage_subscribers'],
-                'crossings/assessment': self.p['wait_for_assessment_subscribers']}
-
-        def have() -> dict[str, int]:
-            return {'aba/raw': pub.get_subscription_count(),
-                    'crossings/passage': self.count_subscribers('crossings/passage'),
-                    'crossings/assessment': self.count_subscribers('crossings/assessment')}
-        while any(have()[t] < n for t, n in need.items()) and not self._stop.is_set():
+        while need and pub.get_subscription_count() < need and not self._stop.is_set():
             if time.monotonic() > deadline:
-                got = have()
-                self.get_logger().warn('subscribers after {:g} s: {}; starting anyway'.format(
-                    self.p['wait_timeout_s'], ', '.join(f'{t} {got[t]} of {n}' for t, n in need.items() if n)))
+                self.get_logger().warn(f'{pub.get_subscription_count()} of {need} subscribers after '
+                                       f'{self.p["wait_timeout_s"]:g} s; starting anyway')
                 return
             self._stop.wait(0.02)
 

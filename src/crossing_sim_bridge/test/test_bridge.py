@@ -197,35 +197,6 @@ def test_real_time_pacing_and_idle_at_the_end(ros, tmp_path):
         sub.node.destroy_node()
 
 
-def test_waits_until_the_chain_is_subscribed(ros, tmp_path):
-    """With `wait_for_passage_subscribers`, aba/raw subscribed alone does not start the run;
-    a crossings/passage subscription on the graph does."""
-    from aba_acquisition.qos import EVENT_QOS
-    from aba_msgs.msg import CrossingPassage
-    d = yaml.safe_load(SHORT.read_text())
-    d['route']['end_m'] = 40.0
-    d['crossings'] = []
-    scenario = tmp_path / 'mini.yaml'
-    scenario.write_text(yaml.safe_dump(d))
-    sub = Collector('bridge_test_chain')
-    proc = start_bridge(f'scenario:={scenario}', 'rate:=0.0', 'wait_for_passage_subscribers:=1')
-    try:
-        deadline = time.monotonic() + 60.0
-        while sub.node.count_publishers('aba/raw') == 0 and time.monotonic() < deadline:
-            rclpy.spin_once(sub.node, timeout_sec=0.05)
-        end = time.monotonic() + 3.0
-        while time.monotonic() < end:
-            rclpy.spin_once(sub.node, timeout_sec=0.05)
-        assert sub.node.count_publishers('aba/raw') == 1 and sub.aba == []   # up, but waiting
-        sub.node.create_subscription(CrossingPassage, 'crossings/passage', lambda m: None, EVENT_QOS)
-        sub.spin_until(lambda: proc.poll() is not None, 60.0)
-        assert proc.returncode == 0 and len(sub.aba) > 0
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-        sub.node.destroy_node()
-
-
 @pytest.mark.parametrize('params, expected', [
     (["scenario:=''"], "parameter 'scenario'"),
     (['rate:=-1.0'], "parameter 'rate'"),
