@@ -153,6 +153,25 @@ def same(a: dict, b: dict) -> bool:
     return True
 
 
+def check_live_inputs(bag_dir: Path) -> bool:
+    """The live localizer's last input counts (its /diagnostics, recorded) against the bag's
+    message counts: a stream message the live localizer never got makes the replay differ."""
+    from aba_acquisition.bag import bag_info, decode, read_messages
+    counts = {t: i.count for t, i in bag_info(bag_dir).topics.items()}
+    last = {}
+    for m in read_messages(bag_dir, topics=['/diagnostics']):
+        for st in decode(m.msgtype, m.cdr).status:
+            if st.name.endswith('localizer_node: passages'):
+                last = {kv.key: kv.value for kv in st.values}
+    ok = True
+    for kind, topic in (('tacho', '/tacho'), ('fix', '/gps/fix'), ('vel', '/gps/vel'), ('aba', '/aba/raw')):
+        got, recorded = int(last.get(f'inputs_{kind}', -1)), counts.get(topic, 0)
+        if got != recorded:
+            ok = False
+            say(f'   the live localizer received {got} of the {recorded} {topic} messages in the bag')
+    return ok
+
+
 def replay(out: Path, profile: Path, live: list) -> tuple[int, int]:
     say('4/5 offline replay of the recorded bag through the batch path')
     replay_json = out / 'replay.json'
@@ -203,6 +222,7 @@ def main(argv: list[str] | None = None) -> int:
     from crossing_detector.health_table import format_table
     records = live_records(db)
     live = [asdict(r) for r in records]
+    inputs_ok = check_live_inputs(out / 'live_bag')
     matched, total = replay(out, profile, live)
     say(f'   offline replay: {matched}/{total} assessments identical to the live run')
     say('5/5 health table of the live run, report')
@@ -210,13 +230,13 @@ def main(argv: list[str] | None = None) -> int:
     report = out / 'report.html'
     tool('crossing-report', '--db', db, *[a for b in bags for a in ('--bag', b)], '--out', report)
     summary = {'assessments_live': len(messages), 'db_rows_live': len(records), 'replay_matched': matched,
-               'replay_total': total, 'bag': str(out / 'live_bag'), 'report': str(report), 'db': str(db),
+               'replay_total': total, 'live_inputs_complete': inputs_ok, 'bag': str(out / 'live_bag'), 'report': str(report), 'db': str(db),
                'truth': str(out / 'live_truth.json'), 'wall_time_s': round(time.monotonic() - T0, 1)}
     (out / 'summary.json').write_text(json.dumps(summary, indent=1))
     say(f'bag:    {out / "live_bag"}')
     say(f'report: {report}')
     say(f'health database: {db}')
-    ok = len(messages) == len(records) > 0 and matched == total
+    ok = len(messages) == len(records) > 0 and matched == total and inputs_ok
     say('done' if ok else 'done, with differences (see above)')
     return 0 if ok else 1
 

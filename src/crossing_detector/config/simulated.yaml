@@ -17,7 +17,7 @@ sim_bridge_node:
   ros__parameters:
     scenario: src/crossing_sim_bridge/config/scenario_demo_repaired.yaml
     rate: 1.0                             # x real time
-    wait_for_subscribers: 2               # localizer and recorder on aba/raw before the first block
+    wait_for_subscribers: 2               # localizer and recorder on each topic before the first message
     wait_timeout_s: 120.0
     truth_path: out/simulated/truth.json
     register_path: ''                     # the localizer reads the register given below

@@ -45,6 +45,7 @@ from .window import AbaRing
 GPS_AFTER_ODOMETER_NS = 150_000_000   # > half the span of `OdometerHistory.rate_mps`
 MAX_QUEUED = 20_000          # bound of the reorder queue (a stream stamped far ahead cannot grow it)
 FLAGS = ('missing_samples', 'clipped', 'truncated', 'position_uncertain', 'impact_not_found')
+INPUT_KINDS = ('tacho', 'fix', 'vel', 'aba')   # by queue rank
 
 
 @dataclass(frozen=True)
@@ -129,6 +130,7 @@ class LocalizerStats:
     no_nose_channel: int = 0       # crossings whose nose rail has no instrumented vertical channel
     feedback: int = 0              # impacts used to correct the position
     fixes_no_fix: int = 0          # NavSatFix with status NO_FIX
+    inputs: dict[str, int] = field(default_factory=lambda: dict.fromkeys(INPUT_KINDS, 0))   # received
 
 
 def _impact_tools() -> tuple[Callable[..., int], Callable]:
@@ -204,6 +206,7 @@ class Localizer:
 
     def _queue_input(self, key_ns: int, rank: int, fn, args: tuple) -> list[Passage]:
         heapq.heappush(self._queue, (key_ns, rank, next(self._arrivals), fn, args))
+        self.stats.inputs[INPUT_KINDS[rank]] += 1
         keys = self._stream_key_ns
         keys[rank] = max(keys.get(rank, key_ns), key_ns)
         if self._first_key_ns is None:
@@ -300,6 +303,7 @@ class Localizer:
             'aba_gaps': self.ring.gaps,
             'register_crossings': len(self.register),
             'register_warnings': len(self.register.warnings),
+            **{f'inputs_{kind}': n for kind, n in self.stats.inputs.items()},
         }
 
     # ---- internals ----------------------------------------------------------------------------

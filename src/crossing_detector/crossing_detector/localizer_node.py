@@ -130,7 +130,8 @@ class LocalizerNode(Node):
         s = self.core.status()
         values = {k: s[k] for k in ('passages', 'incomplete_passages', 'passed_without_aba',
                                     'passed_without_nose_channel', 'pending', 'aba_gaps',
-                                    'impact_feedback_updates')}
+                                    'impact_feedback_updates', 'inputs_tacho', 'inputs_fix', 'inputs_vel',
+                                    'inputs_aba')}
         last = self.core.last_passage
         if last is not None:
             values['last'] = f'{last.crossing_id} {last.direction} {last.wheel} {",".join(last.flags) or "complete"}'

@@ -1,5 +1,6 @@
 """System test over DDS: `localizer_node` as a subprocess with a register file; this process
 publishes a synthetic run (AbaBlock, Tacho, NavSatFix, TwistStamped) and receives the passages."""
+import collections
 import dataclasses
 import subprocess
 import threading
@@ -99,6 +100,9 @@ def test_node_publishes_aligned_passages_over_dds(ros, tmp_path):
         wait_for(lambda: len(received) >= len(sc.truth), 30.0, f'{len(sc.truth)} passages')
         wait_for(lambda: diagnostics.get('localizer_node: passages', (0, {}))[1].get('passages') == str(len(sc.truth)),
                  10.0, 'diagnostics with the passage count')
+        sent = collections.Counter(ev[0] if ev[0] != 'block' else 'aba' for ev in sc.events())
+        wait_for(lambda: all(diagnostics['localizer_node: passages'][1].get(f'inputs_{k}') == str(n)
+                             for k, n in sent.items()), 10.0, f'diagnostics counting the inputs {dict(sent)}')
     finally:
         log = stop_node(proc)
     assert len(received) == len(sc.truth) == 8, log

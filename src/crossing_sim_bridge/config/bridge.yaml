@@ -7,7 +7,7 @@ sim_bridge_node:
     max_rate: 50.0             # fast mode cap, x real time; 0.0 = none
     ack_every_s: 2.0           # fast mode: back-pressure every this much simulated time [s]
     ack_timeout_s: 10.0
-    wait_for_subscribers: 1    # matched aba/raw subscriptions before the first message; 0 = none
+    wait_for_subscribers: 1    # matched subscriptions on each of the 4 topics before the first message; 0 = none
     wait_timeout_s: 60.0
     start_time_now: false      # true: stamps from the wall clock instead of the scenario start_time
     truth_path: ""             # e.g. /tmp/demo_truth.json

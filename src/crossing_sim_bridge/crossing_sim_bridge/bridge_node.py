@@ -47,7 +47,8 @@ PARAMS = [
           lambda v: v > 0, '> 0'),
     Param('ack_timeout_s', 10.0, 'longest wait for acknowledgements before going on (and counting it) [s]',
           lambda v: v > 0, '> 0'),
-    Param('wait_for_subscribers', 1, 'matched aba/raw subscriptions to wait for before starting; 0 = none',
+    Param('wait_for_subscribers', 1, 'matched subscriptions to wait for on each of aba/raw, gps/fix, gps/vel and '
+          'tacho before starting; 0 = none',
           non_negative, '>= 0'),
     Param('wait_timeout_s', 60.0, 'give up waiting for subscribers after this long and start anyway [s]',
           lambda v: v > 0, '> 0'),
@@ -111,12 +112,16 @@ class SimBridgeNode(Node):
             rclpy.try_shutdown()
 
     def _wait_for_subscribers(self) -> None:
+        """Until each of the four publishers has `wait_for_subscribers` matched subscriptions: a
+        subscriber matched on aba/raw but not yet on the tacho would miss the first readings."""
         need, deadline = self.p['wait_for_subscribers'], time.monotonic() + self.p['wait_timeout_s']
-        pub = self.pubs[TOPIC_ABA]
-        while need and pub.get_subscription_count() < need and not self._stop.is_set():
+
+        def short() -> dict[str, int]:
+            return {t: n for t, p in self.pubs.items() if (n := p.get_subscription_count()) < need}
+        while need and short() and not self._stop.is_set():
             if time.monotonic() > deadline:
-                self.get_logger().warn(f'{pub.get_subscription_count()} of {need} subscribers after '
-                                       f'{self.p["wait_timeout_s"]:g} s; starting anyway')
+                self.get_logger().warn(f'fewer than {need} subscribers after {self.p["wait_timeout_s"]:g} s '
+                                       f'({", ".join(f"{t}: {n}" for t, n in short().items())}); starting anyway')
                 return
             self._stop.wait(0.02)
 
