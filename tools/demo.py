@@ -156,7 +156,8 @@ def same(a: dict, b: dict) -> bool:
 def check_live_inputs(bag_dir: Path) -> bool:
     """The live localizer's last input counts (its /diagnostics, recorded) against the bag's
     message counts: a stream message the live localizer never got makes the replay differ."""
-    from aba_acquisition.bag import bag_info, decode, read_messages
+    from aba_acquisition.bag import bag_info, decode, normalize_topic, read_messages
+    from crossing_detector.localizer_input import TOPICS
     counts = {t: i.count for t, i in bag_info(bag_dir).topics.items()}
     last = {}
     for m in read_messages(bag_dir, topics=['/diagnostics']):
@@ -164,7 +165,8 @@ def check_live_inputs(bag_dir: Path) -> bool:
             if st.name.endswith('localizer_node: passages'):
                 last = {kv.key: kv.value for kv in st.values}
     ok = True
-    for kind, topic in (('tacho', '/tacho'), ('fix', '/gps/fix'), ('vel', '/gps/vel'), ('aba', '/aba/raw')):
+    for kind, (default_topic, _) in TOPICS.items():
+        topic = normalize_topic(default_topic)
         got, recorded = int(last.get(f'inputs_{kind}', -1)), counts.get(topic, 0)
         if got != recorded:
             ok = False

@@ -1,6 +1,4 @@
 """Accelerometer sources (simulated, file, nidaqmx against a fake driver) and the sample clock."""
-import sys
-import textwrap
 
 import numpy as np
 import pytest
@@ -8,6 +6,7 @@ from scipy.io import wavfile
 
 from aba_acquisition.accel_sources import FileSource, SampleClock, SimulatedSource, load_samples
 from aba_acquisition.tacho import SpeedProfile
+from fake_packages import import_fake_package, install_fake_package
 
 FS = 25600.0
 
@@ -138,23 +137,12 @@ FAKE_NIDAQMX = {
 
 
 def install_fake_nidaqmx(directory):
-    for rel, text in FAKE_NIDAQMX.items():
-        path = directory / rel
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(textwrap.dedent(text))
-    return directory
+    return install_fake_package(directory, FAKE_NIDAQMX)
 
 
 @pytest.fixture
 def fake_nidaqmx(tmp_path, monkeypatch):
-    install_fake_nidaqmx(tmp_path)
-    monkeypatch.syspath_prepend(str(tmp_path))
-    for mod in [m for m in sys.modules if m == 'nidaqmx' or m.startswith('nidaqmx.')]:
-        monkeypatch.delitem(sys.modules, mod)
-    import nidaqmx
-    yield nidaqmx
-    for mod in [m for m in sys.modules if m == 'nidaqmx' or m.startswith('nidaqmx.')]:
-        del sys.modules[mod]
+    yield from import_fake_package('nidaqmx', FAKE_NIDAQMX, tmp_path, monkeypatch)
 
 
 # -- simulated -------------------------------------------------------------------------------

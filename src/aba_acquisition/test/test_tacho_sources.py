@@ -1,6 +1,4 @@
 """Tacho pulse sources: simulated, gpiod (fake of the libgpiod v2 bindings), nidaqmx counter (fake)."""
-import sys
-import textwrap
 import time
 
 import pytest
@@ -8,6 +6,7 @@ import pytest
 from aba_acquisition.tacho import (DIRECTION_FORWARD, DIRECTION_REVERSE, DIRECTION_UNKNOWN, Odometer,
                                    SpeedProfile, distance_per_pulse_m)
 from aba_acquisition.tacho_sources import SimulatedPulseSource
+from fake_packages import import_fake_package, install_fake_package
 from test_accel_sources import fake_nidaqmx  # noqa: F401  (fixture)
 
 DPP = distance_per_pulse_m(0.92, 100)
@@ -102,23 +101,12 @@ FAKE_GPIOD = {
 
 
 def install_fake_gpiod(directory):
-    for rel, text in FAKE_GPIOD.items():
-        path = directory / rel
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(textwrap.dedent(text))
-    return directory
+    return install_fake_package(directory, FAKE_GPIOD)
 
 
 @pytest.fixture
 def fake_gpiod(tmp_path, monkeypatch):
-    install_fake_gpiod(tmp_path)
-    monkeypatch.syspath_prepend(str(tmp_path))
-    for mod in [m for m in sys.modules if m == 'gpiod' or m.startswith('gpiod.')]:
-        monkeypatch.delitem(sys.modules, mod)
-    import gpiod
-    yield gpiod
-    for mod in [m for m in sys.modules if m == 'gpiod' or m.startswith('gpiod.')]:
-        del sys.modules[mod]
+    yield from import_fake_package('gpiod', FAKE_GPIOD, tmp_path, monkeypatch)
 
 
 def test_simulated_source_gives_the_profile_distance():

@@ -213,7 +213,7 @@ class Localizer:
             self._first_key_ns = key_ns
         newest = max(keys.values())
         silent_before = newest - int(self.config.stream_silence_s * 1e9)
-        progress = [keys.get(r, self._first_key_ns) for r in range(4)]
+        progress = [keys.get(r, self._first_key_ns) for r in range(len(INPUT_KINDS))]
         watermark = min(k for k in progress if k >= silent_before)   # the newest stream is in
         return self._release(max(watermark - 1, silent_before))
 

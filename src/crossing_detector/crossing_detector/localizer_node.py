@@ -24,7 +24,7 @@ from aba_acquisition.params import Param, declare_all, non_negative, positive
 from aba_acquisition.qos import EVENT_QOS, STREAM_QOS
 
 from .fusion import FusionConfig
-from .localizer import Localizer, LocalizerConfig
+from .localizer import INPUT_KINDS, Localizer, LocalizerConfig
 from .localizer_input import NODE_ONLY_PARAMS, OUTPUT_TOPIC, TOPICS, handle
 from .passage_conv import passage_to_msg
 from .register import load_register
@@ -130,8 +130,7 @@ class LocalizerNode(Node):
         s = self.core.status()
         values = {k: s[k] for k in ('passages', 'incomplete_passages', 'passed_without_aba',
                                     'passed_without_nose_channel', 'pending', 'aba_gaps',
-                                    'impact_feedback_updates', 'inputs_tacho', 'inputs_fix', 'inputs_vel',
-                                    'inputs_aba')}
+                                    'impact_feedback_updates', *(f'inputs_{k}' for k in INPUT_KINDS))}
         last = self.core.last_passage
         if last is not None:
             values['last'] = f'{last.crossing_id} {last.direction} {last.wheel} {",".join(last.flags) or "complete"}'

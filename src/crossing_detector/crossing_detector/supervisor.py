@@ -53,11 +53,11 @@ class ProcessGroup:
         finite = [s.name for s in self.specs if s.finite]
         return bool(finite) and all(self.procs[n].poll() == 0 for n in finite)
 
-    def stop(self, order: list[str] | None = None, timeout_s: float = 10.0) -> dict[str, int]:
-        """Stop the processes one after the other in `order` (default: the reverse of the start
-        order), each with SIGINT, then SIGTERM, then SIGKILL after `timeout_s` each: sources
-        first, so every node can pass on what it still holds to the ones after it."""
-        for name in order or [s.name for s in reversed(self.specs)]:
+    def stop(self, order: list[str], timeout_s: float = 10.0) -> dict[str, int]:
+        """Stop the processes one after the other in `order` (the profile's `stop_order`), each
+        with SIGINT, then SIGTERM, then SIGKILL after `timeout_s` each: sources first, so every
+        node can pass on what it still holds to the ones after it."""
+        for name in order:
             p = self.procs[name]
             for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
                 if p.poll() is not None:
