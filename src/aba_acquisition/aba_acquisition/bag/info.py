@@ -1,0 +1,137 @@
+"""`bag_info` (topics, counts, span, run metadata of a bag) and `repair` (rewrite into a complete bag)."""
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+from mcap.records import Channel
+
+from .reader import ScanState, bag_files, read_messages, scan_file
+from .types import RUN_METADATA_NAME, BagSource, PathLike, TruncatedBagWarning
+from .writer import BagWriter
+
+
+@dataclass
+class TopicInfo:
+    msgtype: str
+    count: int = 0
+    qos: list = field(default_factory=list)    # offered QoS profile dicts recorded with the channel
+
+
+@dataclass
+class BagInfo:
+    files: list[Path]
+    topics: dict[str, TopicInfo]
+    message_count: int
+    start_ns: int | None
+    end_ns: int | None
+    metadata: dict[str, dict[str, str]]      # metadata record name -> map (first file's)
+    truncated_files: list[Path]              # no footer: only this module (or `repair`) reads them
+    size_bytes: int
+
+    @property
+    def duration_s(self) -> float:
+        return 0.0 if self.start_ns is None else (self.end_ns - self.start_ns) / 1e9
+
+    def summary(self) -> str:
+        lines = [f'files: {len(self.files)} ({self.size_bytes / 1e6:.2f} MB)',
+                 f'messages: {self.message_count} over {self.duration_s:.3f} s']
+        lines += [f'  {t}: {i.count} x {i.msgtype}' for t, i in sorted(self.topics.items())]
+        run = self.metadata.get(RUN_METADATA_NAME, {})
+        lines += [f'  {k} = {v}' for k, v in run.items()]
+        lines += [f'TRUNCATED: {p}' for p in self.truncated_files]
+        return '\n'.join(lines)
+
+
+def _channel_qos(channel: Channel) -> list:
+    text = channel.metadata.get('offered_qos_profiles', '')
+    try:
+        profiles = yaml.safe_load(text) if text else []
+    except yaml.YAMLError:
+        return []
+    return profiles if isinstance(profiles, list) else []
+
+
+def _file_info(path: Path) -> tuple[dict[str, TopicInfo], int, int | None, int | None,
+                                    dict[str, dict[str, str]], bool]:
+    """(topics, count, start, end, metadata, has_footer) of one file: from its summary when it has
+    one (fast, no chunk decompressed), else by scanning it."""
+    from mcap.reader import SeekingReader
+    topics: dict[str, TopicInfo] = {}
+    try:
+        with open(path, 'rb') as f:
+            reader = SeekingReader(f)
+            summary = reader.get_summary()
+            if summary is not None and summary.statistics is not None:
+                stats = summary.statistics
+                for cid, channel in summary.channels.items():
+                    schema = summary.schemas.get(channel.schema_id)
+                    info = topics.setdefault(channel.topic, TopicInfo(schema.name if schema else '',
+                                                                      qos=_channel_qos(channel)))
+                    info.count += stats.channel_message_counts.get(cid, 0)
+                metadata = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
+                empty = stats.message_count == 0
+                return (topics, stats.message_count, None if empty else stats.message_start_time,
+                        None if empty else stats.message_end_time, metadata, True)
+    except Exception:   # no footer / summary: fall back to scanning what is there
+        topics = {}
+    state = ScanState(path)
+    count, start, end = 0, None, None
+    for message in scan_file(path, state):
+        channel = state.channels[message.channel_id]
+        schema = state.schemas.get(channel.schema_id)
+        info = topics.setdefault(channel.topic, TopicInfo(schema.name if schema else '', qos=_channel_qos(channel)))
+        info.count += 1
+        count += 1
+        start = message.log_time if start is None else min(start, message.log_time)
+        end = message.log_time if end is None else max(end, message.log_time)
+    for channel in state.channels.values():   # topics declared without messages
+        schema = state.schemas.get(channel.schema_id)
+        topics.setdefault(channel.topic, TopicInfo(schema.name if schema else '', qos=_channel_qos(channel)))
+    return topics, count, start, end, state.metadata, state.has_footer
+
+
+def bag_info(source: BagSource) -> BagInfo:
+    """Topics (type, count, QoS), time span, run metadata and truncated files of a bag."""
+    files = bag_files(source)
+    topics: dict[str, TopicInfo] = {}
+    metadata: dict[str, dict[str, str]] = {}
+    truncated: list[Path] = []
+    starts, ends, total = [], [], 0
+    for path in files:
+        file_topics, count, start, end, file_meta, has_footer = _file_info(path)
+        for topic, info in file_topics.items():
+            known = topics.setdefault(topic, TopicInfo(info.msgtype, qos=info.qos))
+            known.count += info.count
+        total += count
+        if start is not None:
+            starts.append(start)
+            ends.append(end)
+        for name, data in file_meta.items():
+            metadata.setdefault(name, data)
+        if not has_footer:
+            truncated.append(path)
+    return BagInfo(files, topics, total, min(starts, default=None), max(ends, default=None), metadata, truncated,
+                   sum(p.stat().st_size for p in files))
+
+
+def repair(source: BagSource, output: PathLike) -> BagInfo:
+    """Rewrite a (possibly truncated) bag into a complete one at `output` (a new file or directory).
+
+    Keeps every message up to each file's last complete chunk, the run metadata and the
+    compression; the result has a summary, a footer and (for a directory) metadata.yaml.
+    """
+    info = bag_info(source)
+    run = info.metadata.get(RUN_METADATA_NAME, {})
+    run = {k: v for k, v in run.items() if k != 'split_index'}
+    with warnings.catch_warnings():
+        warnings.simplefilter('ignore', TruncatedBagWarning)   # bag_info reported it already
+        with BagWriter(output, {**run, 'repaired_from': str(Path(info.files[0]).parent)}) as writer:
+            for topic, topic_info in info.topics.items():
+                writer.add_topic(topic, topic_info.msgtype, topic_info.qos or None)
+            for m in read_messages(source):
+                writer.write_cdr(m.topic, m.msgtype, m.cdr, m.log_time_ns)
+    return bag_info(output)
+

@@ -1,0 +1,221 @@
+"""`BagWriter`: a ROS 2 MCAP bag (one file or a split rosbag2 directory), crash-safe chunks."""
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import yaml
+from mcap.writer import Writer
+
+from .metadata import FileStats, TopicStats, software_version, write_metadata_yaml
+from .types import (COMPRESSIONS, RUN_METADATA_NAME, PathLike, encode, message_definition, normalize_msgtype,
+                    normalize_topic, qos_profile_dict, type_hash)
+
+
+class _UnbufferedFile:
+    """Write-through file for mcap.Writer: every record reaches the OS at once (SIGKILL-safe)."""
+
+    def __init__(self, path: Path) -> None:
+        self._file = open(path, 'wb', buffering=0)
+        self._pos = 0
+
+    def write(self, data) -> int:
+        view = memoryview(data).cast('B')
+        total = len(view)
+        while view:
+            view = view[self._file.write(view):]
+        self._pos += total
+        return total
+
+    def tell(self) -> int:
+        return self._pos
+
+    def flush(self) -> None:
+        pass
+
+    def close(self) -> None:
+        self._file.close()
+
+
+class BagWriter:
+    """Writes a ROS 2 MCAP bag (see the module docstring for the layout); a context manager.
+
+    `path` ending in ``.mcap`` -> one file; otherwise a rosbag2 directory, split into a new
+    ``<bag>_<i>.mcap`` when the current file exceeds `split_size_bytes` or spans more than
+    `split_duration_s` of log time. `metadata` (str -> str, e.g. from `run_metadata`) goes into
+    every file's ``aba_run`` record and into metadata.yaml's custom_data. `qos` maps a topic to
+    its offered QoS profile dicts (`qos_profile_dict`); unknown topics get reliable, depth 10.
+    """
+
+    def __init__(self, path: PathLike, metadata: Mapping[str, Any] | None = None, compression: str = 'zstd',
+                 chunk_size: int = 1 << 20, split_size_bytes: int | None = None,
+                 split_duration_s: float | None = None, flush_interval_s: float = 2.0,
+                 qos: Mapping[str, Sequence[Mapping]] | None = None) -> None:
+        if compression not in COMPRESSIONS:
+            raise ValueError(f'compression must be one of {sorted(COMPRESSIONS)}, got {compression!r}')
+        if chunk_size <= 0 or flush_interval_s <= 0:
+            raise ValueError('chunk_size and flush_interval_s must be > 0')
+        if split_size_bytes is not None and split_size_bytes <= 0:
+            raise ValueError('split_size_bytes must be > 0')
+        if split_duration_s is not None and split_duration_s <= 0:
+            raise ValueError('split_duration_s must be > 0')
+        self.path = Path(path)
+        self.single_file = self.path.suffix == '.mcap'
+        if self.single_file and (split_size_bytes or split_duration_s):
+            raise ValueError('a single .mcap file cannot be split: give a directory path to split')
+        if self.path.exists() and (self.single_file or any(self.path.iterdir())):
+            raise FileExistsError(f'bag {self.path} exists already; choose a new name')
+        self.metadata = {str(k): v if isinstance(v, str) else json.dumps(v) for k, v in (metadata or {}).items()}
+        self.compression = compression
+        self.chunk_size = int(chunk_size)
+        self.split_size_bytes = split_size_bytes
+        self.split_duration_ns = None if split_duration_s is None else int(split_duration_s * 1e9)
+        self.flush_interval_s = flush_interval_s
+        self._qos = {normalize_topic(t): [dict(p) for p in v] for t, v in (qos or {}).items()}
+        self._topics: dict[str, TopicStats] = {}
+        self._files: list[FileStats] = []
+        self._writer: Writer | None = None
+        self._stream: _UnbufferedFile | None = None
+        self._channels: dict[str, int] = {}
+        self._schemas: dict[str, int] = {}
+        self._chunk_opened = 0.0
+        self._closed_bytes = 0
+        self._closed = False
+        if not self.single_file:
+            self.path.mkdir(parents=True, exist_ok=True)
+        self._open_file()
+
+    # -- public API
+    def add_topic(self, topic: str, msgtype: str, qos: Sequence[Mapping] | None = None) -> None:
+        """Declare a topic before its first message (optional; `write*` declares on first use)."""
+        topic, msgtype = normalize_topic(topic), normalize_msgtype(msgtype)
+        known = self._topics.get(topic)
+        if known is not None:
+            if known.msgtype != msgtype:
+                raise ValueError(f'topic {topic} already has type {known.msgtype}, not {msgtype}')
+            return
+        profiles = [dict(p) for p in qos] if qos is not None else self._qos.get(topic, [qos_profile_dict()])
+        try:
+            message_definition(msgtype)
+        except Exception as exc:  # rosbags TypesysError: say which type and topic
+            raise ValueError(f'topic {topic}: unknown message type {msgtype} ({exc})') from None
+        self._topics[topic] = TopicStats(msgtype, profiles)
+
+    def write_cdr(self, topic: str, msgtype: str, cdr: bytes, log_time_ns: int,
+                  publish_time_ns: int | None = None) -> None:
+        """Write one serialized message."""
+        topic = normalize_topic(topic)
+        stats = self._topics.get(topic)
+        if stats is None:
+            self.add_topic(topic, msgtype)
+            stats = self._topics[topic]
+        elif msgtype != stats.msgtype and normalize_msgtype(msgtype) != stats.msgtype:
+            raise ValueError(f'topic {topic} has type {stats.msgtype}, not {msgtype}')
+        self._maybe_split(log_time_ns)
+        channel_id = self._channel(topic, stats)
+        if self._writer_chunk_empty:
+            self._chunk_opened = time.monotonic()
+            self._writer_chunk_empty = False
+        written = self._stream.tell()
+        self._writer.add_message(channel_id, log_time=int(log_time_ns), data=cdr,
+                                 publish_time=int(log_time_ns if publish_time_ns is None else publish_time_ns),
+                                 sequence=stats.count & 0xFFFFFFFF)
+        stats.count += 1
+        current = self._files[-1]
+        current.count += 1
+        current.start_ns = log_time_ns if current.start_ns is None else min(current.start_ns, log_time_ns)
+        current.end_ns = max(current.end_ns, log_time_ns)
+        if self._stream.tell() != written:   # mcap wrote the full chunk (this message may start the next)
+            self._writer_chunk_empty = True
+        self.maybe_flush()
+
+    def write(self, topic: str, msgtype: str, msg: Any, log_time_ns: int) -> None:
+        """Write a message object (rclpy or rosbags), serialized here."""
+        self.write_cdr(topic, msgtype, encode(msgtype, msg), log_time_ns)
+
+    def maybe_flush(self) -> None:
+        """Close the chunk in progress if it is older than `flush_interval_s` (bounds crash loss)."""
+        if not self._writer_chunk_empty and time.monotonic() - self._chunk_opened > self.flush_interval_s:
+            self.flush()
+
+    def flush(self) -> None:
+        """Write the chunk in progress to the file now."""
+        self._writer.flush()
+        self._writer_chunk_empty = True
+
+    @property
+    def files(self) -> list[Path]:
+        return [f.path for f in self._files]
+
+    @property
+    def message_count(self) -> int:
+        return sum(f.count for f in self._files)
+
+    @property
+    def bytes_written(self) -> int:
+        """Bytes in the files so far (closed files plus the current one, chunk in progress excluded)."""
+        return self._closed_bytes + (self._stream.tell() if self._stream else 0)
+
+    def close(self) -> None:
+        """Finish the current file (summary, footer) and write metadata.yaml."""
+        if self._closed:
+            return
+        self._close_file()
+        if not self.single_file:
+            write_metadata_yaml(self.path, self._files, self._topics, self.compression, self.metadata)
+        self._closed = True
+
+    def __enter__(self) -> 'BagWriter':
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    # -- internals
+    def _file_path(self, index: int) -> Path:
+        return self.path if self.single_file else self.path / f'{self.path.name}_{index}.mcap'
+
+    def _open_file(self) -> None:
+        path = self._file_path(len(self._files))
+        self._stream = _UnbufferedFile(path)
+        self._writer = Writer(self._stream, chunk_size=self.chunk_size, compression=COMPRESSIONS[self.compression])
+        self._writer.start(profile='ros2', library=f'aba_acquisition/{software_version()}')
+        self._writer.add_metadata(RUN_METADATA_NAME, {**self.metadata, 'split_index': str(len(self._files))})
+        self._channels, self._schemas = {}, {}
+        self._files.append(FileStats(path))
+        self._writer_chunk_empty = True
+
+    def _close_file(self) -> None:
+        self._writer.finish()
+        self._closed_bytes += self._stream.tell()
+        self._stream.close()
+        self._writer, self._stream = None, None
+
+    def _maybe_split(self, log_time_ns: int) -> None:
+        current = self._files[-1]
+        if current.count == 0:
+            return
+        too_big = self.split_size_bytes is not None and self._stream.tell() >= self.split_size_bytes
+        too_long = (self.split_duration_ns is not None and current.start_ns is not None
+                    and log_time_ns - current.start_ns >= self.split_duration_ns)
+        if too_big or too_long:
+            self._close_file()
+            self._open_file()
+
+    def _channel(self, topic: str, stats: TopicStats) -> int:
+        channel_id = self._channels.get(topic)
+        if channel_id is None:
+            schema_id = self._schemas.get(stats.msgtype)
+            if schema_id is None:
+                schema_id = self._writer.register_schema(stats.msgtype, 'ros2msg',
+                                                         message_definition(stats.msgtype).encode())
+                self._schemas[stats.msgtype] = schema_id
+            channel_id = self._writer.register_channel(
+                topic, 'cdr', schema_id,
+                {'offered_qos_profiles': yaml.safe_dump(stats.qos, default_flow_style=False).strip(),
+                 'topic_type_hash': type_hash(stats.msgtype)})
+            self._channels[topic] = channel_id
+        return channel_id
+
