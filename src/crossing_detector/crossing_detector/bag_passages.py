@@ -12,8 +12,9 @@ from .passage_conv import passage_from_msg
 PASSAGE_TOPIC = 'crossings/passage'
 
 
-def read_passages(bags: Sequence[str]) -> Iterator[Passage]:
-    """Every passage of every bag (file or rosbag2 directory), in file order."""
+def read_passages(bags: Sequence[str], damage: list | None = None) -> Iterator[Passage]:
+    """Every passage of every bag (file or rosbag2 directory), in file order; what a damaged
+    bag's reader skipped is appended to `damage` (`aba_acquisition.bag.FileDamage`)."""
     for bag in bags:
-        for m in read_messages(bag, topics=[PASSAGE_TOPIC]):
+        for m in read_messages(bag, topics=[PASSAGE_TOPIC], damage=damage):
             yield passage_from_msg(decode(m.msgtype, m.cdr))

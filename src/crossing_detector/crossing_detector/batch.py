@@ -20,13 +20,14 @@ from .register import Register
 
 def iter_bag_passages(bag_path: str | Path, register: Register,
                       config: LocalizerConfig = LocalizerConfig(),
-                      topics: Mapping[str, str] | None = None) -> Iterator[Passage]:
+                      topics: Mapping[str, str] | None = None, damage: list | None = None) -> Iterator[Passage]:
     """Passages as they are found; `topics` maps input kinds ('aba', 'tacho', 'fix', 'vel') to
-    bag topics when they were recorded under other names."""
+    bag topics when they were recorded under other names; what the reader skipped in a damaged
+    bag is appended to `damage` (`aba_acquisition.bag.FileDamage`)."""
     names = {kind: normalize_topic((topics or {}).get(kind, default)) for kind, (default, _) in TOPICS.items()}
     kind_of = {topic: kind for kind, topic in names.items()}
     core = Localizer(register, config)
-    for m in read_messages(bag_path, topics=list(kind_of)):
+    for m in read_messages(bag_path, topics=list(kind_of), damage=damage):
         yield from handle(core, kind_of[m.topic], decode(m.msgtype, m.cdr))
     yield from core.flush()
 

@@ -15,9 +15,11 @@ import argparse
 import dataclasses
 import json
 import sys
+import warnings
 from pathlib import Path
 from typing import Iterator
 
+from aba_acquisition.bag import BagDamageWarning
 from aba_acquisition.params import load_node_params
 
 from . import SOFTWARE_VERSION
@@ -37,10 +39,10 @@ def localizer_config(params: dict) -> LocalizerConfig:
     return LocalizerConfig.from_mapping({k: v for k, v in params.items() if k not in NODE_ONLY_PARAMS})
 
 
-def passages(args, register_path: str, loc_config: LocalizerConfig) -> Iterator[Passage]:
+def passages(args, register_path: str, loc_config: LocalizerConfig, damage: list) -> Iterator[Passage]:
     if args.recorded_passages:
         from .bag_passages import read_passages
-        yield from read_passages(args.bags)
+        yield from read_passages(args.bags, damage)
         return
     from .batch import iter_bag_passages
     from .register import load_register
@@ -48,7 +50,7 @@ def passages(args, register_path: str, loc_config: LocalizerConfig) -> Iterator[
     for w in register.warnings:
         print(f'crossing-batch: warning: {w}', file=sys.stderr)
     for bag in args.bags:
-        yield from iter_bag_passages(bag, register, loc_config)
+        yield from iter_bag_passages(bag, register, loc_config, damage=damage)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -68,7 +70,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Exit codes: 0 done; 1 done, but an input bag was damaged (its intact part was processed,
+    what was skipped is said on stderr); 2 error (one line on stderr)."""
     args = build_parser().parse_args(argv)
+    warnings.simplefilter('ignore', BagDamageWarning)    # reported once, with counts, at the end
     try:
         loc_params = load_node_params(args.params, LOCALIZER_NODE) if args.params else {}
         det_params = load_node_params(args.params, DETECTOR_NODE) if args.params else {}
@@ -97,9 +102,9 @@ def run(args, register_path: str, loc_config: LocalizerConfig, det_config: Detec
         from aba_acquisition.bag import BagWriter, run_metadata
         writer = BagWriter(args.out_bag, metadata=run_metadata(run_id=loc_config.run_id, parameters={
             'tool': 'crossing-batch', 'inputs': [str(b) for b in args.bags]}))
-    records, out_json = [], []
+    records, out_json, damage = [], [], []
     try:
-        for passage in passages(args, register_path, loc_config):
+        for passage in passages(args, register_path, loc_config, damage):
             if args.run_id is not None:
                 passage = dataclasses.replace(passage, run_id=args.run_id)
             ev = evaluate(passage, calibration, det_config, error_severity)
@@ -121,7 +126,9 @@ def run(args, register_path: str, loc_config: LocalizerConfig, det_config: Detec
         print(format_table(records))
     print(f'crossing-batch: {len(records)} passages, '
           f'{sum(r.assessed for r in records)} assessed', file=sys.stderr)
-    return 0
+    for d in damage:
+        print(f'crossing-batch: warning: damaged input, processed its intact part: {d.describe()}', file=sys.stderr)
+    return 1 if damage else 0
 
 
 def _write(writer, passage: Passage, ev, det_config: DetectorConfig, version: str) -> None:

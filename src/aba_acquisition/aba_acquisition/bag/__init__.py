@@ -29,15 +29,15 @@ recovery), `info` (`bag_info`, `repair`), `cli` (``python -m aba_acquisition.bag
 from .background import BackgroundWriter
 from .info import BagInfo, TopicInfo, bag_info, repair
 from .metadata import read_metadata_yaml, run_metadata, software_version, write_metadata_yaml
-from .reader import bag_files, read_messages
-from .types import (COMPRESSIONS, MCAP_MAGIC, ROSBAG2_VERSION, RUN_METADATA_NAME, SUITE_TOPICS, BagMessage,
-                    BagSource, PathLike, TruncatedBagWarning, aba_msgs_dir, decode, encode, message_class,
+from .reader import FileDamage, bag_files, read_messages
+from .types import (COMPRESSIONS, MCAP_MAGIC, REPAIR_METADATA_NAME, ROSBAG2_VERSION, RUN_METADATA_NAME, SUITE_TOPICS, BagDamageWarning,
+                    BagMessage, BagSource, CorruptBagWarning, MissingBagFileWarning, PathLike, TruncatedBagWarning, aba_msgs_dir, decode, encode, message_class,
                     message_definition, normalize_msgtype, normalize_topic, qos_profile_dict, type_hash, typestore)
 from .writer import BagWriter
 from .cli import main
 
 __all__ = ['BackgroundWriter', 'BagInfo', 'TopicInfo', 'bag_info', 'repair', 'read_metadata_yaml', 'run_metadata',
-           'software_version', 'write_metadata_yaml', 'bag_files', 'read_messages', 'COMPRESSIONS', 'MCAP_MAGIC',
-           'ROSBAG2_VERSION', 'RUN_METADATA_NAME', 'SUITE_TOPICS', 'BagMessage', 'BagSource', 'PathLike',
+           'software_version', 'write_metadata_yaml', 'FileDamage', 'bag_files', 'read_messages', 'COMPRESSIONS', 'MCAP_MAGIC', 'REPAIR_METADATA_NAME',
+           'ROSBAG2_VERSION', 'RUN_METADATA_NAME', 'SUITE_TOPICS', 'BagDamageWarning', 'BagMessage', 'CorruptBagWarning', 'MissingBagFileWarning', 'BagSource', 'PathLike',
            'TruncatedBagWarning', 'aba_msgs_dir', 'decode', 'encode', 'message_class', 'message_definition',
            'normalize_msgtype', 'normalize_topic', 'qos_profile_dict', 'type_hash', 'typestore', 'BagWriter', 'main']

@@ -8,8 +8,8 @@ from pathlib import Path
 import yaml
 from mcap.records import Channel
 
-from .reader import ScanState, bag_files, read_messages, scan_file
-from .types import RUN_METADATA_NAME, BagSource, PathLike, TruncatedBagWarning
+from .reader import FileDamage, ScanState, bag_files, read_messages, scan_file
+from .types import REPAIR_METADATA_NAME, RUN_METADATA_NAME, BagDamageWarning, BagSource, PathLike
 from .writer import BagWriter
 
 
@@ -30,6 +30,7 @@ class BagInfo:
     metadata: dict[str, dict[str, str]]      # metadata record name -> map (first file's)
     truncated_files: list[Path]              # no footer: only this module (or `repair`) reads them
     size_bytes: int
+    damage: list[FileDamage] = field(default_factory=list)   # what a scan skipped (verify / repair)
 
     @property
     def duration_s(self) -> float:
@@ -42,6 +43,9 @@ class BagInfo:
         run = self.metadata.get(RUN_METADATA_NAME, {})
         lines += [f'  {k} = {v}' for k, v in run.items()]
         lines += [f'TRUNCATED: {p}' for p in self.truncated_files]
+        lines += [f'DAMAGED: {d.describe()}' for d in self.damage if d.corrupt]
+        if REPAIR_METADATA_NAME in self.metadata:
+            lines.append(f'REPAIRED, skipped: {self.metadata[REPAIR_METADATA_NAME].get("skipped", "")}')
         return '\n'.join(lines)
 
 
@@ -54,13 +58,15 @@ def _channel_qos(channel: Channel) -> list:
     return profiles if isinstance(profiles, list) else []
 
 
-def _file_info(path: Path) -> tuple[dict[str, TopicInfo], int, int | None, int | None,
-                                    dict[str, dict[str, str]], bool]:
-    """(topics, count, start, end, metadata, has_footer) of one file: from its summary when it has
-    one (fast, no chunk decompressed), else by scanning it."""
+def _file_info(path: Path, verify: bool = False) -> tuple[dict[str, TopicInfo], int, int | None, int | None,
+                                                         dict[str, dict[str, str]], bool, FileDamage]:
+    """(topics, count, start, end, metadata, has_footer, damage) of one file: from its summary when
+    it has one and `verify` is off (fast, no chunk decompressed), else by scanning it."""
     from mcap.reader import SeekingReader
     topics: dict[str, TopicInfo] = {}
     try:
+        if verify:
+            raise LookupError('verify: scan every chunk')
         with open(path, 'rb') as f:
             reader = SeekingReader(f)
             summary = reader.get_summary()
@@ -74,7 +80,7 @@ def _file_info(path: Path) -> tuple[dict[str, TopicInfo], int, int | None, int |
                 metadata = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
                 empty = stats.message_count == 0
                 return (topics, stats.message_count, None if empty else stats.message_start_time,
-                        None if empty else stats.message_end_time, metadata, True)
+                        None if empty else stats.message_end_time, metadata, True, FileDamage(path))
     except Exception:   # no footer / summary: fall back to scanning what is there
         topics = {}
     state = ScanState(path)
@@ -90,18 +96,25 @@ def _file_info(path: Path) -> tuple[dict[str, TopicInfo], int, int | None, int |
     for channel in state.channels.values():   # topics declared without messages
         schema = state.schemas.get(channel.schema_id)
         topics.setdefault(channel.topic, TopicInfo(schema.name if schema else '', qos=_channel_qos(channel)))
-    return topics, count, start, end, state.metadata, state.has_footer
+    return topics, count, start, end, state.metadata, state.has_footer, state.damage
 
 
-def bag_info(source: BagSource) -> BagInfo:
-    """Topics (type, count, QoS), time span, run metadata and truncated files of a bag."""
+def bag_info(source: BagSource, verify: bool = False) -> BagInfo:
+    """Topics (type, count, QoS), time span, run metadata and truncated files of a bag.
+
+    Files with a footer are described by their summary unless `verify`: then every chunk is read
+    and checked, and `damage` lists what is damaged (files without a footer are always scanned).
+    """
     files = bag_files(source)
+    damage: list[FileDamage] = []
     topics: dict[str, TopicInfo] = {}
     metadata: dict[str, dict[str, str]] = {}
     truncated: list[Path] = []
     starts, ends, total = [], [], 0
     for path in files:
-        file_topics, count, start, end, file_meta, has_footer = _file_info(path)
+        file_topics, count, start, end, file_meta, has_footer, file_damage = _file_info(path, verify)
+        if file_damage.corrupt:
+            damage.append(file_damage)
         for topic, info in file_topics.items():
             known = topics.setdefault(topic, TopicInfo(info.msgtype, qos=info.qos))
             known.count += info.count
@@ -114,24 +127,32 @@ def bag_info(source: BagSource) -> BagInfo:
         if not has_footer:
             truncated.append(path)
     return BagInfo(files, topics, total, min(starts, default=None), max(ends, default=None), metadata, truncated,
-                   sum(p.stat().st_size for p in files))
+                   sum(p.stat().st_size for p in files), damage)
 
 
 def repair(source: BagSource, output: PathLike) -> BagInfo:
-    """Rewrite a (possibly truncated) bag into a complete one at `output` (a new file or directory).
+    """Rewrite a truncated or damaged bag into a complete one at `output` (a new file or directory).
 
-    Keeps every message up to each file's last complete chunk, the run metadata and the
-    compression; the result has a summary, a footer and (for a directory) metadata.yaml.
+    Keeps every message of every intact chunk (a truncated file up to its last complete chunk),
+    the run metadata and the compression; the result has a summary, a footer and (for a
+    directory) metadata.yaml. What was skipped is returned in the result's `damage` and marked
+    in a metadata record ``aba_repair``.
     """
     info = bag_info(source)
     run = info.metadata.get(RUN_METADATA_NAME, {})
     run = {k: v for k, v in run.items() if k != 'split_index'}
+    damage: list[FileDamage] = []
     with warnings.catch_warnings():
-        warnings.simplefilter('ignore', TruncatedBagWarning)   # bag_info reported it already
+        warnings.simplefilter('ignore', BagDamageWarning)   # returned in `damage` instead
         with BagWriter(output, {**run, 'repaired_from': str(Path(info.files[0]).parent)}) as writer:
             for topic, topic_info in info.topics.items():
                 writer.add_topic(topic, topic_info.msgtype, topic_info.qos or None)
-            for m in read_messages(source):
+            for m in read_messages(source, damage=damage):
                 writer.write_cdr(m.topic, m.msgtype, m.cdr, m.log_time_ns)
-    return bag_info(output)
+            if damage:
+                writer.add_metadata(REPAIR_METADATA_NAME, {'skipped': '; '.join(d.describe() for d in damage),
+                                                           'messages_skipped': str(sum(d.messages for d in damage))})
+    result = bag_info(output)
+    result.damage = damage
+    return result
 

@@ -92,5 +92,16 @@ def write_metadata_yaml(bag_dir: Path, files: Sequence[FileStats], topics: Mappi
 
 
 def read_metadata_yaml(path: Path) -> dict[str, Any]:
-    """The ``rosbag2_bagfile_information`` map of a bag directory's metadata.yaml."""
-    return yaml.safe_load(path.read_text())['rosbag2_bagfile_information']
+    """The ``rosbag2_bagfile_information`` map of a bag directory's metadata.yaml; ValueError (one
+    line) when the file is not YAML, not rosbag2 metadata, or lists no file names."""
+    try:
+        data = yaml.safe_load(path.read_bytes())
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, 'problem_mark', None)
+        where = f' (line {mark.line + 1})' if mark is not None else ''
+        raise ValueError(f'{path}: not valid YAML{where}') from None
+    info = data.get('rosbag2_bagfile_information') if isinstance(data, dict) else None
+    files = info.get('relative_file_paths') if isinstance(info, dict) else None
+    if not isinstance(files, list) or not all(isinstance(f, str) for f in files):
+        raise ValueError(f'{path}: not rosbag2 metadata (no rosbag2_bagfile_information.relative_file_paths list)')
+    return info

@@ -1,7 +1,17 @@
-"""Reading bags: the files of a run, every message in file order, recovery of cut or corrupt files."""
+"""Reading bags: the files of a run, every message in file order, recovery of cut or corrupt files.
+
+Recovery is chunk by chunk: a chunk whose CRC does not match or that does not decompress is
+skipped, its messages counted from the message index records that follow it; where damage has
+destroyed the record framing, reading resumes at the next intact chunk (from the file's summary
+when it has one, else found by searching for a chunk record whose CRC matches). What was skipped
+is reported per file (`FileDamage`) and in a `CorruptBagWarning`; a file that ends inside a
+record (killed recording, cut copy) is read up to its last complete chunk (`TruncatedBagWarning`).
+"""
 from __future__ import annotations
 
+import bisect
 import io
+import mmap
 import os
 import re
 import struct
@@ -12,18 +22,20 @@ from typing import Iterable, Iterator
 
 from mcap.data_stream import ReadDataStream
 from mcap.opcode import Opcode
-from mcap.records import Channel, Chunk, Message, Metadata, Schema
+from mcap.records import Channel, Chunk, ChunkIndex, Message, MessageIndex, Metadata, Schema
 from mcap.stream_reader import breakup_chunk
 
 from .metadata import read_metadata_yaml
-from .types import MCAP_MAGIC, BagMessage, BagSource, TruncatedBagWarning, normalize_topic
+from .types import (MCAP_MAGIC, BagMessage, BagSource, CorruptBagWarning, MissingBagFileWarning,
+                    TruncatedBagWarning, normalize_topic)
 
 
 def bag_files(source: BagSource) -> list[Path]:
     """The MCAP files of one run in split order: a file, a bag directory, or a list of either.
 
     A directory lists the files named in metadata.yaml plus any ``*.mcap`` it does not name
-    (a killed recording has no metadata.yaml, or an outdated one).
+    (a killed recording has no metadata.yaml, or an outdated one). A named file that is missing
+    is left out with a `MissingBagFileWarning` as long as another ``.mcap`` is there.
     """
     if isinstance(source, (str, os.PathLike)):
         path = Path(source)
@@ -33,9 +45,15 @@ def bag_files(source: BagSource) -> list[Path]:
             if meta.exists():
                 listed = [path / Path(p).name for p in read_metadata_yaml(meta)['relative_file_paths']]
             extra = sorted((p for p in path.glob('*.mcap') if p not in listed), key=_split_index)
-            files = listed + extra
+            missing = [p for p in listed if not p.exists()]
+            files = [p for p in listed if p.exists()] + extra
             if not files:
-                raise FileNotFoundError(f'no .mcap file in bag directory {path}')
+                named = f' (metadata.yaml names {", ".join(p.name for p in missing)})' if missing else ''
+                raise FileNotFoundError(f'no .mcap file in bag directory {path}{named}')
+            if missing:
+                warnings.warn(f'{meta}: names {", ".join(p.name for p in missing)}, which is not there; '
+                              f'reading {", ".join(p.name for p in files)} instead', MissingBagFileWarning,
+                              stacklevel=2)
             return files
         if not path.exists():
             raise FileNotFoundError(f'bag {path} does not exist')
@@ -48,67 +66,233 @@ def _split_index(path: Path) -> tuple[int, str]:
     return (int(match.group(1)) if match else -1, path.name)
 
 
+_RECORD_OPCODES = frozenset(int(op) for op in Opcode)
+_CHUNK_HEADER = struct.Struct('<BQQQQI')     # opcode, length, start, end, uncompressed size, crc
+_READ_RECORDS = {Opcode.SCHEMA: Schema, Opcode.CHANNEL: Channel, Opcode.MESSAGE: Message, Opcode.METADATA: Metadata}
+
+
+@dataclass
+class FileDamage:
+    """What a reader skipped in one file (counts over the whole file, whatever the filters)."""
+    path: Path
+    chunks: int = 0                 # damaged chunks skipped (without a summary, a stretch of damaged
+                                    # chunks whose framing is lost counts as one)
+    bytes: int = 0                  # bytes of the file skipped
+    messages: int = 0               # messages in the skipped chunks, as far as their indexes tell
+    messages_known: bool = True     # False: the index of a skipped chunk was damaged too
+    offsets: list[int] = field(default_factory=list)    # byte offsets of the skipped stretches
+    truncated_at: int | None = None     # the file ends inside a record at this byte offset
+
+    @property
+    def corrupt(self) -> bool:
+        return self.bytes > 0
+
+    @property
+    def damaged(self) -> bool:
+        return self.corrupt or self.truncated_at is not None
+
+    def describe(self) -> str:
+        """One line: what was skipped, e.g. for a warning or a tool's report."""
+        parts = []
+        if self.corrupt:
+            messages = (f'{self.messages} messages' if self.messages_known else
+                        f'at least {self.messages} messages' if self.messages else 'message count unknown')
+            where = ', '.join(str(o) for o in self.offsets[:5]) + (' ...' if len(self.offsets) > 5 else '')
+            parts.append(f'{self.chunks} damaged chunk(s) skipped ({self.bytes} bytes, {messages}) '
+                         f'at byte {where}')
+        if self.truncated_at is not None:
+            parts.append(f'truncated at byte {self.truncated_at} (no MCAP footer; killed recording or cut copy), '
+                         f'the rest is lost')
+        return f'{self.path}: ' + '; '.join(parts)
+
+
 @dataclass
 class ScanState:
     path: Path
     schemas: dict[int, Schema] = field(default_factory=dict)
     channels: dict[int, Channel] = field(default_factory=dict)
     metadata: dict[str, dict[str, str]] = field(default_factory=dict)
-    data_complete: bool = False     # data section end reached: every message is there
+    data_complete: bool = False     # data section end reached: every intact message is there
     has_footer: bool = False        # summary and footer too: any MCAP reader opens the file
     end_offset: int = 0             # bytes of the file that were usable
+    chunk_indexes: list[ChunkIndex] = field(default_factory=list)   # from the summary, if any
+    chunk_starts: list[int] = field(default_factory=list)           # their offsets, sorted
+    chunk_index_ends: set[int] = field(default_factory=set)         # where their message indexes start
+    data_end_offset: int | None = None                              # the DataEnd record, from the footer
+    summary_message_count: int | None = None                        # the summary's statistics, if any
+    decoded: int = 0                                                # messages read from intact records
+    damage: FileDamage | None = None
+
+    def __post_init__(self) -> None:
+        if self.damage is None:
+            self.damage = FileDamage(self.path)
 
 
 def scan_file(path: Path, state: ScanState, start_ns: int | None = None,
-               end_ns: int | None = None) -> Iterator[Message]:
-    """Messages of one MCAP file in file order, stopping cleanly at a truncated or corrupt record.
+              end_ns: int | None = None) -> Iterator[Message]:
+    """Messages of one MCAP file in file order, skipping damaged chunks (see the module docstring).
 
     A record is used only when all its bytes are in the file; a chunk only when it decompresses
     and its CRC matches. Chunks entirely outside [start_ns, end_ns] are not decompressed when
     the file's summary lists every schema and channel (they may live in a skipped chunk).
     """
     size = path.stat().st_size
-    can_skip = (start_ns is not None or end_ns is not None) and _load_summary_channels(path, state)
+    has_summary = _load_summary(path, state)
+    can_skip = (start_ns is not None or end_ns is not None) and has_summary
+    damage = state.damage
     with open(path, 'rb') as f:
         if f.read(8) != MCAP_MAGIC:
             raise ValueError(f'{path} is not an MCAP file (bad magic)')
-        pos = 8
-        while True:
-            header = f.read(9)
-            if len(header) < 9:
-                break
-            opcode, length = struct.unpack('<BQ', header)
-            if pos + 9 + length > size:
-                break
-            body = f.read(length)
-            pos += 9 + length
-            if opcode == Opcode.CHUNK:
-                t0, t1 = struct.unpack_from('<QQ', body)
-                outside = (end_ns is not None and t0 > end_ns) or (start_ns is not None and t1 < start_ns)
-                if can_skip and outside:
-                    state.end_offset = pos
+        if size <= 8 + 9:
+            damage.truncated_at = 8 if size > 8 else None
+            return
+        with mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ) as buf:
+            pos = 8
+            counting = False    # the message index records after a skipped chunk count its messages
+            while pos + 9 <= size:
+                opcode, length = struct.unpack_from('<BQ', buf, pos)
+                end = pos + 9 + length
+                records = None
+                framed = opcode in _RECORD_OPCODES and end <= size and not _spans_chunk_start(state, pos, end)
+                if framed and opcode == Opcode.CHUNK:
+                    t0, t1 = struct.unpack_from('<QQ', buf, pos + 9)
+                    outside = (end_ns is not None and t0 > end_ns) or (start_ns is not None and t1 < start_ns)
+                    if can_skip and outside:
+                        state.end_offset = pos = end
+                        continue
+                    records = _chunk_records(buf[pos + 9:end])
+                    # a damaged chunk's length is trusted only if a record (or the end) follows it
+                    framed = records is not None or _record_starts(buf, end, size, state)
+                elif framed and opcode in _READ_RECORDS:
+                    try:
+                        stream = ReadDataStream(io.BytesIO(buf[pos + 9:end]))
+                        records = [Message.read(stream, length) if opcode == Opcode.MESSAGE
+                                   else _READ_RECORDS[opcode].read(stream)]
+                    except Exception:   # garbage that happened to look like a record header
+                        framed = False
+                if not framed:
+                    resume = _resume_offset(buf, pos, size, state)
+                    if resume is None:      # nothing intact after this point: the file was cut here
+                        damage.truncated_at = pos
+                        break
+                    _skip(damage, pos, resume - pos, _indexed_messages(buf, state, pos, resume),
+                          _chunks_within(state, pos, resume))
+                    counting = False
+                    pos = resume
                     continue
-                try:
-                    records = breakup_chunk(Chunk.read(ReadDataStream(io.BytesIO(body))), validate_crc=True)
-                except Exception:   # cut or corrupt chunk: everything before it was good
-                    break
-                for record in records:
+                if opcode == Opcode.CHUNK and records is None:
+                    _skip(damage, pos, end - pos, 0)
+                    counting = True
+                elif opcode == Opcode.MESSAGE_INDEX:
+                    if counting:
+                        try:
+                            entries = MessageIndex.read(ReadDataStream(io.BytesIO(buf[pos + 9:end]))).records
+                            damage.messages += len(entries)
+                        except Exception:
+                            damage.messages_known = False
+                else:
+                    counting = False
+                for record in records or ():
                     yield from _handle(record, state, start_ns, end_ns)
-            elif opcode in (Opcode.SCHEMA, Opcode.CHANNEL, Opcode.MESSAGE, Opcode.METADATA):
-                stream = ReadDataStream(io.BytesIO(body))
-                record = Message.read(stream, length) if opcode == Opcode.MESSAGE else \
-                    {Opcode.SCHEMA: Schema, Opcode.CHANNEL: Channel, Opcode.METADATA: Metadata}[opcode].read(stream)
-                yield from _handle(record, state, start_ns, end_ns)
-            state.end_offset = pos
-            if opcode in (Opcode.DATA_END, Opcode.FOOTER):
-                state.data_complete = True
-                f.seek(size - 8)
-                state.has_footer = size >= 8 + 9 + 8 and f.read(8) == MCAP_MAGIC
-                break
+                state.end_offset = pos = end
+                if opcode in (Opcode.DATA_END, Opcode.FOOTER):
+                    state.data_complete = True
+                    state.has_footer = size >= 8 + 9 + 8 and buf[size - 8:size] == MCAP_MAGIC
+                    break
+            else:
+                if pos < size:
+                    damage.truncated_at = pos
+    if damage.corrupt and state.summary_message_count is not None and not can_skip:
+        damage.messages, damage.messages_known = state.summary_message_count - state.decoded, True
 
 
-def _load_summary_channels(path: Path, state: ScanState) -> bool:
-    """Fill `state` with the schemas and channels of the file's summary; False without one."""
+def _spans_chunk_start(state: ScanState, pos: int, end: int) -> bool:
+    """True if a record read at `pos` would swallow a chunk the summary lists (lost framing)."""
+    i = bisect.bisect_right(state.chunk_starts, pos)
+    return i < len(state.chunk_starts) and state.chunk_starts[i] < end
+
+
+def _chunks_within(state: ScanState, start: int, stop: int) -> int:
+    """Chunks the summary lists in [start, stop); 1 (one damaged stretch) without a summary."""
+    if not state.chunk_starts:
+        return 1
+    return bisect.bisect_left(state.chunk_starts, stop) - bisect.bisect_left(state.chunk_starts, start)
+
+
+def _record_starts(buf: mmap.mmap, pos: int, size: int, state: ScanState) -> bool:
+    """Does a plausible record start at `pos` (or the file end there)?"""
+    if state.chunk_starts:
+        return pos in state.chunk_index_ends or pos in state.chunk_starts or pos == state.data_end_offset
+    if pos + 9 > size:
+        return pos == size
+    opcode, length = struct.unpack_from('<BQ', buf, pos)
+    return opcode in _RECORD_OPCODES and pos + 9 + length <= size
+
+
+def _skip(damage: FileDamage, offset: int, nbytes: int, messages: int | None, chunks: int = 1) -> None:
+    damage.chunks += chunks
+    damage.bytes += nbytes
+    damage.offsets.append(offset)
+    if messages is None:
+        damage.messages_known = False
+    else:
+        damage.messages += messages
+
+
+def _chunk_records(body: bytes) -> list | None:
+    """The records of one chunk record body; None when it is damaged (CRC, compression, framing)."""
+    try:
+        chunk = Chunk.read(ReadDataStream(io.BytesIO(body)))
+        if chunk.uncompressed_crc == 0:     # written without a CRC: decoding must do
+            return breakup_chunk(chunk, validate_crc=False)
+        return breakup_chunk(chunk, validate_crc=True)
+    except Exception:
+        return None
+
+
+def _resume_offset(buf: mmap.mmap, pos: int, size: int, state: ScanState) -> int | None:
+    """Where reading resumes after record framing was lost at `pos`: the next chunk the summary
+    lists, else the next offset holding a chunk record whose CRC matches; None if there is none."""
+    if state.chunk_indexes:
+        i = bisect.bisect_right(state.chunk_starts, pos)
+        return state.chunk_starts[i] if i < len(state.chunk_starts) else state.data_end_offset
+    search = pos + 1
+    while True:
+        found = buf.find(bytes([Opcode.CHUNK]), search, size - _CHUNK_HEADER.size)
+        if found < 0:
+            return None
+        _, length, t0, t1, _, crc = _CHUNK_HEADER.unpack_from(buf, found)
+        if crc and t0 <= t1 and found + 9 + length <= size and _chunk_records(buf[found + 9:found + 9 + length]) is not None:
+            return found
+        search = found + 1
+
+
+def _indexed_messages(buf: mmap.mmap, state: ScanState, start: int, stop: int) -> int | None:
+    """Messages of the chunks in [start, stop) counted from their message indexes (summary needed)."""
+    if not state.chunk_indexes:
+        return None
+    total = 0
+    for index in state.chunk_indexes:
+        if not start <= index.chunk_start_offset < stop:
+            continue
+        offset = index.chunk_start_offset + index.chunk_length
+        try:
+            stream = ReadDataStream(io.BytesIO(buf[offset:offset + index.message_index_length]))
+            consumed = 0
+            while consumed < index.message_index_length:
+                opcode, length = stream.read1(), stream.read8()
+                if opcode != Opcode.MESSAGE_INDEX:
+                    return None
+                total += len(MessageIndex.read(stream).records)
+                consumed += 9 + length
+        except Exception:
+            return None
+    return total
+
+
+def _load_summary(path: Path, state: ScanState) -> bool:
+    """Fill `state` with the schemas, channels and chunk indexes of the file's summary; False
+    without one (truncated file, or a damaged summary)."""
     from mcap.reader import SeekingReader
     try:
         with open(path, 'rb') as f:
@@ -119,11 +303,32 @@ def _load_summary_channels(path: Path, state: ScanState) -> bool:
         return False
     state.schemas.update(summary.schemas)
     state.channels.update(summary.channels)
+    state.chunk_indexes = sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset)
+    state.chunk_starts = [c.chunk_start_offset for c in state.chunk_indexes]
+    state.chunk_index_ends = {c.chunk_start_offset + c.chunk_length for c in state.chunk_indexes}
+    state.data_end_offset = _data_end_offset(path)
+    if summary.statistics is not None:
+        state.summary_message_count = summary.statistics.message_count
     return True
+
+
+def _data_end_offset(path: Path) -> int | None:
+    """Offset of the DataEnd record of a file with a footer (it ends where the summary starts)."""
+    data_end_size, footer_size = 9 + 4, 9 + 8 + 8 + 4
+    with open(path, 'rb') as f:
+        f.seek(-(footer_size + 8), os.SEEK_END)
+        footer = f.read(footer_size)
+        opcode, _, summary_start = struct.unpack_from('<BQQ', footer)
+        if opcode != Opcode.FOOTER:
+            return None
+        offset = (summary_start or f.seek(0, os.SEEK_END) - footer_size - 8) - data_end_size
+        f.seek(offset)
+        return offset if f.read(1) == bytes([Opcode.DATA_END]) else None
 
 
 def _handle(record, state: ScanState, start_ns: int | None, end_ns: int | None) -> Iterator[Message]:
     if isinstance(record, Message):
+        state.decoded += 1
         if (start_ns is None or record.log_time >= start_ns) and (end_ns is None or record.log_time <= end_ns):
             yield record
     elif isinstance(record, Schema):
@@ -134,31 +339,38 @@ def _handle(record, state: ScanState, start_ns: int | None, end_ns: int | None) 
         state.metadata[record.name] = dict(record.metadata)
 
 
-def _warn_truncated(state: ScanState, count: int) -> None:
-    warnings.warn(f'{state.path}: file is truncated (no MCAP footer; killed recording or cut copy); '
-                  f'read {count} messages up to byte {state.end_offset} of {state.path.stat().st_size}, '
-                  f'the rest is lost', TruncatedBagWarning, stacklevel=3)
+def _warn_damage(state: ScanState, count: int) -> None:
+    damage = state.damage
+    category = CorruptBagWarning if damage.corrupt else TruncatedBagWarning
+    warnings.warn(f'{damage.describe()}; read {count} messages from the intact part', category, stacklevel=3)
 
 
 def read_messages(source: BagSource, topics: Iterable[str] | None = None, start_ns: int | None = None,
-                  end_ns: int | None = None) -> Iterator[BagMessage]:
+                  end_ns: int | None = None, damage: list[FileDamage] | None = None) -> Iterator[BagMessage]:
     """Every message of a bag (file, directory or list of one run's files), in file order.
 
     `topics` selects topics ('aba/raw' or '/aba/raw'); `start_ns`/`end_ns` bound log time
-    (inclusive). A truncated file is read up to its last complete chunk, with a
-    `TruncatedBagWarning`, and reading goes on with the next file.
+    (inclusive). A damaged file is read chunk by chunk: damaged chunks are skipped, a truncated
+    file is read up to its last complete chunk; each such file gets a `CorruptBagWarning` or
+    `TruncatedBagWarning` and a `FileDamage` appended to `damage`, and reading goes on.
     """
     wanted = None if topics is None else {normalize_topic(t) for t in topics}
     for path in bag_files(source):
         state = ScanState(path)
         count = 0
         for message in scan_file(path, state, start_ns, end_ns):
-            channel = state.channels[message.channel_id]
+            channel = state.channels.get(message.channel_id)
+            if channel is None:     # its channel record was in a damaged chunk
+                state.damage.messages += 1
+                continue
             if wanted is not None and channel.topic not in wanted:
                 continue
             schema = state.schemas.get(channel.schema_id)
             count += 1
             yield BagMessage(channel.topic, schema.name if schema else '', message.log_time, message.data)
-        if not state.data_complete:
-            _warn_truncated(state, count)
-
+        if state.damage.damaged or not state.data_complete:
+            if state.damage.truncated_at is None and not state.data_complete:
+                state.damage.truncated_at = state.end_offset
+            if damage is not None:
+                damage.append(state.damage)
+            _warn_damage(state, count)

@@ -13,6 +13,7 @@ BagSource = Union[PathLike, Sequence[PathLike]]
 
 MCAP_MAGIC = b'\x89MCAP0\r\n'
 RUN_METADATA_NAME = 'aba_run'
+REPAIR_METADATA_NAME = 'aba_repair'    # what `repair` skipped
 ROSBAG2_VERSION = 9
 
 #: the suite's topics and their types (DESIGN.md, "Data flow and topics")
@@ -30,8 +31,20 @@ SUITE_TOPICS: dict[str, str] = {
 COMPRESSIONS = {'zstd': CompressionType.ZSTD, 'lz4': CompressionType.LZ4, 'none': CompressionType.NONE}
 
 
-class TruncatedBagWarning(UserWarning):
+class BagDamageWarning(UserWarning):
+    """A bag file is damaged: its intact part was read, the warning says what was skipped."""
+
+
+class TruncatedBagWarning(BagDamageWarning):
     """A bag file ends before its footer: read up to the last complete chunk."""
+
+
+class MissingBagFileWarning(UserWarning):
+    """metadata.yaml names a file that is not there: the directory's other .mcap files are read."""
+
+
+class CorruptBagWarning(BagDamageWarning):
+    """A bag file holds damaged chunks (bad CRC, undecodable, lost record framing): skipped."""
 
 
 class BagMessage(NamedTuple):

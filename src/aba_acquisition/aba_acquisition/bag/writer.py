@@ -135,6 +135,12 @@ class BagWriter:
         """Write a message object (rclpy or rosbags), serialized here."""
         self.write_cdr(topic, msgtype, encode(msgtype, msg), log_time_ns)
 
+    def add_metadata(self, name: str, data: Mapping[str, str]) -> None:
+        """An extra MCAP metadata record `name` in the current file (e.g. `repair`'s account of what
+        it skipped); a directory bag also gets it in metadata.yaml's custom_data (as JSON)."""
+        self._writer.add_metadata(name, {str(k): str(v) for k, v in data.items()})
+        self.metadata[name] = json.dumps(dict(data), sort_keys=True)
+
     def maybe_flush(self) -> None:
         """Close the chunk in progress if it is older than `flush_interval_s` (bounds crash loss)."""
         if not self._writer_chunk_empty and time.monotonic() - self._chunk_opened > self.flush_interval_s:

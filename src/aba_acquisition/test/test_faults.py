@@ -1,0 +1,165 @@
+"""Fault injection on aba_acquisition: damaged bags, bad bag folders, a full disk, impossible fixes.
+
+Each test reproduces one fault of issue 20 and asserts the outcome: the intact part kept, a
+counted or one-line report, a non-zero exit code where the run failed.
+"""
+import io
+import subprocess
+import sys
+import warnings
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+
+from aba_acquisition import bag
+from aba_acquisition.bag.reader import _chunk_records
+from test_bag import T0, tacho, write_run
+
+GARBAGE_BYTES = 4096
+
+
+# ----------------------------------------------------------------------------- corrupt chunks
+
+def small_chunk_bag(path, n=1500, chunk_size=4096):
+    """A complete single-file bag of many small chunks (a 4 KB hit spans several chunks)."""
+    with bag.BagWriter(path, bag.run_metadata(run_id='faults'), chunk_size=chunk_size) as writer:
+        for i in range(n):
+            writer.write('tacho', 'aba_msgs/msg/Tacho', tacho(i), T0 + i * 1_000_000)
+    return path
+
+
+def chunks_of(path):
+    """(chunk index, its messages as (log_time, data)) of an intact file, in file order."""
+    data = path.read_bytes()
+    with open(path, 'rb') as f:
+        indexes = sorted(make_reader(f).get_summary().chunk_indexes, key=lambda c: c.chunk_start_offset)
+    out = []
+    for c in indexes:
+        body = data[c.chunk_start_offset + 9:c.chunk_start_offset + c.chunk_length]
+        out.append((c, [(r.log_time, r.data) for r in _chunk_records(body) if hasattr(r, 'log_time')]))
+    return out
+
+
+def corrupt(path, out, offset, nbytes=GARBAGE_BYTES, keep_summary=True, seed=0):
+    """Copy `path` to `out` with `nbytes` random bytes written at `offset`; without
+    `keep_summary` the copy also ends after its last chunk (no summary, no footer)."""
+    data = bytearray(path.read_bytes())
+    data[offset:offset + nbytes] = np.random.default_rng(seed).integers(0, 256, nbytes, dtype=np.uint8).tobytes()
+    if not keep_summary:
+        last = chunks_of(path)[-1][0]
+        data = data[:last.chunk_start_offset + last.chunk_length]
+    out.write_bytes(bytes(data))
+    return out
+
+
+def read_all(path):
+    damage = []
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter('always')
+        got = [(m.log_time_ns, m.cdr) for m in bag.read_messages(path, damage=damage)]
+    return got, damage, caught
+
+
+@pytest.fixture(scope='module')
+def clean_bag(tmp_path_factory):
+    return small_chunk_bag(tmp_path_factory.mktemp('faults') / 'clean.mcap')
+
+
+@pytest.mark.parametrize('keep_summary', [True, False], ids=['with-summary', 'no-summary'])
+@pytest.mark.parametrize('fraction', [0.05, 0.25, 0.5, 0.75, 0.9])
+def test_corrupt_chunks_are_skipped_and_counted(clean_bag, tmp_path, fraction, keep_summary):
+    chunks = chunks_of(clean_bag)
+    offset = int(chunks[-1][0].chunk_start_offset * fraction)
+    hit = [i for i, (c, _) in enumerate(chunks)
+           if c.chunk_start_offset < offset + GARBAGE_BYTES and c.chunk_start_offset + c.chunk_length > offset]
+    expected = [m for i, (_, msgs) in enumerate(chunks) if i not in hit for m in msgs]
+    lost = sum(len(chunks[i][1]) for i in hit)
+    assert hit and lost > 0
+    got, damage, caught = read_all(corrupt(clean_bag, tmp_path / 'bad.mcap', offset, keep_summary=keep_summary))
+    assert got == expected                              # every intact chunk, nothing else
+    assert len(damage) == 1 and damage[0].corrupt
+    assert damage[0].bytes >= GARBAGE_BYTES - 2 * chunks[0][0].chunk_length
+    if keep_summary:        # the summary names every chunk and the message count
+        assert damage[0].chunks == len(hit) and damage[0].messages == lost and damage[0].messages_known
+        assert damage[0].truncated_at is None
+    else:                   # damaged stretches count as one each; the file has no footer either
+        assert 1 <= damage[0].chunks <= len(hit)
+        assert damage[0].truncated_at == chunks[-1][0].chunk_start_offset + chunks[-1][0].chunk_length
+    messages = [str(w.message) for w in caught if issubclass(w.category, bag.CorruptBagWarning)]
+    assert len(messages) == 1 and 'damaged chunk' in messages[0]
+    assert ('truncated' in messages[0]) != keep_summary
+
+
+def test_one_corrupt_chunk_in_a_bag_of_big_chunks(tmp_path):
+    """The issue's case: 4 KB of random bytes a quarter into a complete bag of ~1 MB chunks."""
+    path = tmp_path / 'run.mcap'
+    write_run(path, n_blocks=40, chunk_size=300_000)
+    chunks = chunks_of(path)
+    size = path.stat().st_size
+    hit = [i for i, (c, _) in enumerate(chunks)
+           if c.chunk_start_offset < size // 4 + GARBAGE_BYTES and c.chunk_start_offset + c.chunk_length > size // 4]
+    assert len(hit) == 1 and len(chunks) >= 6
+    got, damage, _ = read_all(corrupt(path, tmp_path / 'bad.mcap', size // 4))
+    assert len(got) == 120 - len(chunks[hit[0]][1])
+    assert (damage[0].chunks, damage[0].messages) == (1, len(chunks[hit[0]][1]))
+
+
+def run_bag_cli(*args):
+    return subprocess.run([sys.executable, '-m', 'aba_acquisition.bag', *map(str, args)],
+                          capture_output=True, text=True, timeout=120)
+
+
+def test_repair_keeps_intact_chunks_and_says_what_it_skipped(clean_bag, tmp_path):
+    chunks = chunks_of(clean_bag)
+    bad = corrupt(clean_bag, tmp_path / 'bad.mcap', chunks[len(chunks) // 4][0].chunk_start_offset + 100)
+    intact, _, _ = read_all(bad)
+    proc = run_bag_cli('repair', bad, tmp_path / 'fixed')
+    assert proc.returncode == 1, proc.stderr            # done, but with losses
+    assert 'warning:' in proc.stderr and 'damaged chunk(s) skipped' in proc.stderr
+    assert 'Traceback' not in proc.stderr
+    fixed, damage, caught = read_all(tmp_path / 'fixed')
+    assert fixed == intact and not damage and not caught
+    info = bag.bag_info(tmp_path / 'fixed')
+    assert info.message_count == len(intact)
+    assert int(info.metadata[bag.REPAIR_METADATA_NAME]['messages_skipped']) == 1500 - len(intact)
+    verify = run_bag_cli('info', '--verify', bad)
+    assert verify.returncode == 1 and 'DAMAGED' in verify.stdout
+
+
+# ----------------------------------------------------------------------------- bad bag folders
+
+@pytest.mark.parametrize('text', ['{{{ not yaml', 'just a string', 'rosbag2_bagfile_information: 3',
+                                  '\x00\x01\x02garbage'])
+def test_garbage_metadata_yaml_is_a_one_line_error(tmp_path, text):
+    folder = tmp_path / 'run'
+    write_run(folder, n_blocks=2)
+    (folder / 'metadata.yaml').write_text(text)
+    with pytest.raises(ValueError, match='metadata.yaml'):
+        bag.bag_files(folder)
+    proc = run_bag_cli('info', folder)
+    assert proc.returncode == 2 and 'Traceback' not in proc.stderr
+    assert proc.stderr.strip().count('\n') == 0 and 'metadata.yaml' in proc.stderr
+
+
+def test_garbage_metadata_yaml_in_aba_play(tmp_path):
+    folder = tmp_path / 'run'
+    write_run(folder, n_blocks=2)
+    (folder / 'metadata.yaml').write_text('{{{ not yaml')
+    proc = subprocess.run(['aba-play', str(folder), '--fast'], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2 and 'Traceback' not in proc.stderr and 'metadata.yaml' in proc.stderr
+
+
+def test_metadata_naming_a_missing_file_reads_the_mcap_that_is_there(tmp_path):
+    folder = tmp_path / 'run'
+    write_run(folder, n_blocks=3)
+    (folder / 'run_0.mcap').rename(folder / 'renamed.mcap')
+    with pytest.warns(bag.MissingBagFileWarning, match='run_0.mcap'):
+        files = bag.bag_files(folder)
+    assert files == [folder / 'renamed.mcap']
+    with warnings.catch_warnings():
+        warnings.simplefilter('ignore', bag.MissingBagFileWarning)
+        assert len(list(bag.read_messages(folder))) == 9
+    (folder / 'renamed.mcap').unlink()
+    with pytest.raises(FileNotFoundError, match='names run_0.mcap'):
+        bag.bag_files(folder)
