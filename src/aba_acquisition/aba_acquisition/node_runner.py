@@ -26,7 +26,8 @@ def run_node(node_class, argv=None, name: str | None = None, **kwargs) -> int:
     messages already received then run, the node's `finish()` method, if it has one, runs with
     the context up (the localizer publishes the passages still waiting in its queue), and the
     node is destroyed. A node that shuts the context down
-    itself (the bridge at the end of its scenario) ends the loop too."""
+    itself (the bridge at the end of its scenario) ends the loop too, and so does a node that sets
+    a non-zero `exit_code` attribute (the recorder after a write error): that is the return value."""
     try:
         rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
         node = node_class(**kwargs)
@@ -44,7 +45,7 @@ def run_node(node_class, argv=None, name: str | None = None, **kwargs) -> int:
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     try:
-        while not stop.is_set() and rclpy.ok():
+        while not stop.is_set() and rclpy.ok() and not getattr(node, 'exit_code', 0):
             executor.spin_once(timeout_sec=SPIN_PERIOD_S)
         if rclpy.ok():
             _drain(executor, DRAIN_MAX_S)
@@ -57,7 +58,7 @@ def run_node(node_class, argv=None, name: str | None = None, **kwargs) -> int:
         executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()
-    return 0
+    return int(getattr(node, 'exit_code', 0) or 0)
 
 
 def _drain(executor: SingleThreadedExecutor, max_s: float) -> None:

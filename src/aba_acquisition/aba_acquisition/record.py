@@ -3,7 +3,10 @@
 Thin ROS shell around `bag.BagWriter` + `bag.BackgroundWriter`: raw (CDR) subscriptions with the
 QoS of `aba_acquisition.qos`, messages handed to the writer thread (the executor never waits for
 the disk), size/duration splitting, a free-disk-space guard and `/diagnostics`
-("aba_record: recording": written, dropped, MB/s, free disk).
+("aba_record: recording": written, dropped, MB/s, free disk). The recorder's failure is the
+run's failure: below the free-space limit it does not start (one line, exit code 2); a write
+error (full disk) or the guard stopping it later ends the process with one line
+``aba-record: error: ...`` and exit code 1, the bag kept as far as it is on disk.
 
     aba-record -o run_0612 --coach coach-7 --split-duration-s 600
     aba-record --topics aba/raw tacho --compression lz4
@@ -32,6 +35,8 @@ TOPIC_QOS: dict[str, QoSProfile] = {
     '/tacho': STREAM_QOS, '/crossings/passage': EVENT_QOS, '/crossings/assessment': EVENT_QOS,
     '/diagnostics': QoSProfile(depth=100),
 }
+
+RESERVE_BYTES = 256 << 10   # kept free next to the bag for cutting it back and metadata.yaml on a full disk
 
 PARAMS = (
     Param('output', '', 'bag directory to create (a path ending in .mcap: one file); "" = aba_<UTC time>'),
@@ -72,9 +77,14 @@ class RecorderNode(Node):
                                                             for k, v in overrides.items()])
         p = declare_all(self, PARAMS)
         now = datetime.now(timezone.utc).strftime('%Y%m%dT%H%M%SZ')
+        output = p['output'] or f'aba_{now}'
+        low_disk = bag.low_disk_error(output, int(p['min_free_disk_mb'] * 1e6))
+        if low_disk:    # say so and exit non-zero (run_node), rather than "recording" nothing
+            raise RuntimeError(f'not recording into {output}: {low_disk} (min_free_disk_mb)')
+        self.exit_code = 0
         self.topics = [bag.normalize_topic(self.resolve_topic_name(t)) for t in p['topics']]
         metadata = bag.run_metadata(coach=p['coach'], run_id=p['run_id'], parameters=p, recorder='aba-record')
-        writer = bag.BagWriter(p['output'] or f'aba_{now}', metadata, compression=p['compression'],
+        writer = bag.BagWriter(output, metadata, reserve_bytes=RESERVE_BYTES, compression=p['compression'],
                                chunk_size=p['chunk_size_kb'] * 1024, flush_interval_s=p['flush_interval_s'],
                                split_size_bytes=int(p['split_size_mb'] * 1e6) or None,
                                split_duration_s=p['split_duration_s'] or None)
@@ -83,6 +93,7 @@ class RecorderNode(Node):
         self._subs: dict[str, Any] = {}
         self._diag = diagnostics.Diagnostics(self, hardware_id='aba-record')
         self._diag.add_task('recording', self._status)
+        self._watch = self.create_timer(0.5, self._check_failed)
         self._subscribe_known()
         if len(self._subs) < len(self.topics):
             self._discovery = self.create_timer(0.5, self._subscribe_known)
@@ -124,6 +135,12 @@ class RecorderNode(Node):
             submit(topic, msgtype, cdr, clock.now().nanoseconds)
         return on_message
 
+    def _check_failed(self) -> None:
+        """A recorder that cannot record ends the run: one line on the console, exit code 1."""
+        if self.background.state in ('disk_full', 'error') and not self.exit_code:
+            print(f'aba-record: error: {self.background.error}', file=sys.stderr, flush=True)
+            self.exit_code = 1
+
     def _status(self):
         s = self.background.stats()
         missing = [t for t in self.topics if t not in self._subs]
@@ -144,6 +161,7 @@ class RecorderNode(Node):
 
     def close(self) -> None:
         self.background.close()
+        self._check_failed()    # closing can fail too (no room for the footer)
         s = self.background.stats()
         # printed, not logged: the last line of the run, also when /rosout has no subscriber left
         print(f'aba-record: closed {self.background.writer.path}: {s["written"]} messages written, '

@@ -163,3 +163,68 @@ def test_metadata_naming_a_missing_file_reads_the_mcap_that_is_there(tmp_path):
     (folder / 'renamed.mcap').unlink()
     with pytest.raises(FileNotFoundError, match='names run_0.mcap'):
         bag.bag_files(folder)
+
+
+# ----------------------------------------------------------------------------- a full disk
+
+@pytest.fixture
+def small_disk(tmp_path):
+    """A 2 MB file system for the recorder: a tmpfs (root), else a file size limit for the
+    recorder process (RLIMIT_FSIZE), which fails its writes the same way (an OSError)."""
+    disk = tmp_path / 'disk'
+    disk.mkdir()
+    mounted = subprocess.run(['mount', '-t', 'tmpfs', '-o', 'size=2m', 'tmpfs', str(disk)],
+                             capture_output=True).returncode == 0
+    yield disk, (None if mounted else _file_size_limit(2 << 20))
+    if mounted:
+        subprocess.run(['umount', str(disk)], check=True)
+
+
+def _file_size_limit(nbytes):
+    def limit():
+        import resource
+        import signal
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)   # an EFBIG error instead of the signal
+        resource.setrlimit(resource.RLIMIT_FSIZE, (nbytes, nbytes))
+    return limit
+
+
+def test_full_disk_ends_the_recording_with_an_error_and_keeps_what_is_on_disk(small_disk):
+    from aba_acquisition.msg_conv import block_to_msg
+    from test_bag import make_block
+    from test_record import Ros, publishers
+    disk, preexec = small_disk
+    out = disk / 'run'
+    proc = subprocess.Popen(['aba-record', '-o', str(out), '--topics', 'aba/raw', '--chunk-size-kb', '64',
+                             '--min-free-disk-mb', '0'], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True, preexec_fn=preexec)
+    ros = Ros()
+    try:
+        pub = publishers(ros)['aba/raw']
+        assert ros.spin_until(lambda: pub.get_subscription_count() >= 1, 60)
+        sent = 0
+        while proc.poll() is None and sent < 200:    # 200 blocks of ~100 kB do not fit in 2 MB
+            pub.publish(block_to_msg(make_block(sent)))
+            sent += 1
+            ros.spin_until(lambda: proc.poll() is not None, 0.05)
+        ros.spin_until(lambda: proc.poll() is not None, 60)
+    finally:
+        ros.close()
+        if proc.poll() is None:
+            proc.kill()
+        log, _ = proc.communicate(timeout=60)
+    assert proc.returncode == 1, log
+    errors = [line for line in log.splitlines() if line.startswith('aba-record: error:')]
+    assert len(errors) == 1 and ('No space left' in errors[0] or 'too large' in errors[0]), log
+    closed = [line for line in log.splitlines() if line.startswith('aba-record: closed')]
+    assert len(closed) == 1, log
+    written = int(closed[0].split(': ')[2].split(' messages written')[0])
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter('always')
+        sequences = [bag.decode(m.msgtype, m.cdr).sequence for m in bag.read_messages(out)]
+    assert 5 < written == len(sequences) < sent           # the counter is what the file holds
+    assert sequences == list(range(written))              # nothing lost before the failure
+    assert [w.category for w in caught] == [bag.TruncatedBagWarning]    # cut back: no damaged chunk
+    meta = bag.read_metadata_yaml(out / 'metadata.yaml')
+    assert meta['message_count'] == written and 'write failed' in meta['custom_data']['recording_error']
+    assert not (out / '.reserve').exists()

@@ -158,16 +158,14 @@ def test_recorder_killed_with_sigkill_is_readable_up_to_last_chunk(ros, tmp_path
     assert sequences == list(range(30))
 
 
-def test_disk_space_guard_stops_with_error_diagnostic(ros, tmp_path):
+def test_disk_space_guard_refuses_to_record_and_exits_non_zero(tmp_path):
     out = tmp_path / 'full'
-    proc = start_recorder('-o', str(out), '--topics', 'tacho', '--min-free-disk-mb', '1e12')
-    try:
-        assert ros.spin_until(lambda: RECORDING in ros.diagnostics)
-        level, message, values = ros.diagnostics[RECORDING]
-    finally:
-        stop(proc)
-    assert level == 2 and 'free disk space' in message and values['state'] == 'disk_full'
-    assert bag.bag_info(out).truncated_files == []   # closed cleanly when it stopped
+    proc = subprocess.run(['aba-record', '-o', str(out), '--topics', 'tacho', '--min-free-disk-mb', '1e12'],
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and 'not recording' in lines[0] and 'free disk space' in lines[0], proc.stderr
+    assert not out.exists()     # no empty bag left behind to block the next run's name
 
 
 def test_bad_options_fail_clearly(tmp_path):

@@ -1,11 +1,29 @@
 """`BackgroundWriter`: a `BagWriter` on its own thread with a bounded queue and a free-space guard."""
 from __future__ import annotations
 
+import shutil
 import time
+from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 from .types import message_definition
 from .writer import BagWriter
+
+
+def free_disk_bytes(path: Path) -> int:
+    """Free space of the file system `path` is (or will be) on [bytes]."""
+    target = Path(path).absolute()
+    while not target.is_dir() and target != target.parent:
+        target = target.parent
+    return shutil.disk_usage(target).free
+
+
+def low_disk_error(path: Path, min_free_bytes: int) -> str:
+    """'' if the file system of `path` has `min_free_bytes` free, else why recording must not go on."""
+    free = free_disk_bytes(path)
+    if free >= min_free_bytes:
+        return ''
+    return f'free disk space {free / 1e6:.0f} MB below the limit {min_free_bytes / 1e6:.0f} MB'
 
 
 class BackgroundWriter:
@@ -13,8 +31,11 @@ class BackgroundWriter:
 
     `submit` only enqueues; a message is dropped (and counted) when the queue holds more than
     `max_queue_bytes`, after a write error, or once free disk space fell below
-    `min_free_bytes`: then the bag is closed cleanly (summary, metadata.yaml) and the state
-    says why. Memory is bounded by `max_queue_bytes` whatever the run length.
+    `min_free_bytes`: then the bag is closed cleanly (summary, metadata.yaml), or after a write
+    error kept as far as it is on disk (`BagWriter` cuts it back to its last complete chunk),
+    and the state says why. `written` counts the messages in complete chunks on disk, so at
+    the end it is what the files hold; messages lost with a chunk that could not be written are
+    counted in `dropped`. Memory is bounded by `max_queue_bytes` whatever the run length.
     """
 
     STATES = ('recording', 'disk_full', 'error', 'closed')
@@ -31,7 +52,8 @@ class BackgroundWriter:
         self.error = ''
         self.written = 0
         self.dropped = 0
-        self.free_bytes = self._free_bytes()
+        self._accepted = 0      # messages the BagWriter took (in a chunk, maybe not on disk yet)
+        self.free_bytes = free_disk_bytes(writer.path)
         self._queued_bytes = 0
         self._lock = threading.Lock()
         self._queue: queue.SimpleQueue = queue.SimpleQueue()
@@ -112,7 +134,8 @@ class BackgroundWriter:
                 self._stop('error', f'write failed: {exc}')
             else:
                 with self._lock:
-                    self.written += 1
+                    self._accepted += 1
+                    self.written = self.writer.durable_count
                     self._bytes_in += len(message[2])
         with self._lock:
             self._queued_bytes -= len(message[2])
@@ -124,21 +147,18 @@ class BackgroundWriter:
             fn()
         except Exception as exc:
             self._stop('error', f'{getattr(fn, "__name__", "bag operation")} failed: {exc}')
-
-    def _free_bytes(self) -> int:
-        import shutil
-        target = self.writer.path if self.writer.path.is_dir() else self.writer.path.parent
-        return shutil.disk_usage(target).free
+        else:
+            self.written = self.writer.durable_count
 
     def _check_disk(self) -> None:
         now = time.monotonic()
         if now - self._last_disk_check < self.disk_check_period_s or self.state != 'recording':
             return
         self._last_disk_check = now
-        self.free_bytes = self._free_bytes()
-        if self.free_bytes < self.min_free_bytes:
-            self._stop('disk_full', f'free disk space {self.free_bytes / 1e6:.0f} MB below the limit '
-                                    f'{self.min_free_bytes / 1e6:.0f} MB: recording stopped, bag closed')
+        self.free_bytes = free_disk_bytes(self.writer.path)
+        error = low_disk_error(self.writer.path, self.min_free_bytes)
+        if error:
+            self._stop('disk_full', f'{error}: recording stopped, bag closed')
 
     def _stop(self, state: str, error: str) -> None:
         with self._lock:
@@ -149,4 +169,9 @@ class BackgroundWriter:
             self.writer.close()
         except Exception as exc:
             self.error += f'; closing the bag failed: {exc}'
+        with self._lock:
+            if self.writer.failed:      # what the BagWriter kept, and what was lost with the last chunk
+                self.error = self.writer.failed
+            self.written = self.writer.durable_count
+            self.dropped += self._accepted - self.written
 

@@ -2,7 +2,9 @@
 from __future__ import annotations
 
 import json
+import os
 import time
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
@@ -52,7 +54,7 @@ class BagWriter:
     def __init__(self, path: PathLike, metadata: Mapping[str, Any] | None = None, compression: str = 'zstd',
                  chunk_size: int = 1 << 20, split_size_bytes: int | None = None,
                  split_duration_s: float | None = None, flush_interval_s: float = 2.0,
-                 qos: Mapping[str, Sequence[Mapping]] | None = None) -> None:
+                 qos: Mapping[str, Sequence[Mapping]] | None = None, reserve_bytes: int = 0) -> None:
         if compression not in COMPRESSIONS:
             raise ValueError(f'compression must be one of {sorted(COMPRESSIONS)}, got {compression!r}')
         if chunk_size <= 0 or flush_interval_s <= 0:
@@ -83,6 +85,11 @@ class BagWriter:
         self._chunk_opened = 0.0
         self._closed_bytes = 0
         self._closed = False
+        self._failed = ''
+        self._durable_offset = 0
+        self._durable_file: tuple[int, int | None, int] = (0, None, 0)
+        self._durable_topics: dict[str, int] = {}
+        self._reserve = _make_reserve(self.path, reserve_bytes)
         if not self.single_file:
             self.path.mkdir(parents=True, exist_ok=True)
         self._open_file()
@@ -113,6 +120,12 @@ class BagWriter:
             stats = self._topics[topic]
         elif msgtype != stats.msgtype and normalize_msgtype(msgtype) != stats.msgtype:
             raise ValueError(f'topic {topic} has type {stats.msgtype}, not {msgtype}')
+        if self._failed:
+            raise OSError(f'bag {self.path} was abandoned after a write error: {self._failed}')
+        with self._abandon_on_oserror():
+            self._add(topic, stats, cdr, log_time_ns, publish_time_ns)
+
+    def _add(self, topic: str, stats: TopicStats, cdr: bytes, log_time_ns: int, publish_time_ns: int | None) -> None:
         self._maybe_split(log_time_ns)
         channel_id = self._channel(topic, stats)
         if self._writer_chunk_empty:
@@ -129,6 +142,7 @@ class BagWriter:
         current.end_ns = max(current.end_ns, log_time_ns)
         if self._stream.tell() != written:   # mcap wrote the full chunk (this message may start the next)
             self._writer_chunk_empty = True
+            self._mark_durable()
         self.maybe_flush()
 
     def write(self, topic: str, msgtype: str, msg: Any, log_time_ns: int) -> None:
@@ -148,8 +162,12 @@ class BagWriter:
 
     def flush(self) -> None:
         """Write the chunk in progress to the file now."""
-        self._writer.flush()
-        self._writer_chunk_empty = True
+        if self._failed:
+            return
+        with self._abandon_on_oserror():
+            self._writer.flush()
+            self._writer_chunk_empty = True
+            self._mark_durable()
 
     @property
     def files(self) -> list[Path]:
@@ -160,6 +178,18 @@ class BagWriter:
         return sum(f.count for f in self._files)
 
     @property
+    def durable_count(self) -> int:
+        """Messages in complete chunks on disk (what a reader finds if the process dies now)."""
+        if self._failed or self._closed:    # the counts were set back to what the files hold
+            return sum(f.count for f in self._files)
+        return sum(f.count for f in self._files[:-1]) + self._durable_file[0]
+
+    @property
+    def failed(self) -> str:
+        """'' or the write error after which the bag was abandoned (see `_abandon`)."""
+        return self._failed
+
+    @property
     def bytes_written(self) -> int:
         """Bytes in the files so far (closed files plus the current one, chunk in progress excluded)."""
         return self._closed_bytes + (self._stream.tell() if self._stream else 0)
@@ -168,10 +198,13 @@ class BagWriter:
         """Finish the current file (summary, footer) and write metadata.yaml."""
         if self._closed:
             return
-        self._close_file()
-        if not self.single_file:
-            write_metadata_yaml(self.path, self._files, self._topics, self.compression, self.metadata)
-        self._closed = True
+        if not self._failed:
+            with self._abandon_on_oserror():
+                self._close_file()
+                if not self.single_file:
+                    write_metadata_yaml(self.path, self._files, self._topics, self.compression, self.metadata)
+                self._closed = True
+                _remove_reserve(self._reserve)
 
     def __enter__(self) -> 'BagWriter':
         return self
@@ -185,16 +218,73 @@ class BagWriter:
 
     def _open_file(self) -> None:
         path = self._file_path(len(self._files))
+        self._files.append(FileStats(path))
+        self._durable_offset, self._durable_file = 0, (0, None, 0)
         self._stream = _UnbufferedFile(path)
         self._writer = Writer(self._stream, chunk_size=self.chunk_size, compression=COMPRESSIONS[self.compression])
         self._writer.start(profile='ros2', library=f'aba_acquisition/{software_version()}')
-        self._writer.add_metadata(RUN_METADATA_NAME, {**self.metadata, 'split_index': str(len(self._files))})
+        self._writer.add_metadata(RUN_METADATA_NAME, {**self.metadata, 'split_index': str(len(self._files) - 1)})
         self._channels, self._schemas = {}, {}
-        self._files.append(FileStats(path))
         self._writer_chunk_empty = True
+        self._mark_durable()
+
+    def _mark_durable(self) -> None:
+        """Everything written so far is on disk in complete records: remember it (see `_abandon`)."""
+        current = self._files[-1]
+        self._durable_offset = self._stream.tell() if self._stream else 0
+        self._durable_file = (current.count, current.start_ns, current.end_ns)
+        self._durable_topics = {t: s.count for t, s in self._topics.items()}
+
+    @contextmanager
+    def _abandon_on_oserror(self):
+        try:
+            yield
+        except OSError as exc:
+            self._abandon(exc)
+            raise
+
+    def _abandon(self, exc: OSError) -> None:
+        """After a write error (full disk): keep the bag as far as it is on disk.
+
+        The current file is cut back to its last complete chunk (a reader and `repair` read it
+        like a killed recording's), the reserve file is deleted to make room, and a directory
+        bag gets a metadata.yaml with the counts of what the files hold and the error in
+        `custom_data['recording_error']`. `failed` then says what happened and what was kept.
+        """
+        if self._failed:
+            return
+        self._failed = f'write failed: {exc}'
+        self._closed = True
+        _remove_reserve(self._reserve)
+        current = self._files[-1]
+        current.count, current.start_ns, current.end_ns = self._durable_file
+        for topic, stats in self._topics.items():
+            stats.count = self._durable_topics.get(topic, 0)
+        kept = [f'bag kept up to its last complete chunk ({self.durable_count} messages)']
+        try:
+            if self._stream is not None:
+                self._stream.close()
+            if self._durable_offset == 0:   # not even its header made it: no file rather than a broken one
+                current.path.unlink(missing_ok=True)
+                self._files.pop()
+            elif self._stream is not None:
+                os.truncate(current.path, self._durable_offset)
+        except OSError as err:
+            kept.append(f'cutting {current.path.name} back failed: {err}')
+        self._writer, self._stream = None, None
+        if not self.single_file:
+            try:
+                write_metadata_yaml(self.path, self._files, self._topics, self.compression,
+                                    {**self.metadata, 'recording_error': self._failed})
+                kept.append('metadata.yaml written')
+            except OSError as err:
+                kept.append(f'metadata.yaml not written: {err}')
+        self._failed += '; ' + ', '.join(kept) + '; no MCAP footer (`python -m aba_acquisition.bag repair` completes it)'
+
 
     def _close_file(self) -> None:
         self._writer.finish()
+        self._mark_durable()
         self._closed_bytes += self._stream.tell()
         self._stream.close()
         self._writer, self._stream = None, None
@@ -225,3 +315,20 @@ class BagWriter:
             self._channels[topic] = channel_id
         return channel_id
 
+
+
+def _make_reserve(path: Path, nbytes: int) -> Path | None:
+    """A file of `nbytes` next to the bag, deleted after a write error so that the bag can still be
+    cut back and its metadata.yaml written on a full disk (and deleted when the bag is closed)."""
+    if nbytes <= 0:
+        return None
+    reserve = path / '.reserve' if path.suffix != '.mcap' else path.with_name(path.name + '.reserve')
+    reserve.parent.mkdir(parents=True, exist_ok=True)
+    with open(reserve, 'wb') as f:
+        f.write(b'\0' * nbytes)
+    return reserve
+
+
+def _remove_reserve(reserve: Path | None) -> None:
+    if reserve is not None:
+        reserve.unlink(missing_ok=True)
