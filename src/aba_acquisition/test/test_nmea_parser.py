@@ -11,7 +11,7 @@ import pytest
 
 from aba_acquisition import nmea
 
-CORPUS = Path(__file__).resolve().parents[3] / '..' / 'shared' / 'corpus' / 'nmea'
+CORPUS = Path(__file__).resolve().parent / 'data' / 'nmea'   # gpsd logs, see data/nmea/README.md
 LOGS = ['bt451.log', 'bu353s4.log', 'firefly-II.log', 'gp-320fw-2019-04-07-coldboot.log', 'hemi.log',
         'nl2008u.log', 'ublox-zed-f9p-nmea.log']
 
