@@ -1,5 +1,5 @@
 # Source me: the venv (embedded ROS 2 from PyPI) or /opt/ros/jazzy, then the workspace overlay.
-# Tests, benchmarks and the demo stay on this machine (DESIGN.md, "Isolation").
+# Tests, benchmarks and the demo stay on this machine (docs/design.md, "Isolation").
 _aba_u=$(set -o | awk '$1=="nounset"{print $2}'); set +u   # ROS setup scripts read unset variables
 _aba_root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 if [ -f "$_aba_root/.venv/bin/activate" ]; then

@@ -2,7 +2,7 @@
 
 The ros-jazzy PyPI wheels ship files under ``<venv>/share`` naming
 ``/opt/python/cp3XY-cp3XY/...`` (the builder's interpreter); CMake then stops with
-"Imported target ... includes non-existent path" (shared/notes/ros2-from-pypi.md).
+"Imported target ... includes non-existent path" (docs/ros2-from-pypi.md).
 Idempotent: a second run finds nothing to rewrite.
 """
 import pathlib

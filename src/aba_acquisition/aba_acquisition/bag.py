@@ -1,4 +1,4 @@
-"""ROS 2 MCAP bags written and read without rclpy (DESIGN.md "Recording and replay").
+"""ROS 2 MCAP bags written and read without rclpy (docs/design.md "Recording and replay").
 
 File layout (a rosbag2 directory, what `ros2 bag record -s mcap` produces)::
 
@@ -52,7 +52,7 @@ MCAP_MAGIC = b'\x89MCAP0\r\n'
 RUN_METADATA_NAME = 'aba_run'
 ROSBAG2_VERSION = 9
 
-#: the suite's topics and their types (DESIGN.md, "Data flow and topics")
+#: the suite's topics and their types (docs/design.md, "Data flow and topics")
 SUITE_TOPICS: dict[str, str] = {
     '/aba/raw': 'aba_msgs/msg/AbaBlock',
     '/gps/fix': 'sensor_msgs/msg/NavSatFix',

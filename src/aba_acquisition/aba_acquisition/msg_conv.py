@@ -1,7 +1,7 @@
 """Translate between the ROS-free `Block` and `aba_msgs/AbaBlock` (no rclpy needed).
 
 Filling `float32[]` from bytes via array.array is ~250x faster than assigning an ndarray
-(shared/notes/ros2-from-pypi.md), which matters at 8 x 25.6 kHz.
+(docs/ros2-from-pypi.md), which matters at 8 x 25.6 kHz.
 """
 from __future__ import annotations
 

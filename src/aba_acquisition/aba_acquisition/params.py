@@ -6,6 +6,9 @@ breaks its check, so a nonsense YAML stops the node at start-up with a clear mes
 """
 from __future__ import annotations
 
+import inspect
+import io
+import tokenize
 from dataclasses import dataclass
 from typing import Any, Callable, Iterable
 
@@ -44,6 +47,22 @@ def declare_all(node, specs: Iterable[Param]) -> dict[str, Any]:
             raise ValueError(f'parameter {spec.name!r} = {value!r} is invalid: {spec.check_text or "check failed"}')
         values[spec.name] = value
     return values
+
+
+def field_comments(cls: type) -> dict[str, str]:
+    """{field: its trailing `# comment`} of a dataclass's source, so a config dataclass documents
+    its fields once, in its own source, and the ROS parameter descriptions (and the generated
+    parameter tables in docs/) repeat that text."""
+    out: dict[str, str] = {}
+    pending: str | None = None
+    for tok in tokenize.generate_tokens(io.StringIO(inspect.getsource(cls)).readline):
+        if tok.type == tokenize.NAME and pending is None and tok.start[1] == 4:
+            pending = tok.string               # a name at class-body indentation: maybe a field
+        elif tok.type == tokenize.COMMENT and pending is not None:
+            out[pending] = tok.string.lstrip('#').strip()
+        elif tok.type in (tokenize.NEWLINE, tokenize.NL):
+            pending = None
+    return out
 
 
 def load_node_params(path: str, node_name: str) -> dict[str, Any]:

@@ -1,9 +1,9 @@
-"""QoS profiles shared by every node of the suite (DESIGN.md: sensor QoS for raw streams,
-reliable for passages and assessments).
+"""QoS profiles shared by every node of the suite (docs/design.md, "Data flow and topics"),
+reliable for raw streams, passages and assessments alike.
 
 Raw-stream *publishers* are reliable so that both best-effort monitors and the subscribers
 that must not lose a block (localizer, recorder) can match: a best-effort publisher cannot
-serve a reliable subscriber (shared/notes/ros2-from-pypi.md).
+serve a reliable subscriber (docs/ros2-from-pypi.md).
 """
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy,
                        qos_profile_sensor_data)

@@ -11,7 +11,7 @@ the run for growing channel counts and prints the largest one with zero loss.
     python src/aba_acquisition/benchmarks/bench_acquisition.py --duration-s 300 --channels 8
     python src/aba_acquisition/benchmarks/bench_acquisition.py --sweep --sweep-duration-s 30
 
-Isolation: localhost-only discovery and a domain id of its own (DESIGN.md).
+Isolation: localhost-only discovery and a domain id of its own (docs/design.md).
 """
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Keep this package's tests on this machine and on a DDS domain of their own (DESIGN.md, Isolation)."""
+"""Keep this package's tests on this machine and on a DDS domain of their own (docs/design.md, Isolation)."""
 import os
 
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'

@@ -1,4 +1,4 @@
-# localizer_node parameters (README, "Localizer"). Types are strict: keep the decimal points.
+# localizer_node parameters (docs/localizer.md). Types are strict: keep the decimal points.
 # Start: localizer_node --ros-args --params-file localizer.yaml -p register_path:=crossings.csv
 localizer_node:
   ros__parameters:

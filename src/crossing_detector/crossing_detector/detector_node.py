@@ -2,7 +2,7 @@
 /diagnostics, and a row per assessment in the health database (thesis 5.2.1, 5.3.3).
 
 A thin shell: parameters and messages are translated here, the verdict comes from
-`evaluation.evaluate`, the same core the offline tools run. Parameters: see `SPECS` and
+`evaluation.evaluate`, the same core the offline tools run. Parameters: see `PARAMS` and
 `config/detector.yaml` (`--ros-args --params-file`).
 """
 from __future__ import annotations
@@ -37,7 +37,7 @@ def _band_ok(v) -> bool:
     return len(v) == 2 and 0 < v[0] < v[1]
 
 
-SPECS = [
+PARAMS = [
     Param('calibration_file', '', 'calibration YAML written by crossing-calibrate; empty: every '
           'crossing is reported "not calibrated"'),
     Param('band1_hz', list(DEFAULT_CONFIG.band1_hz), 'first SAWP band [Hz] (thesis 5.3.2: 230-350)',
@@ -71,7 +71,7 @@ SPECS = [
 class DetectorNode(Node):
     def __init__(self) -> None:
         super().__init__('detector_node')
-        p = declare_all(self, SPECS)
+        p = declare_all(self, PARAMS)
         self._config, self._error_severity = detector_settings(p)
         self._calibration = None
         if p['calibration_file']:

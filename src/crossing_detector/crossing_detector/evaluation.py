@@ -5,7 +5,7 @@ Levels (values of diagnostic_msgs/DiagnosticStatus and aba_msgs/CrossingAssessme
   * incomplete passage (the localizer's flags: missing samples, clipping, ...): WARN,
     "incomplete: <flags>", not assessed. The crossing may be fine; the measurement is not.
   * no calibration for the crossing type / direction / wheel: STALE, "not calibrated", not
-    assessed (DESIGN.md: "not calibrated", never a guess). STALE, the diagnostic level for "no
+    assessed (docs/design.md: "not calibrated", never a guess). STALE, the diagnostic level for "no
     current information", because nothing can be said about the crossing's health. The raw
     (un-normalized) SAWP is still computed when the window is good, for the report's figures.
   * a window the detector rejects (too short, NaN): ERROR, "not assessed: <reason>".

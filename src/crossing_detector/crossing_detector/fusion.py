@@ -51,7 +51,7 @@ class FusionConfig:
     odometer_noise_m_per_sqrt_m: float = 0.005     # along-track slip/quantisation noise
     gps_odometer_noise_m_per_sqrt_m: float = 0.05  # the same for distance integrated from GPS speed
     lateral_noise_m_per_sqrt_m: float = 0.02       # path-model error across the track
-    heading_noise_rad_per_sqrt_m: float = 0.001
+    heading_noise_rad_per_sqrt_m: float = 0.001    # heading random walk of the path model
     curvature_sigma_per_m: float = 5e-4             # stationary curvature spread (R ~ 2 km) [1/m]
     curvature_length_m: float = 150.0               # its correlation length along the track
     scale_noise_per_sqrt_m: float = 2e-6            # wheel wear / diameter drift

@@ -69,7 +69,7 @@ class LocalizerConfig:
     impact_feedback: bool = True          # a found impact corrects the fused position (landmark)
     impact_feedback_sigma_m: float = 0.1  # its 1-sigma (impact position spread, thesis 3.3.2)
     feedback_agreement_m: float = 0.3     # the wheels' shifts must agree this well
-    run_id: str = ''
+    run_id: str = ''                      # copied into every passage
     fusion: FusionConfig = field(default_factory=FusionConfig)
 
     def __post_init__(self) -> None:

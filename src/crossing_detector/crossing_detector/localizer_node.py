@@ -20,7 +20,7 @@ from sensor_msgs.msg import NavSatFix
 from aba_acquisition.held_publisher import HeldPublisher
 from aba_acquisition.node_runner import run_node
 from aba_acquisition.diagnostics import ERROR, OK, STALE, WARN, Diagnostics
-from aba_acquisition.params import Param, declare_all, non_negative, positive
+from aba_acquisition.params import Param, declare_all, field_comments, non_negative, positive
 from aba_acquisition.qos import EVENT_QOS, STREAM_QOS
 
 from .fusion import FusionConfig
@@ -39,11 +39,12 @@ def _config_params() -> list[Param]:
     out = []
     for cls, prefix in ((LocalizerConfig, ''), (FusionConfig, 'fusion.')):
         defaults = cls()
+        comments = field_comments(cls)
         for f in dataclasses.fields(cls):
             if f.name == 'fusion':
                 continue
             value = getattr(defaults, f.name)
-            out.append(Param(prefix + f.name, value, f'{cls.__name__}.{f.name} (see README, "Localizer")'))
+            out.append(Param(prefix + f.name, value, comments.get(f.name, f'{cls.__name__}.{f.name}')))
     return out
 
 

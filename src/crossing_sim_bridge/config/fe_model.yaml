@@ -2,7 +2,7 @@
 # `crossing-sim passage ... --params FILE.yaml` merges a (partial) file of this layout over these
 # defaults; unknown keys or wrong types are errors. SI units throughout (m, s, N, kg, rad).
 # Sources: thesis 2.2.1 / 3.3.2 (railpad, ballast, suspension, static load), 4.4 (crossing modes),
-# 5.2.2 / 5.4.3 (degradation states); the fitted values are explained in README, "Reduced FE model".
+# 5.2.2 / 5.4.3 (degradation states); the fitted values are explained in docs/fe-model.md.
 # This file is kept identical to crossing_sim_bridge.synthesis.DEFAULT_PARAMS (a test checks it).
 track: {young_pa: 210000000000.0, shear_modulus_pa: 81000000000.0, area_m2: 0.006977,
   inertia_m4: 2.338e-05, mass_kg_per_m: 54.77, shear_coefficient: 0.4, sleeper_spacing_m: 0.6,

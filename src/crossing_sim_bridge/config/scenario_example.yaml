@@ -72,7 +72,7 @@ crossings:                  # sorted by position; each one is passed by every in
   #   nose_side: left
   #   orientation: facing
   #   fe_file: my_passage.csv        # CSV or LS-DYNA nodout, relative to this file
-  #   fe_options: {units: mm_ms}     # passed to the FE importer (see README, "Simulation bridge")
+  #   fe_options: {units: mm_ms}     # passed to the FE importer (see docs/simulation.md)
 
 synthesis:                  # the crossing passages (synthesized once, cached on disk)
   before_m: 1.5             # window before the nose tip [m]

@@ -1,6 +1,6 @@
 """sim_bridge_node: replays a route scenario (`coach_run.CoachRun`) into the live topics of the
 acquisition nodes, `aba/raw`, `gps/fix`, `gps/vel` and `tacho` (STREAM_QOS), so the onboard chain
-runs unchanged with no coach (DESIGN.md "Simulation bridge").
+runs unchanged with no coach (docs/design.md "Simulation bridge").
 
 Pacing: `rate` x real time on the events' availability times (1.0 = real time). `rate: 0.0` is
 the fast mode: as fast as the subscribers take it, at most `max_rate` x real time, and every

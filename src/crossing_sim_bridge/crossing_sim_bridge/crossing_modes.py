@@ -4,7 +4,7 @@ as a modal subsystem driven by the contact force at the contact point and seen a
 Why this form. Thesis 4.4 and 5.3.2 tie the two VABA bands to the crossing's natural response.
 Coupled two-way into the reduced model, such modes cannot carry them: the fe-model findings showed
 oscillators hung on rail nodes act as absorbers, and a frequency-domain check of this model
-(README, "Reduced FE model") with the four modes in series between rail and contact, for effective masses
+(docs/fe-model.md) with the four modes in series between rail and contact, for effective masses
 from 150 kg to 5 t, left the contact-force response at 460-650 Hz at most 0.15 of its 230-350 Hz
 peak: a rigid 750 kg wheel on a 1.1 GN/m contact spring low-passes everything above the
 wheel-track resonance (about 300 Hz here), whatever the crossing does. The axle box of the real
@@ -19,7 +19,7 @@ the wheel is on the crossing panel and contributes its accelerance to the ABA,
 the limit of modes with small participation at the contact (no feedback on F) and large
 participation at the axle box. It is discretized with the bilinear transform, which is the
 Newmark average-acceleration rule, at the simulation rate. The effective masses m_j were fitted
-(README, "Reduced FE model") so that the nominal VABA at 28-36 km/h holds its largest global wavelet power in
+(docs/fe-model.md) so that the nominal VABA at 28-36 km/h holds its largest global wavelet power in
 the thesis's bands (4.3.1) with the thesis's ratio of band 2 to band 1 at the impact (5.4.2).
 
 Trailing direction (thesis 4.3.2): the impact lies on the wing rail, the bands shift slightly

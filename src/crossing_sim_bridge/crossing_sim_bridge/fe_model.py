@@ -60,7 +60,7 @@ class SimResult:
 
 
 #: nose tip position relative to the middle of the modelled track [m]; the value the crossing modes
-#: were fitted with (README, "Reduced FE model"), which centred the default 2 m + 1.2 m lead-in / 2 m window
+#: were fitted with (docs/fe-model.md), which centred the default 2 m + 1.2 m lead-in / 2 m window
 NOSE_TIP_FROM_TRACK_MIDDLE_M = 0.6
 
 
