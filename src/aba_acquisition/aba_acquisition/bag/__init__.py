@@ -1,4 +1,4 @@
-"""ROS 2 MCAP bags written and read without rclpy (DESIGN.md "Recording and replay").
+"""ROS 2 MCAP bags written and read without rclpy (docs/design.md "Recording and replay").
 
 File layout (a rosbag2 directory, what `ros2 bag record -s mcap` produces)::
 

@@ -16,7 +16,7 @@ RUN_METADATA_NAME = 'aba_run'
 REPAIR_METADATA_NAME = 'aba_repair'    # what `repair` skipped
 ROSBAG2_VERSION = 9
 
-#: the suite's topics and their types (DESIGN.md, "Data flow and topics")
+#: the suite's topics and their types (docs/design.md, "Data flow and topics")
 SUITE_TOPICS: dict[str, str] = {
     '/aba/raw': 'aba_msgs/msg/AbaBlock',
     '/gps/fix': 'sensor_msgs/msg/NavSatFix',
