@@ -183,10 +183,12 @@ class GpsNode(Node):
         stats = self.decoder.stats
         values = stats.as_dict()
         values['vel_without_course'] = self.vel_without_course
-        rejected = stats.rejected + stats.parse_error
+        rejected = stats.rejected + stats.parse_error + values['invalid']
         new, self._rejected_seen = rejected - self._rejected_seen, rejected
         if new:
-            return WARN, f'{new} bad lines in the last period ({rejected} in total)', values
+            reasons = ', '.join(f'{k} {v}' for k, v in sorted(stats.invalid.items()))
+            return WARN, (f'{new} bad lines or impossible values in the last period ({rejected} in total'
+                          + (f'; impossible: {reasons}' if reasons else '') + ')'), values
         return OK, f'{stats.valid} valid sentences, {rejected} rejected in total', values
 
     def _fix_status(self):

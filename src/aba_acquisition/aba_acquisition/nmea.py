@@ -34,6 +34,12 @@ Conventions (after nmea_navsat_driver where sensible):
   autonomous fix;
 * velocity from VTG, or from RMC when the stream has no VTG; course unknown (stationary
   receivers leave it empty) gives NaN course;
+* impossible values are not passed on as a fix (the XOR checksum lets 1 random corruption in
+  256 through): a latitude outside [-90, 90] deg, a longitude outside [-180, 180] deg, an HDOP
+  that is not > 0, an MSL altitude outside `ALTITUDE_RANGE_M` turn the fix into NO_FIX (NaN
+  position, `GpsFix.invalid` says why); a speed outside [0, `MAX_SPEED_MPS`] drops the velocity,
+  a course outside [0, 360] deg makes it unknown, a negative GST deviation drops the GST. Each
+  is counted by reason in `DecoderStats.invalid`;
 * the date comes from the latest RMC or ZDA; a GGA time is combined with it (across midnight
   by the nearer day). Times are never compared with gpsd's `.chk` (it adds 1024 weeks).
 """
@@ -57,6 +63,10 @@ DEFAULT_UERE_M = 4.0
 GST_MAX_AGE_S = 2.0
 KNOT_MPS = 1852.0 / 3600.0
 MAX_LINE_BYTES = 1024          # NMEA caps a sentence at 82 characters; longer is garbage
+#: what a civil GNSS receiver can report (the COCOM export limits: 18 km altitude, 515 m/s)
+ALTITUDE_RANGE_M = (-1000.0, 18000.0)   # MSL; the lowest land is -430 m
+MAX_SPEED_MPS = 515.0
+INVALID_REASONS = ('latitude', 'longitude', 'hdop', 'altitude', 'speed', 'course', 'gst')
 
 GGA_STATUS = {0: STATUS_NO_FIX, 1: STATUS_FIX, 2: STATUS_SBAS_FIX, 3: STATUS_FIX,
               4: STATUS_GBAS_FIX, 5: STATUS_GBAS_FIX, 6: STATUS_FIX, 7: STATUS_NO_FIX,
@@ -89,6 +99,7 @@ class GpsFix:
     satellites: int
     covariance_enu_m2: tuple[float, float, float]
     covariance_type: int                # COV_*
+    invalid: str = ''                   # why a reported fix was turned into NO_FIX (INVALID_REASONS)
 
 
 @dataclass(frozen=True)
@@ -121,6 +132,7 @@ class DecoderStats:
     too_long: int = 0
     parse_error: int = 0
     used: Counter = field(default_factory=Counter)      # by sentence type
+    invalid: Counter = field(default_factory=Counter)   # impossible values, by INVALID_REASONS
     ignored: Counter = field(default_factory=Counter)   # valid but not used, by type (bounded)
 
     @property
@@ -133,6 +145,8 @@ class DecoderStats:
                                              'no_checksum', 'binary', 'collided', 'garbage', 'too_long',
                                              'parse_error')}
         out['ignored'] = sum(self.ignored.values())
+        out['invalid'] = sum(self.invalid.values())
+        out.update({f'invalid_{reason}': self.invalid[reason] for reason in INVALID_REASONS})
         return out
 
 
@@ -153,6 +167,20 @@ def _int(value, default: int = 0) -> int:
         return int(value) if value not in (None, '') else default
     except (TypeError, ValueError):
         return default
+
+
+def fix_problem(latitude_deg: float, longitude_deg: float, hdop: float = NAN,
+                altitude_msl_m: float = NAN) -> str:
+    """'' for a possible fix, else the first impossible value (INVALID_REASONS); NaN = not given."""
+    if not -90.0 <= latitude_deg <= 90.0:
+        return 'latitude'
+    if not -180.0 <= longitude_deg <= 180.0:
+        return 'longitude'
+    if not (math.isnan(hdop) or hdop > 0.0):
+        return 'hdop'
+    if not (math.isnan(altitude_msl_m) or ALTITUDE_RANGE_M[0] <= altitude_msl_m <= ALTITUDE_RANGE_M[1]):
+        return 'altitude'
+    return ''
 
 
 def _lat_lon(msg) -> tuple[float, float]:
@@ -209,6 +237,7 @@ class NmeaDecoder:
         self.uere_m = float(uere_m)
         self.stats = DecoderStats()
         self._partial = b''
+        self._discarding = False
         self._date: dt.date | None = None
         self._date_tod: dt.time | None = None
         self._gst: tuple[dt.time | None, tuple[float, float, float]] | None = None
@@ -219,12 +248,17 @@ class NmeaDecoder:
     # -- bytes -> sentences ---------------------------------------------------------------
     def feed(self, data: bytes) -> list[GpsFix | GpsVelocity | GpsTime]:
         """Decode `data` (any chunking); returns the events of the complete lines in it."""
+        if self._discarding:        # the rest of a line already counted too long
+            end = data.find(b'\n')
+            if end < 0:
+                return []
+            data, self._discarding = data[end + 1:], False
         buf = self._partial + data
         *lines, self._partial = buf.split(b'\n')
-        if len(self._partial) > MAX_LINE_BYTES:
+        if len(self._partial) > MAX_LINE_BYTES:     # counted once per line, however many reads
             self.stats.lines += 1
             self.stats.too_long += 1
-            self._partial = b''
+            self._partial, self._discarding = b'', True
         events: list = []
         for raw in lines:
             events.extend(self.feed_line(raw))
@@ -303,16 +337,20 @@ class NmeaDecoder:
         lat, lon = _lat_lon(msg)
         alt_msl, sep = _float(msg.altitude), _float(msg.geo_sep)
         satellites = _int(msg.num_sats, -1)
-        if status == STATUS_NO_FIX or satellites == 0 or not (math.isfinite(lat) and math.isfinite(lon)):
-            status, lat, lon, alt_msl = STATUS_NO_FIX, NAN, NAN, NAN
         hdop = _float(msg.horizontal_dil)
-        cov, cov_type = self._covariance(msg.timestamp, hdop)
+        invalid = ''
+        if status != STATUS_NO_FIX and satellites != 0 and math.isfinite(lat) and math.isfinite(lon):
+            invalid = self._invalid(fix_problem(lat, lon, hdop, alt_msl))
+        if invalid or status == STATUS_NO_FIX or satellites == 0 or not (math.isfinite(lat) and math.isfinite(lon)):
+            status, lat, lon, alt_msl = STATUS_NO_FIX, NAN, NAN, NAN
+        cov, cov_type = self._covariance(msg.timestamp, hdop if not invalid else NAN)
         return [GpsFix(sentence='GGA', talker=talker, utc_time=msg.timestamp,
                        utc=self._full_utc(msg.timestamp), latitude_deg=lat, longitude_deg=lon,
                        altitude_m=alt_msl + (sep if math.isfinite(sep) else 0.0),
                        altitude_msl_m=alt_msl, geoid_separation_m=sep, quality=quality, status=status,
                        service=TALKER_SERVICE.get(talker, SERVICE_GPS), hdop=hdop,
-                       satellites=max(satellites, 0), covariance_enu_m2=cov, covariance_type=cov_type)]
+                       satellites=max(satellites, 0), covariance_enu_m2=cov, covariance_type=cov_type,
+                       invalid=invalid)]
 
     def _on_rmc(self, msg, talker: str) -> list:
         events: list = []
@@ -321,11 +359,14 @@ class NmeaDecoder:
         valid = msg.status == 'A'
         speed = _float(msg.spd_over_grnd) * KNOT_MPS
         if valid and not self._vtg_seen and math.isfinite(speed):
-            events.append(GpsVelocity('RMC', msg.timestamp, speed, _float(msg.true_course)))
+            events += self._velocity('RMC', msg.timestamp, speed, _float(msg.true_course))
         self._rmc_since_gga += 1
         if self._rmc_since_gga >= 2:
             lat, lon = _lat_lon(msg) if valid else (NAN, NAN)
             status = STATUS_FIX if valid and math.isfinite(lat) and math.isfinite(lon) else STATUS_NO_FIX
+            invalid = self._invalid(fix_problem(lat, lon)) if status == STATUS_FIX else ''
+            if invalid:
+                status = STATUS_NO_FIX
             if status == STATUS_NO_FIX:
                 lat = lon = NAN
             events.append(GpsFix(sentence='RMC', talker=talker, utc_time=msg.timestamp,
@@ -333,7 +374,7 @@ class NmeaDecoder:
                                  altitude_m=NAN, altitude_msl_m=NAN, geoid_separation_m=NAN, quality=-1,
                                  status=status, service=TALKER_SERVICE.get(talker, SERVICE_GPS),
                                  hdop=NAN, satellites=0, covariance_enu_m2=(NAN, NAN, NAN),
-                                 covariance_type=COV_UNKNOWN))
+                                 covariance_type=COV_UNKNOWN, invalid=invalid))
         return events
 
     def _on_vtg(self, msg, talker: str) -> list:
@@ -342,12 +383,30 @@ class NmeaDecoder:
         speed = speed_kmph / 3.6 if math.isfinite(speed_kmph) else _float(msg.spd_over_grnd_kts) * KNOT_MPS
         if not math.isfinite(speed):
             return []
-        return [GpsVelocity('VTG', None, speed, _float(msg.true_track))]
+        return self._velocity('VTG', None, speed, _float(msg.true_track))
+
+    def _velocity(self, sentence: str, tod: dt.time | None, speed_mps: float, course_deg: float) -> list:
+        """A velocity event, unless its speed is impossible; an impossible course becomes unknown."""
+        if not 0.0 <= speed_mps <= MAX_SPEED_MPS:
+            self._invalid('speed')
+            return []
+        if not (math.isnan(course_deg) or 0.0 <= course_deg <= 360.0):
+            self._invalid('course')
+            course_deg = NAN
+        return [GpsVelocity(sentence, tod, speed_mps, course_deg)]
+
+    def _invalid(self, reason: str) -> str:
+        if reason:
+            self.stats.invalid[reason] += 1
+        return reason
 
     def _on_gst(self, msg, talker: str) -> list:
         std_lat, std_lon, std_alt = (_float(msg.std_dev_latitude), _float(msg.std_dev_longitude),
                                      _float(msg.std_dev_altitude))
         if all(math.isfinite(v) for v in (std_lat, std_lon, std_alt)):
+            if min(std_lat, std_lon, std_alt) < 0.0:
+                self._invalid('gst')
+                return []
             self._gst = (msg.timestamp, (std_lon ** 2, std_lat ** 2, std_alt ** 2))
         return []
 

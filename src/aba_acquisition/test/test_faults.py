@@ -3,7 +3,7 @@
 Each test reproduces one fault of issue 20 and asserts the outcome: the intact part kept, a
 counted or one-line report, a non-zero exit code where the run failed.
 """
-import io
+import math
 import subprocess
 import sys
 import warnings
@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from mcap.reader import make_reader
 
-from aba_acquisition import bag
+from aba_acquisition import bag, nmea
 from aba_acquisition.bag.reader import _chunk_records
 from test_bag import T0, tacho, write_run
 
@@ -228,3 +228,77 @@ def test_full_disk_ends_the_recording_with_an_error_and_keeps_what_is_on_disk(sm
     meta = bag.read_metadata_yaml(out / 'metadata.yaml')
     assert meta['message_count'] == written and 'write failed' in meta['custom_data']['recording_error']
     assert not (out / '.reserve').exists()
+
+
+# ----------------------------------------------------------------------------- impossible fixes
+
+IMPOSSIBLE_GGA = nmea.with_checksum('GPGGA,120000.00,9512.0000,N,20006.6000,E,1,08,-5.0,50.0,M,0.0,M,,')
+
+
+def gga(lat='5200.0000', ns='N', lon='00418.0000', ew='E', hdop='0.9', alt='50.0'):
+    return nmea.with_checksum(f'GPGGA,120000.00,{lat},{ns},{lon},{ew},1,08,{hdop},{alt},M,0.0,M,,')
+
+
+@pytest.mark.parametrize('sentence,reason', [
+    (IMPOSSIBLE_GGA, 'latitude'),                       # the issue's case: 95.2 deg, 200.11 deg, HDOP -5
+    (gga(lon='20006.6000'), 'longitude'),
+    (gga(hdop='-5.0'), 'hdop'),
+    (gga(hdop='0.0'), 'hdop'),
+    (gga(alt='99999.0'), 'altitude'),
+    (gga(alt='-5000.0'), 'altitude'),
+])
+def test_impossible_gga_is_no_fix_and_counted_by_reason(sentence, reason):
+    d = nmea.NmeaDecoder()
+    (fix,) = d.feed((sentence + '\r\n').encode())
+    assert fix.status == nmea.STATUS_NO_FIX and fix.invalid == reason
+    assert math.isnan(fix.latitude_deg) and math.isnan(fix.longitude_deg)
+    assert d.stats.invalid == {reason: 1} and d.stats.as_dict()[f'invalid_{reason}'] == 1
+    (good,) = d.feed((gga() + '\r\n').encode())         # the next sane fix goes out as before
+    assert good.status == nmea.STATUS_FIX and good.latitude_deg == pytest.approx(52.0) and not good.invalid
+
+
+def test_impossible_rmc_fix_speed_course_and_gst():
+    d = nmea.NmeaDecoder()
+    rmc = nmea.with_checksum('GPRMC,120000.00,A,9512.0000,N,00418.0000,E,9999.0,400.0,020126,,,A')
+    events = d.feed(((rmc + '\r\n') * 2).encode())      # two RMC without GGA: RMC gives the fix
+    fixes = [e for e in events if isinstance(e, nmea.GpsFix)]
+    assert [f.status for f in fixes] == [nmea.STATUS_NO_FIX] and fixes[0].invalid == 'latitude'
+    assert not [e for e in events if isinstance(e, nmea.GpsVelocity)]     # 9999 kn = 5.1 km/s
+    vtg = nmea.with_checksum('GPVTG,400.0,T,,M,10.0,N,18.52,K,A')
+    (vel,) = d.feed((vtg + '\r\n').encode())
+    assert vel.speed_mps == pytest.approx(5.144, abs=1e-3) and math.isnan(vel.course_deg)
+    d.feed((nmea.with_checksum('GPGST,120000.00,1.0,,,,-1.0,1.0,2.0') + '\r\n').encode())
+    assert d.stats.invalid == {'latitude': 1, 'speed': 2, 'course': 1, 'gst': 1}
+
+
+def test_too_long_counts_lines_not_reads():
+    d = nmea.NmeaDecoder()
+    line = b'$' + b'X' * (2 << 20) + b'\n'
+    for i in range(0, len(line), 2048):                # a 2 MB line in 2 kB reads
+        d.feed(line[i:i + 2048])
+    events = d.feed((gga() + '\r\n').encode())
+    assert d.stats.too_long == 1 and d.stats.lines == 2 and len(events) == 1
+
+
+def test_gps_node_does_not_publish_an_impossible_fix_as_fix():
+    from diagnostic_msgs.msg import DiagnosticArray
+    from sensor_msgs.msg import NavSatFix
+    from acq_ros import Collector, start_node, stop_node
+    from test_gps_node import Pty, diag_values
+    p = Pty()
+    col = Collector({'/gps/fix': NavSatFix, '/diagnostics': DiagnosticArray})
+    proc = start_node('gps_node', {'port': p.path})
+    try:
+        assert col.wait_for(lambda: (diag_values(col, p.path, 'serial') or {}).get('open') == 'True', 30.0, proc)
+        p.write_paced((IMPOSSIBLE_GGA + '\r\n' + gga() + '\r\n').encode())
+        fixes = col.wait_count('/gps/fix', 2, 30.0, proc)
+        assert [f.status.status for f in fixes] == [NavSatFix().status.STATUS_NO_FIX, NavSatFix().status.STATUS_FIX]
+        assert math.isnan(fixes[0].latitude) and fixes[1].latitude == pytest.approx(52.0)
+        assert col.wait_for(lambda: (diag_values(col, p.path, 'nmea') or {}).get('invalid_latitude') == '1', 30.0)
+        values = diag_values(col, p.path, 'nmea')
+        assert values['invalid'] == '1'
+    finally:
+        rc, err = stop_node(proc)
+        col.close()
+        p.close()
+    assert rc == 0, err

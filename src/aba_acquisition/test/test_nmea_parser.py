@@ -247,8 +247,8 @@ def test_unknown_types_are_bounded_and_long_lines_dropped():
     d.feed(b''.join(nmea.with_checksum(f'GPX{i:02d},1').encode() + b'\n' for i in range(100)))
     assert sum(d.stats.ignored.values()) == 100 and len(d.stats.ignored) <= d.MAX_IGNORED_TYPES + 1
     d.feed(b'$' + b'A' * 5000)
-    d.feed(b'B' * 5000 + b'\n')
-    assert d.stats.too_long == 2 and len(d._partial) == 0
+    d.feed(b'B' * 5000 + b'\n')            # the rest of the same line
+    assert d.stats.too_long == 1 and len(d._partial) == 0
 
 
 @pytest.mark.parametrize('lat,lon', [(52.0, 4.3), (-45.8775655, 170.500111), (0.5, -179.99999999),
