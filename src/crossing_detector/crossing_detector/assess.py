@@ -10,7 +10,7 @@ import numpy as np
 
 from . import rules
 from . import sawp as _sawp
-from .sawp import is_finite_number, require_positive
+from .sawp import is_finite_number, require_gamma, require_positive
 
 
 def _band_ok(band) -> bool:
@@ -136,6 +136,8 @@ def sawp_curves(aba: np.ndarray, fs_hz: float, config: DetectorConfig = DEFAULT_
     """
     x = _sawp.validate_signal(aba, fs_hz, config.bands_hz, config.dj)
     out = _sawp.sawp_blocked(x, float(fs_hz), config.bands_hz, config.dj, dtype='float32')
+    if not np.isfinite(out).all():
+        raise ValueError('SAWP is not finite (the window overflows the wavelet transform)')
     return out[0], out[1]
 
 
@@ -177,7 +179,7 @@ def assess_window(aba: np.ndarray, fs_hz: float, gamma: float | None,
     gamma None means "not calibrated": the raw curves are returned and nothing is detected.
     """
     if gamma is not None:
-        gamma = require_positive('gamma', gamma)
+        gamma = require_gamma('gamma', gamma)
     b1, b2 = sawp_curves(aba, fs_hz, config)
     i = _impact_in(b1, None) if impact_index is None else _check_index(impact_index, b1.size)
     calibrated = gamma is not None

@@ -32,7 +32,7 @@ import numpy as np
 import yaml
 
 from .assess import DetectorConfig
-from .sawp import is_finite_number, require_positive
+from .sawp import is_finite_number, require_gamma, require_positive
 from .passage import DIRECTIONS, WHEELS
 
 FORMAT = 'crossing_detector.calibration'
@@ -201,6 +201,7 @@ class Calibration:
                 if not (vals['gamma_ref'] > 0 and vals['speed_ref_mps'] > 0
                         and 0 < vals['speed_min_mps'] <= vals['speed_max_mps']):
                     raise ValueError('gamma_ref, speeds must be positive and speed_min <= speed_max')
+                require_gamma('gamma_ref', vals['gamma_ref'])
             except ValueError as err:
                 raise ValueError(f'{where}: entries[{i}]: {err}') from None
             key = (e['crossing_type'], e['direction'], e['wheel'])

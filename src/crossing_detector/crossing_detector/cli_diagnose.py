@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -20,6 +21,7 @@ import yaml
 
 from .assess import Assessment, DetectorConfig, assess_window, nominal_gamma
 from .calibration import Calibration
+from .sawp import require_gamma
 
 DEFAULT_FS_HZ = 25600.0
 PLOT_BAND_HZ = (150.0, 1500.0)        # thesis 5.3.2: the WPS pictures span 150-1500 Hz
@@ -61,6 +63,8 @@ def load_window(path: str, column: int | None = None) -> tuple[np.ndarray, float
         raise ValueError(f'{path}: expected one channel, got shape {data.shape} (choose one with --column)')
     if not np.issubdtype(data.dtype, np.number):
         raise ValueError(f'{path}: data are not numbers (dtype {data.dtype})')
+    if np.iscomplexobj(data):
+        raise ValueError(f'{path}: data are complex (dtype {data.dtype}); ABA samples are real m/s^2')
     return data.astype(np.float64), fs
 
 
@@ -111,7 +115,7 @@ def resolve_gamma(args, config: DetectorConfig, fs: float) -> tuple[float | None
     if len(sources) > 1:
         raise ValueError(f'give only one of --gamma, --reference, --calibration (got {", ".join(sources)})')
     if args.gamma is not None:
-        return args.gamma, 'ok', config
+        return require_gamma('--gamma', args.gamma), 'ok', config
     if args.reference is not None:
         nominal, ref_fs = load_window(args.reference)
         if ref_fs is not None and ref_fs != fs:
@@ -198,6 +202,22 @@ def _text(a: Assessment, state: str) -> str:
     return '\n'.join(lines)
 
 
+def json_safe(value, path: str = '') -> tuple[object, list[str]]:
+    """`value` with every non-finite float replaced by None, and the paths of those replaced."""
+    if isinstance(value, float):
+        return (value, []) if math.isfinite(value) else (None, [path or '.'])
+    if isinstance(value, dict):
+        out, bad = {}, []
+        for k, v in value.items():
+            out[k], b = json_safe(v, f'{path}.{k}' if path else str(k))
+            bad += b
+        return out, bad
+    if isinstance(value, (list, tuple)):
+        items = [json_safe(v, f'{path}[{i}]') for i, v in enumerate(value)]
+        return [v for v, _ in items], [p for _, b in items for p in b]
+    return value, []
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog='crossing-diagnose', description=__doc__.split('\n\n')[0])
     p.add_argument('window', help='ABA window: .npy (1-D float, m/s^2), .csv (one column) or .wav (float)')
@@ -231,7 +251,13 @@ def main(argv: list[str] | None = None) -> int:
         gamma, state, config = resolve_gamma(args, config, fs)
         result = assess_window(aba, fs, gamma, config, args.impact_index)
         if args.plot:
-            plot(args.plot, aba, fs, result, args.plot_span_ms)
+            folder = Path(args.plot).resolve().parent
+            if not folder.is_dir():
+                raise ValueError(f'--plot {args.plot}: folder {folder} does not exist')
+            try:
+                plot(args.plot, aba, fs, result, args.plot_span_ms)
+            except OSError as e:
+                raise ValueError(f'--plot {args.plot}: cannot write ({e.strerror or e})') from None
     except ValueError as e:
         print(f'crossing-diagnose: error: {e}', file=sys.stderr)
         return 2
@@ -241,7 +267,12 @@ def main(argv: list[str] | None = None) -> int:
         d['gamma_source'] = next((f'{n}:{getattr(args, n)}' for n in ('gamma', 'reference', 'calibration')
                                   if getattr(args, n) is not None), None)
         d['window'] = str(args.window)
-        print(json.dumps(d))
+        d, non_finite = json_safe(d)
+        if non_finite:      # never a bare NaN: null, and the fields named
+            d['non_finite'] = non_finite
+        print(json.dumps(d, allow_nan=False))
+        if non_finite:
+            return 1
     else:
         print(_text(result, state))
     return 0

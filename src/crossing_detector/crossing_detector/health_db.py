@@ -131,24 +131,85 @@ def _from_row(row: sqlite3.Row) -> HealthRecord:
     return HealthRecord(**d)
 
 
-class HealthDB:
-    """The health history file. Use as a context manager or call `close()`."""
+class HealthDBError(ValueError):
+    """The health database cannot be used (not SQLite, damaged, foreign, unwritable); one line."""
 
-    def __init__(self, path: str | Path) -> None:
+
+def db_error(path: Path, exc: BaseException) -> HealthDBError:
+    """One line naming the file and the cause for an sqlite3 or OS error on the database."""
+    text = (str(exc).splitlines() or [type(exc).__name__])[0]
+    if isinstance(exc, sqlite3.DatabaseError) and ('not a database' in text or 'malformed' in text):
+        return HealthDBError(f'{path}: not a usable SQLite health database ({text})')
+    if 'readonly' in text or 'read-only' in text or getattr(exc, 'errno', None) == 30:
+        return HealthDBError(f'{path}: cannot write the health database, the file or its folder is read-only ({text})')
+    if 'unable to open' in text:
+        return HealthDBError(f'{path}: cannot open the health database ({text}; is its folder writable?)')
+    return HealthDBError(f'{path}: health database error: {text}')
+
+
+def connect(path: Path, read_only: bool) -> sqlite3.Connection:
+    """An sqlite3 connection (WAL is set by `HealthDB` once the schema is checked); `read_only`: nothing is written, not even WAL index files (URI
+    ``mode=ro``, or ``immutable=1`` where the file or its folder cannot be written, e.g. a
+    database on read-only media)."""
+    if not read_only:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        return sqlite3.connect(str(path), timeout=10.0)
+    if not path.is_file():
+        raise HealthDBError(f'{path}: health database does not exist')
+    uri = path.resolve().as_uri()
+    conn = sqlite3.connect(f'{uri}?mode=ro', uri=True, timeout=10.0)
+    try:
+        conn.execute('SELECT COUNT(*) FROM sqlite_master').fetchone()
+        return conn
+    except sqlite3.OperationalError:    # a WAL database whose folder we cannot write
+        conn.close()
+    return sqlite3.connect(f'{uri}?immutable=1', uri=True)
+
+
+def check_schema(conn: sqlite3.Connection, path: Path, create: bool) -> None:
+    """Refuse another application's database (instead of adding tables to it) and another schema
+    version; `create` makes the tables in a new (empty) database."""
+    tables = {r[0] for r in conn.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
+    ours = {'meta', 'assessments'}
+    if tables and not ours <= tables - {'sqlite_sequence'}:
+        raise HealthDBError(f'{path}: not a health database (it has tables {", ".join(sorted(tables))})')
+    if not tables:
+        if not create:
+            raise HealthDBError(f'{path}: empty database, no assessments')
+        with conn:
+            conn.executescript(_SCHEMA)
+            conn.execute('INSERT OR IGNORE INTO meta (key, value) VALUES (?, ?)',
+                         ('schema_version', str(SCHEMA_VERSION)))
+    missing = sorted(set(_COLUMNS) - {r[1] for r in conn.execute('PRAGMA table_info(assessments)')})
+    if missing:
+        raise HealthDBError(f'{path}: not a health database of this software (assessments lacks {", ".join(missing)})')
+    row = conn.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone()
+    version = int(row[0]) if row is not None and str(row[0]).isdigit() else None
+    if version != SCHEMA_VERSION:
+        raise HealthDBError(f'{path}: health database schema {version}, this software reads {SCHEMA_VERSION}')
+
+
+class HealthDB:
+    """The health history file. Use as a context manager or call `close()`. `read_only` opens
+    it without writing anything (reports, databases on read-only media). Every failure to open
+    or use it is a `HealthDBError` (a ValueError) of one line."""
+
+    def __init__(self, path: str | Path, read_only: bool = False) -> None:
         self.path = Path(path).expanduser()
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._conn = sqlite3.connect(str(self.path), timeout=10.0)
-        self._conn.row_factory = sqlite3.Row
-        self._conn.execute('PRAGMA journal_mode=WAL')
-        self._conn.execute('PRAGMA synchronous=FULL')
-        with self._conn:
-            self._conn.executescript(_SCHEMA)
-            self._conn.execute('INSERT OR IGNORE INTO meta (key, value) VALUES (?, ?)',
-                               ('schema_version', str(SCHEMA_VERSION)))
-        version = int(self._conn.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone()[0])
-        if version != SCHEMA_VERSION:
-            self._conn.close()
-            raise ValueError(f'{self.path}: health database schema {version}, this software reads {SCHEMA_VERSION}')
+        if self.path.is_dir():
+            raise HealthDBError(f'{self.path}: is a directory, not a health database file')
+        self._conn = None
+        try:
+            self._conn = connect(self.path, read_only)
+            self._conn.row_factory = sqlite3.Row
+            check_schema(self._conn, self.path, create=not read_only)
+            if not read_only:   # only once it is known to be ours
+                self._conn.execute('PRAGMA journal_mode=WAL')
+                self._conn.execute('PRAGMA synchronous=FULL')
+        except (sqlite3.Error, OSError, HealthDBError) as exc:
+            if self._conn is not None:
+                self._conn.close()
+            raise (exc if isinstance(exc, HealthDBError) else db_error(self.path, exc)) from None
 
     def __enter__(self) -> HealthDB:
         return self
@@ -165,10 +226,13 @@ class HealthDB:
         cols = ', '.join(_COLUMNS)
         marks = ', '.join(f':{c}' for c in _COLUMNS)
         update = ', '.join(f'{c} = excluded.{c}' for c in _COLUMNS)
-        with self._conn:
-            self._conn.execute(
-                f'INSERT INTO assessments ({cols}) VALUES ({marks}) '
-                f'ON CONFLICT (run_id, crossing_id, channel_name, stamp_ns) DO UPDATE SET {update}', row)
+        try:
+            with self._conn:
+                self._conn.execute(
+                    f'INSERT INTO assessments ({cols}) VALUES ({marks}) '
+                    f'ON CONFLICT (run_id, crossing_id, channel_name, stamp_ns) DO UPDATE SET {update}', row)
+        except sqlite3.Error as exc:
+            raise db_error(self.path, exc) from None
 
     def history(self, crossing_id: str, since_ns: int | None = None, until_ns: int | None = None
                 ) -> list[HealthRecord]:

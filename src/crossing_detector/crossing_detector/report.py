@@ -394,7 +394,7 @@ def load_windows(bags: Sequence[str], wanted: set[Key]) -> dict[Key, Passage]:
 def build_report(db_path: str, bags: Sequence[str], title: str = 'Crossing health report',
                  crossing_ids: Sequence[str] | None = None) -> tuple[str, ReportStats]:
     """(HTML text, stats) for the crossings of the database (all, or `crossing_ids`)."""
-    with HealthDB(db_path) as db:
+    with HealthDB(db_path, read_only=True) as db:
         crossings = summarize(db, crossing_ids)
         runs = db.run_ids()
     crossings.sort(key=lambda c: (-_severity_rank(c.level), c.crossing_id))

@@ -31,6 +31,23 @@ def is_finite_number(v) -> bool:
     return isinstance(v, numbers.Real) and not isinstance(v, bool) and math.isfinite(v)
 
 
+#: largest plausible |ABA| sample: 100,000 g is beyond any axle-box accelerometer's range (thesis
+#: 4.2.1); larger values are corrupt data (and would overflow the float32 SAWP).
+MAX_ABA_MPS2 = 1e6
+#: plausible gamma (raw nominal SAWP[band1] at the impact, eq. 5.3): below 1e-9 (m/s^2)^2 is under
+#: any accelerometer's noise floor, above 1e15 needs samples beyond MAX_ABA_MPS2.
+GAMMA_RANGE_MPS4 = (1e-9, 1e15)
+
+
+def require_gamma(name: str, v) -> float:
+    """gamma as float, or ValueError: positive, finite and within GAMMA_RANGE_MPS4."""
+    g = require_positive(name, v)
+    lo, hi = GAMMA_RANGE_MPS4
+    if not lo <= g <= hi:
+        raise ValueError(f'{name} {g:g} (m/s^2)^2 is outside the plausible range [{lo:g}, {hi:g}]')
+    return g
+
+
 def require_positive(name: str, v) -> float:
     """v as float, or ValueError naming the quantity."""
     if not is_finite_number(v) or v <= 0:
@@ -72,6 +89,10 @@ def validate_signal(x, fs_hz: float, bands_hz: Sequence[Band], dj: float) -> np.
         bad = int(np.count_nonzero(~np.isfinite(arr)))
         raise ValueError(f'ABA window contains {bad} NaN/inf samples' if bad else
                          'ABA window values are too large to sum (overflow)')
+    peak = float(np.max(np.abs(arr)))
+    if peak > MAX_ABA_MPS2:
+        raise ValueError(f'ABA window has samples up to {peak:.3g} m/s^2, beyond any accelerometer '
+                         f'(limit {MAX_ABA_MPS2:g} m/s^2): corrupt data or wrong unit')
     need = min_window_samples(tuple(tuple(b) for b in bands_hz), float(dj), float(fs_hz))
     if arr.size < need:
         raise ValueError(f'ABA window of {arr.size} samples is shorter than the longest wavelet '
