@@ -29,6 +29,11 @@ from .route import Route
 DIRECTIONS = ('forward', 'reverse')          # along the route polyline: first -> last point, or back
 ORIENTATIONS = ('facing', 'trailing')        # thesis 4.3.2
 KMH = 1.0 / 3.6
+#: slowest speed a scenario may give: a measurement run does not creep below walking pace, and
+#: the simulated work (samples, synthesis) grows as 1 / speed
+MIN_SPEED_MPS = 1.0 * KMH
+#: longest simulated run: bounds the work of `crossing-sim route` and the bridge
+MAX_RUN_DURATION_S = 24 * 3600.0
 _REQUIRED = object()
 
 
@@ -358,12 +363,17 @@ def scenario_from_dict(data: dict, base_dir: Path | str = '.', source: str = '<d
         raise ScenarioError(f'{ssec.key("profile")}: needs at least one [{along}, speed] point')
     factor = KMH if unit == 'km/h' else 1.0
     for i, (_, v) in enumerate(profile):
-        if v <= 0:
-            raise ScenarioError(f'{ssec.key("profile")}[{i}]: speed {v:g} {unit} must be > 0')
+        if not v * factor >= MIN_SPEED_MPS:
+            raise ScenarioError(f'{ssec.key("profile")}[{i}]: speed {v:g} {unit} is below the minimum '
+                                f'{MIN_SPEED_MPS / factor:.3g} {unit}')
     try:
         kin = Kinematics([(x, v * factor) for x, v in profile], along=along)
     except ValueError as exc:
         raise ScenarioError(f'{ssec.key("profile")}: {exc}') from None
+    run_s = float(kin.time_at(abs(end_m - start_m)))
+    if not run_s <= MAX_RUN_DURATION_S:
+        raise ScenarioError(f'{ssec.key("profile")}: the run would last {run_s / 3600:.1f} h, more than '
+                            f'{MAX_RUN_DURATION_S / 3600:g} h; shorten it (route start_m/end_m) or speed up')
     ssec.done()
 
     csec = top.section('coach')

@@ -64,8 +64,9 @@ def _error(mutate) -> str:
 
 @pytest.mark.parametrize('mutate, expected', [
     (lambda d: d['crossings'][0].update(state='cracked'), "crossings[0].state: unknown crossing state 'cracked'"),
-    (lambda d: d['speed'].update(profile=[[0, 30], [100, 0]]), 'speed 0 km/h must be > 0'),
-    (lambda d: d['speed'].update(profile=[[0, -5]]), 'must be > 0'),
+    (lambda d: d['speed'].update(profile=[[0, 30], [100, 0]]), 'speed 0 km/h is below the minimum 1 km/h'),
+    (lambda d: d['speed'].update(profile=[[0, -5]]), 'below the minimum'),
+    (lambda d: d['speed'].update(profile=[[0, 0.001]]), 'below the minimum'),
     (lambda d: d['route'].update(points=[[52.09, 5.11]]), 'route needs at least 2 points'),
     (lambda d: d['crossings'][1].update(position_m=900.0), "crossing 'S2' at 900 m is off the route"),
     (lambda d: d['crossings'][0].update(position_m=1.0), 'is not passed completely'),
