@@ -148,9 +148,9 @@ def db_error(path: Path, exc: BaseException) -> HealthDBError:
 
 
 def connect(path: Path, read_only: bool) -> sqlite3.Connection:
-    """An sqlite3 connection (WAL is set by `HealthDB` once the schema is checked); `read_only`: nothing is written, not even WAL index files (URI
-    ``mode=ro``, or ``immutable=1`` where the file or its folder cannot be written, e.g. a
-    database on read-only media)."""
+    """An sqlite3 connection (WAL is set by `HealthDB` once the schema is checked); `read_only`:
+    nothing is written, not even WAL index files (URI ``mode=ro``, or ``immutable=1`` where the
+    file or its folder cannot be written, e.g. a database on read-only media)."""
     if not read_only:
         path.parent.mkdir(parents=True, exist_ok=True)
         return sqlite3.connect(str(path), timeout=10.0)

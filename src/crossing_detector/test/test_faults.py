@@ -33,7 +33,8 @@ def passage_bag(tmp_path_factory):
     path = tmp_path_factory.mktemp('faults') / 'passages.mcap'
     with bag.BagWriter(path, chunk_size=1024) as w:
         for i in range(N_PASSAGES):
-            p = synthetic_passage('nominal', crossing_id=f'X{i}', seed=i, stamp_ns=1_700_000_000_000_000_000 + i * 10**9)
+            p = synthetic_passage('nominal', crossing_id=f'X{i}', seed=i,
+                                  stamp_ns=1_700_000_000_000_000_000 + i * 10**9)
             w.write('crossings/passage', 'aba_msgs/msg/CrossingPassage', passage_to_msg(p), p.stamp_ns)
     return path
 

@@ -262,7 +262,8 @@ def _resume_offset(buf: mmap.mmap, pos: int, size: int, state: ScanState) -> int
         if found < 0:
             return None
         _, length, t0, t1, _, crc = _CHUNK_HEADER.unpack_from(buf, found)
-        if crc and t0 <= t1 and found + 9 + length <= size and _chunk_records(buf[found + 9:found + 9 + length]) is not None:
+        end = found + 9 + length
+        if crc and t0 <= t1 and end <= size and _chunk_records(buf[found + 9:end]) is not None:
             return found
         search = found + 1
 

@@ -279,7 +279,8 @@ class BagWriter:
                 kept.append('metadata.yaml written')
             except OSError as err:
                 kept.append(f'metadata.yaml not written: {err}')
-        self._failed += '; ' + ', '.join(kept) + '; no MCAP footer (`python -m aba_acquisition.bag repair` completes it)'
+        self._failed += ('; ' + ', '.join(kept)
+                         + '; no MCAP footer (`python -m aba_acquisition.bag repair` completes it)')
 
 
     def _close_file(self) -> None:
