@@ -5,6 +5,9 @@ Raw-stream *publishers* are reliable so that both best-effort monitors and the s
 that must not lose a block (localizer, recorder) can match: a best-effort publisher cannot
 serve a reliable subscriber (docs/ros2-from-pypi.md).
 """
+import os
+import tempfile
+
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy,
                        qos_profile_sensor_data)
 
@@ -15,6 +18,58 @@ SENSOR_QOS = qos_profile_sensor_data
 STREAM_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=200,
                         reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
 
+#: subscriptions that must not lose a stream message (the localizer's tacho, GPS fix/vel and ABA):
+#: reliable KEEP_ALL. A keep-last reader acknowledges a sample when it arrives and overwrites it
+#: when its callbacks fall more than `depth` behind: a fast replay on a loaded machine lost 2,659
+#: of 7,666 tacho readings that way (issue 20). A keep-all reader overwrites nothing; at its
+#: resource limit it stops acknowledging, so a pacing writer (the bridge's acknowledgement wait,
+#: `aba-play --fast`) waits for it: back-pressure instead of a silent overwrite. The limit is
+#: `LOSSLESS_READER_SAMPLES` in the processes that call `use_fastdds_profile` (localizer,
+#: recorder, bridge), else the Fast DDS default of 5,000 (measured). A live sensor's keep-last
+#: writer is not held up.
+LOSSLESS_QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
+                          durability=DurabilityPolicy.VOLATILE)
+
 #: crossing passages and assessments: reliable, nothing dropped under bursts
 EVENT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=500,
                        reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+
+#: unread samples a keep-all reader holds before it stops acknowledging (per topic): small, so a
+#: fast replay is paced by the slowest consumer within 5 s of ABA blocks (20/s) and 2 s of tacho
+#: readings (50/s), less than the localizer's `stream_silence_s` (10 s): the topics reach it
+#: nearly in step and its merge never gives up waiting for one (live = replay).
+LOSSLESS_READER_SAMPLES = 100
+
+#: Fast DDS profile of the suite's processes: readers keep at most LOSSLESS_READER_SAMPLES unread
+#: samples per topic (keep-last readers of a larger depth keep their depth); writers send a
+#: heartbeat every 50 ms instead of 3 s, so `wait_for_all_acked` returns as soon as the readers
+#: have the data (measured: fast-mode ack waits 7 s -> 0.2 s over a 33 s scenario on a loaded
+#: 2-core machine)
+FASTDDS_PROFILE = f"""<?xml version="1.0" encoding="UTF-8" ?>
+<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <data_writer profile_name="aba_writer" is_default_profile="true">
+    <times><heartbeatPeriod><sec>0</sec><nanosec>50000000</nanosec></heartbeatPeriod></times>
+  </data_writer>
+  <data_reader profile_name="aba_reader" is_default_profile="true">
+    <topic><resourceLimitsQos><max_samples>{LOSSLESS_READER_SAMPLES}</max_samples>
+      <max_samples_per_instance>{LOSSLESS_READER_SAMPLES}</max_samples_per_instance></resourceLimitsQos></topic>
+  </data_reader>
+</profiles>
+"""
+_PROFILE_VARS = ('FASTRTPS_DEFAULT_PROFILES_FILE', 'FASTDDS_DEFAULT_PROFILES_FILE')
+
+
+def use_fastdds_profile() -> None:
+    """Point Fast DDS at FASTDDS_PROFILE for this process (call before `rclpy.init`) unless the
+    user has a profile file or another RMW. The file has a fixed name per user and fixed
+    content, written atomically: concurrent processes share it, nothing is left per run."""
+    if any(os.environ.get(v) for v in _PROFILE_VARS) or \
+            os.environ.get('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp') != 'rmw_fastrtps_cpp':
+        return
+    path = os.path.join(tempfile.gettempdir(), f'aba_fastdds_{os.getuid()}.xml')
+    fd, tmp = tempfile.mkstemp(prefix='aba_fastdds_', suffix='.tmp')
+    with os.fdopen(fd, 'w') as f:
+        f.write(FASTDDS_PROFILE)
+    os.replace(tmp, path)
+    for v in _PROFILE_VARS:
+        os.environ[v] = path

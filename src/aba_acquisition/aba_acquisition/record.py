@@ -27,12 +27,15 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from . import bag, diagnostics
 from .node_runner import run_node
 from .params import Param, declare_all, non_negative, one_of, positive
-from .qos import EVENT_QOS, STREAM_QOS
+from .qos import EVENT_QOS, LOSSLESS_QOS, use_fastdds_profile
 
-#: subscription QoS per suite topic (recording must not lose a block: reliable everywhere)
+#: subscription QoS per suite topic (recording must not lose a block: reliable everywhere, keep-all
+#: for the streams so that a recorder lagging behind a fast replay holds the writer back instead
+#: of having its unread samples overwritten)
 TOPIC_QOS: dict[str, QoSProfile] = {
-    '/aba/raw': STREAM_QOS, '/gps/fix': STREAM_QOS, '/gps/vel': STREAM_QOS, '/gps/time_reference': STREAM_QOS,
-    '/tacho': STREAM_QOS, '/crossings/passage': EVENT_QOS, '/crossings/assessment': EVENT_QOS,
+    '/aba/raw': LOSSLESS_QOS, '/gps/fix': LOSSLESS_QOS, '/gps/vel': LOSSLESS_QOS,
+    '/gps/time_reference': LOSSLESS_QOS, '/tacho': LOSSLESS_QOS,
+    '/crossings/passage': EVENT_QOS, '/crossings/assessment': EVENT_QOS,
     '/diagnostics': QoSProfile(depth=100),
 }
 
@@ -196,6 +199,7 @@ def parse_args(argv: list[str]) -> tuple[dict[str, Any], list[str]]:
 
 def main(argv: list[str] | None = None) -> int:
     overrides, ros_args = parse_args(sys.argv[1:] if argv is None else argv)
+    use_fastdds_profile()
     return run_node(RecorderNode, ['aba-record'] + ros_args, name='aba-record', **overrides)
 
 if __name__ == '__main__':

@@ -302,3 +302,4 @@ def test_gps_node_does_not_publish_an_impossible_fix_as_fix():
         col.close()
         p.close()
     assert rc == 0, err
+

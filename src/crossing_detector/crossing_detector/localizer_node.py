@@ -1,7 +1,8 @@
 """`localizer_node`: GPS + tachometer + ABA blocks -> aligned `crossings/passage` (thesis 5.2.1).
 
 A thin shell over `localizer.Localizer`: subscribes ``aba/raw``, ``tacho``, ``gps/fix`` and
-``gps/vel`` (STREAM_QOS), publishes ``crossings/passage`` (EVENT_QOS) and its health on
+``gps/vel`` (LOSSLESS_QOS: keep-all, back-pressure instead of an overwrite), publishes
+``crossings/passage`` (EVENT_QOS) and its health on
 ``/diagnostics`` (fix state, outage length, position sigma, odometer scale, passages found).
 
     localizer_node --ros-args -p register_path:=crossings.csv [--params-file localizer.yaml]
@@ -21,7 +22,7 @@ from aba_acquisition.held_publisher import HeldPublisher
 from aba_acquisition.node_runner import run_node
 from aba_acquisition.diagnostics import ERROR, OK, STALE, WARN, Diagnostics
 from aba_acquisition.params import Param, declare_all, field_comments, non_negative, positive
-from aba_acquisition.qos import EVENT_QOS, STREAM_QOS
+from aba_acquisition.qos import EVENT_QOS, LOSSLESS_QOS, use_fastdds_profile
 
 from .fusion import FusionConfig
 from .localizer import INPUT_KINDS, Localizer, LocalizerConfig
@@ -71,7 +72,7 @@ class LocalizerNode(Node):
         self.pub = HeldPublisher(self, CrossingPassage, OUTPUT_TOPIC, EVENT_QOS, self.p['wait_for_subscribers'],
                                  self.p['wait_timeout_s'])
         for kind, (topic, _) in TOPICS.items():
-            self.create_subscription(_MSG_TYPES[kind], topic, self._callback(kind), STREAM_QOS)
+            self.create_subscription(_MSG_TYPES[kind], topic, self._callback(kind), LOSSLESS_QOS)
         diag = Diagnostics(self, hardware_id='localizer')
         diag.add_task('position', self._position_status)
         diag.add_task('passages', self._passage_status)
@@ -150,6 +151,7 @@ class LocalizerNode(Node):
 
 
 def main(args=None) -> int:
+    use_fastdds_profile()       # its keep-all readers hold at most LOSSLESS_READER_SAMPLES each
     return run_node(LocalizerNode, args)
 
 

@@ -5,17 +5,17 @@ runs unchanged with no coach (docs/design.md "Simulation bridge").
 Pacing: `rate` x real time on the events' availability times (1.0 = real time). `rate: 0.0` is
 the fast mode: as fast as the subscribers take it, at most `max_rate` x real time, and every
 `ack_every_s` of simulated time the node waits until every reliable subscriber has acknowledged
-every message (back-pressure, so a KEEP_LAST writer never overwrites a message a slow reader has
-not got; `wait_for_all_acked` holds the GIL and costs up to a DDS heartbeat, hence not per block). Before the first event the node waits for `wait_for_subscribers` matched subscriptions
+every message, however long that takes (back-pressure, so a KEEP_LAST writer never overwrites a
+message a slow reader has not got; the readers that must not lose one, localizer and recorder,
+are keep-all, `LOSSLESS_QOS`, so nothing acknowledged is overwritten in a reader either;
+`wait_for_all_acked` holds the GIL and costs up to a DDS heartbeat, hence not per block). Before the first event the node waits for `wait_for_subscribers` matched subscriptions
 on `aba/raw` (0: start at once). The truth JSON, register CSV and GeoJSON are written at start;
 at the end the node exits (`on_end: exit`) after the last messages are acknowledged, or stays idle.
 """
 from __future__ import annotations
 
 import dataclasses
-import os
 import sys
-import tempfile
 import threading
 import time
 
@@ -30,7 +30,7 @@ from sensor_msgs.msg import NavSatFix
 from aba_acquisition.diagnostics import ERROR, OK, STALE, WARN, Diagnostics
 from aba_acquisition.node_runner import run_node
 from aba_acquisition.params import Param, declare_all, non_negative, one_of
-from aba_acquisition.qos import STREAM_QOS
+from aba_acquisition.qos import STREAM_QOS, use_fastdds_profile
 
 from .coach_run import TOPIC_ABA, TOPIC_FIX, TOPIC_TACHO, TOPIC_VEL, CoachRun
 from .scenario import load_scenario
@@ -45,8 +45,8 @@ PARAMS = [
     Param('ack_every_s', 2.0, 'fast mode: wait for subscribers to acknowledge every this much simulated time; '
           'keep it below the STREAM_QOS depth (200) / the highest message rate (tacho 50 Hz) [s]',
           lambda v: v > 0, '> 0'),
-    Param('ack_timeout_s', 10.0, 'longest wait for acknowledgements before going on (and counting it) [s]',
-          lambda v: v > 0, '> 0'),
+    Param('ack_timeout_s', 10.0, 'fast mode: a subscriber slower than this to acknowledge is reported (WARN, '
+          'counted); the bridge keeps waiting for it [s]', lambda v: v > 0, '> 0'),
     Param('wait_for_subscribers', 1, 'matched subscriptions to wait for on each of aba/raw, gps/fix, gps/vel and '
           'tacho before starting; 0 = none',
           non_negative, '>= 0'),
@@ -153,12 +153,17 @@ class SimBridgeNode(Node):
         self.state = 'complete'
 
     def _wait_acked(self) -> None:
-        """Until every reliable subscriber of every topic has everything published so far."""
+        """Until every reliable subscriber of every topic has everything published so far: the
+        pace of the slowest subscriber. Going on before would let the keep-last writer overwrite
+        what a subscriber has not got, so a wait longer than `ack_timeout_s` is counted (WARN)
+        and the wait goes on, while the subscriber is there and the node is not stopped."""
         t = time.monotonic()
+        timeout = Duration(seconds=self.p['ack_timeout_s'])
         for pub in self.pubs.values():
-            if pub.get_subscription_count() and not pub.wait_for_all_acked(
-                    Duration(seconds=self.p['ack_timeout_s'])):
+            while pub.get_subscription_count() and not self._stop.is_set() and not pub.wait_for_all_acked(timeout):
                 self.ack_timeouts += 1
+                self.get_logger().warn(f'{pub.topic_name}: a subscriber has not acknowledged for '
+                                       f'{self.p["ack_timeout_s"]:g} s; waiting for it')
         self.ack_wait_s += time.monotonic() - t
 
     # -- diagnostics -----------------------------------------------------------------------------
@@ -175,7 +180,7 @@ class SimBridgeNode(Node):
         if self.state == 'waiting for subscribers':
             return STALE, 'waiting for subscribers', values
         if self.ack_timeouts:
-            return WARN, f'{self.ack_timeouts} acknowledgement timeouts: a subscriber may have lost blocks', values
+            return WARN, f'{self.ack_timeouts} slow acknowledgements: a subscriber holds the replay back', values
         return OK, f'scenario {self.state}', values
 
     def destroy_node(self) -> None:
@@ -185,37 +190,8 @@ class SimBridgeNode(Node):
         super().destroy_node()
 
 
-#: Fast DDS writer profile: a 50 ms heartbeat period instead of 3 s, so `wait_for_all_acked`
-#: returns as soon as the readers have the data (measured: fast-mode ack waits 7 s -> 0.2 s over
-#: a 33 s scenario on a loaded 2-core machine)
-FASTDDS_PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
-<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
-  <data_writer profile_name="sim_bridge_writer" is_default_profile="true">
-    <times><heartbeatPeriod><sec>0</sec><nanosec>50000000</nanosec></heartbeatPeriod></times>
-  </data_writer>
-</profiles>
-"""
-_PROFILE_VARS = ('FASTRTPS_DEFAULT_PROFILES_FILE', 'FASTDDS_DEFAULT_PROFILES_FILE')
-
-
-def _use_short_heartbeat() -> None:
-    """Point Fast DDS at FASTDDS_PROFILE for this process unless the user has a profile file.
-    The file has a fixed name per user and fixed content, written atomically: concurrent bridges
-    share it and nothing is left behind per run (a node that fails to start exits at once)."""
-    if any(os.environ.get(v) for v in _PROFILE_VARS) or \
-            os.environ.get('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp') != 'rmw_fastrtps_cpp':
-        return
-    path = os.path.join(tempfile.gettempdir(), f'aba_sim_bridge_fastdds_{os.getuid()}.xml')
-    fd, tmp = tempfile.mkstemp(prefix='aba_sim_bridge_fastdds_', suffix='.tmp')
-    with os.fdopen(fd, 'w') as f:
-        f.write(FASTDDS_PROFILE)
-    os.replace(tmp, path)
-    for v in _PROFILE_VARS:
-        os.environ[v] = path
-
-
 def main(argv=None) -> int:
-    _use_short_heartbeat()
+    use_fastdds_profile()
     return run_node(SimBridgeNode, argv)
 
 

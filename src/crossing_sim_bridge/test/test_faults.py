@@ -34,3 +34,80 @@ def test_a_run_longer_than_a_day_is_refused():
         scenario_from_dict(data, CONFIG)
     data['speed'] = {'unit': 'km/h', 'profile': [[0, 2.0]]}           # 17 h is allowed
     assert scenario_from_dict(data, CONFIG).duration_s == pytest.approx(34.5e3 / (2 / 3.6), rel=0.01)
+
+
+# ----------------------------------------------------------------------------- fast replay, slow reader
+
+SLOW_SUBSCRIBER = r'''
+import sys, time
+from aba_acquisition.qos import use_fastdds_profile
+if sys.argv[1] == 'LOSSLESS_QOS':
+    use_fastdds_profile()               # as the localizer and the recorder do now
+import rclpy
+from aba_msgs.msg import Tacho
+from aba_acquisition import qos
+rclpy.init()
+node = rclpy.create_node('slow_subscriber')
+got = []
+def on_tacho(msg):
+    got.append(msg.pulses)
+    time.sleep(0.003)                   # callbacks slower than the replay, like a loaded localizer
+node.create_subscription(Tacho, 'slow_tacho', on_tacho, getattr(qos, sys.argv[1]))
+print('ready', flush=True)
+last, deadline = time.monotonic(), time.monotonic() + 120
+while time.monotonic() < deadline and (not got or time.monotonic() - last < 5.0):
+    n = len(got)
+    rclpy.spin_once(node, timeout_sec=0.1)
+    if len(got) != n:
+        last = time.monotonic()
+print(len(got), int(got == sorted(got) and len(set(got)) == len(got)), flush=True)
+'''
+
+FAST_PUBLISHER = r'''
+import sys, time
+from aba_acquisition.qos import use_fastdds_profile
+use_fastdds_profile()                   # the bridge's writer profile
+import rclpy
+from rclpy.duration import Duration
+from aba_msgs.msg import Tacho
+from aba_acquisition.qos import STREAM_QOS
+rclpy.init()
+node = rclpy.create_node('fast_publisher')
+pub = node.create_publisher(Tacho, 'slow_tacho', STREAM_QOS)
+deadline = time.monotonic() + 60
+while pub.get_subscription_count() < 1 and time.monotonic() < deadline:
+    time.sleep(0.02)
+for i in range(int(sys.argv[1])):
+    pub.publish(Tacho(pulses=i))
+    if i % 100 == 99:                   # the bridge's acknowledgement wait, within the writer's depth
+        pub.wait_for_all_acked(Duration(seconds=60))
+print(int(pub.wait_for_all_acked(Duration(seconds=60))), flush=True)
+'''
+
+
+@pytest.mark.parametrize('profile', ['STREAM_QOS', 'LOSSLESS_QOS'])
+def test_fast_replay_into_a_slow_reader(profile):
+    """The bridge's fast mode into a reader whose callbacks fall behind: the old keep-last reader
+    acknowledges on arrival and then overwrites what its callbacks have not taken (the issue's
+    lost tacho readings); the keep-all LOSSLESS_QOS reader with its resource limit
+    (`use_fastdds_profile`, as the localizer and the recorder now run) loses nothing, the
+    writer waits for it."""
+    import sys
+    n = 2000
+    sub = subprocess.Popen([sys.executable, '-c', SLOW_SUBSCRIBER, profile], stdout=subprocess.PIPE, text=True)
+    pub = None
+    try:
+        assert sub.stdout.readline().strip() == 'ready'
+        pub = subprocess.Popen([sys.executable, '-c', FAST_PUBLISHER, str(n)], stdout=subprocess.PIPE, text=True)
+        acked = pub.communicate(timeout=180)[0].strip()
+        received, in_order = map(int, sub.communicate(timeout=180)[0].split())
+    finally:
+        for proc in (sub, pub):
+            if proc is not None and proc.poll() is None:
+                proc.kill()
+                proc.wait()
+    assert acked == '1' and in_order
+    if profile == 'LOSSLESS_QOS':
+        assert received == n
+    else:
+        assert received < n             # the overwrite LOSSLESS_QOS is there for
