@@ -12,6 +12,8 @@ import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor, TimeoutException
 from rclpy.signals import SignalHandlerOptions
 
+from .qos import use_fastdds_profile
+
 SPIN_PERIOD_S = 0.1   # how often the spin loop looks at the stop flag
 DRAIN_MAX_S = 10.0    # on stop: at most this long for the callbacks of what has already arrived
 
@@ -25,9 +27,11 @@ def run_node(node_class, argv=None, name: str | None = None, **kwargs) -> int:
     publish its last messages. Here SIGINT and SIGTERM only set a flag; the callbacks of the
     messages already received then run, the node's `finish()` method, if it has one, runs with
     the context up (the localizer publishes the passages still waiting in its queue), and the
-    node is destroyed. A node that shuts the context down
+    node is destroyed. Every node runs with the suite's Fast DDS profile (`qos.use_fastdds_profile`:
+    bounded keep-all readers, a 50 ms writer heartbeat). A node that shuts the context down
     itself (the bridge at the end of its scenario) ends the loop too, and so does a node that sets
     a non-zero `exit_code` attribute (the recorder after a write error): that is the return value."""
+    use_fastdds_profile()
     try:
         rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
         node = node_class(**kwargs)

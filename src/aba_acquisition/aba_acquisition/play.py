@@ -21,6 +21,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from . import bag
+from .qos import use_fastdds_profile
 from .record import message_type_class
 
 
@@ -152,6 +153,7 @@ def main(argv: list[str] | None = None) -> int:
     ros_args = argv[argv.index('--ros-args'):] if '--ros-args' in argv else []
     args = parse_args(argv[:len(argv) - len(ros_args)])
     source = args.bag[0] if len(args.bag) == 1 else args.bag
+    use_fastdds_profile()
     rclpy.init(args=['aba-play'] + ros_args)
     node = None
     try:
@@ -187,7 +189,7 @@ def main(argv: list[str] | None = None) -> int:
             print('aba-play: some subscribers did not acknowledge every message', file=sys.stderr)
     except KeyboardInterrupt:
         pass
-    except (ValueError, FileNotFoundError) as exc:
+    except (ValueError, OSError) as exc:
         print(f'aba-play: {exc}', file=sys.stderr)
         return 2
     finally:

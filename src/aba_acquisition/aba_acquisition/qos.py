@@ -24,8 +24,9 @@ STREAM_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=200,
 #: of 7,666 tacho readings that way (issue 20). A keep-all reader overwrites nothing; at its
 #: resource limit it stops acknowledging, so a pacing writer (the bridge's acknowledgement wait,
 #: `aba-play --fast`) waits for it: back-pressure instead of a silent overwrite. The limit is
-#: `LOSSLESS_READER_SAMPLES` in the processes that call `use_fastdds_profile` (localizer,
-#: recorder, bridge), else the Fast DDS default of 5,000 (measured). A live sensor's keep-last
+#: `LOSSLESS_READER_SAMPLES` in the processes that use `use_fastdds_profile` (every node of the
+#: suite, through `node_runner.run_node`, and aba-play), else the Fast DDS default of 5,000
+#: (measured). A live sensor's keep-last
 #: writer is not held up.
 LOSSLESS_QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
                           durability=DurabilityPolicy.VOLATILE)
@@ -41,10 +42,11 @@ EVENT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=500,
 LOSSLESS_READER_SAMPLES = 100
 
 #: Fast DDS profile of the suite's processes: readers keep at most LOSSLESS_READER_SAMPLES unread
-#: samples per topic (keep-last readers of a larger depth keep their depth); writers send a
-#: heartbeat every 50 ms instead of 3 s, so `wait_for_all_acked` returns as soon as the readers
-#: have the data (measured: fast-mode ack waits 7 s -> 0.2 s over a 33 s scenario on a loaded
-#: 2-core machine)
+#: samples per topic; writers send a heartbeat every 50 ms instead of 3 s, so a reader that was
+#: full gets the samples it refused again at once (with 3 s a live sensor's keep-last writer
+#: overflowed meanwhile: 452 of 9,400 tacho readings lost in test_localizer_node at 4x), and
+#: `wait_for_all_acked` returns as soon as the readers have the data (measured: fast-mode ack
+#: waits 7 s -> 0.2 s over a 33 s scenario on a loaded 2-core machine)
 FASTDDS_PROFILE = f"""<?xml version="1.0" encoding="UTF-8" ?>
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <data_writer profile_name="aba_writer" is_default_profile="true">

@@ -27,7 +27,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from . import bag, diagnostics
 from .node_runner import run_node
 from .params import Param, declare_all, non_negative, one_of, positive
-from .qos import EVENT_QOS, LOSSLESS_QOS, use_fastdds_profile
+from .qos import EVENT_QOS, LOSSLESS_QOS
 
 #: subscription QoS per suite topic (recording must not lose a block: reliable everywhere, keep-all
 #: for the streams so that a recorder lagging behind a fast replay holds the writer back instead
@@ -199,7 +199,6 @@ def parse_args(argv: list[str]) -> tuple[dict[str, Any], list[str]]:
 
 def main(argv: list[str] | None = None) -> int:
     overrides, ros_args = parse_args(sys.argv[1:] if argv is None else argv)
-    use_fastdds_profile()
     return run_node(RecorderNode, ['aba-record'] + ros_args, name='aba-record', **overrides)
 
 if __name__ == '__main__':

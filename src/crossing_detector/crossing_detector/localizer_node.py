@@ -22,7 +22,7 @@ from aba_acquisition.held_publisher import HeldPublisher
 from aba_acquisition.node_runner import run_node
 from aba_acquisition.diagnostics import ERROR, OK, STALE, WARN, Diagnostics
 from aba_acquisition.params import Param, declare_all, field_comments, non_negative, positive
-from aba_acquisition.qos import EVENT_QOS, LOSSLESS_QOS, use_fastdds_profile
+from aba_acquisition.qos import EVENT_QOS, LOSSLESS_QOS
 
 from .fusion import FusionConfig
 from .localizer import INPUT_KINDS, Localizer, LocalizerConfig
@@ -151,7 +151,6 @@ class LocalizerNode(Node):
 
 
 def main(args=None) -> int:
-    use_fastdds_profile()       # its keep-all readers hold at most LOSSLESS_READER_SAMPLES each
     return run_node(LocalizerNode, args)
 
 

@@ -30,7 +30,7 @@ from sensor_msgs.msg import NavSatFix
 from aba_acquisition.diagnostics import ERROR, OK, STALE, WARN, Diagnostics
 from aba_acquisition.node_runner import run_node
 from aba_acquisition.params import Param, declare_all, non_negative, one_of
-from aba_acquisition.qos import STREAM_QOS, use_fastdds_profile
+from aba_acquisition.qos import STREAM_QOS
 
 from .coach_run import TOPIC_ABA, TOPIC_FIX, TOPIC_TACHO, TOPIC_VEL, CoachRun
 from .scenario import load_scenario
@@ -191,7 +191,6 @@ class SimBridgeNode(Node):
 
 
 def main(argv=None) -> int:
-    use_fastdds_profile()
     return run_node(SimBridgeNode, argv)
 
 

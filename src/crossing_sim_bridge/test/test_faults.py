@@ -94,11 +94,16 @@ def test_fast_replay_into_a_slow_reader(profile):
     writer waits for it."""
     import sys
     n = 2000
-    sub = subprocess.Popen([sys.executable, '-c', SLOW_SUBSCRIBER, profile], stdout=subprocess.PIPE, text=True)
+    import os
+    from aba_acquisition.qos import _PROFILE_VARS
+    env = {k: v for k, v in os.environ.items() if k not in _PROFILE_VARS}   # each side sets its own
+    sub = subprocess.Popen([sys.executable, '-c', SLOW_SUBSCRIBER, profile], stdout=subprocess.PIPE, text=True,
+                           env=env)
     pub = None
     try:
         assert sub.stdout.readline().strip() == 'ready'
-        pub = subprocess.Popen([sys.executable, '-c', FAST_PUBLISHER, str(n)], stdout=subprocess.PIPE, text=True)
+        pub = subprocess.Popen([sys.executable, '-c', FAST_PUBLISHER, str(n)], stdout=subprocess.PIPE, text=True,
+                               env=env)
         acked = pub.communicate(timeout=180)[0].strip()
         received, in_order = map(int, sub.communicate(timeout=180)[0].split())
     finally:
