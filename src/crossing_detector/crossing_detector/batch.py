@@ -1,21 +1,239 @@
-"""The localizer as a batch step over a recorded bag: the same `Localizer` core and the same
-message reads (`localizer_input.handle`) as `localizer_node`, fed in the bag's log-time order,
-so a replayed bag gives the passages the live run gave.
+"""The localizer as a batch step over a recorded bag: the same `Localizer` core as
+`localizer_node`, fed the same values in the bag's log-time order, so a replayed bag gives the
+passages the live run gave.
 
     from crossing_detector.batch import localize_bag
     passages = localize_bag('run.mcap', load_register('crossings.csv'), LocalizerConfig())
+
+The input path decodes no more than the passages need: tacho, GPS fix and GPS velocity messages
+of a chunk are read at once as numpy records (`cdr_records`, one structured dtype per message
+layout, checked against the message length; a message of another layout goes through the
+rosbags decoder), and an ABA block keeps its serialized bytes, its samples decoded only when the
+localizer cuts a window out of it (`LazyBlock`): blocks outside every crossing window are never
+decoded. The values handed to the core are the ones `localizer_input.handle` reads from the
+decoded messages (test_localizer_batch compares both paths on a simulated run).
 """
 from __future__ import annotations
 
+import math
+import struct
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterator, Mapping
 
+import numpy as np
+
 from aba_acquisition.bag import decode, normalize_topic, read_messages
+from aba_acquisition.channels import Block
+from aba_acquisition.msg_conv import block_from_msg
 
 from .localizer import Localizer, LocalizerConfig
-from .localizer_input import TOPICS, handle
+from .localizer_input import COVARIANCE_TYPE_UNKNOWN, NAVSAT_NO_FIX, TOPICS, handle
 from .passage import Passage
 from .register import Register
+
+CDR_HEADER = 4            # encapsulation header before the CDR body (alignment counts from its end)
+BATCH_MESSAGES = 2000     # messages decoded together
+
+# fields after std_msgs/Header, in CDR order: (name, numpy type, count)
+_FIELDS: dict[str, list[tuple[str, str, int]]] = {
+    'tacho': [('pulses', '<u8', 1), ('distance_m', '<f8', 1), ('speed_mps', '<f8', 1), ('direction', 'i1', 1),
+              ('pulses_per_revolution', '<u4', 1), ('wheel_diameter_m', '<f8', 1)],
+    'fix': [('status', 'i1', 1), ('service', '<u2', 1), ('latitude', '<f8', 1), ('longitude', '<f8', 1),
+            ('altitude', '<f8', 1), ('position_covariance', '<f8', 9), ('position_covariance_type', 'u1', 1)],
+    'vel': [('linear', '<f8', 3), ('angular', '<f8', 3)],
+}
+
+
+def cdr_layout(kind: str, frame_id_bytes: int) -> np.dtype:
+    """Structured dtype of one whole CDR message of input `kind` whose header's frame_id takes
+    `frame_id_bytes` (with its NUL): XCDR1 little endian, primitives aligned to their size."""
+    names, formats, offsets = ['sec', 'nanosec'], ['<i4', '<u4'], [CDR_HEADER, CDR_HEADER + 4]
+    pos = 12 + frame_id_bytes                     # body offset after sec, nanosec, string length, string
+    for name, fmt, count in _FIELDS[kind]:
+        size = np.dtype(fmt).itemsize
+        pos += -pos % size
+        names.append(name)
+        formats.append(fmt if count == 1 else (fmt, (count,)))
+        offsets.append(CDR_HEADER + pos)
+        pos += size * count
+    return np.dtype({'names': names, 'formats': formats, 'offsets': offsets, 'itemsize': CDR_HEADER + pos})
+
+
+def cdr_records(kind: str, messages: list[bytes]) -> list:
+    """One record per message (numpy structured scalar, or the rosbags message when its bytes do
+    not have the expected layout), in the order given."""
+    out: list = [None] * len(messages)
+    groups: dict[int, list[int]] = {}
+    for i, cdr in enumerate(messages):
+        groups.setdefault(struct.unpack_from('<I', cdr, CDR_HEADER + 8)[0] if len(cdr) >= 16 else -1, []).append(i)
+    for frame_len, idx in groups.items():
+        dt = cdr_layout(kind, frame_len) if frame_len >= 0 else None
+        ok = [i for i in idx if dt is not None and len(messages[i]) == dt.itemsize and messages[i][1] == 1]
+        if ok:
+            recs = np.frombuffer(b''.join(messages[i] for i in ok), dtype=dt)
+            for j, i in enumerate(ok):
+                out[i] = recs[j]
+        for i in set(idx) - set(ok):
+            out[i] = decode(TOPICS[kind][1], messages[i])
+    return out
+
+
+class LazyBlock(Block):
+    """An `AbaBlock` whose samples are decoded from its CDR bytes on first access of `data`."""
+
+    def __init__(self, template: Block, cdr: bytes, data_offset: int, header: tuple) -> None:
+        self.sequence, self.first_sample_index, self.sample_rate_hz, self.stamp_ns = header
+        self.channels = template.channels
+        self._shape = template.data.shape
+        self._cdr, self._offset = cdr, data_offset
+        n_ch = self._shape[0]
+        self.clipped = np.frombuffer(cdr, dtype=bool, count=n_ch, offset=len(cdr) - n_ch).copy()
+        self._data: np.ndarray | None = None
+
+    @property
+    def data(self) -> np.ndarray:
+        if self._data is None:
+            self._data = np.frombuffer(self._cdr, dtype='<f4', count=self._shape[0] * self._shape[1],
+                                       offset=self._offset).reshape(self._shape)
+        return self._data
+
+    @property
+    def n_samples(self) -> int:
+        return int(self._shape[1])
+
+
+@dataclass
+class _AbaTemplate:
+    """Byte layout of an AbaBlock as the first block of a channel set gave it."""
+    block: Block
+    length: int
+    fixed_at: int          # offset of sequence, first_sample_index, sample_rate_hz, samples_per_channel
+    same: tuple[tuple[int, int], ...]  # byte ranges equal to the template's (frame_id; channel set, count)
+    data_at: int
+    cdr: bytes
+
+
+_ABA_FIXED = struct.Struct('<QQdI')
+
+
+class AbaDecoder:
+    """AbaBlock CDR -> `LazyBlock` when the message has the layout of the previous full decode
+    (same length, frame id and channel descriptions), else a full rosbags decode."""
+
+    def __init__(self) -> None:
+        self._t: _AbaTemplate | None = None
+
+    def __call__(self, cdr: bytes) -> Block:
+        t = self._t
+        if t is not None and len(cdr) == t.length and all(cdr[a:b] == t.cdr[a:b] for a, b in t.same):
+            seq, first, fs, n = _ABA_FIXED.unpack_from(cdr, t.fixed_at)
+            if n == t.block.n_samples:
+                sec, nsec = struct.unpack_from('<iI', cdr, CDR_HEADER)
+                return LazyBlock(t.block, cdr, t.data_at, (seq, first, fs, sec * 1_000_000_000 + nsec))
+        block = block_from_msg(decode(TOPICS['aba'][1], cdr))
+        self._t = self._template(block, cdr)
+        return block
+
+    @staticmethod
+    def _template(block: Block, cdr: bytes) -> _AbaTemplate | None:
+        """The layout of `cdr` (None if it is not the plain layout of `block`): where the fixed
+        fields and the samples are, and which bytes carry the frame id and the channel
+        descriptions (CDR padding bytes are not compared: serializers leave them undefined)."""
+        frame_len = struct.unpack_from('<I', cdr, CDR_HEADER + 8)[0]
+        pos = 12 + frame_len
+        pos += -pos % 8
+        fixed_at = CDR_HEADER + pos
+        n_ch, n = block.data.shape
+        data_at = len(cdr) - n_ch - 4 - 4 * n_ch * n
+        try:
+            ranges = [(CDR_HEADER + 8, CDR_HEADER + 12 + frame_len)] + _channel_ranges(
+                cdr, fixed_at + _ABA_FIXED.size - CDR_HEADER, n_ch)
+        except struct.error:
+            return None
+        if cdr[1] != 1 or data_at <= fixed_at or ranges[-1][1] > data_at or \
+                struct.unpack_from('<I', cdr, data_at - 4)[0] != n_ch * n or \
+                _ABA_FIXED.unpack_from(cdr, fixed_at)[3] != n or \
+                not np.array_equal(np.frombuffer(cdr, '<f4', n_ch * n, data_at).reshape(n_ch, n), block.data):
+            return None
+        return _AbaTemplate(block, len(cdr), fixed_at, tuple(ranges), data_at, cdr)
+
+
+def _channel_ranges(cdr: bytes, pos: int, n_ch: int) -> list[tuple[int, int]]:
+    """Byte ranges (absolute) of the `channels` sequence of an AbaBlock body from `pos` (its
+    count; body offsets): count, then per AbaChannel the strings name, unit, uint8 axle, strings
+    side, axis, float64 offset_from_gps_m, range_mps2 (aba_msgs/msg/AbaChannel.msg)."""
+    out = []
+
+    def take(size: int, align: int) -> None:
+        nonlocal pos
+        pos += -pos % align
+        out.append((CDR_HEADER + pos, CDR_HEADER + pos + size))
+        pos += size
+
+    def string() -> None:
+        take(4, 4)
+        take(struct.unpack_from('<I', cdr, out[-1][0])[0], 1)
+
+    take(4, 4)
+    if struct.unpack_from('<I', cdr, out[-1][0])[0] != n_ch:
+        raise struct.error('channel count')
+    for _ in range(n_ch):
+        string()
+        string()
+        take(1, 1)
+        string()
+        string()
+        take(16, 8)
+    take(4, 4)                                   # the data count
+    return out
+
+
+def _feed(core: Localizer, kind: str, rec) -> list[Passage]:
+    """One decoded record into the core: the values `localizer_input.handle` reads."""
+    if not isinstance(rec, np.void):
+        return handle(core, kind, rec)
+    stamp = int(rec['sec']) * 1_000_000_000 + int(rec['nanosec'])
+    if kind == 'tacho':
+        return core.on_tacho(stamp, float(rec['distance_m']), int(rec['direction']), float(rec['speed_mps']))
+    if kind == 'fix':
+        cov = None
+        if int(rec['position_covariance_type']) != COVARIANCE_TYPE_UNKNOWN:
+            cov = np.array(rec['position_covariance'], dtype=float)
+        return core.on_fix(stamp, float(rec['latitude']), float(rec['longitude']), cov,
+                           has_fix=int(rec['status']) > NAVSAT_NO_FIX)
+    ve, vn = float(rec['linear'][0]), float(rec['linear'][1])
+    if math.isfinite(ve) and math.isfinite(vn):
+        return core.on_velocity(stamp, ve, vn)
+    return []
+
+
+def iter_bag_inputs(bag_path: str | Path, topics: Mapping[str, str] | None = None) -> Iterator[tuple[str, object]]:
+    """(kind, record) of every localizer input in the bag's order: `LazyBlock`/`Block` for 'aba',
+    a numpy record (or rosbags message) for 'tacho', 'fix', 'vel'."""
+    names = {kind: normalize_topic((topics or {}).get(kind, default)) for kind, (default, _) in TOPICS.items()}
+    kind_of = {topic: kind for kind, topic in names.items()}
+    aba = AbaDecoder()
+    batch: list[tuple[str, bytes]] = []
+
+    def flush() -> Iterator[tuple[str, object]]:
+        small: dict[str, list[int]] = {}
+        for i, (kind, _) in enumerate(batch):
+            if kind != 'aba':
+                small.setdefault(kind, []).append(i)
+        decoded: dict[int, object] = {}
+        for kind, idx in small.items():
+            for i, rec in zip(idx, cdr_records(kind, [batch[i][1] for i in idx])):
+                decoded[i] = rec
+        for i, (kind, cdr) in enumerate(batch):
+            yield kind, (aba(cdr) if kind == 'aba' else decoded[i])
+        batch.clear()
+
+    for m in read_messages(bag_path, topics=list(kind_of)):
+        batch.append((kind_of[m.topic], m.cdr))
+        if len(batch) >= BATCH_MESSAGES:
+            yield from flush()
+    yield from flush()
 
 
 def iter_bag_passages(bag_path: str | Path, register: Register,
@@ -23,11 +241,9 @@ def iter_bag_passages(bag_path: str | Path, register: Register,
                       topics: Mapping[str, str] | None = None) -> Iterator[Passage]:
     """Passages as they are found; `topics` maps input kinds ('aba', 'tacho', 'fix', 'vel') to
     bag topics when they were recorded under other names."""
-    names = {kind: normalize_topic((topics or {}).get(kind, default)) for kind, (default, _) in TOPICS.items()}
-    kind_of = {topic: kind for kind, topic in names.items()}
     core = Localizer(register, config)
-    for m in read_messages(bag_path, topics=list(kind_of)):
-        yield from handle(core, kind_of[m.topic], decode(m.msgtype, m.cdr))
+    for kind, rec in iter_bag_inputs(bag_path, topics):
+        yield from (core.on_block(rec) if kind == 'aba' else _feed(core, kind, rec))
     yield from core.flush()
 
 

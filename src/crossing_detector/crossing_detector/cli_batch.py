@@ -67,23 +67,43 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+@dataclasses.dataclass(frozen=True)
+class BatchSettings:
+    """Everything a batch run is processed with, from the parameter file and the command line."""
+    register_path: str
+    loc_config: LocalizerConfig
+    det_config: DetectorConfig
+    error_severity: float
+    calibration_path: str
+    calibration: Calibration | None
+
+
+def load_settings(params_path: str | None, register: str | None, calibration: str | None,
+                  run_id: str | None = None, need_register: bool = True) -> BatchSettings:
+    """The settings of `crossing-batch`/`crossing-fleet`: the `localizer_node` and `detector_node`
+    sections of a ROS 2 parameter file, overridden by an explicit register and calibration file."""
+    loc_params = load_node_params(params_path, LOCALIZER_NODE) if params_path else {}
+    det_params = load_node_params(params_path, DETECTOR_NODE) if params_path else {}
+    loc_config = localizer_config(loc_params)
+    if run_id is not None:
+        loc_config = dataclasses.replace(loc_config, run_id=run_id)
+    det_config, error_severity = detector_settings(det_params)
+    register_path = register or loc_params.get('register_path', '')
+    if need_register and not register_path:
+        raise ValueError('no register: give --register or localizer_node.register_path in --params')
+    cal_path = calibration if calibration is not None else det_params.get('calibration_file', '')
+    cal = Calibration.load(cal_path) if cal_path else None
+    if cal is not None:
+        cal.check_config(det_config)
+    return BatchSettings(register_path, loc_config, det_config, error_severity, cal_path, cal)
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        loc_params = load_node_params(args.params, LOCALIZER_NODE) if args.params else {}
-        det_params = load_node_params(args.params, DETECTOR_NODE) if args.params else {}
-        loc_config = localizer_config(loc_params)
-        if args.run_id is not None:
-            loc_config = dataclasses.replace(loc_config, run_id=args.run_id)
-        det_config, error_severity = detector_settings(det_params)
-        register_path = args.register or loc_params.get('register_path', '')
-        if not args.recorded_passages and not register_path:
-            raise ValueError('no register: give --register or localizer_node.register_path in --params')
-        cal_path = args.calibration if args.calibration is not None else det_params.get('calibration_file', '')
-        calibration = Calibration.load(cal_path) if cal_path else None
-        if calibration is not None:
-            calibration.check_config(det_config)
-        return run(args, register_path, loc_config, det_config, error_severity, calibration)
+        st = load_settings(args.params, args.register, args.calibration, args.run_id,
+                           need_register=not args.recorded_passages)
+        return run(args, st.register_path, st.loc_config, st.det_config, st.error_severity, st.calibration)
     except (OSError, ValueError) as exc:
         print(f'crossing-batch: error: {exc}', file=sys.stderr)
         return 2
