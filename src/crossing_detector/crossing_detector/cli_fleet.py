@@ -1,0 +1,171 @@
+"""`crossing-fleet ARCHIVE... --register R [--calibration C] [--params P] --db URL
+[--workers N | --scheduler tcp://HOST:PORT]`: every run of an archive as Dask tasks.
+
+An embedded `distributed.LocalCluster` (N worker processes, one thread each) by default, an
+existing Dask cluster by its scheduler address; the workers write the health store themselves
+(a file path/``sqlite:///`` for workers on this machine, ``postgresql://...`` for any cluster),
+and must see the bags at the same paths. A run already processed with the same software
+version, calibration, register and settings adds nothing; a failed run is reported and the
+others go on (exit code 1 when any failed, 2 when nothing could start).
+
+`crossing-fleet diff --db URL --from VERSION_A --to VERSION_B`: the passages whose verdict or
+level changed between two processings of the same runs, with the values.
+"""
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+import time
+from typing import Sequence
+
+from . import SOFTWARE_VERSION
+
+PROG = 'crossing-fleet'
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog=PROG, description=__doc__.split('\n\n')[0],
+                                epilog=f'{PROG} diff --db URL --from A --to B: what changed between two versions')
+    p.add_argument('archives', nargs='+', help='archive folders (any depth) or bags')
+    p.add_argument('--register', help='crossing register (.csv/.geojson); default: localizer_node.register_path')
+    p.add_argument('--calibration', help='calibration file; default: detector_node.calibration_file')
+    p.add_argument('--params', help='ROS 2 parameter file (localizer_node, detector_node sections)')
+    p.add_argument('--db', required=True, help='health store: a file path, sqlite:///PATH or postgresql://...')
+    where = p.add_mutually_exclusive_group()
+    where.add_argument('--workers', type=int, default=None, help='embedded LocalCluster workers (default: CPUs)')
+    where.add_argument('--scheduler', help='address of an existing Dask scheduler, e.g. tcp://10.0.0.5:8786')
+    p.add_argument('--version-tag', default='',
+                   help='appended to the software version stored (e.g. the name of a threshold change), '
+                        'so this processing can be compared with `diff`')
+    p.add_argument('--connect-timeout-s', type=float, default=10.0, help='scheduler connect timeout')
+    return p
+
+
+def build_diff_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog=f'{PROG} diff', description='passages whose verdict or level changed '
+                                'between two software versions of the same runs')
+    p.add_argument('--db', required=True, help='health store: a file path, sqlite:///PATH or postgresql://...')
+    p.add_argument('--from', dest='version_a', required=True, help='software version before')
+    p.add_argument('--to', dest='version_b', required=True, help='software version after')
+    return p
+
+
+def _client(args):
+    """(client, cluster or None): the embedded LocalCluster or a connection to `--scheduler`."""
+    from distributed import Client, LocalCluster
+    if args.scheduler:
+        try:
+            return Client(args.scheduler, timeout=f'{args.connect_timeout_s}s'), None
+        except (OSError, TimeoutError) as exc:
+            raise ConnectionError(f'Dask scheduler {args.scheduler} unreachable: {exc}') from None
+    import os
+    workers = args.workers if args.workers is not None else (os.cpu_count() or 1)
+    if workers < 1:
+        raise ValueError(f'--workers must be >= 1, got {workers}')
+    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+                           silence_logs=logging.ERROR)
+    return Client(cluster), cluster
+
+
+def _line(i: int, n: int, r) -> str:
+    head = f'[{i}/{n}] {r.run_id or r.bag}'
+    if r.status == 'failed':
+        return f'{head}: FAILED: {r.error} ({r.bag})'
+    if r.status == 'skipped':
+        return f'{head}: skipped (already processed with this version, calibration, register and settings)'
+    speed = r.recording_s / r.cpu_s if r.cpu_s > 0 else float('inf')
+    return (f'{head}: {r.passages} passages ({r.assessed} assessed), {r.recording_s:.0f} s recorded '
+            f'in {r.wall_s:.1f} s ({speed:.0f}x real time per core)')
+
+
+def run_fleet(args) -> int:
+    from .cli_batch import load_settings
+    from .fleet import RunResult, discover_runs, make_job, process_run, summarize
+    from .health_db import HealthDB
+    from .register import load_register
+    st = load_settings(args.params, args.register, args.calibration)
+    register = load_register(st.register_path)
+    for w in register.warnings:
+        print(f'{PROG}: warning: {w}', file=sys.stderr)
+    bags = discover_runs(args.archives)
+    HealthDB(args.db).close()          # reachable, schema created/upgraded once before the workers
+    version = SOFTWARE_VERSION + (f'+{args.version_tag}' if args.version_tag else '')
+    job = make_job(st, register, args.db, version)
+    client, cluster = _client(args)
+    t0 = time.perf_counter()
+    results: list[RunResult] = []
+    try:
+        from distributed import as_completed
+        workers = len(client.scheduler_info().get('workers', {}))
+        print(f'{PROG}: {len(bags)} runs on {workers} Dask workers ({client.scheduler.address}), '
+              f'software version {version}', file=sys.stderr)
+        futures = {client.submit(process_run, str(b), job, pure=False): b for b in bags}
+        for fut in as_completed(futures):
+            try:
+                r = fut.result()
+            except Exception as exc:   # noqa: BLE001 -- a lost worker: report the run, go on
+                r = RunResult(str(futures[fut]), '', 'failed', error=f'{type(exc).__name__}: {exc}')
+            results.append(r)
+            print(_line(len(results), len(bags), r), file=sys.stderr, flush=True)
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    wall = time.perf_counter() - t0
+    s = summarize(results)
+    print(f'{PROG}: {s["done"]} done, {s["skipped"]} skipped, {s["failed"]} failed; {s["passages"]} passages; '
+          f'{s["recording_s"]:.0f} s of recording in {wall:.1f} s wall '
+          f'({s["recording_s"] / wall if wall > 0 else 0:.0f}x real time)', file=sys.stderr)
+    return 1 if s['failed'] else 0
+
+
+def _fmt(v) -> str:
+    if v is None:
+        return '-'
+    if isinstance(v, bool):
+        return 'yes' if v else 'no'
+    if isinstance(v, float):
+        return f'{v:.2f}'
+    return str(v)
+
+
+def run_diff(args) -> int:
+    from .evaluation import LEVEL_NAMES
+    from .health_db import HealthDB, diff_versions
+    with HealthDB(args.db) as db:
+        changes = diff_versions(db, args.version_a, args.version_b)
+    print(f'{len(changes)} passages changed from {args.version_a!r} to {args.version_b!r}')
+    if not changes:
+        return 0
+    print('run\tcrossing\tchannel\ttime_ns\tlevel\ttype1\ttype2\ttype1_severity\ttype2_severity')
+    for c in changes:
+        a, b = c.before, c.after
+        ref = a or b
+
+        def pair(name: str, names: dict | None = None) -> str:
+            def one(r):
+                v = None if r is None else getattr(r, name)
+                return (names.get(v, str(v)) if names and v is not None else _fmt(v)) if r is not None else 'absent'
+            return f'{one(a)} -> {one(b)}'
+
+        print('\t'.join([c.run_id, c.crossing_id, c.channel_name, str(ref.stamp_ns), pair('level', LEVEL_NAMES),
+                         pair('type1_detected'), pair('type2_detected'), pair('type1_severity'),
+                         pair('type2_severity')]))
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    diff = bool(argv) and argv[0] == 'diff'
+    args = (build_diff_parser() if diff else build_parser()).parse_args(argv[1:] if diff else argv)
+    try:
+        return run_diff(args) if diff else run_fleet(args)
+    except (OSError, ValueError, RuntimeError) as exc:
+        text = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        print(f'{PROG}: error: {text}', file=sys.stderr)
+        return 2
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,203 @@
+"""The fleet archive (ROS-free core of `crossing-fleet`): every run of an archive through the
+batch path (`batch.iter_bag_passages` + `evaluation.evaluate`, as `crossing-batch`), one task
+per run, results in a health store (`health_db.HealthDB`, SQLite or PostgreSQL).
+
+A run is one bag (a rosbag2 directory or a ``.mcap`` file); an archive is a folder of them, in
+any depth (e.g. one folder per coach). A run is identified by the ``run_id`` of its ``aba_run``
+metadata (else the bag's name) and processed with a `RunKey`: software version, sha256 of the
+calibration and register files and of the localizer/detector settings. A run already in the
+store with the same key is skipped; a run is stored whole or not at all (`HealthDB.append_run`).
+`process_run` never raises: a failure (corrupt bag, register that does not match the run) is its
+one-line result, so the other runs go on.
+"""
+from __future__ import annotations
+
+import dataclasses
+import glob
+import hashlib
+import json
+import time
+import traceback
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Iterable, Sequence
+
+from . import SOFTWARE_VERSION
+from .cli_batch import BatchSettings
+from .health_db import HealthDB, HealthRecord, RunKey, health_record
+from .register import Register
+
+#: a run with no passage whose GPS track stays this far from every register crossing was
+#: recorded somewhere the register does not cover
+REGISTER_MISMATCH_M = 2_000.0
+
+
+@dataclass(frozen=True)
+class FleetJob:
+    """What every task gets: the settings (loaded and checked once by the client), the loaded
+    register, the store address and the key parts that do not depend on the run."""
+    settings: BatchSettings
+    register: Register
+    db_url: str
+    software_version: str
+    calibration_hash: str
+    register_hash: str
+    settings_hash: str
+
+    def key(self, run_id: str) -> RunKey:
+        return RunKey(run_id, self.software_version, self.calibration_hash, self.register_hash,
+                      self.settings_hash)
+
+
+@dataclass(frozen=True)
+class RunResult:
+    bag: str
+    run_id: str
+    status: str                    # done | skipped | failed
+    passages: int = 0
+    assessed: int = 0
+    recording_s: float = 0.0       # recorded time span of the bag
+    cpu_s: float = 0.0             # process time of the task
+    wall_s: float = 0.0
+    error: str = ''
+    records: tuple[HealthRecord, ...] = ()
+
+
+def file_sha256(path: str | Path | None) -> str:
+    """sha256 of a file's bytes ('' for no file)."""
+    if not path:
+        return ''
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def settings_sha256(settings: BatchSettings) -> str:
+    """sha256 of the localizer and detector settings (the run id excluded)."""
+    loc = {k: v for k, v in settings.loc_config.as_mapping().items() if k != 'run_id'}
+    det = dataclasses.asdict(settings.det_config)
+    text = json.dumps({'localizer': loc, 'detector': det, 'error_severity': settings.error_severity},
+                      sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def make_job(settings: BatchSettings, register: Register, db_url: str,
+             software_version: str = SOFTWARE_VERSION) -> FleetJob:
+    return FleetJob(settings, register, db_url, software_version, file_sha256(settings.calibration_path),
+                    file_sha256(settings.register_path), settings_sha256(settings))
+
+
+def _is_bag_dir(path: Path) -> bool:
+    """A rosbag2 directory: metadata.yaml, or (a killed recording) splits named <dir>_<i>.mcap;
+    other .mcap files in a folder are single-file runs."""
+    return (path / 'metadata.yaml').exists() or any(path.glob(f'{glob.escape(path.name)}_*.mcap'))
+
+
+def discover_runs(archives: Sequence[str | Path]) -> list[Path]:
+    """Every bag under the archive folders (or bags given directly), sorted, each once."""
+    out: list[Path] = []
+    for archive in archives:
+        root = Path(archive)
+        if not root.exists():
+            raise FileNotFoundError(f'archive {root} does not exist')
+        if root.is_file() or _is_bag_dir(root):
+            out.append(root)
+            continue
+        found: list[Path] = []
+        for path in sorted(root.rglob('*')):
+            if any(path.is_relative_to(f) for f in found):
+                continue
+            if (path.is_dir() and _is_bag_dir(path)) or (path.suffix == '.mcap' and not _is_bag_dir(path.parent)):
+                found.append(path)
+        if not found:
+            raise FileNotFoundError(f'archive {root} holds no bag (rosbag2 directory or .mcap file)')
+        out += found
+    seen: set[Path] = set()
+    return [p for p in out if not (p.resolve() in seen or seen.add(p.resolve()))]
+
+
+def run_identity(bag: Path) -> tuple[str, float]:
+    """(run id, recorded span [s]) of a bag from its summary and `aba_run` metadata."""
+    from aba_acquisition.bag import RUN_METADATA_NAME, bag_info
+    info = bag_info(bag)
+    run_id = info.metadata.get(RUN_METADATA_NAME, {}).get('run_id', '') or (bag.stem if bag.is_file() else bag.name)
+    return run_id, info.duration_s
+
+
+def localize_and_assess(bag: Path, job: FleetJob, run_id: str) -> list[HealthRecord]:
+    """The records of one run, as `crossing-batch` makes them."""
+    from .batch import iter_bag_passages
+    from .evaluation import evaluate
+    st = job.settings
+    loc_config = dataclasses.replace(st.loc_config, run_id=run_id)
+    out = []
+    for passage in iter_bag_passages(bag, job.register, loc_config):
+        ev = evaluate(passage, st.calibration, st.det_config, st.error_severity)
+        out.append(health_record(passage, ev, st.det_config, job.software_version))
+    return out
+
+
+def nearest_crossing_m(bag: Path, register: Register) -> float:
+    """Closest approach [m] of the bag's GPS fixes to any register crossing (inf without fixes)."""
+    import math
+
+    import numpy as np
+
+    from .batch import iter_bag_inputs
+    from .geodesy import LocalPlane
+    lat, lon = [], []
+    for kind, rec in iter_bag_inputs(bag):
+        if kind == 'fix':
+            la, lo = (rec['latitude'], rec['longitude']) if isinstance(rec, np.void) else (rec.latitude, rec.longitude)
+            if math.isfinite(la) and math.isfinite(lo):
+                lat.append(float(la))
+                lon.append(float(lo))
+    if not lat:
+        return math.inf
+    plane = LocalPlane(float(np.mean(lat)), float(np.mean(lon)))
+    e, n = plane.to_en(np.array(lat), np.array(lon))
+    ce, cn = plane.to_en(np.array([c.lat_deg for c in register.crossings]),
+                         np.array([c.lon_deg for c in register.crossings]))
+    d = np.hypot(np.asarray(e)[:, None] - np.asarray(ce)[None, :], np.asarray(n)[:, None] - np.asarray(cn)[None, :])
+    return float(d.min())
+
+
+def process_run(bag: str | Path, job: FleetJob, return_records: bool = False) -> RunResult:
+    """One run end to end (the Dask task): identify, skip if done, localize, assess, store."""
+    import warnings
+    t0, c0 = time.perf_counter(), time.process_time()
+    bag = Path(bag)
+    run_id, span = '', 0.0
+
+    def result(status: str, records: Sequence[HealthRecord] = (), error: str = '') -> RunResult:
+        return RunResult(str(bag), run_id, status, len(records), sum(bool(r.assessed) for r in records), span,
+                         time.process_time() - c0, time.perf_counter() - t0, error,
+                         tuple(records) if return_records else ())
+
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter('ignore')    # a truncated bag is read up to its last chunk
+            run_id, span = run_identity(bag)
+            with HealthDB(job.db_url) as db:
+                key = job.key(run_id)
+                if db.processed(key):
+                    return result('skipped')
+                records = localize_and_assess(bag, job, run_id)
+                if not records:
+                    distance = nearest_crossing_m(bag, job.register)
+                    if distance > REGISTER_MISMATCH_M:
+                        return result('failed', error=f'register does not match the run: its GPS track stays '
+                                                      f'{distance / 1000:.1f} km from every crossing')
+                db.append_run(key, records, bag=str(bag), processed_s=time.perf_counter() - t0)
+        return result('done', records)
+    except Exception as exc:   # noqa: BLE001 -- a task reports, the archive goes on
+        where = traceback.extract_tb(exc.__traceback__)[-1]
+        text = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        return result('failed', error=f'{type(exc).__name__}: {text} ({Path(where.filename).name}:{where.lineno})')
+
+
+def summarize(results: Iterable[RunResult]) -> dict[str, float]:
+    """Totals of a fleet job: runs per status, passages, recorded and CPU seconds."""
+    rs = list(results)
+    done = [r for r in rs if r.status == 'done']
+    return {'runs': len(rs), 'done': len(done), 'skipped': sum(r.status == 'skipped' for r in rs),
+            'failed': sum(r.status == 'failed' for r in rs), 'passages': sum(r.passages for r in done),
+            'recording_s': sum(r.recording_s for r in done), 'cpu_s': sum(r.cpu_s for r in done)}
