@@ -50,3 +50,68 @@ def test_bag_without_a_topic_gives_no_passages(tmp_path):
             topic, msgtype = TOPICS[kind]
             w.write(topic, msgtype, msg, log_time_ns=int(ev[1]))
     assert localize_bag(bag, Register(sc.crossings)) == []
+
+
+def test_batch_decoding_equals_the_rosbags_decoder(tmp_path):
+    """Every record `iter_bag_inputs` gives (numpy records, lazy ABA blocks) carries the values
+    of the full rosbags decode, also when the layout changes mid-bag (another frame id, another
+    channel set) and for unknown covariance, no fix, non-finite velocity."""
+    from aba_acquisition.bag import decode, normalize_topic, read_messages
+    from aba_acquisition.channels import Block, ChannelInfo
+    from aba_acquisition.msg_conv import block_from_msg, block_to_msg
+    from crossing_detector.batch import LazyBlock, iter_bag_inputs
+    from sensor_msgs.msg import NavSatFix
+    from geometry_msgs.msg import TwistStamped
+    from aba_msgs.msg import Tacho
+    rng = np.random.default_rng(3)
+    chans = [tuple(ChannelInfo(name=f'a{k}_{s}_z', axle=k, side=s, axis='vertical', offset_from_gps_m=1.25 * k)
+                   for k in (1, 2) for s in ('left', 'right')[:n]) for n in (2, 1)]
+    bag = tmp_path / 'mixed.mcap'
+    with BagWriter(bag, compression='zstd') as w:
+        for i in range(60):
+            t = T0_NS + i * 50_000_000
+            ch = chans[0] if i < 40 else chans[1]
+            blk = Block(sequence=i, first_sample_index=i * 64, sample_rate_hz=25600.0, stamp_ns=t, channels=ch,
+                        data=rng.normal(0, 300 if i == 7 else 5, (len(ch), 64)).astype(np.float32))
+            w.write(*TOPICS['aba'], block_to_msg(blk, frame_id='aba' if i < 20 else 'daq_frame_long'), t)
+            tm = Tacho(distance_m=0.3 * i, speed_mps=6.0, direction=1 if i % 9 else -1, pulses=i)
+            tm.header.stamp.sec, tm.header.stamp.nanosec = divmod(t, 1_000_000_000)
+            tm.header.frame_id = 'tacho' if i % 2 else 'odo'
+            w.write(*TOPICS['tacho'], tm, t)
+            fx = NavSatFix(latitude=52.0 + 1e-6 * i, longitude=5.1, position_covariance_type=i % 3)
+            fx.position_covariance = [float(v) for v in rng.uniform(0, 4, 9)]
+            fx.status.status = -1 if i % 11 == 0 else 0
+            fx.header.stamp = tm.header.stamp
+            w.write(*TOPICS['fix'], fx, t)
+            tw = TwistStamped()
+            tw.header.stamp = tm.header.stamp
+            tw.twist.linear.x, tw.twist.linear.y = (float('nan') if i == 5 else 4.0), 3.0
+            w.write(*TOPICS['vel'], tw, t)
+    kind_of = {normalize_topic(t): k for k, (t, _) in TOPICS.items()}
+    full = [(kind_of[m.topic], decode(m.msgtype, m.cdr)) for m in read_messages(bag)]
+    fast = list(iter_bag_inputs(bag))
+    assert [k for k, _ in fast] == [k for k, _ in full] and len(full) == 240
+    lazy = 0
+    for (kind, rec), (_, msg) in zip(fast, full):
+        if kind == 'aba':
+            ref = block_from_msg(msg)
+            lazy += isinstance(rec, LazyBlock)
+            assert (rec.sequence, rec.first_sample_index, rec.sample_rate_hz, rec.stamp_ns, rec.channels,
+                    rec.n_samples) == (ref.sequence, ref.first_sample_index, ref.sample_rate_hz, ref.stamp_ns,
+                                       ref.channels, ref.n_samples)
+            np.testing.assert_array_equal(rec.clipped, ref.clipped)
+            np.testing.assert_array_equal(rec.data, ref.data)
+            continue
+        stamp = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
+        assert int(rec['sec']) * 10**9 + int(rec['nanosec']) == stamp
+        if kind == 'tacho':
+            assert (rec['distance_m'], rec['speed_mps'], rec['direction'], rec['pulses']) == \
+                (msg.distance_m, msg.speed_mps, msg.direction, msg.pulses)
+        elif kind == 'fix':
+            assert (rec['latitude'], rec['longitude'], rec['status'], rec['position_covariance_type']) == \
+                (msg.latitude, msg.longitude, msg.status.status, msg.position_covariance_type)
+            np.testing.assert_array_equal(rec['position_covariance'], msg.position_covariance)
+        else:
+            np.testing.assert_array_equal(rec['linear'], [msg.twist.linear.x, msg.twist.linear.y, msg.twist.linear.z])
+    assert lazy == 60 - 3           # a full decode where the layout changed: first, new frame id, new channels
+    assert bool(fast[7 * 4][1].clipped.any())                  # the clipped block
