@@ -6,16 +6,15 @@ passages the live run gave.
     passages = localize_bag('run.mcap', load_register('crossings.csv'), LocalizerConfig())
 
 The input path decodes no more than the passages need: tacho, GPS fix and GPS velocity messages
-of a chunk are read at once as numpy records (`cdr_records`, one structured dtype per message
+of a chunk are read at once as numpy records (`cdr_layout`: one structured dtype per message
 layout, checked against the message length; a message of another layout goes through the
-rosbags decoder), and an ABA block keeps its serialized bytes, its samples decoded only when the
+rosbags decoder) and turned into the core's call arguments with array operations (`core_inputs`), and an ABA block keeps its serialized bytes, its samples decoded only when the
 localizer cuts a window out of it (`LazyBlock`): blocks outside every crossing window are never
 decoded. The values handed to the core are the ones `localizer_input.handle` reads from the
 decoded messages (test_localizer_batch compares both paths on a simulated run).
 """
 from __future__ import annotations
 
-import math
 import struct
 from dataclasses import dataclass
 from pathlib import Path
@@ -60,22 +59,51 @@ def cdr_layout(kind: str, frame_id_bytes: int) -> np.dtype:
     return np.dtype({'names': names, 'formats': formats, 'offsets': offsets, 'itemsize': CDR_HEADER + pos})
 
 
-def cdr_records(kind: str, messages: list[bytes]) -> list:
-    """One record per message (numpy structured scalar, or the rosbags message when its bytes do
-    not have the expected layout), in the order given."""
-    out: list = [None] * len(messages)
-    groups: dict[int, list[int]] = {}
+def _layout_groups(kind: str, messages: list[bytes]) -> list[tuple[np.dtype | None, list[int]]]:
+    """Message indices grouped by CDR layout (None: not a plain little-endian layout)."""
+    by_frame: dict[int, list[int]] = {}
     for i, cdr in enumerate(messages):
-        groups.setdefault(struct.unpack_from('<I', cdr, CDR_HEADER + 8)[0] if len(cdr) >= 16 else -1, []).append(i)
-    for frame_len, idx in groups.items():
-        dt = cdr_layout(kind, frame_len) if frame_len >= 0 else None
-        ok = [i for i in idx if dt is not None and len(messages[i]) == dt.itemsize and messages[i][1] == 1]
+        frame = struct.unpack_from('<I', cdr, CDR_HEADER + 8)[0] if len(cdr) >= 16 and cdr[1] == 1 else -1
+        by_frame.setdefault(frame, []).append(i)
+    out: list[tuple[np.dtype | None, list[int]]] = []
+    odd: list[int] = by_frame.pop(-1, [])
+    for frame, idx in by_frame.items():
+        dt = cdr_layout(kind, frame)
+        ok = [i for i in idx if len(messages[i]) == dt.itemsize]
+        odd += [i for i in idx if len(messages[i]) != dt.itemsize]
         if ok:
-            recs = np.frombuffer(b''.join(messages[i] for i in ok), dtype=dt)
-            for j, i in enumerate(ok):
-                out[i] = recs[j]
-        for i in set(idx) - set(ok):
-            out[i] = decode(TOPICS[kind][1], messages[i])
+            out.append((dt, ok))
+    if odd:
+        out.append((None, sorted(odd)))
+    return out
+
+
+def core_inputs(kind: str, messages: list[bytes]) -> list:
+    """Per message the arguments of the `Localizer` call that `localizer_input.handle` makes for
+    it (tacho: on_tacho, fix: on_fix, vel: on_velocity; None for a velocity it skips), computed
+    for all messages of a layout at once; a message of another layout stays a rosbags message."""
+    out: list = [None] * len(messages)
+    for dt, idx in _layout_groups(kind, messages):
+        if dt is None:
+            for i in idx:
+                out[i] = decode(TOPICS[kind][1], messages[i])
+            continue
+        r = np.frombuffer(b''.join(messages[i] for i in idx), dtype=dt)
+        stamps = (r['sec'].astype(np.int64) * 1_000_000_000 + r['nanosec'].astype(np.int64)).tolist()
+        if kind == 'tacho':
+            rows = zip(stamps, r['distance_m'].tolist(), r['direction'].astype(int).tolist(),
+                       r['speed_mps'].tolist())
+        elif kind == 'fix':
+            known = (r['position_covariance_type'] != COVARIANCE_TYPE_UNKNOWN).tolist()
+            covs = [c if k else None for c, k in zip(r['position_covariance'].astype(float), known)]
+            rows = zip(stamps, r['latitude'].tolist(), r['longitude'].tolist(), covs,
+                       (r['status'].astype(int) > NAVSAT_NO_FIX).tolist())
+        else:
+            ve, vn = r['linear'][:, 0], r['linear'][:, 1]
+            finite = (np.isfinite(ve) & np.isfinite(vn)).tolist()
+            rows = (row if ok else None for row, ok in zip(zip(stamps, ve.tolist(), vn.tolist()), finite))
+        for i, row in zip(idx, rows):
+            out[i] = row
     return out
 
 
@@ -189,28 +217,22 @@ def _channel_ranges(cdr: bytes, pos: int, n_ch: int) -> list[tuple[int, int]]:
     return out
 
 
-def _feed(core: Localizer, kind: str, rec) -> list[Passage]:
-    """One decoded record into the core: the values `localizer_input.handle` reads."""
-    if not isinstance(rec, np.void):
-        return handle(core, kind, rec)
-    stamp = int(rec['sec']) * 1_000_000_000 + int(rec['nanosec'])
-    if kind == 'tacho':
-        return core.on_tacho(stamp, float(rec['distance_m']), int(rec['direction']), float(rec['speed_mps']))
-    if kind == 'fix':
-        cov = None
-        if int(rec['position_covariance_type']) != COVARIANCE_TYPE_UNKNOWN:
-            cov = np.array(rec['position_covariance'], dtype=float)
-        return core.on_fix(stamp, float(rec['latitude']), float(rec['longitude']), cov,
-                           has_fix=int(rec['status']) > NAVSAT_NO_FIX)
-    ve, vn = float(rec['linear'][0]), float(rec['linear'][1])
-    if math.isfinite(ve) and math.isfinite(vn):
-        return core.on_velocity(stamp, ve, vn)
-    return []
+_CALLS = {'tacho': Localizer.on_tacho, 'fix': Localizer.on_fix, 'vel': Localizer.on_velocity}
+
+
+def _feed(core: Localizer, kind: str, item) -> list[Passage]:
+    """One input into the core: a `Block`, the arguments of a core call, None (skipped), or a
+    rosbags message (through `localizer_input.handle`)."""
+    if kind == 'aba':
+        return core.on_block(item)
+    if type(item) is tuple:
+        return _CALLS[kind](core, *item)
+    return [] if item is None else handle(core, kind, item)
 
 
 def iter_bag_inputs(bag_path: str | Path, topics: Mapping[str, str] | None = None) -> Iterator[tuple[str, object]]:
-    """(kind, record) of every localizer input in the bag's order: `LazyBlock`/`Block` for 'aba',
-    a numpy record (or rosbags message) for 'tacho', 'fix', 'vel'."""
+    """(kind, item) of every localizer input in the bag's order: a `LazyBlock`/`Block` for 'aba',
+    the `core_inputs` item for 'tacho', 'fix', 'vel'."""
     names = {kind: normalize_topic((topics or {}).get(kind, default)) for kind, (default, _) in TOPICS.items()}
     kind_of = {topic: kind for kind, topic in names.items()}
     aba = AbaDecoder()
@@ -223,7 +245,7 @@ def iter_bag_inputs(bag_path: str | Path, topics: Mapping[str, str] | None = Non
                 small.setdefault(kind, []).append(i)
         decoded: dict[int, object] = {}
         for kind, idx in small.items():
-            for i, rec in zip(idx, cdr_records(kind, [batch[i][1] for i in idx])):
+            for i, rec in zip(idx, core_inputs(kind, [batch[i][1] for i in idx])):
                 decoded[i] = rec
         for i, (kind, cdr) in enumerate(batch):
             yield kind, (aba(cdr) if kind == 'aba' else decoded[i])
@@ -242,8 +264,8 @@ def iter_bag_passages(bag_path: str | Path, register: Register,
     """Passages as they are found; `topics` maps input kinds ('aba', 'tacho', 'fix', 'vel') to
     bag topics when they were recorded under other names."""
     core = Localizer(register, config)
-    for kind, rec in iter_bag_inputs(bag_path, topics):
-        yield from (core.on_block(rec) if kind == 'aba' else _feed(core, kind, rec))
+    for kind, item in iter_bag_inputs(bag_path, topics):
+        yield from _feed(core, kind, item)
     yield from core.flush()
 
 

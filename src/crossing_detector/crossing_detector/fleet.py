@@ -144,9 +144,9 @@ def nearest_crossing_m(bag: Path, register: Register) -> float:
     from .batch import iter_bag_inputs
     from .geodesy import LocalPlane
     lat, lon = [], []
-    for kind, rec in iter_bag_inputs(bag):
+    for kind, item in iter_bag_inputs(bag):
         if kind == 'fix':
-            la, lo = (rec['latitude'], rec['longitude']) if isinstance(rec, np.void) else (rec.latitude, rec.longitude)
+            la, lo = item[1:3] if type(item) is tuple else (item.latitude, item.longitude)
             if math.isfinite(la) and math.isfinite(lo):
                 lat.append(float(la))
                 lon.append(float(lo))

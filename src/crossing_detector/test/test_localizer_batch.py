@@ -53,8 +53,8 @@ def test_bag_without_a_topic_gives_no_passages(tmp_path):
 
 
 def test_batch_decoding_equals_the_rosbags_decoder(tmp_path):
-    """Every record `iter_bag_inputs` gives (numpy records, lazy ABA blocks) carries the values
-    of the full rosbags decode, also when the layout changes mid-bag (another frame id, another
+    """Every item `iter_bag_inputs` gives (core call arguments, lazy ABA blocks) carries the values
+    `localizer_input.handle` reads from the full rosbags decode, also when the layout changes mid-bag (another frame id, another
     channel set) and for unknown covariance, no fix, non-finite velocity."""
     from aba_acquisition.bag import decode, normalize_topic, read_messages
     from aba_acquisition.channels import Block, ChannelInfo
@@ -103,15 +103,17 @@ def test_batch_decoding_equals_the_rosbags_decoder(tmp_path):
             np.testing.assert_array_equal(rec.data, ref.data)
             continue
         stamp = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
-        assert int(rec['sec']) * 10**9 + int(rec['nanosec']) == stamp
-        if kind == 'tacho':
-            assert (rec['distance_m'], rec['speed_mps'], rec['direction'], rec['pulses']) == \
-                (msg.distance_m, msg.speed_mps, msg.direction, msg.pulses)
+        if kind == 'tacho':                       # the arguments localizer_input.handle passes
+            assert rec == (stamp, float(msg.distance_m), int(msg.direction), float(msg.speed_mps))
         elif kind == 'fix':
-            assert (rec['latitude'], rec['longitude'], rec['status'], rec['position_covariance_type']) == \
-                (msg.latitude, msg.longitude, msg.status.status, msg.position_covariance_type)
-            np.testing.assert_array_equal(rec['position_covariance'], msg.position_covariance)
+            assert rec[:3] == (stamp, msg.latitude, msg.longitude) and rec[4] == (msg.status.status > -1)
+            if msg.position_covariance_type == 0:
+                assert rec[3] is None
+            else:
+                np.testing.assert_array_equal(rec[3], msg.position_covariance)
+        elif np.isfinite(msg.twist.linear.x):
+            assert rec == (stamp, msg.twist.linear.x, msg.twist.linear.y)
         else:
-            np.testing.assert_array_equal(rec['linear'], [msg.twist.linear.x, msg.twist.linear.y, msg.twist.linear.z])
+            assert rec is None                    # handle() skips a non-finite velocity
     assert lazy == 60 - 3           # a full decode where the layout changed: first, new frame id, new channels
     assert bool(fast[7 * 4][1].clipped.any())                  # the clipped block
