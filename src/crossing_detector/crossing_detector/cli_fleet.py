@@ -81,7 +81,7 @@ def _line(i: int, n: int, r) -> str:
 
 def run_fleet(args) -> int:
     from .cli_batch import load_settings
-    from .fleet import RunResult, discover_runs, make_job, process_run, summarize
+    from .fleet import RunResult, discover_runs, make_job, process_run, summarize, warm_up
     from .health_db import HealthDB
     from .register import load_register
     st = load_settings(args.params, args.register, args.calibration)
@@ -93,10 +93,11 @@ def run_fleet(args) -> int:
     version = SOFTWARE_VERSION + (f'+{args.version_tag}' if args.version_tag else '')
     job = make_job(st, register, args.db, version)
     client, cluster = _client(args)
-    t0 = time.perf_counter()
     results: list[RunResult] = []
     try:
         from distributed import as_completed
+        client.run(warm_up)                  # imports on every worker before the clock starts
+        t0 = time.perf_counter()
         workers = len(client.scheduler_info().get('workers', {}))
         print(f'{PROG}: {len(bags)} runs on {workers} Dask workers ({client.scheduler.address}), '
               f'software version {version}', file=sys.stderr)
@@ -114,9 +115,11 @@ def run_fleet(args) -> int:
             cluster.close()
     wall = time.perf_counter() - t0
     s = summarize(results)
+    rate = s['recording_s'] / wall if wall > 0 else 0.0
     print(f'{PROG}: {s["done"]} done, {s["skipped"]} skipped, {s["failed"]} failed; {s["passages"]} passages; '
-          f'{s["recording_s"]:.0f} s of recording in {wall:.1f} s wall '
-          f'({s["recording_s"] / wall if wall > 0 else 0:.0f}x real time)', file=sys.stderr)
+          f'{s["recording_s"]:.0f} s of recording in {wall:.1f} s wall on {workers} workers '
+          f'({rate:.0f}x real time, {rate / max(workers, 1):.0f}x per worker); task CPU {s["cpu_s"]:.1f} s '
+          f'({s["recording_s"] / s["cpu_s"] if s["cpu_s"] > 0 else 0:.0f}x real time per core)', file=sys.stderr)
     return 1 if s['failed'] else 0
 
 

@@ -194,6 +194,13 @@ def process_run(bag: str | Path, job: FleetJob, return_records: bool = False) ->
         return result('failed', error=f'{type(exc).__name__}: {text} ({Path(where.filename).name}:{where.lineno})')
 
 
+def warm_up() -> None:
+    """Import what a task needs (scipy, the CWT, rosbags types), e.g. on every worker at start."""
+    from aba_acquisition.bag import typestore
+    from . import batch, evaluation  # noqa: F401
+    typestore()
+
+
 def summarize(results: Iterable[RunResult]) -> dict[str, float]:
     """Totals of a fleet job: runs per status, passages, recorded and CPU seconds."""
     rs = list(results)

@@ -74,34 +74,29 @@ def _writer(url: str, worker: int, n: int) -> None:
                               [record(run_id=f'w{worker}-{i}', stamp_ns=i, channel_name=c) for c in 'abc'])
 
 
-def test_concurrent_writers_lose_nothing(store_url):
-    HealthDB(store_url).close()
-    workers, n = 4, 30
+def _run_writers(url: str, workers: int, n: int) -> None:
     ctx = multiprocessing.get_context('spawn')
-    procs = [ctx.Process(target=_writer, args=(store_url, w, n)) for w in range(workers)]
+    procs = [ctx.Process(target=_writer, args=(url, w, n)) for w in range(workers)]
     for p in procs:
         p.start()
     for p in procs:
         p.join(timeout=300)
         assert p.exitcode == 0
+
+
+def test_concurrent_writers_lose_nothing(store_url):
+    HealthDB(store_url).close()
+    workers, n = 4, 30
+    _run_writers(store_url, workers, n)
     with HealthDB(store_url) as db:
         assert db.count() == workers * (n // 2 + 3 * (n // 2))
         assert len(db.runs()) == workers * n // 2
 
 
 def test_concurrent_first_opens_migrate_once(store_url):
-    ctx = multiprocessing.get_context('spawn')
-    procs = [ctx.Process(target=_writer, args=(store_url, w, 1)) for w in range(4)]
-    for p in procs:
-        p.start()
-    for p in procs:
-        p.join(timeout=300)
-        assert p.exitcode == 0
+    _run_writers(store_url, 4, 1)
     with HealthDB(store_url) as db:
         assert db.schema_versions() == [m[0] for m in MIGRATIONS] and db.count() == 12
-
-
-V1_SCHEMA = MIGRATIONS[0][2].replace('{id}', 'INTEGER PRIMARY KEY AUTOINCREMENT')
 
 
 def test_schema_1_file_is_upgraded_keeping_its_rows(tmp_path):
