@@ -114,7 +114,7 @@ def main() -> int:
     print(f'archive of {args.runs} simulated runs in {args.work}', file=sys.stderr)
     archive, register = make_archive(args.work, args.runs)
     from aba_acquisition.bag import bag_info
-    from crossing_detector.fleet import discover_runs, make_job, process_run
+    from crossing_detector.fleet import discover_runs, localize_and_assess, make_job
     from crossing_detector.cli_batch import load_settings
     from crossing_detector.pg_local import LocalPostgres
     from crossing_detector.register import load_register
@@ -124,8 +124,12 @@ def main() -> int:
     with LocalPostgres() as pg:
         results = {}
         for workers, store in ((1, 'sqlite'), (2, 'sqlite'), (2, 'postgresql')):
-            db = str(args.work / f'fleet-{workers}.sqlite') if store == 'sqlite' else pg.create_database(f'fleet{workers}')
-            Path(db).unlink(missing_ok=True) if store == 'sqlite' else None
+            if store == 'sqlite':
+                for old in args.work.glob(f'fleet-{workers}.sqlite*'):
+                    old.unlink()
+                db = str(args.work / f'fleet-{workers}.sqlite')
+            else:
+                db = pg.create_database(f'fleet{workers}')
             total, wall, cpu = fleet(archive, register, db, workers)
             results[(workers, store)] = (db, wall)
             rows.append((workers, store, total, wall, recorded_s / wall, recorded_s / wall / workers, recorded_s / cpu))
@@ -134,10 +138,11 @@ def main() -> int:
         same_stores = h[(2, 'sqlite')] == h[(2, 'postgresql')]
         n_rows = sum(len(v) for v in h[(1, 'sqlite')].values())
         st = load_settings(None, str(register), str(CALIBRATION))
-        job = make_job(st, load_register(register), str(args.work / 'scratch.sqlite'))
-        records = process_run(bags[0], job, return_records=True).records
+        job = make_job(st, load_register(register), '')
+        records = localize_and_assess(bags[0], job, 'bench')
+        for old in args.work.glob('rates.sqlite*'):
+            old.unlink()
         rates = write_rates(str(args.work / 'rates.sqlite'), pg.create_database('rates'), records, 50)
-    Path(args.work / 'rates.sqlite').unlink(missing_ok=True)
     span, fast, slow = batch_speed(bags[0], register)
 
     print(f'\nfleet: {len(bags)} runs, {recorded_s:.0f} s of 8-channel recording, {n_rows} passages stored; '

@@ -60,7 +60,6 @@ class RunResult:
     cpu_s: float = 0.0             # process time of the task
     wall_s: float = 0.0
     error: str = ''
-    records: tuple[HealthRecord, ...] = ()
 
 
 def file_sha256(path: str | Path | None) -> str:
@@ -160,7 +159,7 @@ def nearest_crossing_m(bag: Path, register: Register) -> float:
     return float(d.min())
 
 
-def process_run(bag: str | Path, job: FleetJob, return_records: bool = False) -> RunResult:
+def process_run(bag: str | Path, job: FleetJob) -> RunResult:
     """One run end to end (the Dask task): identify, skip if done, localize, assess, store."""
     import warnings
     t0, c0 = time.perf_counter(), time.process_time()
@@ -169,8 +168,7 @@ def process_run(bag: str | Path, job: FleetJob, return_records: bool = False) ->
 
     def result(status: str, records: Sequence[HealthRecord] = (), error: str = '') -> RunResult:
         return RunResult(str(bag), run_id, status, len(records), sum(bool(r.assessed) for r in records), span,
-                         time.process_time() - c0, time.perf_counter() - t0, error,
-                         tuple(records) if return_records else ())
+                         time.process_time() - c0, time.perf_counter() - t0, error)
 
     try:
         with warnings.catch_warnings():
