@@ -58,7 +58,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--register', help='crossing register (.csv/.geojson); default: localizer_node.register_path')
     p.add_argument('--calibration', help='calibration file; default: detector_node.calibration_file')
     p.add_argument('--run-id', default=None, help='run id stored with the assessments')
-    p.add_argument('--db', help='append the assessments to this SQLite health database')
+    p.add_argument('--db', help='append the assessments to this health store (SQLite path or postgresql://...)')
     p.add_argument('--json', help='write the assessments as a JSON list here')
     p.add_argument('--out-bag', help='write crossings/passage and crossings/assessment to this new bag')
     p.add_argument('--recorded-passages', action='store_true',
