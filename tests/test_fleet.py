@@ -3,7 +3,7 @@ the batch input path gives the passages of the per-message path; SQLite with 1 w
 PostgreSQL server (started here) with 2 workers give the same crossing histories; reprocessing
 adds nothing; a corrupt bag, a register that does not match and unreachable services are
 one-line errors while the rest of the archive is processed; `diff` lists what a version changed."""
-import json
+import re
 import shutil
 import subprocess
 from pathlib import Path
@@ -90,15 +90,29 @@ def test_sqlite_one_worker_and_postgres_two_workers_agree(archive, tmp_path):
     assert any(r[5] for r in h_sqlite['S3'])                     # the type-2 crossing found in the runs
 
 
+def test_an_existing_dask_cluster_by_address(archive, tmp_path):
+    from distributed import LocalCluster
+    tmp, bags = archive
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        proc = fleet(bags[2], '--register', tmp / 'reg.csv', '--db', tmp_path / 'h.sqlite',
+                     '--scheduler', cluster.scheduler_address)
+    assert proc.returncode == 0, proc.stderr
+    assert f'1 runs on 1 Dask workers ({cluster.scheduler_address})' in proc.stderr
+    assert '1 done, 0 skipped, 0 failed; 6 passages' in proc.stderr
+
+
 def test_bad_inputs_are_reported_and_the_rest_processed(archive, tmp_path):
     tmp, bags = archive
     arch = tmp_path / 'arch'
     shutil.copytree(bags[0], arch / 'good')
     (arch / 'corrupt.mcap').write_bytes(b'not a bag at all' * 100)
+    shutil.copy(bags[1], arch / 'copy-of-short-2.mcap')         # two bags, one run id: both named
+    shutil.copy(bags[1], arch / 'short-2.mcap')
     db = tmp_path / 'h.sqlite'
     proc = fleet(arch, '--register', tmp / 'reg.csv', '--db', db, '--workers', 1)
     assert proc.returncode == 1
-    assert '1 done, 0 skipped, 1 failed' in proc.stderr
+    assert '2 done, 1 skipped, 1 failed' in proc.stderr       # 1 worker: the second short-2 comes later
+    assert "skipped, warning: run id 'short-2' was processed from another bag" in proc.stderr
     (line,) = [ln for ln in proc.stderr.splitlines() if 'FAILED' in ln]
     assert 'corrupt.mcap' in line and 'not an MCAP file' in line
     far = tmp_path / 'far.csv'                                   # the register of another line, 100 km off
@@ -109,6 +123,8 @@ def test_bad_inputs_are_reported_and_the_rest_processed(archive, tmp_path):
                                                       for k, v in enumerate(r.split(','))) for r in rows[1:]]) + '\n')
     proc = fleet(arch / 'good', '--register', far, '--db', db, '--workers', 1)
     assert proc.returncode == 1 and 'register does not match the run' in proc.stderr
+    km = float(re.search(r'stays ([\d.]+) km from every crossing', proc.stderr).group(1))
+    assert 105 < km < 118                                      # 1 degree of latitude: 111 km
     proc = fleet(arch, '--register', tmp / 'reg.csv', '--db', db, '--scheduler', 'tcp://127.0.0.1:9',
                  '--connect-timeout-s', 2)
     assert proc.returncode == 2 and proc.stderr.count('\n') == 1 and 'unreachable' in proc.stderr

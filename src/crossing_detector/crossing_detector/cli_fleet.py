@@ -73,6 +73,8 @@ def _line(i: int, n: int, r) -> str:
     if r.status == 'failed':
         return f'{head}: FAILED: {r.error} ({r.bag})'
     if r.status == 'skipped':
+        if r.error:
+            return f'{head}: skipped, warning: {r.error} ({r.bag})'
         return f'{head}: skipped (already processed with this version, calibration, register and settings)'
     speed = r.recording_s / r.cpu_s if r.cpu_s > 0 else float('inf')
     return (f'{head}: {r.passages} passages ({r.assessed} assessed), {r.recording_s:.0f} s recorded '
@@ -114,6 +116,14 @@ def run_fleet(args) -> int:
         if cluster is not None:
             cluster.close()
     wall = time.perf_counter() - t0
+    bags_of: dict[str, list[str]] = {}
+    for r in results:
+        if r.status == 'done':
+            bags_of.setdefault(r.run_id, []).append(r.bag)
+    for run_id, paths in bags_of.items():
+        if len(paths) > 1:
+            print(f'{PROG}: warning: run id {run_id!r} in {len(paths)} bags ({", ".join(sorted(paths))}): '
+                  'their passages are stored under one run', file=sys.stderr)
     s = summarize(results)
     rate = s['recording_s'] / wall if wall > 0 else 0.0
     print(f'{PROG}: {s["done"]} done, {s["skipped"]} skipped, {s["failed"]} failed; {s["passages"]} passages; '

@@ -59,7 +59,7 @@ class RunResult:
     recording_s: float = 0.0       # recorded time span of the bag
     cpu_s: float = 0.0             # process time of the task
     wall_s: float = 0.0
-    error: str = ''
+    error: str = ''                # why it failed; for a skipped run, a bag of the same run id
 
 
 def file_sha256(path: str | Path | None) -> str:
@@ -176,8 +176,11 @@ def process_run(bag: str | Path, job: FleetJob) -> RunResult:
             run_id, span = run_identity(bag)
             with HealthDB(job.db_url) as db:
                 key = job.key(run_id)
-                if db.processed(key):
-                    return result('skipped')
+                done_from = db.processed_bag(key)
+                if done_from is not None:
+                    same = Path(done_from).resolve() == bag.resolve()
+                    return result('skipped', error='' if same else f'run id {run_id!r} was processed from '
+                                  f'another bag, {done_from}: rename one of them')
                 records = localize_and_assess(bag, job, run_id)
                 if not records:
                     distance = nearest_crossing_m(bag, job.register)

@@ -414,10 +414,15 @@ class HealthDB:
     def processed(self, key: RunKey) -> bool:
         """Whether this run was processed already with this software version, calibration, register
         and settings."""
-        return bool(self._db.execute(
-            'SELECT 1 FROM runs WHERE run_id = :run_id AND software_version = :software_version AND '
+        return self.processed_bag(key) is not None
+
+    def processed_bag(self, key: RunKey) -> str | None:
+        """The bag this run was processed from with this key, None if it was not."""
+        rows = self._db.execute(
+            'SELECT bag FROM runs WHERE run_id = :run_id AND software_version = :software_version AND '
             'calibration_hash = :calibration_hash AND register_hash = :register_hash AND '
-            'settings_hash = :settings_hash', asdict(key)))
+            'settings_hash = :settings_hash', asdict(key))
+        return rows[0]['bag'] if rows else None
 
     def runs(self) -> list[dict]:
         """The `runs` rows (one per processing), oldest first."""

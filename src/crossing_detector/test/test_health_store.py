@@ -57,6 +57,7 @@ def test_run_is_stored_whole_and_recorded(store_url):
         assert not db.processed(key)
         db.append_run(key, [record(), record(channel_name='a2_left_z')], bag='/a/run-1', processed_s=1.5)
         assert db.processed(key) and not db.processed(RunKey('run-1', 'v2', 'cal', 'reg', 'set'))
+        assert db.processed_bag(key) == '/a/run-1'
         (run,) = db.runs()
         assert run['passages'] == 2 and run['assessed'] == 2 and run['bag'] == '/a/run-1'
         with pytest.raises(Exception):
