@@ -277,7 +277,7 @@ class _Postgres:
 
     @staticmethod
     def _sql(sql: str) -> str:
-        return re.sub(r'(?<![:\w]):(\w+)', r'%(\1)s', sql.replace('%', '%%')).replace('?', '%s')
+        return re.sub(r'(?<![:\w]):(\w+)', r'%(\1)s', sql.replace('%', '%%'))
 
     def begin(self, exclusive: bool = False) -> None:
         self.conn.execute('BEGIN')
