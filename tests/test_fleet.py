@@ -83,6 +83,9 @@ def test_sqlite_one_worker_and_postgres_two_workers_agree(archive, tmp_path):
         two = fleet(tmp / 'archive', *common, '--db', url, '--workers', 2)
         assert two.returncode == 0, two.stderr
         h_pg = histories(url)
+        report = subprocess.run(['crossing-report', '--db', url, '--out', str(tmp_path / 'r.html')],
+                                capture_output=True, text=True, timeout=300)   # the report reads the server too
+        assert report.returncode == 0 and report.stdout.startswith('3 crossings ('), report.stderr
     h_sqlite = histories(sqlite)
     assert h_sqlite == h_pg
     assert sum(len(v) for v in h_sqlite.values()) == 6 * RUNS

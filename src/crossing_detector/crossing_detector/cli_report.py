@@ -8,12 +8,14 @@ import sqlite3
 import sys
 from pathlib import Path
 
+from .health_db import parse_db_url
 from .report import build_report
 
 
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog='crossing-report', description=__doc__)
-    ap.add_argument('--db', required=True, help='health database written by detector_node / crossing-batch')
+    ap.add_argument('--db', required=True, help='health store written by detector_node / crossing-batch / crossing-fleet '
+                    '(SQLite path or postgresql://...)')
     ap.add_argument('--bag', nargs='+', action='extend', default=[], help='bags (files or rosbag2 directories) with the passages')
     ap.add_argument('--out', required=True, help='HTML file to write')
     ap.add_argument('--crossing-id', nargs='+', action='extend', default=None, help='only these crossings')
@@ -23,12 +25,13 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    if not Path(args.db).is_file():
-        print(f'crossing-report: error: health database {args.db} does not exist', file=sys.stderr)
-        return 2
     try:
+        kind, target = parse_db_url(args.db)
+        if kind == 'sqlite' and not Path(target).is_file():
+            print(f'crossing-report: error: health database {args.db} does not exist', file=sys.stderr)
+            return 2
         text, stats = build_report(args.db, args.bag, args.title, args.crossing_id)
-    except (ValueError, FileNotFoundError, sqlite3.Error) as exc:
+    except (ValueError, OSError, sqlite3.Error) as exc:
         print(f'crossing-report: error: {exc}', file=sys.stderr)
         return 2
     if stats.crossings == 0:
