@@ -153,15 +153,22 @@ def find_impact(aba: np.ndarray, fs_hz: float, config: DetectorConfig = DEFAULT_
     return _impact_in(sawp_curves(aba, fs_hz, config)[0], search)
 
 
-def nominal_gamma(aba: np.ndarray, fs_hz: float, config: DetectorConfig = DEFAULT_CONFIG,
-                  impact_index: int | None = None) -> float:
-    """gamma of eq. 5.3: the raw SAWP[band1] of a nominal window at its impact (thesis 5.3.2)."""
-    b1, _ = sawp_curves(aba, fs_hz, config)
+def nominal_reference(aba: np.ndarray, fs_hz: float, config: DetectorConfig = DEFAULT_CONFIG,
+                      impact_index: int | None = None) -> tuple[float, float]:
+    """Raw SAWP[band1] (gamma of eq. 5.3, thesis 5.3.2) and SAWP[band2] of a nominal window at
+    its impact [(m/s^2)^2]."""
+    b1, b2 = sawp_curves(aba, fs_hz, config)
     i = _impact_in(b1, None) if impact_index is None else _check_index(impact_index, b1.size)
     g = float(b1[i])
     if not g > 0:
         raise ValueError(f'nominal window has no band-1 energy at its impact (SAWP = {g})')
-    return g
+    return g, max(float(b2[i]), np.finfo(np.float32).tiny)
+
+
+def nominal_gamma(aba: np.ndarray, fs_hz: float, config: DetectorConfig = DEFAULT_CONFIG,
+                  impact_index: int | None = None) -> float:
+    """gamma of eq. 5.3: the raw SAWP[band1] of a nominal window at its impact (thesis 5.3.2)."""
+    return nominal_reference(aba, fs_hz, config, impact_index)[0]
 
 
 def _check_index(i, n: int) -> int:

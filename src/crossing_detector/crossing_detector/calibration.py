@@ -48,10 +48,11 @@ class ReferenceSample:
     wheel: str
     speed_mps: float
     gamma: float
+    band2: float | None = None        # raw SAWP[band2] at the same impact (None: not measured)
 
     def __post_init__(self) -> None:
         _check_key(self.crossing_type, self.direction, self.wheel)
-        for name in ('speed_mps', 'gamma'):
+        for name in ('speed_mps', 'gamma') + (('band2',) if self.band2 is not None else ()):
             object.__setattr__(self, name, require_positive(f'reference {name}', getattr(self, name)))
 
 
@@ -71,9 +72,22 @@ class SpeedModel:
     speed_max_mps: float
     n_references: int
     log_rms: float                    # rms residual of log(gamma): the model's scatter
+    # nominal SAWP[band2] / gamma(v) at the impact: geometric mean and rms of its log over the
+    # references (None for files made before issue 15 or without band-2 references)
+    band2_ratio: float | None = None
+    band2_log_rms: float | None = None
 
     def gamma(self, speed_mps: float) -> float:
         return self.gamma_ref * (speed_mps / self.speed_ref_mps) ** self.exponent
+
+    @property
+    def dof(self) -> int:
+        """Residual degrees of freedom of the log-gamma fit (2 parameters, 1 at one speed)."""
+        return self.n_references - (2 if self.speed_max_mps > self.speed_min_mps else 1)
+
+
+#: SpeedModel fields a calibration file may leave out (files of version 1 before issue 15)
+OPTIONAL_FIELDS = ('band2_ratio', 'band2_log_rms')
 
 
 def _check_key(crossing_type, direction, wheel) -> None:
@@ -85,18 +99,24 @@ def _check_key(crossing_type, direction, wheel) -> None:
         raise ValueError(f'wheel must be one of {WHEELS}, got {wheel!r}')
 
 
-def _fit_model(speeds: np.ndarray, gammas: np.ndarray) -> SpeedModel:
+def _fit_model(speeds: np.ndarray, gammas: np.ndarray, band2: np.ndarray | None = None) -> SpeedModel:
+    """Least squares on log gamma vs log speed; band 2 as its ratio to the fitted gamma(v)."""
     lv, lg = np.log(speeds), np.log(gammas)
     lv_ref = float(lv.mean())
     if np.ptp(lv) > 1e-9:
         exponent, intercept = np.polyfit(lv - lv_ref, lg, 1)
     else:
         exponent, intercept = 0.0, float(lg.mean())
-    resid = lg - (intercept + exponent * (lv - lv_ref))
+    model_lg = intercept + exponent * (lv - lv_ref)
+    resid = lg - model_lg
+    ratio = rms2 = None
+    if band2 is not None:
+        lr = np.log(band2) - model_lg
+        ratio, rms2 = float(math.exp(lr.mean())), float(np.sqrt(np.mean((lr - lr.mean()) ** 2)))
     return SpeedModel(gamma_ref=float(math.exp(intercept)), speed_ref_mps=float(math.exp(lv_ref)),
                       exponent=float(exponent), speed_min_mps=float(speeds.min()),
                       speed_max_mps=float(speeds.max()), n_references=int(speeds.size),
-                      log_rms=float(np.sqrt(np.mean(resid ** 2))))
+                      log_rms=float(np.sqrt(np.mean(resid ** 2))), band2_ratio=ratio, band2_log_rms=rms2)
 
 
 class Calibration:
@@ -120,7 +140,8 @@ class Calibration:
             groups[(s.crossing_type, s.direction, s.wheel)].append(s)
         if not groups:
             raise ValueError('calibration needs at least one nominal reference passage')
-        models = {k: _fit_model(np.array([s.speed_mps for s in v]), np.array([s.gamma for s in v]))
+        models = {k: _fit_model(np.array([s.speed_mps for s in v]), np.array([s.gamma for s in v]),
+                                None if any(s.band2 is None for s in v) else np.array([s.band2 for s in v]))
                   for k, v in groups.items()}
         return cls(models, config, speed_tolerance)
 
@@ -151,7 +172,8 @@ class Calibration:
             'speed_tolerance': self.speed_tolerance,
             'model': 'gamma = gamma_ref * (speed_mps / speed_ref_mps) ** exponent',
             'entries': [{'crossing_type': k[0], 'direction': k[1], 'wheel': k[2],
-                         **{f: getattr(m, f) for f in SpeedModel.__dataclass_fields__}}
+                         **{f: getattr(m, f) for f in SpeedModel.__dataclass_fields__
+                            if getattr(m, f) is not None or f not in OPTIONAL_FIELDS}}
                         for k, m in sorted(self.models.items())],
         }
 
@@ -189,12 +211,13 @@ class Calibration:
         for i, e in enumerate(data['entries']):
             if not isinstance(e, dict):
                 raise ValueError(f'{where}: entries[{i}] must be a mapping')
-            missing = [f for f in ['crossing_type', 'direction', 'wheel', *fields] if f not in e]
+            missing = [f for f in ['crossing_type', 'direction', 'wheel', *fields]
+                       if f not in e and f not in OPTIONAL_FIELDS]
             if missing:
                 raise ValueError(f'{where}: entries[{i}] missing {missing}')
             try:
                 _check_key(e['crossing_type'], e['direction'], e['wheel'])
-                vals = {f: e[f] for f in fields}
+                vals = {f: e[f] for f in fields if e.get(f) is not None or f not in OPTIONAL_FIELDS}
                 for f, v in vals.items():
                     if not is_finite_number(v):
                         raise ValueError(f'{f} must be a finite number, got {v!r}')

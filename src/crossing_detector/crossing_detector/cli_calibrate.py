@@ -26,7 +26,7 @@ import yaml
 
 from aba_acquisition.params import load_node_params
 
-from .assess import DetectorConfig, nominal_gamma
+from .assess import DetectorConfig, nominal_reference
 from .calibration import DEFAULT_SPEED_TOLERANCE, Calibration, ReferenceSample
 from .evaluation import detector_settings
 
@@ -63,8 +63,9 @@ def truth_sample(npy_path: str, config: DetectorConfig, crossing_type: str, whee
     if not ctype:
         raise ValueError(f'{meta_path}: no crossing_type in the JSON; give --crossing-type')
     aba = np.load(npy)
-    gamma = nominal_gamma(aba, float(meta['fs_hz']), config, int(meta['impact_index']))
-    return ReferenceSample(ctype, meta['direction'], meta.get('wheel') or wheel, float(meta['speed_mps']), gamma)
+    gamma, band2 = nominal_reference(aba, float(meta['fs_hz']), config, int(meta['impact_index']))
+    return ReferenceSample(ctype, meta['direction'], meta.get('wheel') or wheel, float(meta['speed_mps']), gamma,
+                           band2)
 
 
 def bag_samples(bags: Iterable[str], config: DetectorConfig, crossing_ids: set[str],
@@ -77,17 +78,21 @@ def bag_samples(bags: Iterable[str], config: DetectorConfig, crossing_ids: set[s
         if not p.complete:
             skipped.append(f'{p.crossing_id} {p.channel_name} at {p.stamp_ns}: incomplete ({", ".join(p.flags)})')
             continue
-        gamma = nominal_gamma(p.aba, p.sample_rate_hz, config, p.impact_index)
-        yield ReferenceSample(p.crossing_type, p.direction, p.wheel, p.speed_mps, gamma)
+        gamma, band2 = nominal_reference(p.aba, p.sample_rate_hz, config, p.impact_index)
+        yield ReferenceSample(p.crossing_type, p.direction, p.wheel, p.speed_mps, gamma, band2)
+
+
+def _opt(v: float | None, width: int) -> str:
+    return f'{"-":>{width}}' if v is None else f'{v:{width}.3f}'
 
 
 def summary(cal: Calibration) -> str:
     lines = [f'{"crossing type":14} {"direction":9} {"wheel":7} {"n":>3} {"speed range m/s":>16} '
-             f'{"gamma_ref":>10} {"v_ref":>6} {"exponent":>8} {"log rms":>7}']
+             f'{"gamma_ref":>10} {"v_ref":>6} {"exponent":>8} {"log rms":>7} {"b2 ratio":>8} {"b2 rms":>6}']
     for (ctype, direction, wheel), m in sorted(cal.models.items()):
         lines.append(f'{ctype:14} {direction:9} {wheel:7} {m.n_references:3d} '
                      f'{m.speed_min_mps:7.1f}-{m.speed_max_mps:<8.1f} {m.gamma_ref:10.4g} {m.speed_ref_mps:6.1f} '
-                     f'{m.exponent:8.2f} {m.log_rms:7.3f}')
+                     f'{m.exponent:8.2f} {m.log_rms:7.3f} {_opt(m.band2_ratio, 8)} {_opt(m.band2_log_rms, 6)}')
     return '\n'.join(lines)
 
 

@@ -156,3 +156,30 @@ def test_gamma_is_positive_and_matches_the_curve():
     assert g > 0 and g == pytest.approx(float(np.max(a.sawp_band1)), rel=1e-6)
     with pytest.raises(ValueError, match='no band-1 energy'):
         nominal_gamma(np.zeros(12800), FS_HZ)
+
+
+def test_band2_scatter_is_measured_and_round_trips(tmp_path):
+    """Issue 15: the file keeps the nominal band-2 ratio and the scatter of both bands per key
+    (the crossing verdict's confidence is computed from them); files without them still load."""
+    rng = np.random.default_rng(3)
+    speeds = kmh(np.linspace(26.0, 40.0, 12))
+    g = 300.0 * (speeds / kmh(33.0)) ** 2.0 * np.exp(rng.normal(0.0, 0.1, speeds.size))
+    b2 = 0.45 * g * np.exp(rng.normal(0.0, 0.2, speeds.size))
+    refs = [ReferenceSample(TYPE, 'facing', 'rear', v, gi, bi) for v, gi, bi in zip(speeds, g, b2)]
+    cal = Calibration.fit(refs, CFG)
+    m = cal.models[(TYPE, 'facing', 'rear')]
+    assert m.band2_ratio == pytest.approx(0.45, rel=0.25)
+    assert 0.1 < m.band2_log_rms < 0.35 and 0.03 < m.log_rms < 0.2
+    assert m.dof == 10
+    path = tmp_path / 'c.yaml'
+    cal.save(path)
+    back = Calibration.load(path).models[(TYPE, 'facing', 'rear')]
+    assert back.band2_ratio == pytest.approx(m.band2_ratio) and back.band2_log_rms == pytest.approx(m.band2_log_rms)
+    doc = yaml.safe_load(path.read_text())
+    for e in doc['entries']:
+        del e['band2_ratio'], e['band2_log_rms']
+    path.write_text(yaml.safe_dump(doc))
+    old = Calibration.load(path).models[(TYPE, 'facing', 'rear')]
+    assert old.band2_ratio is None and old.exponent == pytest.approx(m.exponent)
+    with pytest.raises(ValueError, match='band2'):
+        ReferenceSample(TYPE, 'facing', 'rear', 8.0, 100.0, -1.0)

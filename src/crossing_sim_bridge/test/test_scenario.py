@@ -1,5 +1,6 @@
 """Scenario files: the shipped ones load, bad ones fail with a message naming the problem."""
 import copy
+from collections import Counter
 from pathlib import Path
 
 import pytest
@@ -9,7 +10,7 @@ from crossing_sim_bridge.scenario import ScenarioError, load_scenario, scenario_
 
 CONFIG = Path(__file__).resolve().parents[1] / 'config'
 SHIPPED = ['scenario_example.yaml', 'scenario_short.yaml', 'scenario_demo.yaml',
-           'scenario_demo_repaired.yaml', 'scenario_calibration.yaml']
+           'scenario_demo_repaired.yaml', 'scenario_calibration.yaml', 'scenario_benchmark.yaml']
 
 
 def short_dict() -> dict:
@@ -46,12 +47,27 @@ def test_demo_covers_states_directions_speeds_and_repair():
     assert [c.position_m for c in demo.crossings] == [c.position_m for c in repaired.crossings]
 
 
-def test_calibration_has_nominal_at_two_speeds_both_directions():
+def test_calibration_spans_the_line_speeds_both_directions():
+    """Four speeds over 26-40 km/h, four crossings per direction and speed (issue 15: two
+    references at each of two speeds could not pin the speed exponent)."""
     sc = load_scenario(CONFIG / 'scenario_calibration.yaml')
     assert {c.state for c in sc.crossings} == {'nominal'}
-    combos = {(c.orientation, round(float(sc.kinematics.speed_at_distance(c.position_m - sc.start_m)) * 3.6))
-              for c in sc.crossings}
-    assert combos == {('facing', 28), ('trailing', 28), ('facing', 36), ('trailing', 36)}
+    combos = Counter((c.orientation, round(float(sc.kinematics.speed_at_distance(c.position_m - sc.start_m)) * 3.6, 1))
+                     for c in sc.crossings)
+    assert set(combos) == {(o, v) for o in ('facing', 'trailing') for v in (26.0, 31.0, 35.5, 40.0)}
+    assert set(combos.values()) == {4}
+
+
+def test_benchmark_route():
+    """Issue 15 benchmark: >= 60 crossings, 40 nominal, both directions, 26-40 km/h, an outage."""
+    sc = load_scenario(CONFIG / 'scenario_benchmark.yaml')
+    states = Counter(c.state for c in sc.crossings)
+    assert len(sc.crossings) >= 60 and states['nominal'] == 40
+    assert {'type1', 'type2', 'repaired'} <= set(states)
+    assert {c.orientation for c in sc.crossings} == {'facing', 'trailing'}
+    speeds = [float(sc.kinematics.speed_at_distance(c.position_m - sc.start_m)) * 3.6 for c in sc.crossings]
+    assert 26.0 <= min(speeds) < 29.0 and 37.0 < max(speeds) <= 40.0
+    assert sc.gps.outages
 
 
 def _error(mutate) -> str:
