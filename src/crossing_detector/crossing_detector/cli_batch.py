@@ -23,6 +23,7 @@ from aba_acquisition.params import load_node_params
 from . import SOFTWARE_VERSION
 from .assess import DetectorConfig
 from .calibration import Calibration
+from .crossing_verdict import CrossingCollector
 from .evaluation import LEVEL_NAMES, detector_settings, evaluate
 from .health_db import HealthDB, health_record
 from .health_table import format_table
@@ -60,6 +61,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--run-id', default=None, help='run id stored with the assessments')
     p.add_argument('--db', help='append the assessments to this SQLite health database')
     p.add_argument('--json', help='write the assessments as a JSON list here')
+    p.add_argument('--crossings-json', help='write the crossing verdicts (one per run and crossing passed, every '
+                   'wheel combined, with confidence) as a JSON list here')
     p.add_argument('--out-bag', help='write crossings/passage and crossings/assessment to this new bag')
     p.add_argument('--recorded-passages', action='store_true',
                    help='assess the bag\'s crossings/passage messages instead of localizing its raw topics')
@@ -83,21 +86,23 @@ def main(argv: list[str] | None = None) -> int:
         calibration = Calibration.load(cal_path) if cal_path else None
         if calibration is not None:
             calibration.check_config(det_config)
-        return run(args, register_path, loc_config, det_config, error_severity, calibration)
+        wheels = int(det_params.get('instrumented_wheels', 0))
+        return run(args, register_path, loc_config, det_config, error_severity, calibration, wheels)
     except (OSError, ValueError) as exc:
         print(f'crossing-batch: error: {exc}', file=sys.stderr)
         return 2
 
 
 def run(args, register_path: str, loc_config: LocalizerConfig, det_config: DetectorConfig,
-        error_severity: float, calibration: Calibration | None) -> int:
+        error_severity: float, calibration: Calibration | None, wheels: int = 0) -> int:
     db = HealthDB(args.db) if args.db else None
     writer = None
     if args.out_bag:
         from aba_acquisition.bag import BagWriter, run_metadata
         writer = BagWriter(args.out_bag, metadata=run_metadata(run_id=loc_config.run_id, parameters={
             'tool': 'crossing-batch', 'inputs': [str(b) for b in args.bags]}))
-    records, out_json = [], []
+    records, out_json, verdicts = [], [], []
+    collector = CrossingCollector(calibration, det_config, error_severity, wheels)
     try:
         for passage in passages(args, register_path, loc_config):
             if args.run_id is not None:
@@ -110,6 +115,12 @@ def run(args, register_path: str, loc_config: LocalizerConfig, det_config: Detec
             if writer is not None:
                 _write(writer, passage, ev, det_config, SOFTWARE_VERSION)
             out_json.append({**dataclasses.asdict(rec), 'level_name': LEVEL_NAMES[ev.level]})
+            verdicts += collector.add(passage, ev)
+        verdicts += collector.flush()
+        if db is not None:
+            from .crossing_db import CrossingStore
+            with CrossingStore(args.db) as store:
+                store.append_verdicts(verdicts)
     finally:
         if db is not None:
             db.close()
@@ -117,10 +128,17 @@ def run(args, register_path: str, loc_config: LocalizerConfig, det_config: Detec
             writer.close()
     if args.json:
         Path(args.json).write_text(json.dumps(out_json, indent=1))
+    if args.crossings_json:
+        Path(args.crossings_json).write_text(json.dumps([v.to_json() for v in verdicts], indent=1))
     if not args.quiet:
         print(format_table(records))
+    if not records:
+        print('crossing-batch: error: no crossing passage in the input (empty run?)', file=sys.stderr)
+        return 1
     print(f'crossing-batch: {len(records)} passages, '
-          f'{sum(r.assessed for r in records)} assessed', file=sys.stderr)
+          f'{sum(r.assessed for r in records)} assessed; {len(verdicts)} crossing verdicts '
+          f'({sum(v.verdict not in ("nominal", "not_assessed") for v in verdicts)} degraded, '
+          f'{sum(v.verdict == "not_assessed" for v in verdicts)} not assessed)', file=sys.stderr)
     return 0
 
 

@@ -53,3 +53,15 @@ def type2(b2_curve: np.ndarray, impact_index: int, threshold: float, min_separat
     extra = peaks[peaks != intrinsic]
     severity = float(b2_curve[extra].max() / threshold)
     return Verdict(True, severity), [int(i) for i in extra]
+
+
+def type2_candidate(b2_curve: np.ndarray, impact_index: int, min_separation_samples: int,
+                    min_prominence_ratio: float) -> float:
+    """Height of the highest distinct band-2 position other than the intrinsic one (the arrow-B
+    candidate of thesis 5.3.3), with no threshold: 0 when the curve has no second position. The
+    type-2 rule is this value >= its threshold; the crossing verdict's confidence uses the margin."""
+    peaks = distinct_peaks(b2_curve, 0.0, min_separation_samples, min_prominence_ratio)
+    if peaks.size <= 1:
+        return 0.0
+    intrinsic = peaks[np.argmin(np.abs(peaks - impact_index))]
+    return float(b2_curve[peaks[peaks != intrinsic]].max())

@@ -1,0 +1,171 @@
+"""Crossing verdicts in the health database, and the crossing health state over runs (issue 15).
+
+Self-contained on purpose: `CROSSING_SCHEMA` is the one place defining the new table, so it can
+become a schema migration of `health_db` (the per-wheel `assessments` table stays as it is). The
+table lives in the same SQLite file; this module opens its own connection (WAL allows both).
+
+State over runs (`crossing_states`): the runs of a crossing, oldest first, are combined with the
+same inverse-variance rule as the wheels of one run (`crossing_verdict.combine`), so evidence
+accumulates over passes. A run whose log levels differ from the accumulated ones by more than
+`CHANGE_SIGMAS` combined standard errors in any quantity (ln SAWP band 1, band 2 at the impact, the
+type-2 candidate) is a change (degradation or repair, thesis 5.4): it is dated at that run and the
+accumulation restarts from it. The trend is the least-squares slope of ln SAWP[band1] at the
+impact against time over every assessed run, reported as % per 30 days.
+"""
+from __future__ import annotations
+
+import math
+import sqlite3
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Iterable
+
+import numpy as np
+
+from .assess import DetectorConfig
+from .crossing_verdict import Combined, CrossingVerdict, combine, probabilities, verdict_of
+
+CROSSING_SCHEMA = """
+CREATE TABLE IF NOT EXISTS crossing_verdicts (
+    id            INTEGER PRIMARY KEY AUTOINCREMENT,
+    run_id        TEXT    NOT NULL,
+    crossing_id   TEXT    NOT NULL,
+    crossing_type TEXT    NOT NULL,
+    direction     TEXT    NOT NULL,
+    stamp_ns      INTEGER NOT NULL,   -- impact time of the first wheel [ns since epoch]
+    speed_mps     REAL    NOT NULL,
+    latitude_deg  REAL, longitude_deg REAL,
+    verdict       TEXT    NOT NULL,   -- nominal | type1 | type2 | type1+type2 | not_assessed
+    confidence    REAL    NOT NULL,   -- probability that the verdict is right (0 not assessed)
+    p_type1 REAL, p_type2 REAL,
+    passages      INTEGER NOT NULL,   -- wheel passages used
+    wheels        INTEGER NOT NULL,   -- wheel passages seen
+    sawp_band1 REAL, sawp_band2 REAL, type2_candidate REAL,
+    log_mean_1 REAL, log_mean_2 REAL, log_mean_3 REAL,
+    log_stderr_1 REAL, log_stderr_2 REAL, log_stderr_3 REAL,
+    level         INTEGER NOT NULL,
+    message       TEXT    NOT NULL,
+    UNIQUE (run_id, crossing_id, stamp_ns)
+);
+CREATE INDEX IF NOT EXISTS crossing_verdicts_by_crossing ON crossing_verdicts (crossing_id, stamp_ns);
+"""
+#: a run this many combined standard errors away from the accumulated state is a change
+CHANGE_SIGMAS = 3.0
+_FIELDS = ('run_id', 'crossing_id', 'crossing_type', 'direction', 'stamp_ns', 'speed_mps', 'latitude_deg',
+           'longitude_deg', 'verdict', 'confidence', 'p_type1', 'p_type2', 'passages', 'wheels', 'sawp_band1',
+           'sawp_band2', 'type2_candidate', 'level', 'message')
+
+
+def _nan_none(v):
+    return None if isinstance(v, float) and math.isnan(v) else v
+
+
+class CrossingStore:
+    """The `crossing_verdicts` table of a health database file."""
+
+    def __init__(self, path: str | Path) -> None:
+        self._conn = sqlite3.connect(str(Path(path).expanduser()), timeout=10.0)
+        self._conn.row_factory = sqlite3.Row
+        self._conn.execute('PRAGMA journal_mode=WAL')
+        self._conn.execute('PRAGMA synchronous=FULL')
+        with self._conn:
+            self._conn.executescript(CROSSING_SCHEMA)
+
+    def close(self) -> None:
+        self._conn.close()
+
+    def __enter__(self) -> 'CrossingStore':
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def append(self, v: CrossingVerdict) -> None:
+        """One verdict in its own transaction (a re-assessed pass replaces its row)."""
+        row = {f: _nan_none(getattr(v, f)) for f in _FIELDS}
+        for k in range(3):
+            row[f'log_mean_{k + 1}'] = None if v.log_mean is None else v.log_mean[k]
+            row[f'log_stderr_{k + 1}'] = None if v.log_stderr is None else v.log_stderr[k]
+        cols = list(row)
+        with self._conn:
+            self._conn.execute(
+                f'INSERT INTO crossing_verdicts ({", ".join(cols)}) VALUES ({", ".join(":" + c for c in cols)}) '
+                f'ON CONFLICT (run_id, crossing_id, stamp_ns) DO UPDATE SET '
+                + ', '.join(f'{c} = excluded.{c}' for c in cols), row)
+
+    def append_verdicts(self, verdicts: Iterable[CrossingVerdict]) -> None:
+        for v in verdicts:
+            self.append(v)
+
+    def verdicts(self, crossing_id: str | None = None) -> list[dict]:
+        """Rows as dicts, by crossing and time."""
+        q = 'SELECT * FROM crossing_verdicts'
+        args: tuple = ()
+        if crossing_id is not None:
+            q, args = q + ' WHERE crossing_id = ?', (crossing_id,)
+        return [dict(r) for r in self._conn.execute(q + ' ORDER BY crossing_id, stamp_ns, id', args)]
+
+
+@dataclass
+class CrossingState:
+    """The health state of one crossing over its runs."""
+    crossing_id: str
+    verdict: str                      # state since the last change (VERDICTS)
+    confidence: float
+    runs: int                         # runs seen
+    runs_in_state: int                # assessed runs accumulated since the last change
+    since_ns: int | None              # first run of the current state
+    change_ns: int | None             # date of the last detected change (None: none)
+    change: str                       # '' or 'previous -> current verdict'
+    trend_pct_per_30d: float | None   # slope of SAWP[band1] at the impact
+    latitude_deg: float | None
+    longitude_deg: float | None
+    latest_run: str
+
+
+def _combined(rows: list[dict]) -> Combined:
+    return combine([[r[f'log_mean_{k}'] for k in (1, 2, 3)] for r in rows],
+                   [[r[f'log_stderr_{k}'] for k in (1, 2, 3)] for r in rows])
+
+
+def crossing_state(rows: list[dict], config: DetectorConfig) -> CrossingState:
+    """State of one crossing from its verdict rows, oldest first (module doc)."""
+    rows = sorted(rows, key=lambda r: r['stamp_ns'])
+    assessed = [r for r in rows if r['verdict'] != 'not_assessed' and r['log_mean_1'] is not None]
+    last = rows[-1]
+    base = dict(crossing_id=last['crossing_id'], runs=len(rows), latitude_deg=last['latitude_deg'],
+                longitude_deg=last['longitude_deg'], latest_run=last['run_id'])
+    if not assessed:
+        return CrossingState(**base, verdict='not_assessed', confidence=0.0, runs_in_state=0, since_ns=None,
+                             change_ns=None, change='', trend_pct_per_30d=None)
+    segment, change_ns, change = [assessed[0]], None, ''
+    for r in assessed[1:]:
+        acc = _combined(segment)
+        z = [abs(r[f'log_mean_{k + 1}'] - acc.mean[k]) / math.hypot(r[f'log_stderr_{k + 1}'], acc.stderr[k])
+             for k in range(3)]
+        if max(z) > CHANGE_SIGMAS:
+            before = verdict_of(*probabilities(acc, config))[0]
+            now = verdict_of(*probabilities(_combined([r]), config))[0]
+            change_ns, change, segment = r['stamp_ns'], f'{before} -> {now}', [r]
+        else:
+            segment.append(r)
+    name, conf = verdict_of(*probabilities(_combined(segment), config))
+    trend = None
+    if len(assessed) >= 2:
+        t_days = np.array([r['stamp_ns'] for r in assessed], dtype=float) / 86400e9
+        if np.ptp(t_days) > 0:
+            slope = np.polyfit(t_days - t_days[0], [r['log_mean_1'] for r in assessed], 1)[0]
+            trend = float(math.expm1(slope * 30.0) * 100.0)
+    return CrossingState(**base, verdict=name, confidence=conf, runs_in_state=len(segment),
+                         since_ns=segment[0]['stamp_ns'], change_ns=change_ns, change=change,
+                         trend_pct_per_30d=trend)
+
+
+def crossing_states(rows: list[dict], config: DetectorConfig) -> list[CrossingState]:
+    """Every crossing's state, ranked: degraded first, then by confidence (highest first)."""
+    by_id: dict[str, list[dict]] = {}
+    for r in rows:
+        by_id.setdefault(r['crossing_id'], []).append(r)
+    states = [crossing_state(v, config) for v in by_id.values()]
+    rank = {'type1+type2': 0, 'type1': 1, 'type2': 2, 'nominal': 3, 'not_assessed': 4}
+    return sorted(states, key=lambda s: (rank[s.verdict], -s.confidence, s.crossing_id))
