@@ -29,6 +29,7 @@ setup(
             'crossing-calibrate = crossing_detector.cli_calibrate:main',
             'crossing-report = crossing_detector.cli_report:main',
             'crossing-batch = crossing_detector.cli_batch:main',
+            'crossing-score = crossing_detector.cli_score:main',
             'aba-bringup = crossing_detector.bringup:main',
         ],
     },
