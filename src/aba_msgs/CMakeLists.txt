@@ -11,6 +11,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/Tacho.msg"
   "msg/CrossingPassage.msg"
   "msg/CrossingAssessment.msg"
+  "msg/CrossingHealth.msg"
   DEPENDENCIES std_msgs
 )
 

@@ -5,6 +5,7 @@ passed on as if it were a measurement."""
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 from aba_msgs.msg import CrossingAssessment
 
@@ -13,6 +14,9 @@ from aba_acquisition.msg_conv import float32_field, ns_to_stamp
 from .assess import Assessment, DetectorConfig
 from .evaluation import CALIBRATION_STATES, LEVEL_NAMES
 from .passage import DIRECTIONS, WHEELS, Passage
+
+if TYPE_CHECKING:
+    from .crossing_verdict import CrossingVerdict
 
 NAN = float('nan')
 
@@ -69,3 +73,35 @@ def diagnostic_values(msg: CrossingAssessment, flags: list[str]) -> dict[str, ob
         'type2_locations_m': ' '.join(f'{d:.3f}' for d in msg.type2_distances_m),
         'flags': ' '.join(flags), 'level': LEVEL_NAMES[msg.level], 'software_version': msg.software_version,
     }
+
+
+def health_to_msg(v: 'CrossingVerdict'):
+    """`aba_msgs/CrossingHealth` of one crossing verdict (topic crossings/health)."""
+    from aba_msgs.msg import CrossingHealth
+    msg = CrossingHealth()
+    msg.header.stamp = ns_to_stamp(v.stamp_ns)
+    msg.header.frame_id = 'track'
+    for name in ('run_id', 'crossing_id', 'crossing_type', 'verdict', 'message'):
+        setattr(msg, name, getattr(v, name))
+    msg.direction = DIRECTIONS.index(v.direction)
+    msg.confidence, msg.p_type1, msg.p_type2 = float(v.confidence), float(v.p_type1), float(v.p_type2)
+    msg.passages, msg.wheels = int(v.passages), int(v.wheels)
+    msg.sawp_band1_at_impact = NAN if v.sawp_band1 is None else float(v.sawp_band1)
+    msg.sawp_band2_at_impact = NAN if v.sawp_band2 is None else float(v.sawp_band2)
+    msg.type2_candidate = NAN if v.type2_candidate is None else float(v.type2_candidate)
+    msg.speed_mps, msg.latitude_deg, msg.longitude_deg = float(v.speed_mps), float(v.latitude_deg), float(v.longitude_deg)
+    msg.level = int(v.level)
+    msg.wheel_messages = list(v.wheel_messages)
+    return msg
+
+
+def health_values(v: 'CrossingVerdict') -> dict[str, object]:
+    """Key-values of the crossing's DiagnosticStatus, driven by its crossing verdict."""
+    def num(x) -> object:
+        return 'nan' if x is None or math.isnan(x) else float(x)
+    return {'run_id': v.run_id, 'crossing_type': v.crossing_type, 'direction': v.direction, 'verdict': v.verdict,
+            'confidence': float(v.confidence), 'p_type1': num(v.p_type1), 'p_type2': num(v.p_type2),
+            'passages': v.passages, 'wheels': v.wheels, 'sawp_band1_at_impact': num(v.sawp_band1),
+            'sawp_band2_at_impact': num(v.sawp_band2), 'type2_candidate': num(v.type2_candidate),
+            'speed_mps': float(v.speed_mps), 'level': LEVEL_NAMES[v.level],
+            'wheel_messages': ' | '.join(v.wheel_messages)}
