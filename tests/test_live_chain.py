@@ -66,3 +66,22 @@ def test_offline_replay_gives_the_live_assessments(demo_run):
     summary = json.loads((out / 'summary.json').read_text())
     assert summary['replay_total'] == len(live_rows(out))
     assert summary['replay_matched'] == summary['replay_total']
+
+
+def test_live_crossing_verdicts_equal_the_batch_path(demo_run):
+    """Issue 15: the detector node's crossing verdicts (crossings/health, stored per crossing) are
+    those the batch path gives for the recorded bag, and each crossing's is right."""
+    out, _ = demo_run
+    con = sqlite3.connect(out / 'crossing_health.sqlite')
+    con.row_factory = sqlite3.Row
+    live = {r['crossing_id']: dict(r) for r in con.execute("SELECT * FROM crossing_verdicts WHERE run_id = 'live'")}
+    replay = {v['crossing_id']: v for v in json.loads((out / 'replay_crossings.json').read_text())}
+    truth = json.loads((out / 'live_truth.json').read_text())
+    assert sorted(live) == sorted(replay) == sorted(c['id'] for c in truth['crossings'])
+    for cid, v in replay.items():
+        assert live[cid]['verdict'] == v['verdict'] and live[cid]['passages'] == v['passages'] == 2, cid
+        assert abs(live[cid]['confidence'] - v['confidence']) < 1e-3, cid
+    state = {c['id']: c['state'] for c in truth['crossings']}
+    for cid, v in replay.items():
+        want = {'nominal': 'nominal', 'type1': 'type1', 'type2': 'type2', 'repaired': 'type1'}[state[cid]]
+        assert want in v['verdict'].split('+') if want != 'nominal' else v['verdict'] == 'nominal', (cid, v['message'])

@@ -178,7 +178,7 @@ def replay(out: Path, profile: Path, live: list) -> tuple[int, int]:
     say('4/5 offline replay of the recorded bag through the batch path')
     replay_json = out / 'replay.json'
     tool('crossing-batch', out / 'live_bag', '--params', profile, '--run-id', 'live', '--json', replay_json,
-         '--quiet')
+         '--crossings-json', out / 'replay_crossings.json', '--quiet')
     offline = json.loads(replay_json.read_text())
     key = lambda r: (r['crossing_id'], r['channel_name'], r['stamp_ns'])   # noqa: E731
     live_by = {key(r): r for r in live}

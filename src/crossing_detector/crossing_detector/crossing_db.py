@@ -166,6 +166,74 @@ def crossing_states(rows: list[dict], config: DetectorConfig) -> list[CrossingSt
     by_id: dict[str, list[dict]] = {}
     for r in rows:
         by_id.setdefault(r['crossing_id'], []).append(r)
-    states = [crossing_state(v, config) for v in by_id.values()]
+    return crossing_states_ranked([crossing_state(v, config) for v in by_id.values()])
+
+
+def crossing_states_ranked(states: list[CrossingState]) -> list[CrossingState]:
+    """Degraded first (both types, type 1, type 2), then nominal, then not assessed; within a
+    state the most confident first."""
     rank = {'type1+type2': 0, 'type1': 1, 'type2': 2, 'nominal': 3, 'not_assessed': 4}
     return sorted(states, key=lambda s: (rank[s.verdict], -s.confidence, s.crossing_id))
+
+
+STATE_COLOURS = {'nominal': '#2e7d32', 'type1': '#ef6c00', 'type2': '#f9a825', 'type1+type2': '#c62828',
+                 'not_assessed': '#757575'}
+
+
+def route_map_png(states: list[CrossingState]) -> str:
+    """Map of the crossings (register nose tips, local east/north in metres, no tiles) coloured by
+    state; base64 PNG."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    from .report import _png
+    pts = [s for s in states if s.latitude_deg is not None and math.isfinite(s.latitude_deg)]
+    fig, ax = plt.subplots(figsize=(9, 6))
+    if pts:
+        lat0, lon0 = np.mean([s.latitude_deg for s in pts]), np.mean([s.longitude_deg for s in pts])
+        k = math.cos(math.radians(lat0))
+        for name, colour in STATE_COLOURS.items():
+            sel = [s for s in pts if s.verdict == name]
+            if sel:
+                x = [(s.longitude_deg - lon0) * 111_320.0 * k for s in sel]
+                y = [(s.latitude_deg - lat0) * 110_574.0 for s in sel]
+                ax.scatter(x, y, c=colour, s=[30 + 60 * s.confidence for s in sel], label=f'{name} ({len(sel)})',
+                           edgecolors='k', linewidths=0.4, zorder=3)
+                for s, xi, yi in zip(sel, x, y):
+                    if name != 'nominal':
+                        ax.annotate(s.crossing_id, (xi, yi), fontsize=7, xytext=(3, 3), textcoords='offset points')
+        ax.set_aspect('equal', adjustable='datalim')
+        ax.legend(fontsize=8, loc='best')
+    ax.set_xlabel('east [m]')
+    ax.set_ylabel('north [m]')
+    ax.set_title('crossings by state (marker size = confidence), register coordinates')
+    ax.grid(alpha=0.3)
+    return _png(fig)
+
+
+def trend_png(rows: list[dict], state: CrossingState) -> str:
+    """Combined SAWP at the impact per run against time, with the fitted band-1 trend; base64 PNG."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    from .report import _png
+    rows = [r for r in sorted(rows, key=lambda r: r['stamp_ns']) if r['sawp_band1'] is not None]
+    fig, ax = plt.subplots(figsize=(10, 3.2))
+    if rows:
+        t0 = rows[0]['stamp_ns']
+        days = np.array([(r['stamp_ns'] - t0) / 86400e9 for r in rows])
+        for key, colour, label in (('sawp_band1', '#1565c0', 'band 1 at impact'),
+                                   ('sawp_band2', '#c62828', 'band 2 at impact'),
+                                   ('type2_candidate', '#6a1b9a', 'second band-2 position')):
+            ax.plot(days, [r[key] for r in rows], '-o', color=colour, label=label, ms=5)
+        if len(rows) >= 2 and np.ptp(days) > 0:
+            c = np.polyfit(days, np.log([r['sawp_band1'] for r in rows]), 1)
+            ax.plot(days, np.exp(np.polyval(c, days)), '--', color='#1565c0', lw=1,
+                    label=f'trend {state.trend_pct_per_30d:+.1f} % / 30 days')
+        if state.change_ns is not None:
+            ax.axvline((state.change_ns - t0) / 86400e9, color='k', ls=':', label=f'change: {state.change}')
+        ax.set_xlabel(f'days since {rows[0]["run_id"]}')
+    ax.set_ylabel('combined normalized SAWP [-]')
+    ax.set_ylim(bottom=0)
+    ax.legend(fontsize=7, loc='upper left')
+    return _png(fig)

@@ -13,7 +13,7 @@ import sqlite3
 import sys
 import time
 
-from aba_msgs.msg import CrossingAssessment, CrossingPassage
+from aba_msgs.msg import CrossingAssessment, CrossingHealth, CrossingPassage
 from rclpy.node import Node
 
 from aba_acquisition.held_publisher import HeldPublisher
@@ -24,8 +24,10 @@ from aba_acquisition.qos import EVENT_QOS
 
 from . import SOFTWARE_VERSION
 from .assess import DEFAULT_CONFIG
-from .assessment_conv import assessment_to_msg, diagnostic_values
+from .assessment_conv import assessment_to_msg, diagnostic_values, health_to_msg, health_values
 from .calibration import Calibration
+from .crossing_db import CrossingStore
+from .crossing_verdict import CrossingCollector
 from .evaluation import DEFAULT_ERROR_SEVERITY, detector_settings, evaluate
 from .health_db import HealthDB, health_record
 from .passage_conv import passage_from_msg
@@ -66,6 +68,11 @@ SPECS = [
     Param('wait_for_subscribers', 0, 'hold the assessments until this many subscriptions matched (recorder, '
           'monitor); 0 = publish at once', non_negative, '>= 0'),
     Param('wait_timeout_s', 30.0, 'then publish anyway [s]', positive, '> 0'),
+    Param('instrumented_wheels', 0, 'wheel passages per crossing pass: the crossing verdict is published as soon '
+          'as this many have arrived; 0 = unknown: when the next crossing\'s passage arrives or after '
+          'crossing_timeout_s', non_negative, '>= 0'),
+    Param('crossing_timeout_s', 2.0, 'publish a crossing verdict this long after its last wheel passage if the '
+          'pass is not complete by then [s] (the localizer emits the wheels of a pass together)', positive, '> 0'),
 ]
 
 class DetectorNode(Node):
@@ -87,6 +94,14 @@ class DetectorNode(Node):
         self._last_db_error = ''
         self._pub = HeldPublisher(self, CrossingAssessment, 'crossings/assessment', EVENT_QOS,
                                   p['wait_for_subscribers'], p['wait_timeout_s'])
+        self._health_pub = HeldPublisher(self, CrossingHealth, 'crossings/health', EVENT_QOS,
+                                         p['wait_for_subscribers'], p['wait_timeout_s'])
+        self._collector = CrossingCollector(self._calibration, self._config, self._error_severity,
+                                            p['instrumented_wheels'])
+        self._store = CrossingStore(p['db_path']) if p['db_path'] else None
+        self._crossing_timeout_s = p['crossing_timeout_s']
+        self._last_passage_t = time.monotonic()
+        self.create_timer(min(0.25, self._crossing_timeout_s / 4), self._on_timer)
         self._diag = Diagnostics(self, 'detector_node', p['diagnostics_period_s'])
         self._diag.add_task('detector', self._health)
         self.create_subscription(CrossingPassage, 'crossings/passage', self._on_passage, EVENT_QOS)
@@ -111,8 +126,10 @@ class DetectorNode(Node):
         out = assessment_to_msg(passage, ev.assessment, ev.calibration_state, ev.level, ev.message,
                                 self._config, SOFTWARE_VERSION)
         self._pub.publish(out)
-        self._diag.publish([make_status(passage.crossing_id, passage.crossing_id, ev.level, ev.message,
-                                        diagnostic_values(out, passage.flags))])
+        self._diag.publish([make_status(f'{passage.crossing_id} {passage.wheel} wheel', passage.crossing_id,
+                                        ev.level, ev.message, diagnostic_values(out, passage.flags))])
+        self._publish_verdicts(self._collector.add(passage, ev))
+        self._last_passage_t = time.monotonic()
         self._counts['assessed' if ev.assessed else 'not_assessed'] += 1
         if self._db is not None:
             try:
@@ -124,10 +141,29 @@ class DetectorNode(Node):
                 self.get_logger().error(f'health db {self._db_path}: {exc}')
         self._latency_s.append(time.perf_counter() - t0)
 
+    def _on_timer(self) -> None:
+        if self._collector.pending and time.monotonic() - self._last_passage_t >= self._crossing_timeout_s:
+            self._publish_verdicts(self._collector.flush())
+
+    def _publish_verdicts(self, verdicts) -> None:
+        """crossings/health and the crossing's /diagnostics status from its crossing verdict."""
+        for v in verdicts:
+            self._health_pub.publish(health_to_msg(v))
+            self._diag.publish([make_status(v.crossing_id, v.crossing_id, v.level, v.message, health_values(v))])
+            self._counts['crossings'] += 1
+            if self._store is not None:
+                try:
+                    self._store.append(v)
+                except sqlite3.Error as exc:
+                    self._counts['db_errors'] += 1
+                    self._last_db_error = str(exc)
+                    self.get_logger().error(f'health db {self._db_path}: {exc}')
+
     def _health(self) -> tuple[int, str, dict]:
         c = self._counts
         lat = list(self._latency_s)
         values = {'passages': c['passages'], 'assessed': c['assessed'], 'not_assessed': c['not_assessed'],
+                  'crossing_verdicts': c['crossings'], 'crossing_pending': self._collector.pending,
                   'invalid_passages': c['invalid'], 'db_rows': c['db_rows'], 'db_errors': c['db_errors'],
                   'calibration_file': self._calibration_file or 'none', 'db_path': self._db_path or 'off',
                   'processing_mean_s': sum(lat) / len(lat) if lat else 0.0,
@@ -142,9 +178,15 @@ class DetectorNode(Node):
             return WARN, f'slow: a passage took {max(lat):.2f} s', values
         return OK, f'{c["passages"]} passages, {c["assessed"]} assessed', values
 
+    def finish(self) -> None:
+        """On SIGINT/SIGTERM (context still up, `run_node`): the pass still open gets its verdict."""
+        self._publish_verdicts(self._collector.flush())
+
     def destroy_node(self) -> None:
         if self._db is not None:
             self._db.close()
+        if self._store is not None:
+            self._store.close()
         super().destroy_node()
 
 

@@ -391,6 +391,46 @@ def load_windows(bags: Sequence[str], wanted: set[Key]) -> dict[Key, Passage]:
     return found
 
 
+def _state_rows(db_path: str) -> dict[str, list[dict]]:
+    from .crossing_db import CrossingStore
+    with CrossingStore(db_path) as store:
+        rows = store.verdicts()
+    out: dict[str, list[dict]] = defaultdict(list)
+    for r in rows:
+        out[r['crossing_id']].append(r)
+    return out
+
+
+def _state_section(db_path: str, crossings: Sequence[CrossingSummary]) -> list[str]:
+    """The report's lead (issue 15): crossings ranked by state over runs and confidence, route map;
+    each crossing's state with the thresholds its assessments were made with."""
+    from .crossing_db import STATE_COLOURS, crossing_states, crossing_states_ranked, route_map_png
+    by_id = _state_rows(db_path)
+    states = [s for c in crossings if by_id.get(c.crossing_id)
+              for s in crossing_states(by_id[c.crossing_id], record_config(c.worst.record))]
+    if not states:
+        return ['<p class="note">No crossing verdicts in this database (made before issue 15): per-wheel '
+                'passages only.</p>']
+    states = crossing_states_ranked(states)
+    head = ('<tr><th>rank</th><th>crossing</th><th>state</th><th>confidence</th><th>runs (in state)</th>'
+            '<th>state since (UTC)</th><th>change</th><th>trend band 1</th><th>latest run</th></tr>')
+    body = []
+    for i, s in enumerate(states, 1):
+        badge = f'<span class="lvl" style="background:{STATE_COLOURS[s.verdict]}">{_e(s.verdict)}</span>'
+        trend = '–' if s.trend_pct_per_30d is None else f'{s.trend_pct_per_30d:+.1f} % / 30 d'
+        body.append(f'<tr><td class="num">{i}</td><td><a href="#c-{_e(s.crossing_id)}">{_e(s.crossing_id)}</a></td>'
+                    f'<td>{badge}</td><td class="num">{s.confidence:.3f}</td><td class="num">{s.runs} ({s.runs_in_state})</td>'
+                    f'<td>{_time(s.since_ns) if s.since_ns is not None else "–"}</td>'
+                    f'<td>{_e(s.change) or "–"}{"<br>" + _time(s.change_ns) if s.change_ns is not None else ""}</td>'
+                    f'<td class="num">{trend}</td><td>{_e(s.latest_run)}</td></tr>')
+    return ['<h2>Crossings by state and confidence</h2>',
+            '<p>One verdict per crossing and run from every wheel that passed it, accumulated over runs '
+            'until a change (degradation, repair) is detected; confidence = probability that the state '
+            'is right, from the calibration\'s measured scatter and the agreement of the wheels and runs.</p>',
+            f'<table>{head}{"".join(body)}</table>',
+            f'<img alt="route map of the crossings by state" src="data:image/png;base64,{route_map_png(states)}">']
+
+
 def build_report(db_path: str, bags: Sequence[str], title: str = 'Crossing health report',
                  crossing_ids: Sequence[str] | None = None) -> tuple[str, ReportStats]:
     """(HTML text, stats) for the crossings of the database (all, or `crossing_ids`)."""
@@ -424,7 +464,10 @@ def build_report(db_path: str, bags: Sequence[str], title: str = 'Crossing healt
              'of the nose) when more than one position reaches the band-2 threshold. SAWP is normalized by '
              'the nominal value γ of the crossing type, direction, wheel and speed. STALE = not calibrated; '
              'incomplete windows are never reported as healthy.</p>',
+             *_state_section(db_path, crossings),
+             '<h2>Per-wheel passages (latest run, worst wheel)</h2>',
              _summary_table(crossings)]
+    state_rows = _state_rows(db_path)
     for c in crossings:
         r = c.worst.record
         parts.append(f'<div class="crossing" id="c-{_e(c.crossing_id)}"><h2>{_e(c.crossing_id)} '
@@ -443,6 +486,14 @@ def build_report(db_path: str, bags: Sequence[str], title: str = 'Crossing healt
             parts.append(f'<img alt="ABA, WPS and SAWP of {_e(c.crossing_id)}" '
                          f'src="data:image/png;base64,{window_figure(p, r, overlays)}">')
             stats.windows += 1
+        crossing_rows = state_rows.get(c.crossing_id, [])
+        if crossing_rows:
+            from .crossing_db import crossing_state, trend_png
+            st = crossing_state(crossing_rows, record_config(r))
+            parts.append(f'<h3>Crossing state: {_e(st.verdict)} (confidence {st.confidence:.3f}, '
+                         f'{st.runs_in_state} run(s) in this state)</h3>'
+                         f'<img alt="trend of {_e(c.crossing_id)}" src="data:image/png;base64,'
+                         f'{trend_png(crossing_rows, st)}">')
         parts.append('<h3>History over runs</h3>')
         if any(h.record.assessed for h in c.history):
             parts.append(f'<img alt="history of {_e(c.crossing_id)}" '

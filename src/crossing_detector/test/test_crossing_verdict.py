@@ -148,3 +148,25 @@ def test_score_counts_and_rejects_bad_input(calibration, tmp_path, capsys):
     assert score_main(['--truth', str(paths['t']), '--assessments', str(paths['a'])]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith('crossing-score: error: assessments: empty run')
+
+
+def test_report_leads_with_states_ranked_and_a_route_map(calibration, tmp_path):
+    from crossing_detector.health_db import HealthDB, health_record
+    from crossing_detector.report import build_report
+    items = []
+    for k, (kind, cid) in enumerate((('nominal', 'N1'), ('type1', 'T1'), ('nominal', 'N2'))):
+        items += _pass(kind, cid, calibration, 100 + 3 * k, stamp_ns=k * 10**9, latitude_deg=52.0 + 0.001 * k,
+                       longitude_deg=5.0)
+    db = tmp_path / 'h.sqlite'
+    with HealthDB(db) as h:
+        for p, ev in items:
+            h.append(health_record(p, ev, DEFAULT_CONFIG, 'test'))
+    with CrossingStore(db) as store:
+        store.append_verdicts(verdicts_of(items, calibration, DEFAULT_CONFIG, 2.0))
+    text, stats = build_report(str(db), [])
+    lead = text.index('Crossings by state and confidence')
+    assert lead < text.index('Per-wheel passages')
+    table = text[lead:text.index('route map')]
+    assert table.index('T1') < table.index('N1') and table.index('T1') < table.index('N2')
+    assert 'alt="route map of the crossings by state" src="data:image/png;base64,' in text
+    assert text.count('alt="trend of') == 3

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 import rclpy
-from aba_msgs.msg import CrossingAssessment, CrossingPassage
+from aba_msgs.msg import CrossingAssessment, CrossingHealth, CrossingPassage
 from diagnostic_msgs.msg import DiagnosticArray
 
 from aba_acquisition.qos import EVENT_QOS
@@ -64,9 +64,10 @@ def detector(tmp_path_factory):
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     rclpy.init()
     node = rclpy.create_node('detector_test_client')
-    got = {'assessments': [], 'statuses': []}
+    got = {'assessments': [], 'statuses': [], 'health': []}
     node.create_subscription(CrossingAssessment, 'crossings/assessment',
                              lambda m: got['assessments'].append(m), EVENT_QOS)
+    node.create_subscription(CrossingHealth, 'crossings/health', lambda m: got['health'].append(m), EVENT_QOS)
     node.create_subscription(DiagnosticArray, '/diagnostics', lambda m: got['statuses'].extend(m.status), 100)
     pub = node.create_publisher(CrossingPassage, 'crossings/passage', EVENT_QOS)
     try:
@@ -86,13 +87,35 @@ def results(detector):
         case = dict(case)
         pub.publish(passage_to_msg(synthetic_passage(case.pop('kind'), crossing_id=cid, seed=i,
                                                      stamp_ns=1_700_000_000_000_000_000 + i, **case)))
-    names = set(CASES)
-    ok = spin_until(node, lambda: len(got['assessments']) >= len(CASES)
+    names = {f'{cid} leading wheel' for cid in CASES} | set(CASES)
+    ok = spin_until(node, lambda: len(got['assessments']) >= len(CASES) and len(got['health']) >= len(CASES)
                     and names <= {s.name for s in got['statuses']})
-    assert ok, f'got {len(got["assessments"])} assessments, statuses {sorted({s.name for s in got["statuses"]})}'
+    assert ok, f'got {len(got["assessments"])} assessments, {len(got["health"])} crossing verdicts, ' \
+               f'statuses {sorted({s.name for s in got["statuses"]})}'
     assessments = {m.crossing_id: m for m in got['assessments']}
-    statuses = {s.name: s for s in got['statuses'] if s.name in names}
+    statuses = {s.name.removesuffix(' leading wheel'): s for s in got['statuses'] if s.name.endswith(' leading wheel')}
     return assessments, statuses, got, db, proc
+
+
+def test_one_crossing_verdict_per_crossing_drives_its_diagnostics(results):
+    """Issue 15: crossings/health carries the crossing verdict (every wheel of the pass combined);
+    the crossing's /diagnostics status (name = crossing id) is driven by it."""
+    _, _, got, db, _ = results
+    health = {m.crossing_id: m for m in got['health']}
+    assert sorted(m.crossing_id for m in got['health']) == sorted(CASES)
+    assert {cid: m.verdict for cid, m in health.items()} == {
+        'X-nominal': 'nominal', 'X-type1': 'type1', 'X-type2': 'type2', 'X-incomplete': 'not_assessed',
+        'X-uncalibrated': 'not_assessed'}
+    for cid in ('X-nominal', 'X-type1', 'X-type2'):
+        assert 0.5 < health[cid].confidence <= 1.0 and health[cid].passages == 1
+    assert health['X-incomplete'].confidence == 0.0 and health['X-incomplete'].level == CrossingHealth.STALE
+    crossing_status = {s.name: s for s in got['statuses'] if s.name in CASES}
+    for cid, m in health.items():
+        assert crossing_status[cid].level == bytes([m.level]) and crossing_status[cid].message == m.message
+        assert values(crossing_status[cid])['verdict'] == m.verdict
+    from crossing_detector.crossing_db import CrossingStore
+    with CrossingStore(db) as store:
+        assert sorted(r['crossing_id'] for r in store.verdicts()) == sorted(CASES)
 
 
 def values(status) -> dict:
