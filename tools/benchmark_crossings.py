@@ -71,6 +71,25 @@ def run_seed(out: Path, base: Path, seed: int, calibration: Path) -> dict:
     return json.loads((d / 'score.json').read_text())
 
 
+def reliability(out: Path, seeds: list[int]) -> None:
+    """Is the confidence a probability? Verdicts binned by confidence: share right per bin."""
+    from crossing_detector.cli_score import _typed_right
+    conf, right = [], []
+    for seed in seeds:
+        d = out / f'seed{seed}'
+        state = {c['id']: c['state'] for c in json.loads((d / 'truth.json').read_text())['crossings']}
+        for v in json.loads((d / 'crossings.json').read_text()):
+            if v['verdict'] != 'not_assessed':
+                conf.append(v['confidence'])
+                right.append(_typed_right(state[v['crossing_id']], v['verdict']))
+    c, r = np.array(conf), np.array(right, dtype=float)
+    print('confidence bin   verdicts  mean confidence  share right')
+    for lo, hi in ((0.0, 0.7), (0.7, 0.9), (0.9, 0.99), (0.99, 1.01)):
+        m = (c >= lo) & (c < hi)
+        if m.any():
+            print(f'{lo:4.2f}-{min(hi, 1.0):4.2f}      {m.sum():8d}  {c[m].mean():15.3f}  {r[m].mean():11.3f}')
+
+
 def pct(a: int, b: int) -> str:
     return f'{100.0 * a / b:5.1f} % ({a}/{b})' if b else '-'
 
@@ -107,6 +126,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f'{"all":>4} {tot["found"]:>5}/{tot["exp"]:<6} {pct(tot["lf"], tot["ln"]):>18} {pct(tot["rf"], tot["rn"]):>18} '
           f'{100.0 * tot["cf"] / max(tot["cn"], 1):>12.1f} ({tot["cf"]}/{tot["cn"]}) {pct(tot["dr"], tot["dn"]):>22} {tot["m"]:>6}')
     print(f'degraded crossings with exactly the expected verdict (repaired -> type1): {pct(tot["exact"], tot["dn"])}')
+    reliability(out, args.seeds)
     print(f'benchmark: {len(args.seeds)} seeds in {time.monotonic() - t0:.0f} s; outputs in {out}')
     return 0
 
