@@ -101,7 +101,7 @@ def live_profile(out: Path, scenario: str, calibration: Path, db: Path, rate: fl
 def live_run(out: Path, profile: Path) -> list:
     """Bring up the chain, print each assessment as it arrives, return them."""
     import rclpy
-    from aba_msgs.msg import CrossingAssessment
+    from aba_msgs.msg import CrossingAssessment, CrossingHealth
 
     from aba_acquisition.qos import EVENT_QOS
     from crossing_detector.evaluation import LEVEL_NAMES
@@ -121,7 +121,12 @@ def live_run(out: Path, profile: Path) -> list:
         say(f'   {len(got)}{expected} {m.crossing_id} {DIRECTIONS[m.direction]:8s} {WHEELS[m.wheel]:7s} '
             f'{m.speed_mps * 3.6:4.1f} km/h  {LEVEL_NAMES[m.level]:5s} {m.message}')
 
+    def on_health(m) -> None:
+        say(f'   crossing {m.crossing_id}: {m.verdict} (confidence {m.confidence:.3f}, '
+            f'{m.passages}/{m.wheels} wheels)')
+
     node.create_subscription(CrossingAssessment, 'crossings/assessment', on_assessment, EVENT_QOS)
+    node.create_subscription(CrossingHealth, 'crossings/health', on_health, EVENT_QOS)
     bringup = subprocess.Popen(['aba-bringup', str(profile), '--log-dir', str(out / 'logs')])
     try:
         while bringup.poll() is None:

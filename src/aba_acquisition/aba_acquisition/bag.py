@@ -61,6 +61,7 @@ SUITE_TOPICS: dict[str, str] = {
     '/tacho': 'aba_msgs/msg/Tacho',
     '/crossings/passage': 'aba_msgs/msg/CrossingPassage',
     '/crossings/assessment': 'aba_msgs/msg/CrossingAssessment',
+    '/crossings/health': 'aba_msgs/msg/CrossingHealth',
     '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
 }
 

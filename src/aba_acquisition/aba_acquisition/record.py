@@ -30,7 +30,7 @@ from .qos import EVENT_QOS, STREAM_QOS
 TOPIC_QOS: dict[str, QoSProfile] = {
     '/aba/raw': STREAM_QOS, '/gps/fix': STREAM_QOS, '/gps/vel': STREAM_QOS, '/gps/time_reference': STREAM_QOS,
     '/tacho': STREAM_QOS, '/crossings/passage': EVENT_QOS, '/crossings/assessment': EVENT_QOS,
-    '/diagnostics': QoSProfile(depth=100),
+    '/crossings/health': EVENT_QOS, '/diagnostics': QoSProfile(depth=100),
 }
 
 PARAMS = (
