@@ -6,9 +6,9 @@ import array
 import re
 
 import numpy as np
-from aba_msgs.msg import AbaBlock, AbaChannel, CrossingAssessment, CrossingPassage, Tacho
+from aba_msgs.msg import AbaBlock, AbaChannel, CrossingAssessment, CrossingHealth, CrossingPassage, Tacho
 
-MESSAGE_TYPES = (AbaChannel, AbaBlock, Tacho, CrossingPassage, CrossingAssessment)
+MESSAGE_TYPES = (AbaChannel, AbaBlock, Tacho, CrossingPassage, CrossingAssessment, CrossingHealth)
 LONG_ARRAY = 25_600          # one second of one channel at 25.6 kHz
 
 _INT_RANGES = {'int8': (-128, 127), 'uint8': (0, 255), 'int16': (-2**15, 2**15 - 1),
