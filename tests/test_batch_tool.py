@@ -45,3 +45,27 @@ def test_missing_register_is_a_clear_error(tmp_path):
                           timeout=60)
     assert proc.returncode == 2
     assert 'no register' in proc.stderr
+
+
+def test_crossing_verdicts_one_per_crossing_with_confidence(tmp_path):
+    """Issue 15: --crossings-json, one object per (run, crossing) passed, both wheels combined."""
+    out = tmp_path / 'c.json'
+    proc = subprocess.run(['crossing-batch', str(BAGS / 'sample_short_assessed'), '--recorded-passages',
+                           '--calibration', str(BAGS / 'sample_short_calibration.yaml'), '--crossings-json', str(out),
+                           '--quiet'], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    verdicts = json.loads(out.read_text())
+    assert sorted(v['crossing_id'] for v in verdicts) == ['S1', 'S2', 'S3']
+    for v in verdicts:
+        assert {'run_id', 'crossing_id', 'verdict', 'confidence', 'passages'} <= set(v)
+        assert v['passages'] == 2 and 0.5 < v['confidence'] <= 1.0
+    by_id = {v['crossing_id']: v['verdict'] for v in verdicts}
+    assert by_id['S1'] == 'nominal' and 'type1' in by_id['S2'] and 'type2' in by_id['S3']
+
+
+def test_an_empty_run_is_an_error_not_an_empty_result(tmp_path):
+    proc = subprocess.run(['crossing-batch', str(BAGS / 'sample_synthetic'), '--recorded-passages', '--quiet',
+                           '--crossings-json', str(tmp_path / 'c.json')], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 1
+    assert 'no crossing passage in the input' in proc.stderr
+    assert not (tmp_path / 'c.json').exists()

@@ -26,7 +26,7 @@ from .calibration import Calibration
 from .crossing_verdict import CrossingCollector
 from .evaluation import LEVEL_NAMES, detector_settings, evaluate
 from .health_db import HealthDB, health_record
-from .health_table import format_table
+from .health_table import format_crossing_table, format_table
 from .localizer import LocalizerConfig
 from .localizer_input import NODE_ONLY_PARAMS
 from .passage import Passage
@@ -126,15 +126,17 @@ def run(args, register_path: str, loc_config: LocalizerConfig, det_config: Detec
             db.close()
         if writer is not None:
             writer.close()
+    if not records:
+        print('crossing-batch: error: no crossing passage in the input (empty run?)', file=sys.stderr)
+        return 1
     if args.json:
         Path(args.json).write_text(json.dumps(out_json, indent=1))
     if args.crossings_json:
         Path(args.crossings_json).write_text(json.dumps([v.to_json() for v in verdicts], indent=1))
     if not args.quiet:
         print(format_table(records))
-    if not records:
-        print('crossing-batch: error: no crossing passage in the input (empty run?)', file=sys.stderr)
-        return 1
+        print()
+        print(format_crossing_table(verdicts))
     print(f'crossing-batch: {len(records)} passages, '
           f'{sum(r.assessed for r in records)} assessed; {len(verdicts)} crossing verdicts '
           f'({sum(v.verdict not in ("nominal", "not_assessed") for v in verdicts)} degraded, '

@@ -2,10 +2,13 @@
 passage), from health-database records."""
 from __future__ import annotations
 
-from typing import Iterable
+from typing import TYPE_CHECKING, Iterable
 
 from .evaluation import LEVEL_NAMES
 from .health_db import HealthRecord
+
+if TYPE_CHECKING:
+    from .crossing_verdict import CrossingVerdict
 
 
 def _num(v: float | None, fmt: str = '.2f') -> str:
@@ -28,6 +31,19 @@ def format_table(records: Iterable[HealthRecord]) -> str:
                      r.channel_name, _num(r.sawp_band1_at_impact), _num(r.sawp_band2_at_impact),
                      _verdict(r.type1_detected, r.type1_severity), _verdict(r.type2_detected, r.type2_severity),
                      LEVEL_NAMES.get(r.level, str(r.level)), r.message))
+    widths = [max(len(row[i]) for row in rows) for i in range(len(head) - 1)]
+    lines = ['  '.join(cell.ljust(w) for cell, w in zip(row[:-1], widths)) + '  ' + row[-1] for row in rows]
+    lines.insert(1, '-' * min(len(lines[0]) + 20, 160))
+    return '\n'.join(lines)
+
+
+def format_crossing_table(verdicts: Iterable['CrossingVerdict']) -> str:
+    """One line per crossing pass (every wheel combined, issue 15), in route order."""
+    head = ('crossing', 'dir', 'km/h', 'verdict', 'confidence', 'wheels', 'level', 'message')
+    rows = [head]
+    for v in sorted(verdicts, key=lambda v: v.stamp_ns):
+        rows.append((v.crossing_id, v.direction, f'{v.speed_mps * 3.6:.1f}', v.verdict, f'{v.confidence:.3f}',
+                     f'{v.passages}/{v.wheels}', LEVEL_NAMES.get(v.level, str(v.level)), v.message))
     widths = [max(len(row[i]) for row in rows) for i in range(len(head) - 1)]
     lines = ['  '.join(cell.ljust(w) for cell, w in zip(row[:-1], widths)) + '  ' + row[-1] for row in rows]
     lines.insert(1, '-' * min(len(lines[0]) + 20, 160))
