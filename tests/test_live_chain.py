@@ -80,7 +80,9 @@ def test_live_crossing_verdicts_equal_the_batch_path(demo_run):
     assert sorted(live) == sorted(replay) == sorted(c['id'] for c in truth['crossings'])
     for cid, v in replay.items():
         assert live[cid]['verdict'] == v['verdict'] and live[cid]['passages'] == v['passages'] == 2, cid
-        assert abs(live[cid]['confidence'] - v['confidence']) < 1e-3, cid
+        # live and replay agree on SAWP to the demo's 0.1 %; near P = 0.5 that moves the confidence
+        # by up to about 0.5 % (dP = phi(z) dz, dz = 0.001 / sigma with sigma ~ 0.15)
+        assert abs(live[cid]['confidence'] - v['confidence']) < 0.01, cid
     state = {c['id']: c['state'] for c in truth['crossings']}
     for cid, v in replay.items():
         want = {'nominal': 'nominal', 'type1': 'type1', 'type2': 'type2', 'repaired': 'type1'}[state[cid]]
