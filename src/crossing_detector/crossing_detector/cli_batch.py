@@ -119,7 +119,7 @@ def run(args, register_path: str, loc_config: LocalizerConfig, det_config: Detec
         verdicts += collector.flush()
         if db is not None:
             from .crossing_db import CrossingStore
-            with CrossingStore(args.db) as store:
+            with CrossingStore(args.db, det_config) as store:
                 store.append_verdicts(verdicts)
     finally:
         if db is not None:

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 import sqlite3
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Iterable
 
@@ -48,6 +48,19 @@ CREATE TABLE IF NOT EXISTS crossing_verdicts (
     UNIQUE (run_id, crossing_id, stamp_ns)
 );
 CREATE INDEX IF NOT EXISTS crossing_verdicts_by_crossing ON crossing_verdicts (crossing_id, stamp_ns);
+CREATE TABLE IF NOT EXISTS crossing_states (   -- crossing_state() of every crossing, kept up to date
+    crossing_id       TEXT PRIMARY KEY,
+    verdict           TEXT    NOT NULL,   -- state since the last change
+    confidence        REAL    NOT NULL,
+    runs              INTEGER NOT NULL,
+    runs_in_state     INTEGER NOT NULL,
+    since_ns          INTEGER,            -- first run of the current state
+    change_ns         INTEGER,            -- date of the last detected change
+    change            TEXT    NOT NULL,   -- '' or 'previous -> current'
+    trend_pct_per_30d REAL,               -- SAWP[band1] at the impact
+    latitude_deg REAL, longitude_deg REAL,
+    latest_run        TEXT    NOT NULL
+);
 """
 #: a run this many combined standard errors away from the accumulated state is a change
 CHANGE_SIGMAS = 3.0
@@ -61,9 +74,11 @@ def _nan_none(v):
 
 
 class CrossingStore:
-    """The `crossing_verdicts` table of a health database file."""
+    """The `crossing_verdicts` and `crossing_states` tables of a health database file. With a
+    detector configuration (its thresholds), every append also brings the crossing's state up to date."""
 
-    def __init__(self, path: str | Path) -> None:
+    def __init__(self, path: str | Path, config: DetectorConfig | None = None) -> None:
+        self.config = config
         self._conn = sqlite3.connect(str(Path(path).expanduser()), timeout=10.0)
         self._conn.row_factory = sqlite3.Row
         self._conn.execute('PRAGMA journal_mode=WAL')
@@ -86,12 +101,21 @@ class CrossingStore:
         for k in range(3):
             row[f'log_mean_{k + 1}'] = None if v.log_mean is None else v.log_mean[k]
             row[f'log_stderr_{k + 1}'] = None if v.log_stderr is None else v.log_stderr[k]
-        cols = list(row)
         with self._conn:
-            self._conn.execute(
-                f'INSERT INTO crossing_verdicts ({", ".join(cols)}) VALUES ({", ".join(":" + c for c in cols)}) '
-                f'ON CONFLICT (run_id, crossing_id, stamp_ns) DO UPDATE SET '
-                + ', '.join(f'{c} = excluded.{c}' for c in cols), row)
+            self._upsert('crossing_verdicts', row, 'run_id, crossing_id, stamp_ns')
+            if self.config is not None:
+                state = crossing_state(self.verdicts(v.crossing_id), self.config)
+                self._upsert('crossing_states', {k: _nan_none(x) for k, x in asdict(state).items()}, 'crossing_id')
+
+    def _upsert(self, table: str, row: dict, key: str) -> None:
+        cols = list(row)
+        self._conn.execute(
+            f'INSERT INTO {table} ({", ".join(cols)}) VALUES ({", ".join(":" + c for c in cols)}) '
+            f'ON CONFLICT ({key}) DO UPDATE SET ' + ', '.join(f'{c} = excluded.{c}' for c in cols), row)
+
+    def states(self) -> list[dict]:
+        """The stored states, by crossing id."""
+        return [dict(r) for r in self._conn.execute('SELECT * FROM crossing_states ORDER BY crossing_id')]
 
     def append_verdicts(self, verdicts: Iterable[CrossingVerdict]) -> None:
         for v in verdicts:

@@ -98,7 +98,7 @@ class DetectorNode(Node):
                                          p['wait_for_subscribers'], p['wait_timeout_s'])
         self._collector = CrossingCollector(self._calibration, self._config, self._error_severity,
                                             p['instrumented_wheels'])
-        self._store = CrossingStore(p['db_path']) if p['db_path'] else None
+        self._store = CrossingStore(p['db_path'], self._config) if p['db_path'] else None
         self._crossing_timeout_s = p['crossing_timeout_s']
         self._last_passage_t = time.monotonic()
         self.create_timer(min(0.25, self._crossing_timeout_s / 4), self._on_timer)
@@ -148,16 +148,16 @@ class DetectorNode(Node):
     def _publish_verdicts(self, verdicts) -> None:
         """crossings/health and the crossing's /diagnostics status from its crossing verdict."""
         for v in verdicts:
-            self._health_pub.publish(health_to_msg(v))
-            self._diag.publish([make_status(v.crossing_id, v.crossing_id, v.level, v.message, health_values(v))])
-            self._counts['crossings'] += 1
-            if self._store is not None:
+            if self._store is not None:          # stored first: whoever saw the message finds the row
                 try:
                     self._store.append(v)
                 except sqlite3.Error as exc:
                     self._counts['db_errors'] += 1
                     self._last_db_error = str(exc)
                     self.get_logger().error(f'health db {self._db_path}: {exc}')
+            self._health_pub.publish(health_to_msg(v))
+            self._diag.publish([make_status(v.crossing_id, v.crossing_id, v.level, v.message, health_values(v))])
+            self._counts['crossings'] += 1
 
     def _health(self) -> tuple[int, str, dict]:
         c = self._counts

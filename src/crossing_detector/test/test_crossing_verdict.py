@@ -103,12 +103,15 @@ def test_state_over_runs_accumulates_and_dates_a_change(calibration, tmp_path):
         vs += verdicts_of(_pass('type1', 'X', calibration, 70 + 2 * run, run_id=f'r{run}', stamp_ns=run * day),
                           calibration, DEFAULT_CONFIG, 2.0)
     db = tmp_path / 'h.sqlite'
-    with CrossingStore(db) as store:
+    with CrossingStore(db, DEFAULT_CONFIG) as store:
         store.append_verdicts(vs)
-        store.append_verdicts(vs[:1])                       # a replayed run updates its row
+        store.append_verdicts(vs[-1:])                      # a replayed run updates its row
         rows = store.verdicts()
+        stored = store.states()
     assert len(rows) == 5
     (state,) = crossing_states(rows, DEFAULT_CONFIG)
+    assert len(stored) == 1 and stored[0]['verdict'] == state.verdict and stored[0]['change_ns'] == state.change_ns
+    assert stored[0]['confidence'] == pytest.approx(state.confidence) and stored[0]['runs'] == 5
     assert state.verdict == 'type1' and state.runs == 5 and state.runs_in_state == 2
     assert state.change_ns == 3 * day and state.change == 'nominal -> type1'
     assert state.trend_pct_per_30d > 0
