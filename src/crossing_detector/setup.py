@@ -30,6 +30,7 @@ setup(
             'crossing-report = crossing_detector.cli_report:main',
             'crossing-batch = crossing_detector.cli_batch:main',
             'crossing-score = crossing_detector.cli_score:main',
+            'crossing-fleet = crossing_detector.cli_fleet:main',
             'aba-bringup = crossing_detector.bringup:main',
         ],
     },

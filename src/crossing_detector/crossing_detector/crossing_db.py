@@ -73,13 +73,27 @@ def _nan_none(v):
     return None if isinstance(v, float) and math.isnan(v) else v
 
 
+def sqlite_path(url: str | Path) -> str | None:
+    """The SQLite file of a health store address (`health_db.parse_db_url`), None for PostgreSQL:
+    the crossing tables are SQLite-only until they become a migration of the health store."""
+    from .health_db import parse_db_url
+    kind, target = parse_db_url(url)
+    return target if kind == 'sqlite' else None
+
+
+NOT_ON_POSTGRES = 'crossing verdicts are kept in SQLite health stores only (PostgreSQL: not stored)'
+
+
 class CrossingStore:
     """The `crossing_verdicts` and `crossing_states` tables of a health database file. With a
     detector configuration (its thresholds), every append also brings the crossing's state up to date."""
 
     def __init__(self, path: str | Path, config: DetectorConfig | None = None) -> None:
         self.config = config
-        self._conn = sqlite3.connect(str(Path(path).expanduser()), timeout=10.0)
+        file = sqlite_path(path)
+        if file is None:
+            raise ValueError(f'{NOT_ON_POSTGRES}: {path}')
+        self._conn = sqlite3.connect(file, timeout=10.0)
         self._conn.row_factory = sqlite3.Row
         self._conn.execute('PRAGMA journal_mode=WAL')
         self._conn.execute('PRAGMA synchronous=FULL')

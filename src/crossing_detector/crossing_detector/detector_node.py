@@ -26,7 +26,7 @@ from . import SOFTWARE_VERSION
 from .assess import DEFAULT_CONFIG
 from .assessment_conv import assessment_to_msg, diagnostic_values, health_to_msg, health_values
 from .calibration import Calibration
-from .crossing_db import CrossingStore
+from .crossing_db import NOT_ON_POSTGRES, CrossingStore, sqlite_path
 from .crossing_verdict import CrossingCollector
 from .evaluation import DEFAULT_ERROR_SEVERITY, detector_settings, evaluate
 from .health_db import HealthDB, health_record
@@ -98,7 +98,12 @@ class DetectorNode(Node):
                                          p['wait_for_subscribers'], p['wait_timeout_s'])
         self._collector = CrossingCollector(self._calibration, self._config, self._error_severity,
                                             p['instrumented_wheels'])
-        self._store = CrossingStore(p['db_path'], self._config) if p['db_path'] else None
+        self._store = None
+        if p['db_path']:
+            if sqlite_path(p['db_path']) is None:
+                self.get_logger().warning(NOT_ON_POSTGRES)
+            else:
+                self._store = CrossingStore(p['db_path'], self._config)
         self._crossing_timeout_s = p['crossing_timeout_s']
         self._last_passage_t = time.monotonic()
         self.create_timer(min(0.25, self._crossing_timeout_s / 4), self._on_timer)

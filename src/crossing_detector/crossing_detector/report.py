@@ -392,7 +392,9 @@ def load_windows(bags: Sequence[str], wanted: set[Key]) -> dict[Key, Passage]:
 
 
 def _state_rows(db_path: str) -> dict[str, list[dict]]:
-    from .crossing_db import CrossingStore
+    from .crossing_db import CrossingStore, sqlite_path
+    if sqlite_path(db_path) is None:
+        return {}
     with CrossingStore(db_path) as store:
         rows = store.verdicts()
     out: dict[str, list[dict]] = defaultdict(list)
