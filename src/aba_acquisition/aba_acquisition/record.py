@@ -36,7 +36,7 @@ TOPIC_QOS: dict[str, QoSProfile] = {
     '/aba/raw': LOSSLESS_QOS, '/gps/fix': LOSSLESS_QOS, '/gps/vel': LOSSLESS_QOS,
     '/gps/time_reference': LOSSLESS_QOS, '/tacho': LOSSLESS_QOS,
     '/crossings/passage': EVENT_QOS, '/crossings/assessment': EVENT_QOS,
-    '/diagnostics': QoSProfile(depth=100),
+    '/crossings/health': EVENT_QOS, '/diagnostics': QoSProfile(depth=100),
 }
 
 RESERVE_BYTES = 256 << 10   # kept free next to the bag for cutting it back and metadata.yaml on a full disk
