@@ -88,11 +88,17 @@ class CrossingStore:
     """The `crossing_verdicts` and `crossing_states` tables of a health database file. With a
     detector configuration (its thresholds), every append also brings the crossing's state up to date."""
 
-    def __init__(self, path: str | Path, config: DetectorConfig | None = None) -> None:
+    def __init__(self, path: str | Path, config: DetectorConfig | None = None, read_only: bool = False) -> None:
         self.config = config
         file = sqlite_path(path)
         if file is None:
             raise ValueError(f'{NOT_ON_POSTGRES}: {path}')
+        self.read_only = read_only
+        if read_only:       # a report: nothing written, also on read-only media (health_db.connect_sqlite)
+            from .health_db import connect_sqlite
+            self._conn = connect_sqlite(Path(file), read_only=True)
+            self._conn.row_factory = sqlite3.Row
+            return
         self._conn = sqlite3.connect(file, timeout=10.0)
         self._conn.row_factory = sqlite3.Row
         self._conn.execute('PRAGMA journal_mode=WAL')
@@ -141,6 +147,9 @@ class CrossingStore:
         args: tuple = ()
         if crossing_id is not None:
             q, args = q + ' WHERE crossing_id = ?', (crossing_id,)
+        if self.read_only and not self._conn.execute(
+                "SELECT 1 FROM sqlite_master WHERE type = 'table' AND name = 'crossing_verdicts'").fetchone():
+            return []       # a store written before crossing verdicts existed
         return [dict(r) for r in self._conn.execute(q + ' ORDER BY crossing_id, stamp_ns, id', args)]
 
 

@@ -395,7 +395,7 @@ def _state_rows(db_path: str) -> dict[str, list[dict]]:
     from .crossing_db import CrossingStore, sqlite_path
     if sqlite_path(db_path) is None:
         return {}
-    with CrossingStore(db_path) as store:
+    with CrossingStore(db_path, read_only=True) as store:
         rows = store.verdicts()
     out: dict[str, list[dict]] = defaultdict(list)
     for r in rows:
