@@ -27,8 +27,26 @@ misses, is accumulated coherently (``slack``) into the along-track variance unti
 so the position sigma after a long outage on a curvy line is honest. GPS fixes update the position
 with their own covariance (NavSatFix ENU ``position_covariance``), latency-corrected with the
 odometer history (the fix refers to its own stamp); GPS velocity updates the heading (course) and
-the scale (speed). Every update is gated by its Mahalanobis distance (chi-square), so a multipath
-jump is rejected; a long run of rejected fixes resets the position to GPS (the filter was wrong).
+the scale (speed). Every update is gated by its Mahalanobis distance (chi-square).
+
+Recovery (the gate must not lock a wrong state in): the odometer moves the state continuously, so
+a run of rejected fixes means one of two things, told apart by how the run *starts*:
+
+- a **step** (the first rejected fix lies beyond ``step_gate_factor`` times the gate radius): the
+  GPS jumped (multipath) while the odometer did not; the filter keeps running on the odometer and
+  only re-initialises from GPS when the offset persists for ``max_gps_jump_s``;
+- a **creep** (the innovation grows across the gate): the state drifted off (a heading error, a
+  curve the curvature model did not follow); after ``max_consecutive_rejects`` fixes the position
+  is re-initialised from the latest fix.
+
+A run of ``course_reset_count`` rejected GPS courses re-initialises the heading from the course
+(and the position from the latest fix, since a wrong heading has carried it off the track; the
+curvature prior is widened so a curve is picked up at once): a heading error of any size is
+corrected within about a second of good GPS velocity, where a chi-square gate alone would reject
+every course for ever while the correlated-bias states soak up the growing position offset.
+While a run of rejections lasts or a re-initialised state has not yet been confirmed by
+``trust_after_fixes`` accepted fixes, `trusted` is False (the localizer flags its passages
+``position_uncertain``).
 """
 from __future__ import annotations
 
@@ -65,7 +83,12 @@ class FusionConfig:
     use_gps_speed: bool = True                      # GPS speed updates the odometer scale
     init_baseline_m: float = 40.0                   # displacement between fixes to initialise heading
     gate_probability: float = 0.999                 # chi-square gate of every update
-    max_consecutive_rejects: int = 20               # then the filter resets its position to GPS
+    max_consecutive_rejects: int = 20               # creeping rejects: then re-initialise from GPS
+    step_gate_factor: float = 2.0                   # a run starting beyond this x gate radius is a GPS jump
+    max_gps_jump_s: float = 30.0                    # a GPS jump lasting longer re-initialises from GPS
+    course_reset_count: int = 10                    # consecutive rejected courses: heading := GPS course
+    trust_after_fixes: int = 10                     # accepted fixes that confirm a re-initialised state
+    reset_curvature_sigma_per_m: float = 1 / 150.0  # curvature prior after a heading reset (R >= 150 m)
     history_size: int = 4096                        # odometer samples kept (tacho at 100 Hz: 40 s)
 
     def __post_init__(self) -> None:
@@ -150,7 +173,9 @@ class FilterStats:
     fixes_ignored: int = 0          # no fix / NaN
     courses_accepted: int = 0
     courses_rejected: int = 0
-    resets: int = 0
+    resets: int = 0                 # position re-initialised from GPS
+    heading_resets: int = 0         # heading re-initialised from the GPS course
+    jumps: int = 0                  # runs of rejected fixes that started as a step (GPS jump)
     out_of_order_odometer: int = 0
 
 
@@ -174,6 +199,11 @@ class PositionFilter:
         self._anchor: tuple[int, float, float, float] | None = None  # (t, e, n, odo) for heading init
         self._pending_course: tuple[int, float, float] | None = None  # (t, course, speed) before init
         self._consecutive_rejects = 0
+        self._streak_step = False             # the current run of rejected fixes started as a step
+        self._streak_start_ns = 0
+        self._course_rejects = 0
+        self._since_reset = config.trust_after_fixes   # accepted fixes since the last re-initialisation
+        self._last_fix: tuple[int, np.ndarray, np.ndarray] | None = None   # (t, z, R) of the latest fix
         self._slack_m = 0.0                   # coherent along-track error bound since the last fix
         self._bias_ns = 0                     # stamp the GPS bias estimate refers to
         self._gate2 = chi2.ppf(config.gate_probability, 2)
@@ -230,6 +260,7 @@ class PositionFilter:
             return 'ignored'
         if not self.initialized:
             return self._try_initialize(t_ns, z, R)
+        self._last_fix = (int(t_ns), z, R)
         R_white, R_bias = self._split(R)
         self._propagate_bias(t_ns, R_bias)
         lag = self._lag_m(t_ns)
@@ -241,19 +272,27 @@ class PositionFilter:
         H[0, PSI], H[1, PSI] = -k * lag * c, k * lag * s
         if self.source != 'gps':
             H[0, SCALE], H[1, SCALE] = -lag * s, -lag * c
-        if self._update(z - h, H, R_white, self._gate2, gate_R=R):
+        d2 = self._update(z - h, H, R_white, self._gate2, gate_R=R)
+        if d2 is None:
             self._slack_m = 0.0
             self.stats.fixes_accepted += 1
             self._consecutive_rejects = 0
+            self._since_reset += 1
             self.last_fix_ns = int(t_ns)
             return 'accepted'
         self.stats.fixes_rejected += 1
+        cfg = self.config
+        if self._consecutive_rejects == 0:
+            self._streak_start_ns = int(t_ns)
+            self._streak_step = d2 > cfg.step_gate_factor ** 2 * self._gate2
+            self.stats.jumps += self._streak_step
         self._consecutive_rejects += 1
-        if self._consecutive_rejects >= self.config.max_consecutive_rejects:
-            self._set_position(z + k * lag * np.array([s, c]), R)
-            self.stats.resets += 1
-            self._consecutive_rejects = 0
-            self.last_fix_ns = int(t_ns)
+        if self._streak_step:
+            due = (int(t_ns) - self._streak_start_ns) * 1e-9 >= cfg.max_gps_jump_s
+        else:
+            due = self._consecutive_rejects >= cfg.max_consecutive_rejects
+        if due:
+            self._reset_position(t_ns, z, R)
             return 'reset'
         return 'rejected'
 
@@ -266,12 +305,18 @@ class PositionFilter:
             return 'waiting'
         if speed < self.config.min_course_speed_mps or not math.isfinite(speed):
             return 'ignored'
-        sigma = self.config.course_sigma_mps / speed
+        cfg = self.config
+        sigma = cfg.course_sigma_mps / speed
+        course = en_heading_rad(v_east_mps, v_north_mps)
         motion_heading = self.x[PSI] + (0.0 if self.motion_sign > 0 else math.pi)
-        y = np.array([wrap_angle(en_heading_rad(v_east_mps, v_north_mps) - motion_heading)])
+        y = np.array([wrap_angle(course - motion_heading)])
         H = np.zeros((1, NS))
         H[0, PSI] = 1.0
-        ok = self._update(y, H, np.array([[sigma ** 2]]), self._gate1)
+        ok = self._update(y, H, np.array([[sigma ** 2]]), self._gate1) is None
+        self._course_rejects = 0 if ok else self._course_rejects + 1
+        if self._course_rejects >= cfg.course_reset_count:
+            self._reset_heading(t_ns, course, sigma)
+            return 'reset'
         if ok and self.config.use_gps_speed and self.source != 'gps':
             rate = abs(self.history.rate_mps(t_ns))
             if rate > self.config.min_course_speed_mps:
@@ -288,13 +333,13 @@ class PositionFilter:
     def along_track(self, heading_rad: float, along_m: float, sigma_m: float, point_en: np.ndarray) -> bool:
         """A landmark: the antenna is `along_m` past `point_en` along `heading_rad` now (e.g. a
         crossing whose impact was found in the ABA). Gated like every update."""
-        if not self.initialized:
+        if not self.initialized or not self.trusted:
             return False
         u = np.array([math.sin(heading_rad), math.cos(heading_rad)])
         H = np.zeros((1, NS))
         H[0, E], H[0, N] = u
         y = np.array([along_m - float((self.x[:2] - np.asarray(point_en, float)) @ u)])
-        ok = self._update(y, H, np.array([[sigma_m ** 2]]), self._gate1)
+        ok = self._update(y, H, np.array([[sigma_m ** 2]]), self._gate1) is None
         if ok:
             self._slack_m = 0.0
         return ok
@@ -313,6 +358,13 @@ class PositionFilter:
     def motion_heading_rad(self) -> float:
         """Heading of the running direction (the coach's orientation, flipped when reversing)."""
         return wrap_angle(self.x[PSI] + (0.0 if self.motion_sign > 0 else math.pi))
+
+    @property
+    def trusted(self) -> bool:
+        """Initialised, GPS not currently contradicting the state (fixes or courses), and any
+        re-initialisation confirmed by `trust_after_fixes` accepted fixes."""
+        return (self.initialized and self._consecutive_rejects == 0 and self._course_rejects < 2
+                and self._since_reset >= self.config.trust_after_fixes)
 
     @property
     def scale(self) -> float:
@@ -412,6 +464,34 @@ class PositionFilter:
         self.P[bias, bias] = R_bias
         self.P[pos, bias] = self.P[bias, pos] = -R_bias
 
+    def _reset_position(self, t_ns: int, z: np.ndarray, R: np.ndarray) -> None:
+        """Position := the fix `z` taken at `t_ns`, carried to the state along the odometer."""
+        k, lag = self.distance_scale, self._lag_m(t_ns)
+        self._set_position(z + k * lag * np.array([math.sin(self.x[PSI]), math.cos(self.x[PSI])]), R)
+        self.stats.resets += 1
+        self._consecutive_rejects = 0
+        self._since_reset = 0
+        self._slack_m = 0.0
+        self.last_fix_ns = int(t_ns)
+
+    def _reset_heading(self, t_ns: int, course_rad: float, sigma_rad: float) -> None:
+        """Heading := a GPS course (of the running direction); curvature prior widened; position
+        re-initialised from the latest fix (the wrong heading carried it off the track)."""
+        cfg = self.config
+        self.x[PSI] = wrap_angle(course_rad + (0.0 if self.motion_sign > 0 else math.pi))
+        self.x[KAPPA] = 0.0
+        for i in (PSI, KAPPA):
+            self.P[i, :] = 0.0
+            self.P[:, i] = 0.0
+        self.P[PSI, PSI] = sigma_rad ** 2
+        self.P[KAPPA, KAPPA] = cfg.reset_curvature_sigma_per_m ** 2
+        self.stats.heading_resets += 1
+        self._course_rejects = 0
+        if self._last_fix is not None and abs(int(t_ns) - self._last_fix[0]) < 2_000_000_000:
+            self._reset_position(*self._last_fix)
+        else:
+            self._since_reset = 0
+
     def _propagate_bias(self, t_ns: int, R_bias: np.ndarray) -> None:
         """Gauss-Markov step of the GPS bias from the previous fix to this one."""
         tau = self.config.fix_error_correlation_s
@@ -466,15 +546,17 @@ class PositionFilter:
         self.P = F @ self.P @ F.T + Q
 
     def _update(self, y: np.ndarray, H: np.ndarray, R: np.ndarray, gate2: float,
-                gate_R: np.ndarray | None = None) -> bool:
+                gate_R: np.ndarray | None = None) -> float | None:
+        """Gated Kalman update: None when applied, else the rejected Mahalanobis distance^2."""
         S = H @ self.P @ H.T + R
         Sinv = np.linalg.inv(S)
         G = Sinv if gate_R is None else np.linalg.inv(H @ self.P @ H.T + gate_R)
-        if float(y @ G @ y) > gate2:
-            return False
+        d2 = float(y @ G @ y)
+        if d2 > gate2:
+            return d2
         K = self.P @ H.T @ Sinv
         self.x = self.x + K @ y
         self.x[PSI] = wrap_angle(self.x[PSI])
         I_KH = np.eye(NS) - K @ H
         self.P = I_KH @ self.P @ I_KH.T + K @ R @ K.T     # Joseph form: stays symmetric positive
-        return True
+        return None

@@ -120,6 +120,7 @@ class _Pending:
     P: np.ndarray
     odometer_m: float
     distance_scale: float
+    trusted: bool                 # `PositionFilter.trusted` when it fired
 
 
 @dataclass
@@ -244,7 +245,7 @@ class Localizer:
             if len(self._pending) >= max(8, len(self.register)):   # bounded: emit, never drop
                 out.extend(self._extract(self._pending.pop(0)))
             self._pending.append(_Pending(trig, f.motion_sign, int(stamp_ns), f.position_en, f.P.copy(),
-                                          f.odometer_m, f.distance_scale))
+                                          f.odometer_m, f.distance_scale, f.trusted))
         return out + self._emit_ready(stamp_ns)
 
     def _fix(self, stamp_ns: int, lat_deg: float, lon_deg: float,
@@ -294,6 +295,9 @@ class Localizer:
             'fixes_rejected': f.stats.fixes_rejected,
             'fixes_no_fix': self.stats.fixes_no_fix,
             'filter_resets': f.stats.resets,
+            'heading_resets': f.stats.heading_resets,
+            'gps_jumps': f.stats.jumps,
+            'position_trusted': f.trusted,
             'passages': self.stats.passages,
             'incomplete_passages': self.stats.incomplete,
             'passed_without_aba': self.stats.without_aba,
@@ -354,7 +358,8 @@ class Localizer:
         out, shifts = [], []
         for ch, wheel in channels:
             x = x_ant + positions[ch.name]
-            p, found = self._window(crossing, direction, ch, wheel, index, stamps, x, expected, hw, sigma, fs, k)
+            p, found = self._window(crossing, direction, ch, wheel, index, stamps, x, expected, hw, sigma, fs, k,
+                                     pend.trusted)
             self.stats.passages += 1
             self.stats.incomplete += not p.complete
             out.append(p)
@@ -387,7 +392,7 @@ class Localizer:
         return sample_index
 
     def _window(self, crossing, direction, ch, wheel, index, stamps, x, expected, hw, sigma,
-                fs, k) -> tuple[Passage, bool]:
+                fs, k, trusted: bool) -> tuple[Passage, bool]:
         """One channel's window; also whether its impact was found clearly (for the feedback)."""
         cfg, f = self.config, self.filter
         flags: list[str] = []
@@ -448,7 +453,7 @@ class Localizer:
             span_s = (stamps[b - 1] - stamps[a]) * 1e-9
             d0, d1 = f.history.distance_at(np.array([stamps[a], stamps[b - 1]]))
             speed = abs(k * (d1 - d0) / span_s) if span_s > 0 else 0.0
-        if sigma > cfg.position_sigma_limit_m:
+        if sigma > cfg.position_sigma_limit_m or not trusted:
             flags.append('position_uncertain')
         flags = [fl for fl in FLAGS if fl in flags]
         found = impact is not None and 'impact_not_found' not in flags and 'missing_samples' not in flags

@@ -80,25 +80,60 @@ def test_multipath_jumps_are_rejected():
     assert np.max(np.abs(near[:, 1])) < 1.0 and np.max(np.abs(near[:, 2])) < 1.5
 
 
-def test_persistent_offset_resets_the_filter_to_gps():
-    f = PositionFilter(FusionConfig(max_consecutive_rejects=5))
-    t = T0_NS
-    f.odometer(t, 0.0, 1)
-    cov = np.eye(2)
-    f.velocity(t, 0.0, 10.0)
-    assert f.fix(t, 0.0, 0.0, cov) == 'initialized'
-    for k in range(1, 40):                         # run north at 10 m/s with good fixes
+def _run_north(f: PositionFilter, seconds: float, gps_east=lambda k: 0.0, t=T0_NS, k0=0):
+    """10 m/s north for `seconds` with fixes at 10 Hz (east offset `gps_east(k)`), GPS course north."""
+    cov, results = np.eye(2), []
+    if k0 == 0:
+        f.odometer(t, 0.0, 1)
+        f.velocity(t, 0.0, 10.0)
+        results.append(f.fix(t, gps_east(0), 0.0, cov))
+    for k in range(k0 + 1, k0 + int(seconds * 10) + 1):
         t += 100_000_000
         f.odometer(t, k * 1.0, 1, 10.0)
-        f.fix(t, 0.0, k * 1.0, cov)
-    results = []
-    for k in range(40, 50):                        # then GPS says 200 m east
-        t += 100_000_000
-        f.odometer(t, k * 1.0, 1, 10.0)
-        results.append(f.fix(t, 200.0, k * 1.0, cov))
-    assert results[:4] == ['rejected'] * 4 and results[4] == 'reset'
+        results.append(f.fix(t, gps_east(k), k * 1.0, cov))
+        f.velocity(t, 0.0, 10.0)
+    return t, k0 + int(seconds * 10), results
+
+
+def test_a_gps_step_is_held_on_the_odometer_then_accepted_when_it_persists():
+    f = PositionFilter(FusionConfig(max_gps_jump_s=2.0))
+    t, k, first = _run_north(f, 4.0)
+    assert first[0] == 'initialized'
+    t, k, results = _run_north(f, 3.0, lambda k: 200.0, t, k)   # then GPS says 200 m east
+    assert results[:19] == ['rejected'] * 19 and 'reset' in results[19:22]
+    assert f.stats.jumps == 1 and f.stats.resets == 1
     assert f.position_en[0] == pytest.approx(200.0, abs=2.0)
-    assert f.stats.resets == 1
+
+
+def test_a_short_gps_jump_leaves_the_position_and_flags_it_untrusted():
+    f = PositionFilter()
+    t, k, _ = _run_north(f, 4.0)
+    assert f.trusted
+    t, k, results = _run_north(f, 1.0, lambda k: 30.0, t, k)
+    assert set(results) == {'rejected'} and not f.trusted
+    assert abs(f.position_en[0]) < 1.0                  # the odometer kept it on the track
+    t, k, results = _run_north(f, 1.0, t=t, k0=k)
+    assert set(results) == {'accepted'} and f.trusted and f.stats.resets == 0
+
+
+def test_a_creeping_offset_resets_the_filter_to_gps():
+    f = PositionFilter(FusionConfig(max_consecutive_rejects=5))
+    t, k, _ = _run_north(f, 4.0)
+    t, k, results = _run_north(f, 6.0, lambda j: 1.0 * (j - k), t, k)   # GPS creeps east at 10 m/s
+    assert 'reset' in results and f.stats.jumps == 0
+    assert f.stats.resets >= 1 and f.position_en[0] > 45.0      # follows GPS in reset steps
+
+
+@pytest.mark.parametrize('error_deg', [20.0, 45.0, 120.0])
+def test_a_heading_error_is_reset_from_the_gps_course(error_deg):
+    f = PositionFilter()
+    t, k, _ = _run_north(f, 4.0)
+    f.x[2] += math.radians(error_deg)                  # a heading step the course gate rejects
+    t, k, _ = _run_north(f, 3.0, t=t, k0=k)
+    assert f.stats.heading_resets >= 1
+    assert abs(math.degrees(f.heading_rad)) < 2.0
+    assert abs(f.position_en[0]) < 2.0 and f.position_en[1] == pytest.approx(k * 1.0, abs=2.0)
+    assert f.trusted
 
 
 def test_reverse_running_keeps_the_coach_heading():
