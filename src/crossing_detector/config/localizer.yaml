@@ -45,4 +45,9 @@ localizer_node:
       init_baseline_m: 40.0
       gate_probability: 0.999
       max_consecutive_rejects: 20
+      step_gate_factor: 2.0
+      max_gps_jump_s: 30.0
+      course_reset_count: 10
+      trust_after_fixes: 10
+      reset_curvature_sigma_per_m: 0.006666666666666667
       history_size: 4096

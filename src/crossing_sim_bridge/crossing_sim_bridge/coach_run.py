@@ -3,11 +3,14 @@ would deliver on a scenario's route (thesis 4.2.1, 5.2.1: axle-box accelerometer
 roof GPS antenna, tachometer), plus the truth to score the onboard chain against.
 
 Frames and signs
-- `p` = distance travelled since the start [m] (`Kinematics`); the GPS antenna is at route
-  distance s = start_m + sign * p, sign = +1 for a forward run (first -> last point).
+- `p` = distance travelled since the start [m] (`kinematics.Motion`: never decreasing, 0 speed at
+  stops); the GPS antenna is at route distance s = start_m + sign * p, sign = +1 for a forward
+  run (first -> last point); with `route.reverse_at_m` it runs back after the reversal
+  (`Scenario.route_s`, `Scenario.legs`), the coach keeps its orientation on the track.
 - An axle with `offset_from_gps_m` o (positive towards the coach's front) runs at p + f * o,
-  f = +1 when the coach's front leads (`coach.front_leading`), else -1. The leading wheel is the
-  instrumented axle furthest ahead in the running direction (thesis 4.3.3).
+  f = +1 when the coach's front leads (`coach.front_leading`; after a reversal the other end
+  leads). The leading wheel is the instrumented axle furthest ahead in the running direction
+  (thesis 4.3.3); the tacho direction flips at the reversal.
 - Channel sides are seen in the coach's forward direction; rails ('left'/'right') here are seen
   looking towards increasing route distance. A crossing's `nose_side` is seen from its closure
   rail towards its nose tip (the register's convention), and the train runs closure -> nose when
@@ -20,13 +23,14 @@ Stream
   placed so that each wheel's impact sample sits where that wheel reaches the impact position.
   Generated block by block: memory does not grow with the run.
 - GPS fixes and velocity at `gps.rate_hz` (Gauss-Markov position error of `sigma_m`,
-  NO_FIX during outages), tachometer readings at `tacho.rate_hz` from pulses of the true wheel
+  NO_FIX during outages, offset by `gps.jumps` while still claiming the usual accuracy), tachometer readings at `tacho.rate_hz` from pulses of the true wheel
   (diameter * (1 + wheel_diameter_error)) counted with the nominal diameter.
 - An event's `time_ns` is when the reading is complete (a block: after its last sample), the
   log time of a bag and the publish schedule of the bridge; the payload carries the header stamp.
 """
 from __future__ import annotations
 
+import dataclasses
 import heapq
 import json
 import math
@@ -142,12 +146,10 @@ class CoachRun:
         self.duration_s = scenario.duration_s
         self.n_blocks = int(self.duration_s * self.fs) // scenario.block_samples
         self.n_samples = self.n_blocks * scenario.block_samples
-        # instrumented wheels: axle -> running offset ahead of the antenna [m]
-        axles = sorted({c.axle for c in self.channels if c.axis == 'vertical'})
-        offset = {c.axle: c.offset_from_gps_m for c in self.channels}
-        self._run_offset = {a: self._f * offset[a] for a in axles}
-        lead = max(axles, key=lambda a: self._run_offset[a])
-        self._wheel_name = {a: 'leading' if a == lead else 'rear' for a in axles}
+        # instrumented wheels and their offsets from the antenna towards the coach's front [m]
+        self._axles = sorted({c.axle for c in self.channels if c.axis == 'vertical'})
+        self._offset = {c.axle: c.offset_from_gps_m for c in self.channels}
+        self._front_route = scenario.sign * self._f      # route direction the coach's front faces
         self._crossing_route_rail = {c.id: self._nose_rail(c) for c in scenario.crossings}
         self.welds = plan_welds(scenario.welds, min(scenario.start_m, scenario.end_m) - 20.0,
                                 max(scenario.start_m, scenario.end_m) + 20.0,
@@ -172,9 +174,17 @@ class CoachRun:
         h = self.sc.route.heading_deg(c.position_m)
         return h if (c.orientation == 'facing') == (self.sc.sign == 1) else (h + 180.0) % 360.0
 
-    def _p_of_route(self, s_m: float, axle: int) -> float:
-        """Travelled distance at which `axle` is at route distance `s_m`."""
-        return self.sc.sign * (s_m - self.sc.start_m) - self._run_offset[axle]
+    def _leg_axles(self, leg: int) -> tuple[dict[int, float], dict[int, str]]:
+        """Per instrumented axle in a leg: running offset ahead of the antenna [m], wheel name."""
+        r = self.sc.legs[leg][3]
+        run_offset = {a: r * self._front_route * self._offset[a] for a in self._axles}
+        lead = max(self._axles, key=lambda a: run_offset[a])
+        return run_offset, {a: 'leading' if a == lead else 'rear' for a in self._axles}
+
+    def _p_of_route(self, s_m: float, axle: int, leg: int = 0) -> float:
+        """Travelled distance at which `axle` is at route distance `s_m` in a leg."""
+        p0, _, s0, r = self.sc.legs[leg]
+        return p0 + r * (s_m - s0) - self._leg_axles(leg)[0][axle]
 
     def _wheel_rows(self, axle: int, rail: str) -> tuple[np.ndarray, np.ndarray]:
         rows = [i for i, c in enumerate(self.channels) if c.axle == axle and self.route_rail(c.side) == rail]
@@ -186,13 +196,15 @@ class CoachRun:
         sc, kin = self.sc, self.sc.kinematics
         rng = np.random.default_rng([sc.seed, 0xC055])
         impacts = []
-        for c in sc.crossings:
+        for (leg, (p0, p1, _, r)), c in ((lg, c) for lg in enumerate(sc.legs) for c in sc.crossings):
             rail = self._crossing_route_rail[c.id]
-            for axle, wheel in self._wheel_name.items():
-                p_nose = self._p_of_route(c.position_m, axle)
-                if not 0.0 <= p_nose - sc.synthesis.before_m or p_nose + sc.synthesis.after_m > sc.run_length_m:
+            if leg:                          # back after the reversal: the other orientation
+                c = dataclasses.replace(c, orientation='trailing' if c.orientation == 'facing' else 'facing')
+            for axle, wheel in self._leg_axles(leg)[1].items():
+                p_nose = self._p_of_route(c.position_m, axle, leg)
+                if not p0 <= p_nose - sc.synthesis.before_m or p_nose + sc.synthesis.after_m > p1:
                     raise ValueError(f'crossing {c.id!r}: the wheel of axle {axle} does not pass it completely '
-                                     f'during the run; move it further from the run\'s ends')
+                                     f'during the run; move it further from the run\'s ends (and the reversal)')
                 v_nose = float(kin.speed_at_distance(p_nose))
                 speed = max(round(v_nose / sc.synthesis.speed_step_mps) * sc.synthesis.speed_step_mps,
                             sc.synthesis.speed_step_mps)
@@ -210,7 +222,7 @@ class CoachRun:
                     side=next(ch.side for ch in self.channels if ch.axle == axle and self.route_rail(ch.side) == rail),
                     channels=tuple(self.channels[i].name for i in rows),
                     time_ns=sample_stamp_ns(sc.start_time_ns, idx, self.fs), sample_index=idx,
-                    s_m=c.position_m + sc.sign * passage.impact_position_m,
+                    s_m=c.position_m + r * passage.impact_position_m,
                     distance_from_nose_m=passage.impact_position_m, nose_s_m=c.position_m,
                     speed_mps=float(kin.state(t_imp)[1]), passage_speed_mps=passage.speed_mps,
                     peak_force_n=passage.peak_force_n, gain=gain))
@@ -222,15 +234,16 @@ class CoachRun:
         sc, kin = self.sc, self.sc.kinematics
         out = []
         for w in self.welds:
-            for axle in self._wheel_name:
-                p = self._p_of_route(w.s_m, axle)
-                if not 0.0 <= p <= sc.run_length_m:
-                    continue
-                t = float(kin.time_at(p))
-                rows, gains = self._wheel_rows(axle, w.rail)
-                v = float(kin.state(t)[1])
-                out.append(_Insertion(int(round(t * self.fs)), rows, gains,
-                                      make=lambda w=w, v=v: weld_response(w, sc.welds, v, self.fs)))
+            for axle in self._axles:
+                for leg, (p0, p1, _, _) in enumerate(sc.legs):
+                    p = self._p_of_route(w.s_m, axle, leg)
+                    if not p0 <= p <= p1:
+                        continue
+                    t = float(kin.time_at(p))
+                    rows, gains = self._wheel_rows(axle, w.rail)
+                    v = float(kin.state(t)[1])
+                    out.append(_Insertion(int(round(t * self.fs)), rows, gains,
+                                          make=lambda w=w, v=v: weld_response(w, sc.welds, v, self.fs)))
         out.sort(key=lambda ins: ins.start)
         return out
 
@@ -291,10 +304,11 @@ class CoachRun:
                                                      COVARIANCE_TYPE_UNKNOWN))
                 continue
             p, v = sc.kinematics.state(t)
-            s_m = sc.start_m + sc.sign * float(p)
-            lat, lon, heading = sc.route.position(s_m)
-            lat_n, lon_n = offset_latlon(lat, lon, err[0], err[1])
-            course = math.radians(float(heading[0]) + (0.0 if sc.sign == 1 else 180.0))
+            lat, lon, heading = sc.route.position(sc.route_s(float(p)))
+            jump = [(e, n) for s, d, e, n in g.jumps if s <= t < s + d]
+            de, dn = np.sum(jump, axis=0) if jump else (0.0, 0.0)
+            lat_n, lon_n = offset_latlon(lat, lon, err[0] + de, err[1] + dn)
+            course = math.radians(float(heading[0]) + (0.0 if sc.route_sign_at(float(p)) == 1 else 180.0))
             speed = float(v) + rng.normal(0.0, g.velocity_sigma_mps)
             yield Event(stamp, TOPIC_FIX, GpsFix(stamp, float(lat_n[0]), float(lon_n[0]), sc.altitude_m,
                                                  STATUS_FIX, cov_fix, COVARIANCE_TYPE_DIAGONAL_KNOWN))
@@ -307,13 +321,16 @@ class CoachRun:
         ppr, d_nom = sc.tacho.pulses_per_revolution, sc.coach.wheel_diameter_m
         pulse_true_m = distance_per_pulse_m(d_nom * (1.0 + sc.coach.wheel_diameter_error), ppr)
         odo = Odometer(ppr, d_nom)
-        direction = DIRECTION_FORWARD if self._f == 1 else DIRECTION_REVERSE
+        out = DIRECTION_FORWARD if self._f == 1 else DIRECTION_REVERSE
+        back = DIRECTION_REVERSE if out == DIRECTION_FORWARD else DIRECTION_FORWARD
         period_s, done = 1.0 / sc.tacho.rate_hz, 0
         for k in range(1, int(self.duration_s * sc.tacho.rate_hz) + 1):
             now = self._stamp(k * period_s)
             n = int(math.floor(float(kin.state(k * period_s)[0]) / pulse_true_m + 1e-9))
-            times_s = kin.time_at(np.arange(done + 1, n + 1) * pulse_true_m)
-            odo.add_pulses([self._stamp(t) for t in times_s], direction)
+            p_pulse = np.arange(done + 1, n + 1) * pulse_true_m
+            times_s = kin.time_at(p_pulse)
+            for t, p in zip(times_s, p_pulse):
+                odo.add_pulse(self._stamp(t), out if p <= sc.reverse_p_m else back)
             done = n
             yield Event(now, TOPIC_TACHO, TachoMessage(odo.reading(now), ppr, d_nom))
 
@@ -350,7 +367,8 @@ class CoachRun:
         return {
             'scenario': sc.name, 'source': sc.source, 'seed': sc.seed, 'start_time_ns': sc.start_time_ns,
             'sample_rate_hz': self.fs, 'block_samples': sc.block_samples, 'n_blocks': self.n_blocks,
-            'duration_s': self.n_samples / self.fs, 'direction': sc.direction,
+            'duration_s': self.n_samples / self.fs, 'direction': sc.direction, 'reverse_at_m': sc.reverse_at_m,
+            'stops_s': [list(w) for w in sc.kinematics.stop_windows_s],
             'front_leading': sc.coach.front_leading,
             'channels': [asdict(c) for c in self.channels],
             'crossings': [{'id': c.id, 'type': c.type, 'position_m': c.position_m, 'state': c.state,

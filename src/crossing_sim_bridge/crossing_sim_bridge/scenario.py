@@ -14,21 +14,25 @@ re-runs the demo route after the repair of thesis 5.4).
 from __future__ import annotations
 
 import copy
+import math
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any, Callable
 
+import numpy as np
 import yaml
 
 from aba_acquisition.channels import AXES, SIDES, ChannelInfo
 
-from .kinematics import ALONG, Kinematics
+from .kinematics import ALONG, Kinematics, Motion
 from .route import Route
 
 DIRECTIONS = ('forward', 'reverse')          # along the route polyline: first -> last point, or back
 ORIENTATIONS = ('facing', 'trailing')        # thesis 4.3.2
 KMH = 1.0 / 3.6
+MIN_CORNER_RADIUS_M = 150.0                  # tighter than any running line (EN 13803: ~150 m in yards)
+DEFAULT_CORNER_RADIUS_M = 500.0              # a main-line curve
 _REQUIRED = object()
 
 
@@ -66,6 +70,7 @@ class GpsSpec:
     correlation_s: float         # Gauss-Markov correlation time of the error, 0 = white [s]
     velocity_sigma_mps: float
     outages: tuple[tuple[float, float], ...]   # (start_s, duration_s) since the run start
+    jumps: tuple[tuple[float, float, float, float], ...] = ()   # (start_s, duration_s, east_m, north_m)
 
 
 @dataclass(frozen=True)
@@ -104,9 +109,9 @@ class Scenario:
     route: Route
     direction: str               # forward | reverse along the polyline
     start_m: float               # GPS antenna position on the route at t = 0 [m]
-    end_m: float                 # the run ends when the antenna reaches it [m]
+    end_m: float                 # the run ends when the antenna reaches it [m] (start_m after a reversal)
     altitude_m: float
-    kinematics: Kinematics
+    kinematics: Motion           # travelled distance p(t) >= 0 (never decreasing) with its stops
     coach: Coach
     crossings: tuple[CrossingSpec, ...]
     background_level: float      # factor on the plain-track vibration (0 = silent)
@@ -114,15 +119,42 @@ class Scenario:
     gps: GpsSpec
     tacho: TachoSpec
     synthesis: SynthesisSpec
+    reverse_at_m: float | None = None   # route distance where the coach reverses back to start_m
 
     @property
     def sign(self) -> int:
-        """+1 when the run goes towards increasing route distance."""
+        """+1 when the run (its first leg) goes towards increasing route distance."""
         return 1 if self.direction == 'forward' else -1
 
     @property
+    def reverse_p_m(self) -> float:
+        """Travelled distance at the reversal (inf without one)."""
+        return math.inf if self.reverse_at_m is None else abs(self.reverse_at_m - self.start_m)
+
+    @property
     def run_length_m(self) -> float:
+        if self.reverse_at_m is not None:
+            return 2.0 * self.reverse_p_m
         return abs(self.end_m - self.start_m)
+
+    @property
+    def legs(self) -> tuple[tuple[float, float, float, int], ...]:
+        """(p_start, p_end, s_start, route_sign) of each leg: one, or two with a reversal."""
+        if self.reverse_at_m is None:
+            return ((0.0, self.run_length_m, self.start_m, self.sign),)
+        r = self.reverse_p_m
+        return ((0.0, r, self.start_m, self.sign), (r, 2 * r, self.reverse_at_m, -self.sign))
+
+    def route_s(self, p_m):
+        """Antenna route distance after travelling `p_m` (out to the reversal point and back)."""
+        p = np.asarray(p_m, dtype=np.float64)
+        r = self.reverse_p_m
+        return self.start_m + self.sign * np.where(p <= r, p, 2 * r - p)
+
+    def route_sign_at(self, p_m):
+        """+1 while the coach runs towards increasing route distance, -1 otherwise."""
+        p = np.asarray(p_m, dtype=np.float64)
+        return np.where(p <= self.reverse_p_m, self.sign, -self.sign)
 
     @property
     def duration_s(self) -> float:
@@ -334,19 +366,30 @@ def scenario_from_dict(data: dict, base_dir: Path | str = '.', source: str = '<d
 
     rsec = top.section('route')
     points = _pair_list(rsec.items('points'), rsec.key('points'))
+    radius = rsec.number('corner_radius_m', DEFAULT_CORNER_RADIUS_M, lambda v: v >= MIN_CORNER_RADIUS_M,
+                         f'>= {MIN_CORNER_RADIUS_M:g} m (no running line is tighter)')
     try:
-        route = Route(points)
+        route = Route(points, corner_radius_m=radius)
     except ValueError as exc:
         raise ScenarioError(f'{rsec.key("points")}: {exc}') from None
     direction = rsec.text('direction', 'forward', DIRECTIONS)
+    sign = 1 if direction == 'forward' else -1
     default_start, default_end = (0.0, route.length_m) if direction == 'forward' else (route.length_m, 0.0)
     start_m = rsec.number('start_m', default_start)
-    end_m = rsec.number('end_m', default_end)
-    for k, v in (('start_m', start_m), ('end_m', end_m)):
-        if not 0.0 <= v <= route.length_m:
+    reverse_at = rsec.raw('reverse_at_m', None)
+    if reverse_at is not None:
+        reverse_at = rsec.number('reverse_at_m')
+        if 'end_m' in rsec.data:
+            raise ScenarioError(f'{rsec.key("end_m")}: not with reverse_at_m (the run returns to start_m)')
+    end_m = rsec.number('end_m', default_end) if reverse_at is None else start_m
+    for k, v in (('start_m', start_m), ('end_m', end_m), ('reverse_at_m', reverse_at)):
+        if v is not None and not 0.0 <= v <= route.length_m:
             raise ScenarioError(f'{rsec.key(k)}: {v:g} m is off the route (length {route.length_m:.1f} m)')
-    if (end_m - start_m) * (1 if direction == 'forward' else -1) <= 0:
-        raise ScenarioError(f'{rsec.key("end_m")}: {end_m:g} m does not lie {direction} of start_m {start_m:g} m')
+    far_m = end_m if reverse_at is None else reverse_at       # the run's far end
+    far_key = 'end_m' if reverse_at is None else 'reverse_at_m'
+    if (far_m - start_m) * sign <= 0:
+        raise ScenarioError(f'{rsec.key(far_key)}: {far_m:g} m does not lie {direction} of start_m {start_m:g} m')
+    reverse_dwell = rsec.number('reverse_dwell_s', 20.0, _non_negative, '>= 0')
     altitude_m = rsec.number('altitude_m', 0.0)
     rsec.done()
 
@@ -364,6 +407,25 @@ def scenario_from_dict(data: dict, base_dir: Path | str = '.', source: str = '<d
         kin = Kinematics([(x, v * factor) for x, v in profile], along=along)
     except ValueError as exc:
         raise ScenarioError(f'{ssec.key("profile")}: {exc}') from None
+    decel = ssec.number('decel_mps2', 0.5, lambda v: 0 < v <= 3.0, 'in (0, 3] m/s^2')
+    stops = []                                   # (travelled distance, dwell, key)
+    lo, hi = sorted((start_m, far_m))
+    for i, item in enumerate(ssec.items('stops', [])):
+        st = _Section(item, f'{ssec.key("stops")}[{i}]')
+        at = st.number('at_m')
+        dwell = st.number('dwell_s', check=_non_negative, check_text='>= 0')
+        st.done()
+        if not lo < at < hi:
+            raise ScenarioError(f'{st.key("at_m")}: {at:g} m is not inside the run ({lo:g}-{hi:g} m along the '
+                                f'route{"" if reverse_at is None else ", on the way to the reversal"})')
+        stops.append((abs(at - start_m), dwell, st.path))
+    if reverse_at is not None:
+        stops.append((abs(reverse_at - start_m), reverse_dwell, rsec.key('reverse_at_m')))
+    stops.sort()
+    try:
+        kin = Motion(kin, [(p, d) for p, d, _ in stops], decel)
+    except ValueError as exc:
+        raise ScenarioError(f'{ssec.key("stops")}: {exc}') from None
     ssec.done()
 
     csec = top.section('coach')
@@ -382,7 +444,7 @@ def scenario_from_dict(data: dict, base_dir: Path | str = '.', source: str = '<d
                               gain_sigma=ysec.number('gain_sigma', 0.05, lambda v: 0 <= v < 0.5, 'in [0, 0.5)'))
     ysec.done()
 
-    crossings = _read_crossings(top, route, base_dir, start_m, end_m, synthesis)
+    crossings = _read_crossings(top, route, base_dir, start_m, far_m, synthesis)
 
     wsec = top.section('welds')
     bands = _pair_list(wsec.items('bands_hz', [[60.0, 150.0], [700.0, 1100.0]]), wsec.key('bands_hz'))
@@ -412,11 +474,15 @@ def scenario_from_dict(data: dict, base_dir: Path | str = '.', source: str = '<d
     for i, (s, d) in enumerate(outages):
         if s < 0 or d <= 0:
             raise ScenarioError(f'{gsec.key("outages")}[{i}]: need start_s >= 0 and duration_s > 0')
+    jumps = _pair_list(gsec.items('jumps', []), gsec.key('jumps'), n=4)
+    for i, (s, d, _, _) in enumerate(jumps):
+        if s < 0 or d <= 0:
+            raise ScenarioError(f'{gsec.key("jumps")}[{i}]: need start_s >= 0 and duration_s > 0')
     gps = GpsSpec(rate_hz=gsec.number('rate_hz', 10.0, lambda v: 0 < v <= 50, 'in (0, 50]'),
                   sigma_m=gsec.number('sigma_m', 1.5, _non_negative, '>= 0'),
                   correlation_s=gsec.number('correlation_s', 5.0, _non_negative, '>= 0'),
                   velocity_sigma_mps=gsec.number('velocity_sigma_mps', 0.05, _non_negative, '>= 0'),
-                  outages=tuple(outages))
+                  outages=tuple(outages), jumps=tuple(jumps))
     gsec.done()
 
     tsec = top.section('tacho')
@@ -429,7 +495,7 @@ def scenario_from_dict(data: dict, base_dir: Path | str = '.', source: str = '<d
                     block_samples=block_samples, route=route, direction=direction, start_m=start_m,
                     end_m=end_m, altitude_m=altitude_m, kinematics=kin, coach=coach,
                     crossings=crossings, background_level=level, welds=welds, gps=gps, tacho=tacho,
-                    synthesis=synthesis)
+                    synthesis=synthesis, reverse_at_m=reverse_at)
 
 
 def _read_crossings(top: _Section, route: Route, base_dir: Path, start_m: float, end_m: float,
