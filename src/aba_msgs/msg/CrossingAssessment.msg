@@ -17,6 +17,8 @@ uint8 direction                     # CrossingPassage.DIRECTION_*
 uint8 wheel                         # CrossingPassage.WHEEL_*
 string channel_name
 float64 speed_mps                   # [m/s]
+float64 position_sigma_m            # localization integrity, copied from the passage: 1-sigma along-track position at the impact [m]
+bool impact_where_expected          # ... and whether the impact was found where the position put it
 bool assessed                       # false when the passage was incomplete or not calibrated: the verdicts are meaningless then
 uint8 calibration_state             # CALIBRATION_*
 float64 gamma                       # nominal SAWP[band1] at the impact used for normalization [(m/s^2)^2]

@@ -27,5 +27,6 @@ float32[] distance_m            # along-track distance of each sample from the n
 float64 impact_distance_m       # distance_m at the impact: where after the nose tip (facing) the impact lies [m]
 float64 position_sigma_m        # 1-sigma uncertainty of the fused along-track position at the crossing [m]
 float64 alignment_shift_m       # shift of the origin by the signal-based impact refinement [m]
+bool impact_where_expected      # localization integrity: the impact was found clearly, within max(3 position_sigma_m, the minimum search half-width) of where the fused position put it
 bool complete                   # false when the window cannot be trusted; the reasons are in `flags`
 string[] flags                  # e.g. "missing_samples", "clipped", "truncated", "position_uncertain"

@@ -27,6 +27,8 @@ def assessment_to_msg(passage: Passage, assessment: Assessment | None, lookup_st
     msg.direction = DIRECTIONS.index(passage.direction)
     msg.wheel = WHEELS.index(passage.wheel)
     msg.speed_mps = float(passage.speed_mps)
+    msg.position_sigma_m = float(passage.position_sigma_m)
+    msg.impact_where_expected = bool(passage.impact_where_expected)
     msg.calibration_state = CALIBRATION_STATES.index(lookup_state)
     msg.band1_hz = [float(v) for v in config.band1_hz]
     msg.band2_hz = [float(v) for v in config.band2_hz]
@@ -60,6 +62,7 @@ def diagnostic_values(msg: CrossingAssessment, flags: list[str]) -> dict[str, ob
         'run_id': msg.run_id, 'crossing_type': msg.crossing_type,
         'direction': DIRECTIONS[msg.direction], 'wheel': WHEELS[msg.wheel], 'channel': msg.channel_name,
         'speed_mps': float(msg.speed_mps), 'assessed': msg.assessed,
+        'position_sigma_m': num(msg.position_sigma_m), 'impact_where_expected': msg.impact_where_expected,
         'calibration_state': CALIBRATION_STATES[msg.calibration_state], 'gamma': num(msg.gamma),
         'sawp_band1_at_impact': num(msg.sawp_band1_at_impact),
         'sawp_band2_at_impact': num(msg.sawp_band2_at_impact),

@@ -23,6 +23,10 @@ if TYPE_CHECKING:
     from .passage import Passage
 
 SCHEMA_VERSION = 1
+#: localization integrity of the passage (issue 16): (column, SQL type); added to an older file's
+#: table on open (NULL for its rows)
+INTEGRITY_COLUMNS = (('position_sigma_m', 'REAL'),        # 1-sigma along-track position at the impact [m]
+                     ('impact_where_expected', 'INTEGER'))  # impact found where the position put it
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS meta (
@@ -60,11 +64,12 @@ CREATE TABLE IF NOT EXISTS assessments (
     level                INTEGER NOT NULL,  -- diagnostic_msgs/DiagnosticStatus level
     message              TEXT    NOT NULL,
     software_version     TEXT    NOT NULL,
+    {integrity}
     UNIQUE (run_id, crossing_id, channel_name, stamp_ns)
 );
 CREATE INDEX IF NOT EXISTS assessments_by_crossing ON assessments (crossing_id, stamp_ns);
 CREATE INDEX IF NOT EXISTS assessments_by_run ON assessments (run_id);
-"""
+""".replace('{integrity}', ''.join(f'{name} {kind},' for name, kind in INTEGRITY_COLUMNS))
 
 
 @dataclass
@@ -100,11 +105,13 @@ class HealthRecord:
     type2_severity: float | None = None
     type2_distances_m: list[float] = field(default_factory=list)
     flags: list[str] = field(default_factory=list)
+    position_sigma_m: float | None = None
+    impact_where_expected: bool | None = None
 
 
 _COLUMNS = [f.name for f in fields(HealthRecord) if f.name not in ('band1_hz', 'band2_hz')] + [
     'band1_lo_hz', 'band1_hi_hz', 'band2_lo_hz', 'band2_hi_hz']
-_BOOLS = ('complete', 'assessed', 'type1_detected', 'type2_detected')
+_BOOLS = ('complete', 'assessed', 'type1_detected', 'type2_detected', 'impact_where_expected')
 
 
 def _to_row(r: HealthRecord) -> dict:
@@ -143,6 +150,10 @@ class HealthDB:
         self._conn.execute('PRAGMA synchronous=FULL')
         with self._conn:
             self._conn.executescript(_SCHEMA)
+            have = {r[1] for r in self._conn.execute('PRAGMA table_info(assessments)')}
+            for name, kind in INTEGRITY_COLUMNS:
+                if name not in have:
+                    self._conn.execute(f'ALTER TABLE assessments ADD COLUMN {name} {kind}')
             self._conn.execute('INSERT OR IGNORE INTO meta (key, value) VALUES (?, ?)',
                                ('schema_version', str(SCHEMA_VERSION)))
         version = int(self._conn.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone()[0])
@@ -214,4 +225,6 @@ def health_record(passage: 'Passage', evaluation: 'Evaluation', config: 'Detecto
         type2_detected=None if a is None else a.type2_detected,
         type2_severity=None if a is None else a.type2_severity,
         type2_distances_m=[] if a is None else [float(passage.distance_m[i]) for i in a.type2_indices],
-        flags=list(passage.flags))
+        flags=list(passage.flags),
+        position_sigma_m=float(passage.position_sigma_m),
+        impact_where_expected=bool(passage.impact_where_expected))

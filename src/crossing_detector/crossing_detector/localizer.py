@@ -35,7 +35,7 @@ import numpy as np
 
 from aba_acquisition.channels import Block
 
-from .fusion import SCALE, FusionConfig, PositionFilter
+from .fusion import PSI, SCALE, FusionConfig, PositionFilter
 from .geodesy import LocalPlane
 from .passage import Passage
 from .passages import CrossingGeometry, PassageTrigger, Triggered, nose_channels, wheel_positions_m
@@ -241,7 +241,7 @@ class Localizer:
         sigma_lat = f.sigma_along_m(f.motion_heading_rad + math.pi / 2)
         out: list[Passage] = []
         for trig in self.trigger.step(f.position_en, f.motion_heading_rad, self._trigger_m(),
-                                      sigma_lat):
+                                      sigma_lat, math.sqrt(max(f.P[PSI, PSI], 0.0))):
             if len(self._pending) >= max(8, len(self.register)):   # bounded: emit, never drop
                 out.extend(self._extract(self._pending.pop(0)))
             self._pending.append(_Pending(trig, f.motion_sign, int(stamp_ns), f.position_en, f.P.copy(),
@@ -457,6 +457,7 @@ class Localizer:
             flags.append('position_uncertain')
         flags = [fl for fl in FLAGS if fl in flags]
         found = impact is not None and 'impact_not_found' not in flags and 'missing_samples' not in flags
+        where_expected = found and abs(shift) <= max(3.0 * sigma, cfg.min_search_m)
         return Passage(
             crossing_id=crossing.id, crossing_type=crossing.type, direction=direction, wheel=wheel,
             channel_name=ch.name, speed_mps=float(speed), sample_rate_hz=float(fs), aba=data,
@@ -464,4 +465,5 @@ class Localizer:
             run_id=cfg.run_id, track=crossing.track, axle=ch.axle, side=ch.side,
             latitude_deg=crossing.lat_deg, longitude_deg=crossing.lon_deg,
             impact_distance_m=float(expected), position_sigma_m=float(sigma),
-            alignment_shift_m=shift, complete=not flags, flags=flags), found
+            alignment_shift_m=shift, impact_where_expected=bool(where_expected), complete=not flags,
+            flags=flags), found

@@ -31,8 +31,9 @@ class Passage:
     latitude_deg: float = float('nan')
     longitude_deg: float = float('nan')
     impact_distance_m: float = float('nan')
-    position_sigma_m: float = float('nan')
+    position_sigma_m: float = float('nan')   # 1-sigma along-track position at the impact [m]
     alignment_shift_m: float = 0.0
+    impact_where_expected: bool = False      # impact found clearly within 3 sigma of the fused position
     complete: bool = True
     flags: list[str] = field(default_factory=list)
 

@@ -27,6 +27,7 @@ def passage_to_msg(p: Passage) -> CrossingPassage:
     msg.aba = float32_field(p.aba)
     msg.distance_m = float32_field(p.distance_m)
     msg.complete = bool(p.complete)
+    msg.impact_where_expected = bool(p.impact_where_expected)
     return msg
 
 
@@ -42,4 +43,5 @@ def passage_from_msg(msg) -> Passage:
         axle=int(msg.axle), side=msg.side, latitude_deg=float(msg.latitude_deg),
         longitude_deg=float(msg.longitude_deg), impact_distance_m=float(msg.impact_distance_m),
         position_sigma_m=float(msg.position_sigma_m), alignment_shift_m=float(msg.alignment_shift_m),
+        impact_where_expected=bool(msg.impact_where_expected),
         complete=bool(msg.complete), flags=list(msg.flags))

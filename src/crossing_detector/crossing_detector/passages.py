@@ -96,7 +96,10 @@ class CrossingGeometry:
 
 class PassageTrigger:
     """Fires once per passage when the antenna reaches ``trigger_m`` past a nose tip, abeam within
-    the lateral tolerance and running along the through route within the heading tolerance.
+    the lateral tolerance and running along the through route within the heading tolerance (both
+    widened to 3 sigma of the fused state: after a long outage on a curve the dead-reckoned
+    heading may be off by more than the tolerance, and the passage must still be reported,
+    flagged by its sigma, not silently lost).
 
     A crossing is armed while the antenna is seen before its trigger line (within ``rearm_m``)
     and fires when it is seen past it, so a trigger line that moves with the position sigma is
@@ -109,13 +112,13 @@ class PassageTrigger:
                  max_heading_error_deg: float, rearm_m: float) -> None:
         self.geometry = geometry
         self.lateral_tolerance_m = lateral_tolerance_m
-        self.min_cos = math.cos(math.radians(max_heading_error_deg))
+        self.max_heading_error_rad = math.radians(max_heading_error_deg)
         self.rearm_m = rearm_m
         self._armed: dict[int, str] = {}      # crossing index -> direction it is approached in
         self._quiet: dict[int, str] = {}      # crossing index -> direction it fired for
 
     def step(self, antenna_en: np.ndarray, motion_heading_rad: float, trigger_m: float,
-             lateral_sigma_m: float = 0.0) -> list[Triggered]:
+             lateral_sigma_m: float = 0.0, heading_sigma_rad: float = 0.0) -> list[Triggered]:
         facing, along, lateral, cos_dir = self.geometry.frame(antenna_en, motion_heading_rad)
         direction = np.where(facing, 'facing', 'trailing')
         near = np.abs(along) <= self.rearm_m + trigger_m
@@ -123,7 +126,8 @@ class PassageTrigger:
             if not near[i] or direction[i] != self._quiet[i]:
                 del self._quiet[i]
         tol = max(self.lateral_tolerance_m, 3.0 * lateral_sigma_m)
-        abeam = near & (np.abs(lateral) <= tol) & (cos_dir >= self.min_cos)
+        min_cos = math.cos(min(max(self.max_heading_error_rad, 3.0 * heading_sigma_rad), math.radians(80.0)))
+        abeam = near & (np.abs(lateral) <= tol) & (cos_dir >= min_cos)
         out: list[Triggered] = []
         for i in map(int, np.flatnonzero(near)):
             if i in self._quiet:

@@ -355,10 +355,19 @@ def _summary_table(crossings: Sequence[CrossingSummary]) -> str:
     return f'<table>{head}{"".join(rows)}</table>'
 
 
+def _integrity(r: HealthRecord) -> str:
+    """Localization integrity of a passage: its position sigma and whether the impact was where the
+    position put it ('-' for rows stored before it was recorded)."""
+    if r.impact_where_expected is None:
+        return '-'
+    where = 'yes' if r.impact_where_expected else '<b>no</b>'
+    return f'{_num(r.position_sigma_m)}, {where}'
+
+
 def _history_table(rows: Sequence[HistoryRow]) -> str:
     head = ('<tr><th>run</th><th>time (UTC)</th><th>direction, wheel, channel</th><th>speed m/s</th>'
             '<th>level</th><th>SAWP b1 at impact</th><th>SAWP b2 at impact</th><th>type 1</th><th>type 2</th>'
-            '<th>change</th><th>software</th></tr>')
+            '<th>change</th><th>position sigma m, impact where expected</th><th>software</th></tr>')
     body = []
     for h in rows:
         r = h.record
@@ -368,7 +377,7 @@ def _history_table(rows: Sequence[HistoryRow]) -> str:
             f'<td>{_e(r.direction)}, {_e(r.wheel)}, {_e(r.channel_name)}</td><td class="num">{r.speed_mps:.1f}</td>'
             f'<td>{_level(r.level)}</td><td class="num">{_num(r.sawp_band1_at_impact)}{_pct(h.d_band1)}</td>'
             f'<td class="num">{_num(r.sawp_band2_at_impact)}{_pct(h.d_band2)}</td><td>{t1}</td><td>{_e(t2)}</td>'
-            f'<td>{_e(h.change)}</td><td>{_e(r.software_version)}</td></tr>')
+            f'<td>{_e(h.change)}</td><td>{_integrity(r)}</td><td>{_e(r.software_version)}</td></tr>')
     return f'<table>{head}{"".join(body)}</table>'
 
 

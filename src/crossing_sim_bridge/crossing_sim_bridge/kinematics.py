@@ -179,7 +179,7 @@ class Motion:
         return p, np.maximum(v, 0.0)
 
     def time_at(self, p_m) -> np.ndarray:
-        """Time since the start when the travelled distance reaches `p_m` (the arrival at a stop)."""
+        """Time since the start when the travelled distance reaches `p_m` (at a stop: the departure)."""
         p = np.asarray(p_m, dtype=np.float64)
         moving = [j for j, q in enumerate(self._pieces) if q[0] != 'dwell']
         p0 = self._p0[moving]

@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from pyproj import Geod
 
 from crossing_detector.register import load_register
 from crossing_sim_bridge.coach_run import (STATUS_FIX, STATUS_NO_FIX, TOPIC_ABA, TOPIC_FIX, TOPIC_TACHO,
@@ -246,3 +247,69 @@ def test_crossing_from_an_external_fe_csv_is_placed_at_its_impact(tmp_path):
     k = lead.sample_index - blocks[0].first_sample_index
     onset = np.argmax(np.abs(data[ch]) > 1.0)      # silent background: the burst starts at the impact
     assert abs(onset - k) <= 3
+
+
+@pytest.fixture(scope='module')
+def real_line() -> CoachRun:
+    """The short route with a 20 s stop, a GPS jump and a reversal at its far end."""
+    d = yaml.safe_load(SHORT.read_text())
+    d['route'].update(reverse_at_m=290.0, reverse_dwell_s=10.0)
+    d['speed'].update(decel_mps2=2.0, stops=[{'at_m': 120.0, 'dwell_s': 20.0}])
+    d['gps'] = {**d.get('gps', {}), 'outages': [], 'jumps': [[3.0, 2.0, 30.0, -40.0]]}
+    return CoachRun(scenario_from_dict(d, CONFIG), cache_dir=CACHE)
+
+
+def test_a_stop_is_a_true_stand_still(real_line):
+    (a, b), _ = real_line.sc.kinematics.stop_windows_s
+    still = [e.payload.reading for e in real_line.tacho()
+             if a + 1.0 < (e.time_ns - real_line.sc.start_time_ns) / 1e9 < b - 1.0]
+    assert len(still) > 10 and len({r.distance_m for r in still}) == 1    # no pulse at all
+    assert max(r.speed_mps for r in still) < 0.1          # the tacho speed bound decays with the time since the last pulse
+    vel = [e.payload for e in real_line.gps() if e.topic == TOPIC_VEL
+           and a + 1.0 < (e.payload.stamp_ns - real_line.sc.start_time_ns) / 1e9 < b - 1.0]
+    assert max(math.hypot(v.east_mps, v.north_mps) for v in vel) < 5 * real_line.sc.gps.velocity_sigma_mps
+
+
+def test_a_reversal_runs_back_with_the_tacho_reversed_and_the_crossings_in_the_other_orientation(real_line):
+    sc = real_line.sc
+    _, (a, b) = sc.kinematics.stop_windows_s
+    readings = [e.payload.reading for e in real_line.tacho()]
+    t = np.array([(r.stamp_ns - sc.start_time_ns) / 1e9 for r in readings])
+    before = [r for r, ti in zip(readings, t) if ti < a and r.pulses > 0]
+    after = [r for r, ti in zip(readings, t) if ti > b + 2.0]
+    assert {r.direction for r in before} == {1} and {r.direction for r in after} == {-1}
+    assert after[-1].distance_m < after[0].distance_m                # the signed odometer runs back
+    assert after[-1].distance_m == pytest.approx(0.0, abs=0.5 + 0.01 * 290)   # back at the start
+    spec = {c.id: c.orientation for c in sc.crossings}
+    flip = {'facing': 'trailing', 'trailing': 'facing'}
+    for c in sc.crossings:
+        passes = sorted((i for i in real_line.impacts if i.crossing_id == c.id), key=lambda i: i.time_ns)
+        assert len(passes) == 4                                      # two wheels, out and back
+        out, back = passes[:2], passes[2:]
+        assert {i.direction for i in out} == {spec[c.id]} and {i.direction for i in back} == {flip[spec[c.id]]}
+        lead = {p.wheel: p.axle for p in out}, {p.wheel: p.axle for p in back}
+        assert lead[0]['leading'] == lead[1]['rear']                 # the other end of the coach leads
+        assert {i.side for i in out} == {i.side for i in back}       # same rail, same coach side
+    vel = [e.payload for e in real_line.gps() if e.topic == TOPIC_VEL and
+           (e.payload.stamp_ns - sc.start_time_ns) / 1e9 > b + 5.0]
+    v = vel[len(vel) // 2]
+    p = float(sc.kinematics.state((v.stamp_ns - sc.start_time_ns) / 1e9)[0])
+    course = math.degrees(math.atan2(v.east_mps, v.north_mps)) % 360
+    assert abs((course - sc.route.heading_deg(float(sc.route_s(p))) - 180 + 180) % 360 - 180) < 1.0
+
+
+def test_a_gps_jump_offsets_the_fixes_with_the_usual_covariance(real_line):
+    sc = real_line.sc
+    fixes = [e.payload for e in real_line.gps() if e.topic == TOPIC_FIX]
+    geod = Geod(ellps='WGS84')
+    for f in fixes:
+        t = (f.stamp_ns - sc.start_time_ns) / 1e9
+        lat, lon, _ = sc.route.position(sc.route_s(float(sc.kinematics.state(t)[0])))
+        az, _, dist = geod.inv(float(lon[0]), float(lat[0]), f.longitude_deg, f.latitude_deg)
+        east, north = dist * math.sin(math.radians(az)), dist * math.cos(math.radians(az))
+        jumped = 3.0 <= t < 5.0
+        assert f.covariance_m2[0] == pytest.approx(sc.gps.sigma_m ** 2)
+        if jumped:
+            assert math.hypot(east - 30.0, north + 40.0) < 5 * sc.gps.sigma_m
+        else:
+            assert math.hypot(east, north) < 5 * sc.gps.sigma_m

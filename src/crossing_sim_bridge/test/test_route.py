@@ -78,3 +78,52 @@ def test_kinematics_is_the_integral_of_its_speed_and_inverts(along, profile):
 def test_bad_profiles(profile, message):
     with pytest.raises(ValueError, match=message):
         Kinematics(profile)
+
+
+def test_corner_radius_makes_every_vertex_a_tangent_arc():
+    route = Route(POINTS, corner_radius_m=400.0)
+    s = np.arange(0.0, route.length_m, 0.5)
+    lat, lon, heading = route.position(s)
+    step = (np.diff(heading) + 180.0) % 360.0 - 180.0
+    assert np.max(np.abs(step)) < np.degrees(0.5 / 400.0) * 1.01      # no kink anywhere
+    turning = np.abs(step) > 1e-3
+    assert np.median(np.abs(step[turning])) == pytest.approx(np.degrees(0.5 / 400.0), rel=1e-3)   # curvature 1/R
+    geod = Geod(ellps='WGS84')
+    chord = geod.inv(lon[:-1], lat[:-1], lon[1:], lat[1:])[2]
+    assert np.allclose(chord, 0.5, atol=1e-3)                          # s is the distance along it
+    total = (heading[-1] - heading[0] + 180.0) % 360.0 - 180.0
+    plain = Route(POINTS)
+    assert total == pytest.approx((plain.heading_deg(plain.length_m) - plain.heading_deg(0.0) + 180) % 360 - 180,
+                                  abs=0.05)
+    on_arc = s[1:][turning]
+    for si in (20.0, float(on_arc[len(on_arc) // 2]), route.length_m - 20.0):   # on a line and an arc
+        la, lo, h = route.position(si)
+        back, lateral = route.project(float(la[0]), float(lo[0]))
+        assert back == pytest.approx(si, abs=1e-3) and lateral < 1e-3
+        east, north = 3.0 * np.cos(np.radians(h[0])), -3.0 * np.sin(np.radians(h[0]))
+        la2, lo2 = offset_latlon(la, lo, east, north)
+        back, lateral = route.project(float(la2[0]), float(lo2[0]))
+        assert back == pytest.approx(si, abs=0.02) and lateral == pytest.approx(3.0, abs=0.02)
+
+
+def test_a_corner_that_cannot_fit_is_an_error():
+    with pytest.raises(ValueError, match='corner arcs of radius 5000 m need'):
+        Route(POINTS, corner_radius_m=5000.0)
+
+
+def test_motion_brakes_dwells_and_accelerates_back():
+    from crossing_sim_bridge.kinematics import Motion
+    kin = Motion(Kinematics([(0, 10.0), (500, 20.0)]), [(800.0, 30.0), (900.0, 5.0), (1500.0, 120.0)], 0.5)
+    t = np.linspace(0.0, 500.0, 500001)
+    p, v = kin.state(t)
+    p_num = np.concatenate([[0.0], np.cumsum(0.5 * (v[1:] + v[:-1]) * np.diff(t))])
+    assert np.max(np.abs(p - p_num)) < 1e-3 and np.all(np.diff(p) >= 0) and np.all(v >= 0)
+    assert np.max(np.abs(np.diff(v))) <= 0.5 * (t[1] - t[0]) * 1.001       # |a| <= decel: no speed step
+    moving = v > 0.01
+    assert np.allclose(kin.time_at(p[moving]), t[moving], atol=1e-6)
+    for (a, b), (at, dwell) in zip(kin.stop_windows_s, [(800.0, 30.0), (900.0, 5.0), (1500.0, 120.0)]):
+        assert b - a == pytest.approx(dwell)
+        inside = (t > a) & (t < b)
+        assert np.all(p[inside] == at) and np.all(v[inside] == 0.0)
+    with pytest.raises(ValueError, match='no room to brake'):
+        Motion(Kinematics([(0, 20.0)]), [(100.0, 10.0)], 0.5)

@@ -9,7 +9,8 @@ from crossing_sim_bridge.scenario import ScenarioError, load_scenario, scenario_
 
 CONFIG = Path(__file__).resolve().parents[1] / 'config'
 SHIPPED = ['scenario_example.yaml', 'scenario_short.yaml', 'scenario_demo.yaml',
-           'scenario_demo_repaired.yaml', 'scenario_calibration.yaml']
+           'scenario_demo_repaired.yaml', 'scenario_calibration.yaml',
+           'bench_curves_r190.yaml', 'bench_tunnel_r600.yaml', 'bench_reversal_r2000.yaml']
 
 
 def short_dict() -> dict:
@@ -82,6 +83,19 @@ def _error(mutate) -> str:
     (lambda d: d['crossings'][0].update(fe_file='missing.csv', state=None), 'does not exist'),
     (lambda d: d.update(start_time='yesterday'), 'start_time'),
     (lambda d: d.update(sample_rate_hz=4000.0), 'sample_rate_hz: 4000.0 is invalid'),
+    (lambda d: d['route'].update(corner_radius_m=100.0), 'route.corner_radius_m: 100.0 is invalid, must be >= 150 m'),
+    (lambda d: d['route'].update(corner_radius_m=50000.0), 'the corner arcs of radius 50000 m need'),
+    (lambda d: d['speed'].update(stops=[{'at_m': 900.0, 'dwell_s': 10.0}]),
+     'speed.stops[0].at_m: 900 m is not inside the run'),
+    (lambda d: d['speed'].update(stops=[{'at_m': 5.0, 'dwell_s': 10.0}]), 'no room to brake'),
+    (lambda d: d['speed'].update(stops=[{'at_m': 100.0}]), 'speed.stops[0].dwell_s: required'),
+    (lambda d: d['speed'].update(decel_mps2=0.0), 'speed.decel_mps2: 0.0 is invalid'),
+    (lambda d: d['route'].update(start_m=100.0, reverse_at_m=50.0),
+     'route.reverse_at_m: 50 m does not lie forward of start_m 100 m'),
+    (lambda d: d['route'].update(reverse_at_m=250.0, end_m=280.0), 'route.end_m: not with reverse_at_m'),
+    (lambda d: d['route'].update(reverse_at_m=5000.0), 'route.reverse_at_m: 5000 m is off the route'),
+    (lambda d: d['gps'].update(jumps=[[5.0, 0.0, 20.0, 0.0]]), 'gps.jumps[0]: need start_s >= 0 and duration_s > 0'),
+    (lambda d: d['gps'].update(jumps=[[5.0, 2.0, 20.0]]), 'gps.jumps[0]: expected [number, number, number, number]'),
 ])
 def test_validation_errors_name_the_problem(mutate, expected):
     assert expected in _error(mutate)
@@ -112,3 +126,37 @@ def test_base_merges_crossings_by_id(tmp_path):
 def test_missing_file_is_file_not_found(tmp_path):
     with pytest.raises(FileNotFoundError):
         load_scenario(tmp_path / 'nope.yaml')
+
+
+def test_stops_and_reversal_shape_the_run():
+    d = short_dict()
+    d['route'].update(reverse_at_m=290.0, reverse_dwell_s=15.0)
+    d['speed'].update(decel_mps2=2.0, stops=[{'at_m': 120.0, 'dwell_s': 30.0}])
+    sc = scenario_from_dict(d, CONFIG)
+    assert sc.run_length_m == pytest.approx(2 * 290.0) and sc.end_m == sc.start_m
+    (a1, b1), (a2, b2) = sc.kinematics.stop_windows_s
+    assert (b1 - a1, b2 - a2) == (pytest.approx(30.0), pytest.approx(15.0))
+    p, v = sc.kinematics.state([0.5 * (a1 + b1), 0.5 * (a2 + b2)])
+    assert p.tolist() == pytest.approx([120.0, 290.0]) and v.tolist() == [0.0, 0.0]
+    assert sc.route_s([100.0, 290.0, 400.0]).tolist() == pytest.approx([100.0, 290.0, 180.0])
+    assert sc.route_sign_at([100.0, 400.0]).tolist() == [1, -1]
+    assert [leg[3] for leg in sc.legs] == [1, -1]
+
+
+@pytest.mark.parametrize('key, value, message', [
+    ('route', {'corner_radius_m': 60000.0}, 'corner arcs of radius'),
+    ('speed', {'stops': [{'at_m': 900.0, 'dwell_s': 10.0}]}, 'is not inside the run'),
+    ('route', {'start_m': 100.0, 'reverse_at_m': 50.0}, 'does not lie forward of start_m'),
+])
+def test_check_gives_a_one_line_error(tmp_path, key, value, message):
+    import subprocess
+    import sys
+    d = short_dict()
+    d[key].update(value)
+    path = tmp_path / 'bad.yaml'
+    path.write_text(yaml.safe_dump(d))
+    r = subprocess.run([sys.executable, '-m', 'crossing_sim_bridge.cli', 'route', str(path), '--check'],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and r.stdout == ''
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0] and lines[0].startswith('crossing-sim: error:')
