@@ -81,3 +81,25 @@ def test_wrong_schema_version_is_refused(tmp_path):
     conn.close()
     with pytest.raises(ValueError, match='schema'):
         HealthDB(path)
+
+
+def test_localization_integrity_is_stored_and_added_to_an_older_file(tmp_path):
+    from crossing_detector.health_db import INTEGRITY_COLUMNS
+    path = tmp_path / 'h.sqlite'
+    with HealthDB(path) as db:
+        db.append(record(position_sigma_m=0.42, impact_where_expected=False))
+        r = db.history('X1')[0]
+        assert (r.position_sigma_m, r.impact_where_expected) == (0.42, False)
+    old = tmp_path / 'old.sqlite'                 # a file written before the integrity columns
+    with HealthDB(old) as db:
+        db.append(record())
+    conn = sqlite3.connect(old)
+    for name, _ in INTEGRITY_COLUMNS:
+        conn.execute(f'ALTER TABLE assessments DROP COLUMN {name}')
+    conn.commit()
+    conn.close()
+    with HealthDB(old) as db:
+        (r,) = db.history('X1')
+        assert r.position_sigma_m is None and r.impact_where_expected is None    # unknown, not "fine"
+        db.append(record(stamp_ns=2_000, position_sigma_m=0.1, impact_where_expected=True))
+        assert db.history('X1')[1].impact_where_expected is True

@@ -317,3 +317,51 @@ def test_a_silent_stream_is_not_waited_for_beyond_stream_silence_s():
         found += [(p, stamp(ev)) for p in got]
     assert found, 'nothing left the queue without the tacho'
     assert all(fed_ns - p.stamp_ns < 3.0e9 + 2.5e9 for p, fed_ns in found)
+
+
+def _feed_with(loc, sc, at_s: float, action) -> list:
+    """Feed the scenario; call `action(loc.filter)` once the filter's state passes `at_s`."""
+    out, done = [], False
+    for ev in sc.events():
+        out += feed_one(loc, ev)
+        f = loc.filter
+        if not done and f.initialized and f.state_ns is not None and f.state_ns >= T0_NS + int(at_s * 1e9):
+            action(f)
+            done = True
+    return out + loc.flush()
+
+
+@pytest.mark.parametrize('error_deg', [25.0, -60.0])
+def test_a_heading_error_is_recovered_and_no_passage_lost(error_deg):
+    import math
+    from crossing_detector.fusion import PSI
+    sc = scenario()
+    loc = Localizer(Register(tuple(sc.crossings)), LocalizerConfig())
+
+    def kick(f):
+        f.x[PSI] += math.radians(error_deg)
+    passages = _feed_with(loc, sc, 10.0, kick)          # 5 s before the first crossing
+    assert loc.status()['heading_resets'] >= 1
+    assert len(passages) == len(sc.truth) and all(p.complete and p.impact_where_expected for p in passages)
+    assert max(abs(origin_error_m(sc, p)) for p in passages) < 0.05
+
+
+def test_stand_still_does_not_drift_and_the_way_back_is_found():
+    sc = scenario(stop_s=120.0)
+    loc = Localizer(Register(tuple(sc.crossings)), LocalizerConfig())
+    track, out = [], []
+    for ev in sc.events():
+        out += feed_one(loc, ev)
+        f = loc.filter
+        if f.initialized and ev[0] == 'fix':
+            track.append(((ev[1] - T0_NS) * 1e-9, *f.position_en))
+    out += loc.flush()
+    t = np.array(track)
+    s_true = np.array([float(sc.antenna_s(ti)) for ti in t[:, 0]])
+    at_end = np.flatnonzero(np.abs(s_true - s_true.max()) < 1e-6)
+    still = t[at_end[0] + 30:at_end[-1] - 30]                 # the dwell, 3 s in from both ends
+    assert still[-1, 0] - still[0, 0] > 60.0
+    # 3 m GPS noise only averaged (no odometer motion): the position wanders far less than one fix
+    assert np.ptp(still[:, 1]) < 1.0 and np.ptp(still[:, 2]) < 1.0
+    assert len(out) == len(sc.truth) and all(p.complete for p in out)
+    assert {p.direction for p in out} == {'facing', 'trailing'}
