@@ -16,19 +16,33 @@ route:
     - [52.0900, 5.1100]
     - [52.0918, 5.1130]
     - [52.0924, 5.1148]
+  corner_radius_m: 500.0    # every interior vertex becomes a circular arc of this radius, tangent to
+                            # both legs (track has no kinks); >= 150 m; an arc that does not fit
+                            # between its neighbouring vertices is an error [m]. Distances along the
+                            # route (start_m, position_m, ...) run along the arcs.
   direction: forward        # forward = first -> last point; reverse = last -> first
   start_m: 0.0              # GPS antenna position at t = 0, along the polyline from its first
                             # point [m]; default: the start of the polyline in `direction`
   end_m: 420.0              # the run ends when the antenna gets here [m]; default: the other end
+  reverse_at_m: null        # e.g. 300.0: the coach stops there (braking at speed.decel_mps2), waits
+                            # reverse_dwell_s and runs back to start_m, passing the crossings before
+                            # it again in the other orientation (the other end of the coach leads,
+                            # the tacho direction reverses); not together with end_m [m]
+  reverse_dwell_s: 20.0     # stand-still at the reversal [s]
   altitude_m: 2.0           # ellipsoidal height reported in gps/fix [m]
 
 speed:                      # piecewise-linear speed profile, constant after the last point
   along: distance           # breakpoints in distance travelled since the start [m] or `time` [s]
-  unit: km/h                # km/h or m/s; every speed must be > 0 (no stand-still)
+  unit: km/h                # km/h or m/s; every profile speed must be > 0 (stand-still: `stops`)
   profile:                  # [x, speed]; x strictly increasing, the first >= 0
     - [0, 28]
     - [150, 28]
     - [220, 36]             # accelerate from 28 to 36 km/h between 150 and 220 m travelled
+  decel_mps2: 0.5           # braking into and accelerating out of stops and the reversal [m/s^2]
+  stops: []                 # stand-stills on the way out, e.g. [{at_m: 250.0, dwell_s: 30.0}]: brake
+                            # to 0 at route position at_m (inside the run), no tacho pulse for
+                            # dwell_s, accelerate back to the profile; a stop with no room to brake
+                            # (after the start or the previous stop) is an error
 
 coach:
   front_leading: true       # the coach's front (where offsets are positive) leads; false = the coach
@@ -99,6 +113,8 @@ gps:
   velocity_sigma_mps: 0.05  # speed noise of gps/vel [m/s]
   outages:                  # [start_s, duration_s] since the run start: NO_FIX, no gps/vel
     - [12.0, 4.0]
+  jumps: []                 # multipath: [start_s, duration_s, east_m, north_m], the fixes offset by
+                            # (east, north) while still claiming sigma_m, e.g. [[30.0, 5.0, 20.0, -10.0]]
 
 tacho:
   rate_hz: 50.0             # tacho message rate [Hz]

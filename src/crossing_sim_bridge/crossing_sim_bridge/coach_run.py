@@ -151,8 +151,8 @@ class CoachRun:
         self._offset = {c.axle: c.offset_from_gps_m for c in self.channels}
         self._front_route = scenario.sign * self._f      # route direction the coach's front faces
         self._crossing_route_rail = {c.id: self._nose_rail(c) for c in scenario.crossings}
-        self.welds = plan_welds(scenario.welds, min(scenario.start_m, scenario.end_m) - 20.0,
-                                max(scenario.start_m, scenario.end_m) + 20.0,
+        lo, hi = scenario.span_m
+        self.welds = plan_welds(scenario.welds, lo - 20.0, hi + 20.0,
                                 [(c.id, c.position_m, self._crossing_route_rail[c.id]) for c in scenario.crossings],
                                 scenario.seed)
         self.impacts: tuple[Impact, ...] = ()

@@ -31,7 +31,13 @@ def summary(run: CoachRun) -> str:
     sc = run.sc
     lines = [f'scenario {sc.name}: {sc.run_length_m:.0f} m {sc.direction}, {run.n_samples / run.fs:.1f} s, '
              f'{len(sc.coach.channels)} channels, {run.n_blocks} blocks, {len(sc.crossings)} crossings, '
-             f'{len(run.welds)} welds']
+             f'{len(run.welds)} welds, corner radius {sc.route.corner_radius_m:g} m']
+    if sc.reverse_at_m is not None:
+        lines.append(f'  reversal at {sc.reverse_at_m:g} m, back to {sc.start_m:g} m')
+    for a, b in sc.kinematics.stop_windows_s:
+        lines.append(f'  stand-still {a:.1f}-{b:.1f} s')
+    for s, d, e, n in sc.gps.jumps:
+        lines.append(f'  GPS jump {s:g}-{s + d:g} s by ({e:g}, {n:g}) m')
     for i in run.impacts:
         lines.append(f'  {i.crossing_id} {i.state or "fe"} {i.direction} {i.wheel} axle {i.axle} {i.side}: '
                      f'sample {i.sample_index} ({i.sample_index / run.fs:.3f} s) at {i.s_m:.2f} m, '

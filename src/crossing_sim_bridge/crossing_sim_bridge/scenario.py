@@ -138,6 +138,12 @@ class Scenario:
         return abs(self.end_m - self.start_m)
 
     @property
+    def span_m(self) -> tuple[float, float]:
+        """(lowest, highest) route distance the antenna covers."""
+        far = self.end_m if self.reverse_at_m is None else self.reverse_at_m
+        return min(self.start_m, far), max(self.start_m, far)
+
+    @property
     def legs(self) -> tuple[tuple[float, float, float, int], ...]:
         """(p_start, p_end, s_start, route_sign) of each leg: one, or two with a reversal."""
         if self.reverse_at_m is None:

@@ -280,6 +280,7 @@ def test_a_reversal_runs_back_with_the_tacho_reversed_and_the_crossings_in_the_o
     assert {r.direction for r in before} == {1} and {r.direction for r in after} == {-1}
     assert after[-1].distance_m < after[0].distance_m                # the signed odometer runs back
     assert after[-1].distance_m == pytest.approx(0.0, abs=0.5 + 0.01 * 290)   # back at the start
+    assert max(w.s_m for w in real_line.welds) > 280.0          # welds all along the covered track
     spec = {c.id: c.orientation for c in sc.crossings}
     flip = {'facing': 'trailing', 'trailing': 'facing'}
     for c in sc.crossings:
