@@ -72,24 +72,15 @@ def run(seed: int, n_crossings: int, speed_mps: float, outage_start_s: float,
 
 def run_bridge(scenario_path: str) -> dict:
     """The bridge's run through the localizer core, scored against the bridge's impact truth."""
-    from crossing_sim_bridge.coach_run import CoachRun, GpsFix, GpsVelocity, TachoMessage
+    from crossing_sim_bridge.coach_run import CoachRun
     from crossing_sim_bridge.scenario import load_scenario
+    from real_lines import feed_coach_event       # this directory (run as a script)
     run_ = CoachRun(load_scenario(scenario_path))
     loc = Localizer(Register(tuple(run_.register())), LocalizerConfig())
     passages = []
     t0 = time.perf_counter()
     for ev in run_.events():
-        m = ev.payload
-        if isinstance(m, TachoMessage):
-            r = m.reading
-            passages += loc.on_tacho(r.stamp_ns, r.distance_m, r.direction, r.speed_mps)
-        elif isinstance(m, GpsFix):
-            cov = None if m.covariance_type == 0 else np.array(m.covariance_m2, float)
-            passages += loc.on_fix(m.stamp_ns, m.latitude_deg, m.longitude_deg, cov, has_fix=m.status >= 0)
-        elif isinstance(m, GpsVelocity):
-            passages += loc.on_velocity(m.stamp_ns, m.east_mps, m.north_mps)
-        else:
-            passages += loc.on_block(m)
+        passages += feed_coach_event(loc, ev)
     passages += loc.flush()
     elapsed = time.perf_counter() - t0
     truth = {(i.crossing_id, i.direction, ch): i for i in run_.impacts for ch in i.channels}

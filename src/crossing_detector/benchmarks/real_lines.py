@@ -133,10 +133,10 @@ def run_route(path: Path, heading_errors: bool = True) -> dict:
         if abs(offset_m) > 0.5:
             continue                 # a window cut at the wrong place is not a found passage
         found.add(key)
-        errors.append((t.speed_mps, offset_m))
+        errors.append((t.speed_mps, offset_m, p.direction == 'facing'))
     lost = set(truth) - found - flagged
     return dict(name=sc.name, expected=len(truth), found=len(found), invented=invented, flagged=len(flagged),
-                lost=sorted(lost), errors=np.array(errors).reshape(-1, 2), recoveries=recoveries,
+                lost=sorted(lost), errors=np.array(errors, dtype=float).reshape(-1, 3), recoveries=recoveries,
                 duration_s=sc.duration_s, elapsed_s=elapsed, details=details, status=loc.status(),
                 flagged_found=len(flagged & found))
 
@@ -156,12 +156,14 @@ def report(results: list[dict]) -> bool:
     lost = sum(len(r['lost']) for r in results)
     print(f"{'all':24s} {tot['expected']:8d} {tot['found']:6d} {tot['invented']:8d} {tot['flagged']:7d} {lost:5d} "
           f"{np.abs(e[:, 1]).max():17.4f}   (flagged and still found: {tot['flagged_found']})")
-    print('\nimpact origin error by speed:')
-    print(f"{'speed m/s':>12s} {'windows':>8s} {'mean m':>8s} {'max|e| m':>9s}")
+    print('\nimpact origin error by speed (found windows; the origin is the SAWP[230,350] crest, thesis 5.2.1):')
+    print(f"{'speed m/s':>12s} {'direction':>9s} {'windows':>8s} {'mean m':>8s} {'max|e| m':>9s}")
     for lo, hi in zip(SPEED_BINS[:-1], SPEED_BINS[1:]):
-        sel = e[(e[:, 0] >= lo) & (e[:, 0] < hi)]
-        if sel.size:
-            print(f"{f'{lo:.0f}-{hi:.0f}':>12s} {len(sel):8d} {sel[:, 1].mean():+8.4f} {np.abs(sel[:, 1]).max():9.4f}")
+        for name, facing in (('facing', 1.0), ('trailing', 0.0)):
+            sel = e[(e[:, 0] >= lo) & (e[:, 0] < hi) & (e[:, 2] == facing)]
+            if sel.size:
+                print(f"{f'{lo:.0f}-{hi:.0f}':>12s} {name:>9s} {len(sel):8d} {sel[:, 1].mean():+8.4f} "
+                      f"{np.abs(sel[:, 1]).max():9.4f}")
     print(f'\nrecovery after each transient (target <= {TARGET_S:.0f} s of good GPS):')
     print(f"{'route':24s} {'transient':24s} {'good GPS at s':>13s} {'recovery s':>10s}")
     worst = 0.0

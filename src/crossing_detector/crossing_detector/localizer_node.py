@@ -112,7 +112,7 @@ class LocalizerNode(Node):
         s = self.core.status()
         values = {k: s[k] for k in ('initialized', 'outage_s', 'position_sigma_m', 'odometer_scale',
                                     'odometer_source', 'fixes_accepted', 'fixes_rejected', 'fixes_no_fix',
-                                    'filter_resets')}
+                                    'filter_resets', 'heading_resets', 'gps_jumps', 'position_trusted')}
         values['odometer_samples'] = len(self.core.filter.history)
         if not values['odometer_samples'] and s['fixes_accepted'] + s['fixes_no_fix']:
             return ERROR, 'no tachometer and no GPS speed: cannot position the ABA', values
@@ -123,6 +123,9 @@ class LocalizerNode(Node):
         if s['outage_s'] > self.p['outage_warn_s']:
             return WARN, f"GPS outage {s['outage_s']:.0f} s: odometer only, sigma " \
                          f"{s['position_sigma_m']:.2f} m", values
+        if not s['position_trusted']:
+            return WARN, 'GPS contradicts the position (a jump, or just re-initialised): passages ' \
+                         'flagged position_uncertain', values
         if s['position_sigma_m'] > self.core.config.position_sigma_limit_m:
             return WARN, f"position sigma {s['position_sigma_m']:.2f} m above the limit", values
         return OK, f"fix ok, sigma {s['position_sigma_m']:.2f} m", values

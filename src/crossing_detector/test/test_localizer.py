@@ -214,6 +214,13 @@ def test_trigger_fires_once_despite_a_moving_line_and_position_jumps():
     trig3 = PassageTrigger(CrossingGeometry(reg, plane), 5.0, 30.0, 30.0)
     assert not [f for k in range(100) for f in trig3.step(np.array([6.0, -10.0 + 0.2 * k]), 0.0, 0.0)]
     assert not [f for k in range(100) for f in trig3.step(np.array([-10.0 + 0.2 * k, 0.0]), np.pi / 2, 0.0)]
+    # a dead-reckoned heading 40 deg off the through route: only fires when its sigma allows it
+    off = np.radians(40.0)
+    for heading_sigma, expect in ((0.0, []), (np.radians(20.0), [(0, 'facing')])):
+        trig4 = PassageTrigger(CrossingGeometry(reg, plane), 5.0, 30.0, 30.0)
+        fired = [f for k in range(100) for f in trig4.step(np.array([0.0, -10.0 + 0.2 * k]), off, 0.0, 0.0,
+                                                            heading_sigma)]
+        assert [(f.index, f.direction) for f in fired] == expect
 
 
 def test_gps_only_without_tachometer_still_localizes():
