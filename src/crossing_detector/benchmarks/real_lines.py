@@ -26,7 +26,6 @@ from crossing_detector.register import Register
 CONFIG = Path(__file__).resolve().parents[2] / 'crossing_sim_bridge' / 'config'
 ROUTES = ('bench_curves_r190.yaml', 'bench_tunnel_r600.yaml', 'bench_reversal_r2000.yaml')
 HEADING_ERROR_DEG = 25.0
-SPEED_BINS = (0.0, 10.0, 15.0, 20.0, 25.0 + 1e-9)
 TARGET_S = 10.0
 
 
@@ -158,12 +157,11 @@ def report(results: list[dict]) -> bool:
           f"{np.abs(e[:, 1]).max():17.4f}   (flagged and still found: {tot['flagged_found']})")
     print('\nimpact origin error by speed (found windows; the origin is the SAWP[230,350] crest, thesis 5.2.1):')
     print(f"{'speed m/s':>12s} {'direction':>9s} {'windows':>8s} {'mean m':>8s} {'max|e| m':>9s}")
-    for lo, hi in zip(SPEED_BINS[:-1], SPEED_BINS[1:]):
+    for v in sorted({round(x) for x in e[:, 0]}):
         for name, facing in (('facing', 1.0), ('trailing', 0.0)):
-            sel = e[(e[:, 0] >= lo) & (e[:, 0] < hi) & (e[:, 2] == facing)]
+            sel = e[(np.round(e[:, 0]) == v) & (e[:, 2] == facing)]
             if sel.size:
-                print(f"{f'{lo:.0f}-{hi:.0f}':>12s} {name:>9s} {len(sel):8d} {sel[:, 1].mean():+8.4f} "
-                      f"{np.abs(sel[:, 1]).max():9.4f}")
+                print(f"{v:12.0f} {name:>9s} {len(sel):8d} {sel[:, 1].mean():+8.4f} {np.abs(sel[:, 1]).max():9.4f}")
     print(f'\nrecovery after each transient (target <= {TARGET_S:.0f} s of good GPS):')
     print(f"{'route':24s} {'transient':24s} {'good GPS at s':>13s} {'recovery s':>10s}")
     worst = 0.0

@@ -43,10 +43,12 @@ def synthetic_aba(kind: str, speed_mps: float, seed: int = 0) -> tuple[np.ndarra
 def synthetic_passage(kind: str, crossing_id: str = 'X1', crossing_type: str = '54E1-1:9',
                       speed_mps: float = 30.0, seed: int = 0, direction: str = 'facing',
                       wheel: str = 'leading', run_id: str = 'run-1', stamp_ns: int = 1_700_000_000_000_000_000,
-                      complete: bool = True, flags: list[str] | None = None) -> Passage:
+                      complete: bool = True, flags: list[str] | None = None,
+                      impact_where_expected: bool = True) -> Passage:
     aba, impact = synthetic_aba(kind, speed_mps, seed)
     distance_m = ((np.arange(aba.size) - impact) / FS_HZ * speed_mps + 0.3).astype(np.float32)
     return Passage(crossing_id=crossing_id, crossing_type=crossing_type, direction=direction, wheel=wheel,
                    channel_name='a1_left_z', speed_mps=speed_mps, sample_rate_hz=FS_HZ, aba=aba,
                    distance_m=distance_m, impact_index=impact, stamp_ns=stamp_ns, run_id=run_id,
-                   impact_distance_m=0.3, position_sigma_m=0.2, complete=complete, flags=list(flags or []))
+                   impact_distance_m=0.3, position_sigma_m=0.2, impact_where_expected=impact_where_expected,
+                   complete=complete, flags=list(flags or []))

@@ -372,3 +372,16 @@ def test_stand_still_does_not_drift_and_the_way_back_is_found():
     assert np.ptp(still[:, 1]) < 1.0 and np.ptp(still[:, 2]) < 1.0
     assert len(out) == len(sc.truth) and all(p.complete for p in out)
     assert {p.direction for p in out} == {'facing', 'trailing'}
+
+
+def test_integrity_travels_with_the_passage_and_its_assessment(out_and_back):
+    from crossing_detector.assess import DetectorConfig
+    from crossing_detector.assessment_conv import assessment_to_msg
+    from crossing_detector.passage_conv import passage_from_msg, passage_to_msg
+    _, _, passages = out_and_back
+    assert all(p.impact_where_expected for p in passages if p.complete)
+    for p in passages[:2] + [dataclasses.replace(passages[0], impact_where_expected=False, position_sigma_m=3.5)]:
+        back = passage_from_msg(passage_to_msg(p))
+        assert (back.impact_where_expected, back.position_sigma_m) == (p.impact_where_expected, p.position_sigma_m)
+        msg = assessment_to_msg(p, None, 'missing', 3, 'not calibrated', DetectorConfig(), 'test')
+        assert (msg.impact_where_expected, msg.position_sigma_m) == (p.impact_where_expected, p.position_sigma_m)

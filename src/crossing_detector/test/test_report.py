@@ -24,7 +24,7 @@ from synthetic_passages import synthetic_passage
 DAY_NS = 86_400 * 10**9
 PLAN = {   # run -> crossing -> (kind, passage overrides)
     'run-2025-01': {'A': ('nominal', {}), 'B': ('nominal', {}), 'C': ('type2', {'crossing_type': '60E1-1:12'})},
-    'run-2025-06': {'A': ('degraded', {}), 'B': ('nominal', {}), 'C': ('type2', {'crossing_type': '60E1-1:12'})},
+    'run-2025-06': {'A': ('degraded', {'impact_where_expected': False}), 'B': ('nominal', {}), 'C': ('type2', {'crossing_type': '60E1-1:12'})},
     'run-2025-09': {'A': ('repaired', {}), 'B': ('type2', {}), 'C': ('type2', {'crossing_type': '60E1-1:12'}),
                     'D': ('nominal', {'complete': False, 'flags': ['missing_samples']})},
 }
@@ -129,6 +129,8 @@ def test_history_tables_tell_degraded_then_repaired(page):
     # relative change of band 2 at the impact after the repair is negative (thesis 5.4.2: -31 %)
     assert '(-' in a[3][col['SAWP b2 at impact']] and '(+' in a[2][col['SAWP b2 at impact']]
     assert [row[col['run']] for row in a[1:]] == list(PLAN)
+    integrity = [row[col['position sigma m, impact where expected']] for row in a[1:]]
+    assert integrity == ['0.20, yes', '0.20, no', '0.20, yes']
 
 
 def test_images_embedded_and_decode(page, data):
