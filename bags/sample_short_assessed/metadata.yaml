@@ -29,7 +29,7 @@ rosbag2_bagfile_information:
           sec: 2147483647
           nsec: 4294967295
         avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_92f1ba175335ba08da72c800f2428d0e62aaf18f14a13abda0ab3664b33b9fa9
+      type_description_hash: RIHS01_a2712b76a51b680be9bee7fe71b24047ca14b1e1788d46f1121fea95ea357143
     message_count: 6
   - topic_metadata:
       name: /crossings/assessment
@@ -51,7 +51,7 @@ rosbag2_bagfile_information:
           sec: 2147483647
           nsec: 4294967295
         avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_b4ca7c2610cfe3dd2b188af63d5aab986427c6ef0e8d237a574e79f02ce3d80a
+      type_description_hash: RIHS01_b63d1d2722083ca36847076d53f29d683c085681beb7f021def9eee7e6cb235c
     message_count: 6
   compression_format: ''
   compression_mode: ''
@@ -65,8 +65,8 @@ rosbag2_bagfile_information:
   custom_data:
     coach: ''
     run_id: sample-short
-    date: '2026-12-13T19:25:54+00:00'
-    software_version: 0.1.0+g192ec49c8d
+    date: '2026-12-15T05:03:26+00:00'
+    software_version: 0.1.0
     host: vm
-    parameters: '{"inputs": ["/tmp/sb/raw"], "tool": "crossing-batch"}'
+    parameters: '{"inputs": ["raw"], "tool": "crossing-batch"}'
   ros_distro: jazzy
