@@ -103,6 +103,8 @@ class FusionConfig:
             raise ValueError('FusionConfig.fix_white_fraction must be in (0, 1]')
         if not self.gate_probability < 1:
             raise ValueError('FusionConfig.gate_probability must be < 1')
+        if not self.step_gate_factor >= 1:
+            raise ValueError('FusionConfig.step_gate_factor must be >= 1 (a step lies beyond the gate)')
 
 
 class OdometerHistory:

@@ -169,3 +169,9 @@ def test_odometer_history_is_a_bounded_ring():
     assert h.distance_at(np.array([125, 190]))[0] == pytest.approx(12.5)
     h.speed_mps = 0.0                                    # stand-still: no extrapolation
     assert h.distance_at(np.array([10**9]))[0] == 19.0
+
+
+@pytest.mark.parametrize('bad', [dict(step_gate_factor=0.5), dict(max_gps_jump_s=0.0), dict(course_reset_count=0)])
+def test_recovery_settings_are_validated(bad):
+    with pytest.raises(ValueError, match=next(iter(bad))):
+        FusionConfig(**bad)
