@@ -32,8 +32,9 @@ the scale (speed). Every update is gated by its Mahalanobis distance (chi-square
 Recovery (the gate must not lock a wrong state in): the odometer moves the state continuously, so
 a run of rejected fixes means one of two things, told apart by how the run *starts*:
 
-- a **step** (the first rejected fix lies beyond ``step_gate_factor`` times the gate radius): the
-  GPS jumped (multipath) while the odometer did not; the filter keeps running on the odometer and
+- a **step** (the first rejected fix's innovation differs from the previous accepted one's by
+  more than ``step_gate_factor`` gate radii of the two fixes' white noise): the GPS jumped
+  (multipath) while the odometer did not; the filter keeps running on the odometer and
   only re-initialises from GPS when the offset persists for ``max_gps_jump_s``;
 - a **creep** (the innovation grows across the gate): the state drifted off (a heading error, a
   curve the curvature model did not follow); after ``max_consecutive_rejects`` fixes the position
@@ -84,7 +85,7 @@ class FusionConfig:
     init_baseline_m: float = 40.0                   # displacement between fixes to initialise heading
     gate_probability: float = 0.999                 # chi-square gate of every update
     max_consecutive_rejects: int = 20               # creeping rejects: then re-initialise from GPS
-    step_gate_factor: float = 2.0                   # a run starting beyond this x gate radius is a GPS jump
+    step_gate_factor: float = 2.0                   # innovation change > this x gate radius: a GPS jump
     max_gps_jump_s: float = 30.0                    # a GPS jump lasting longer re-initialises from GPS
     course_reset_count: int = 10                    # consecutive rejected courses: heading := GPS course
     trust_after_fixes: int = 10                     # accepted fixes that confirm a re-initialised state
@@ -206,6 +207,7 @@ class PositionFilter:
         self._course_rejects = 0
         self._since_reset = config.trust_after_fixes   # accepted fixes since the last re-initialisation
         self._last_fix: tuple[int, np.ndarray, np.ndarray] | None = None   # (t, z, R) of the latest fix
+        self._last_innovation: tuple[np.ndarray, np.ndarray] | None = None  # (y, R_white) of the last accepted
         self._slack_m = 0.0                   # coherent along-track error bound since the last fix
         self._bias_ns = 0                     # stamp the GPS bias estimate refers to
         self._gate2 = chi2.ppf(config.gate_probability, 2)
@@ -274,8 +276,10 @@ class PositionFilter:
         H[0, PSI], H[1, PSI] = -k * lag * c, k * lag * s
         if self.source != 'gps':
             H[0, SCALE], H[1, SCALE] = -lag * s, -lag * c
-        d2 = self._update(z - h, H, R_white, self._gate2, gate_R=R)
+        y = z - h
+        d2 = self._update(y, H, R_white, self._gate2, gate_R=R)
         if d2 is None:
+            self._last_innovation = (y, R_white)
             self._slack_m = 0.0
             self.stats.fixes_accepted += 1
             self._consecutive_rejects = 0
@@ -286,7 +290,7 @@ class PositionFilter:
         cfg = self.config
         if self._consecutive_rejects == 0:
             self._streak_start_ns = int(t_ns)
-            self._streak_step = d2 > cfg.step_gate_factor ** 2 * self._gate2
+            self._streak_step = self._is_step(y, R_white, d2)
             self.stats.jumps += self._streak_step
         self._consecutive_rejects += 1
         if self._streak_step:
@@ -466,12 +470,24 @@ class PositionFilter:
         self.P[bias, bias] = R_bias
         self.P[pos, bias] = self.P[bias, pos] = -R_bias
 
+    def _is_step(self, y: np.ndarray, R_white: np.ndarray, d2: float) -> bool:
+        """Does this first rejected fix start a step (a GPS jump)? Its innovation moved from the
+        previous accepted fix's by more than `step_gate_factor` gate radii of two fixes' white
+        noise (a drifting state changes it smoothly), or it lies that far beyond the gate itself."""
+        gate = self.config.step_gate_factor ** 2 * self._gate2
+        if self._last_innovation is None:
+            return d2 > gate
+        y0, R0 = self._last_innovation
+        dy = y - y0
+        return float(dy @ np.linalg.solve(R_white + R0, dy)) > gate
+
     def _reset_position(self, t_ns: int, z: np.ndarray, R: np.ndarray) -> None:
         """Position := the fix `z` taken at `t_ns`, carried to the state along the odometer."""
         k, lag = self.distance_scale, self._lag_m(t_ns)
         self._set_position(z + k * lag * np.array([math.sin(self.x[PSI]), math.cos(self.x[PSI])]), R)
         self.stats.resets += 1
         self._consecutive_rejects = 0
+        self._last_innovation = None
         self._since_reset = 0
         self._slack_m = 0.0
         self.last_fix_ns = int(t_ns)

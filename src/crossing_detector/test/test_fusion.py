@@ -116,6 +116,15 @@ def test_a_short_gps_jump_leaves_the_position_and_flags_it_untrusted():
     assert set(results) == {'accepted'} and f.trusted and f.stats.resets == 0
 
 
+@pytest.mark.parametrize('jump_m', [6.0, 30.0])
+def test_a_gps_jump_of_a_few_sigma_is_a_step_too(jump_m):
+    f = PositionFilter()
+    t, k, _ = _run_north(f, 4.0)
+    t, k, results = _run_north(f, 3.0, lambda k: jump_m, t, k)     # longer than max_consecutive_rejects
+    assert 'reset' not in results and f.stats.jumps == 1 and not f.trusted
+    assert abs(f.position_en[0]) < 1.0
+
+
 def test_a_creeping_offset_resets_the_filter_to_gps():
     f = PositionFilter(FusionConfig(max_consecutive_rejects=5))
     t, k, _ = _run_north(f, 4.0)
