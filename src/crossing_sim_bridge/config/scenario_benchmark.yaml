@@ -93,6 +93,8 @@ route:
     - [52.223271, 5.243842]
     - [52.223620, 5.244303]
     - [52.223970, 5.244763]
+  corner_radius_m: 1400.0   # the points sample the curves every 50 m: arcs of 1400 m at the vertices
+                            # rebuild them (a smaller radius would make chords with tight fillets)
   direction: forward
   start_m: 0.0
   end_m: 4000.0
