@@ -214,6 +214,13 @@ def test_trigger_fires_once_despite_a_moving_line_and_position_jumps():
     trig3 = PassageTrigger(CrossingGeometry(reg, plane), 5.0, 30.0, 30.0)
     assert not [f for k in range(100) for f in trig3.step(np.array([6.0, -10.0 + 0.2 * k]), 0.0, 0.0)]
     assert not [f for k in range(100) for f in trig3.step(np.array([-10.0 + 0.2 * k, 0.0]), np.pi / 2, 0.0)]
+    # a dead-reckoned heading 40 deg off the through route: only fires when its sigma allows it
+    off = np.radians(40.0)
+    for heading_sigma, expect in ((0.0, []), (np.radians(20.0), [(0, 'facing')])):
+        trig4 = PassageTrigger(CrossingGeometry(reg, plane), 5.0, 30.0, 30.0)
+        fired = [f for k in range(100) for f in trig4.step(np.array([0.0, -10.0 + 0.2 * k]), off, 0.0, 0.0,
+                                                            heading_sigma)]
+        assert [(f.index, f.direction) for f in fired] == expect
 
 
 def test_gps_only_without_tachometer_still_localizes():
@@ -317,3 +324,64 @@ def test_a_silent_stream_is_not_waited_for_beyond_stream_silence_s():
         found += [(p, stamp(ev)) for p in got]
     assert found, 'nothing left the queue without the tacho'
     assert all(fed_ns - p.stamp_ns < 3.0e9 + 2.5e9 for p, fed_ns in found)
+
+
+def _feed_with(loc, sc, at_s: float, action) -> list:
+    """Feed the scenario; call `action(loc.filter)` once the filter's state passes `at_s`."""
+    out, done = [], False
+    for ev in sc.events():
+        out += feed_one(loc, ev)
+        f = loc.filter
+        if not done and f.initialized and f.state_ns is not None and f.state_ns >= T0_NS + int(at_s * 1e9):
+            action(f)
+            done = True
+    return out + loc.flush()
+
+
+@pytest.mark.parametrize('error_deg', [25.0, -60.0])
+def test_a_heading_error_is_recovered_and_no_passage_lost(error_deg):
+    import math
+    from crossing_detector.fusion import PSI
+    sc = scenario()
+    loc = Localizer(Register(tuple(sc.crossings)), LocalizerConfig())
+
+    def kick(f):
+        f.x[PSI] += math.radians(error_deg)
+    passages = _feed_with(loc, sc, 10.0, kick)          # 5 s before the first crossing
+    assert loc.status()['heading_resets'] >= 1
+    assert len(passages) == len(sc.truth) and all(p.complete and p.impact_where_expected for p in passages)
+    assert max(abs(origin_error_m(sc, p)) for p in passages) < 0.05
+
+
+def test_stand_still_does_not_drift_and_the_way_back_is_found():
+    sc = scenario(stop_s=120.0)
+    loc = Localizer(Register(tuple(sc.crossings)), LocalizerConfig())
+    track, out = [], []
+    for ev in sc.events():
+        out += feed_one(loc, ev)
+        f = loc.filter
+        if f.initialized and ev[0] == 'fix':
+            track.append(((ev[1] - T0_NS) * 1e-9, *f.position_en))
+    out += loc.flush()
+    t = np.array(track)
+    s_true = np.array([float(sc.antenna_s(ti)) for ti in t[:, 0]])
+    at_end = np.flatnonzero(np.abs(s_true - s_true.max()) < 1e-6)
+    still = t[at_end[0] + 30:at_end[-1] - 30]                 # the dwell, 3 s in from both ends
+    assert still[-1, 0] - still[0, 0] > 60.0
+    # 3 m GPS noise only averaged (no odometer motion): the position wanders far less than one fix
+    assert np.ptp(still[:, 1]) < 1.0 and np.ptp(still[:, 2]) < 1.0
+    assert len(out) == len(sc.truth) and all(p.complete for p in out)
+    assert {p.direction for p in out} == {'facing', 'trailing'}
+
+
+def test_integrity_travels_with_the_passage_and_its_assessment(out_and_back):
+    from crossing_detector.assess import DetectorConfig
+    from crossing_detector.assessment_conv import assessment_to_msg
+    from crossing_detector.passage_conv import passage_from_msg, passage_to_msg
+    _, _, passages = out_and_back
+    assert all(p.impact_where_expected for p in passages if p.complete)
+    for p in passages[:2] + [dataclasses.replace(passages[0], impact_where_expected=False, position_sigma_m=3.5)]:
+        back = passage_from_msg(passage_to_msg(p))
+        assert (back.impact_where_expected, back.position_sigma_m) == (p.impact_where_expected, p.position_sigma_m)
+        msg = assessment_to_msg(p, None, 'missing', 3, 'not calibrated', DetectorConfig(), 'test')
+        assert (msg.impact_where_expected, msg.position_sigma_m) == (p.impact_where_expected, p.position_sigma_m)
