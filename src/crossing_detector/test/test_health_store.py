@@ -6,8 +6,8 @@ import sqlite3
 
 import pytest
 
-from crossing_detector.health_db import (MIGRATIONS, SCHEMA_VERSION, HealthDB, RunKey, diff_versions,
-                                         parse_db_url, redact_url)
+from crossing_detector.health_db import (INTEGRITY_COLUMNS, MIGRATIONS, SCHEMA_VERSION, HealthDB, RunKey,
+                                         diff_versions, parse_db_url, redact_url)
 from test_health_db import record
 
 
@@ -107,10 +107,11 @@ def test_schema_1_file_is_upgraded_keeping_its_rows(tmp_path):
     conn = sqlite3.connect(path)                  # rebuild it as the schema-1 software left it
     with conn:
         conn.executescript('DROP TABLE runs; DROP TABLE assessment_versions; DROP TABLE schema_version;'
-                           "UPDATE meta SET value = '1' WHERE key = 'schema_version'")
+                           "UPDATE meta SET value = '1' WHERE key = 'schema_version';"
+                           + ''.join(f'ALTER TABLE assessments DROP COLUMN {name};' for name, _ in INTEGRITY_COLUMNS))
     conn.close()
     with HealthDB(path) as db:
-        assert db.schema_versions() == [2] and SCHEMA_VERSION == 2
+        assert db.schema_versions() == [2, 3] and SCHEMA_VERSION == 3
         assert db.count() == 1 and db.version_records('0.1.0') == [record()]
 
 
