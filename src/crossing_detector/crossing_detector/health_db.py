@@ -280,15 +280,19 @@ def refuse_foreign(conn: sqlite3.Connection, path: Path) -> None:
         raise HealthDBError(f'{path}: not a health database (it has tables {", ".join(sorted(tables))})')
 
 
-def check_columns(db, where: str, table_needed: bool = True) -> None:
-    """The `assessments` table has this schema's columns (a foreign one may not); without
-    `table_needed` a store without the table yet passes."""
+#: columns every schema version's `assessments` had: a table without them is another application's
+_CORE_COLUMNS = ('run_id', 'crossing_id', 'channel_name', 'stamp_ns', 'level', 'message', 'software_version')
+
+
+def check_columns(db, where: str, table_needed: bool = True, required: Sequence[str] | None = None) -> None:
+    """The `assessments` table has the `required` columns (default: this schema's; a foreign one
+    may not); without `table_needed` a store without the table yet passes."""
     if db.dialect == 'sqlite':
         have = {r['name'] for r in db.execute('PRAGMA table_info(assessments)')}
     else:
         have = {r['column_name'] for r in db.execute(
             "SELECT column_name FROM information_schema.columns WHERE table_name = 'assessments'")}
-    missing = sorted(set(_COLUMNS) - have)
+    missing = sorted(set(_COLUMNS if required is None else required) - have)
     if missing and (have or table_needed):
         raise HealthDBError(f'{where}: not a health database of this software (assessments lacks {", ".join(missing)})')
 
@@ -414,11 +418,11 @@ class HealthDB:
             self._db = _Sqlite(target, read_only) if self.dialect == 'sqlite' else _Postgres(target)
             self._conn = self._db.conn
             try:
-                check_columns(self._db, redact_url(self.url), table_needed=False)   # before any change
+                check_columns(self._db, redact_url(self.url), False, _CORE_COLUMNS)   # before any change
                 if not read_only and self.dialect == 'sqlite':
                     self._db.prepare_writes()
                 self._check_readable() if read_only else self._migrate()
-                check_columns(self._db, redact_url(self.url))
+                check_columns(self._db, redact_url(self.url), required=_CORE_COLUMNS if read_only else None)
             except BaseException:
                 self._db.close()
                 raise
