@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 from datetime import datetime, timezone
 from typing import Any
@@ -67,13 +68,16 @@ def qos_to_dicts(qos: QoSProfile) -> list[dict]:
 class RecorderNode(Node):
     """Subscribes raw to every topic once its type is known and hands the bytes to the writer."""
 
-    def __init__(self, **overrides: Any) -> None:
+    def __init__(self, params_files: tuple[str, ...] = (), **overrides: Any) -> None:
         super().__init__('aba_record', parameter_overrides=[rclpy.parameter.Parameter(k, value=v)
                                                             for k, v in overrides.items()])
         p = declare_all(self, PARAMS)
         now = datetime.now(timezone.utc).strftime('%Y%m%dT%H%M%SZ')
         self.topics = [bag.normalize_topic(self.resolve_topic_name(t)) for t in p['topics']]
-        metadata = bag.run_metadata(coach=p['coach'], run_id=p['run_id'], parameters=p, recorder='aba-record')
+        # params_files: the --params-file(s) of the run (a bring-up profile), for aba-export's manifest
+        metadata = bag.run_metadata(coach=p['coach'], run_id=p['run_id'], parameters=p, recorder='aba-record',
+                                    params_files=[os.path.abspath(f) for f in params_files])
+        self.run_id = metadata['run_id']
         writer = bag.BagWriter(p['output'] or f'aba_{now}', metadata, compression=p['compression'],
                                chunk_size=p['chunk_size_kb'] * 1024, flush_interval_s=p['flush_interval_s'],
                                split_size_bytes=int(p['split_size_mb'] * 1e6) or None,
@@ -128,6 +132,7 @@ class RecorderNode(Node):
         s = self.background.stats()
         missing = [t for t in self.topics if t not in self._subs]
         values = {k: v for k, v in s.items() if k != 'error'}
+        values.update(path=str(self.background.writer.path), run_id=self.run_id)
         values['waiting_for_type'] = ' '.join(missing)
         if s['state'] != 'recording':
             return diagnostics.ERROR, s['error'] or f'recording {s["state"]}', values
@@ -178,7 +183,9 @@ def parse_args(argv: list[str]) -> tuple[dict[str, Any], list[str]]:
 
 def main(argv: list[str] | None = None) -> int:
     overrides, ros_args = parse_args(sys.argv[1:] if argv is None else argv)
-    return run_node(RecorderNode, ['aba-record'] + ros_args, name='aba-record', **overrides)
+    params_files = tuple(ros_args[i + 1] for i, a in enumerate(ros_args[:-1]) if a == '--params-file')
+    return run_node(RecorderNode, ['aba-record'] + ros_args, name='aba-record', params_files=params_files,
+                    **overrides)
 
 if __name__ == '__main__':
     sys.exit(main())

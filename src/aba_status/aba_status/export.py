@@ -1,0 +1,248 @@
+"""`aba-export RUN [--out BUNDLE]`: the run bundle that goes to the office.
+
+From a run recorded by aba-record (a rosbag2 folder) and the health database, one folder with
+
+    passages/         MCAP bag of the run's crossings/passage and crossings/assessment messages
+                      (copied byte for byte from the recording: the windows the verdicts came from)
+    health.sqlite     the run's rows of the health database (same schema, crossing_detector.health_db)
+    report.html       crossing-report of those rows and windows
+    parameters.yaml, calibration.yaml, register.*   copies of the files the run was made with
+    manifest.json     software version, those files with their sha256, coach, run id, start / end
+
+Reprocessing: `crossing-batch BUNDLE/passages --recorded-passages --params BUNDLE/parameters.yaml
+--calibration BUNDLE/calibration.yaml` gives the assessments of health.sqlite again. The raw ABA
+stays on the coach: the bundle is a few hundred kB where the raw bag is ~0.8 MB per second.
+
+The parameter file is the `--params-file` the recorder was started with (aba-bringup's profile,
+kept in the bag's `aba_run` metadata as `params_files`) unless `--params` names one; the database,
+calibration and register are its `detector_node.db_path`, `detector_node.calibration_file` and
+`localizer_node.register_path` unless given. The bundle is written under a temporary name
+beside BUNDLE and renamed when complete: an error leaves nothing behind and nothing is ever
+overwritten.
+"""
+from __future__ import annotations
+
+import argparse
+import contextlib
+import hashlib
+import json
+import os
+import shutil
+import sys
+import warnings
+from dataclasses import dataclass
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any
+
+from aba_acquisition import bag
+from aba_acquisition.params import load_node_params
+from crossing_detector import SOFTWARE_VERSION
+from crossing_detector.health_db import HealthDB
+
+from . import __version__
+
+PASSAGE_TOPIC, ASSESSMENT_TOPIC = '/crossings/passage', '/crossings/assessment'
+BUNDLE_FORMAT = 'aba_status.run_bundle'
+BUNDLE_VERSION = 1
+
+
+@dataclass
+class RunSources:
+    """What a bundle is made from (paths resolved, existence checked)."""
+    bag_dir: Path
+    info: bag.BagInfo
+    run: dict[str, str]                 # the recording's aba_run metadata
+    params: Path
+    db: Path
+    calibration: Path | None
+    register: Path | None
+
+
+def sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, 'rb') as f:
+        for block in iter(lambda: f.read(1 << 20), b''):
+            h.update(block)
+    return h.hexdigest()
+
+
+def utc_text(ns: int | None) -> str | None:
+    return None if ns is None else datetime.fromtimestamp(ns / 1e9, timezone.utc).isoformat(timespec='milliseconds')
+
+
+def find_sources(run: str | Path, params: str | None = None, db: str | None = None,
+                 calibration: str | None = None, register: str | None = None) -> RunSources:
+    """The run's bag and files; ValueError with one line for anything missing."""
+    bag_dir = Path(run)
+    if not bag_dir.is_dir():
+        raise ValueError(f'{bag_dir}: not a run folder')
+    if not list(bag_dir.glob('*.mcap')):
+        raise ValueError(f'{bag_dir}: no bag in this run folder (no .mcap file)')
+    with warnings.catch_warnings():
+        warnings.simplefilter('ignore', bag.TruncatedBagWarning)   # reported below, in the manifest
+        info = bag.bag_info(bag_dir)
+    meta = info.metadata.get(bag.RUN_METADATA_NAME, {})
+    if params is None:
+        recorded = [Path(p) for p in json.loads(meta.get('params_files', '[]'))]
+        found = [p for p in recorded if p.is_file()]
+        if not found:
+            raise ValueError(f'{bag_dir}: the recording names no parameter file that exists '
+                             f'({", ".join(map(str, recorded)) or "none"}): give --params')
+        params_path = found[0]
+    else:
+        params_path = Path(params)
+    if not params_path.is_file():
+        raise ValueError(f'parameter file {params_path} does not exist')
+    det = load_node_params(str(params_path), 'detector_node')
+    loc = load_node_params(str(params_path), 'localizer_node')
+
+    def pick(given: str | None, from_profile: str, what: str, required: bool) -> Path | None:
+        text = given if given is not None else from_profile
+        if not text:
+            if required:
+                raise ValueError(f'no {what}: give it as an option or in {params_path}')
+            return None
+        path = Path(text).expanduser()
+        if not path.is_file():
+            raise ValueError(f'{what} {path} does not exist')
+        return path
+    return RunSources(bag_dir, info, dict(meta), params_path,
+                      pick(db, str(det.get('db_path', '')), 'health database', True),
+                      pick(calibration, str(det.get('calibration_file', '')), 'calibration file', False),
+                      pick(register, str(loc.get('register_path', '')), 'register', False))
+
+
+def default_out(run: str | Path) -> Path:
+    path = Path(run).resolve()
+    return path.with_name(path.name + '_bundle')
+
+
+def export_run(src: RunSources, out: Path) -> dict[str, Any]:
+    """Write the bundle at `out` (must not exist); returns the manifest."""
+    out = Path(out)
+    if out.exists() or out.is_symlink():
+        raise ValueError(f'{out} exists: not overwritten (choose another --out)')
+    tmp = out.with_name(f'.{out.name}.partial-{os.getpid()}')
+    if tmp.exists():
+        shutil.rmtree(tmp)
+    tmp.mkdir(parents=True)
+    try:
+        manifest = _write_bundle(src, tmp)
+        (tmp / 'manifest.json').write_text(json.dumps(manifest, indent=1) + '\n')
+        os.rename(tmp, out)   # atomic; fails rather than replace a folder that appeared meanwhile
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return manifest
+
+
+def _write_bundle(src: RunSources, tmp: Path) -> dict[str, Any]:
+    run_ids, keys, n = _copy_events(src, tmp / 'passages')
+    rows = _copy_rows(src.db, tmp / 'health.sqlite', run_ids)
+    files = {'parameters': _copy(src.params, tmp / 'parameters.yaml')}
+    if src.calibration is not None:
+        files['calibration'] = _copy(src.calibration, tmp / 'calibration.yaml')
+    if src.register is not None:
+        files['register'] = _copy(src.register, tmp / f'register{src.register.suffix}')
+    from crossing_detector.report import build_report
+    title = f'Run {src.run.get("run_id", "?")} ({src.run.get("coach") or "coach"})'
+    with contextlib.chdir(tmp):   # the report names its database and bag relative to the bundle
+        html, _ = build_report('health.sqlite', ['passages'], title=title)
+    (tmp / 'report.html').write_text(html)
+    stamps = sorted(k[3] for k in keys)
+    reprocess = ['crossing-batch', 'passages', '--recorded-passages', '--params', 'parameters.yaml']
+    if 'calibration' in files:
+        reprocess += ['--calibration', 'calibration.yaml']
+    size = sum(p.stat().st_size for p in tmp.rglob('*') if p.is_file())
+    return {
+        'format': BUNDLE_FORMAT, 'version': BUNDLE_VERSION,
+        'run_id': src.run.get('run_id', ''), 'coach': src.run.get('coach', ''),
+        'start_time_utc': utc_text(src.info.start_ns), 'end_time_utc': utc_text(src.info.end_ns),
+        'first_passage_utc': utc_text(stamps[0] if stamps else None),
+        'last_passage_utc': utc_text(stamps[-1] if stamps else None),
+        'software_version': {'recording': src.run.get('software_version', ''), 'detector': SOFTWARE_VERSION,
+                             'exporter': f'aba_status {__version__}'},
+        **files,
+        'passages': n[PASSAGE_TOPIC], 'assessments': n[ASSESSMENT_TOPIC], 'health_rows': rows,
+        'assessment_run_ids': sorted(run_ids),
+        'raw_bag': {'path': str(src.bag_dir.resolve()), 'size_bytes': src.info.size_bytes,
+                    'messages': src.info.message_count,
+                    'truncated_files': [str(p) for p in src.info.truncated_files]},
+        'health_db': str(src.db.resolve()),
+        'bundle_size_bytes': size, 'reprocess': ' '.join(reprocess),
+        'created_utc': datetime.now(timezone.utc).isoformat(timespec='seconds'),
+    }
+
+
+def _copy(source: Path, target: Path) -> dict[str, Any]:
+    shutil.copyfile(source, target)
+    return {'file': target.name, 'source': str(source.resolve()), 'sha256': sha256(target),
+            'size_bytes': target.stat().st_size}
+
+
+def _copy_events(src: RunSources, target: Path) -> tuple[set[str], list[tuple], dict[str, int]]:
+    """Passages and assessments into a new bag, CDR unchanged; the run ids and keys of the assessments."""
+    run_ids, keys = set(), []
+    counts = {PASSAGE_TOPIC: 0, ASSESSMENT_TOPIC: 0}
+    with bag.BagWriter(target, {**src.run, 'exported_from': str(src.bag_dir.resolve())}) as writer:
+        for topic in counts:
+            if topic in src.info.topics:
+                t = src.info.topics[topic]
+                writer.add_topic(topic, t.msgtype, t.qos or None)
+        with warnings.catch_warnings():
+            warnings.simplefilter('ignore', bag.TruncatedBagWarning)
+            for m in bag.read_messages(src.bag_dir, topics=list(counts)):
+                writer.write_cdr(m.topic, m.msgtype, m.cdr, m.log_time_ns)
+                counts[m.topic] += 1
+                if m.topic == ASSESSMENT_TOPIC:
+                    a = bag.decode(m.msgtype, m.cdr)
+                    run_ids.add(a.run_id)
+                    keys.append((a.run_id, a.crossing_id, a.channel_name,
+                                 a.header.stamp.sec * 1_000_000_000 + a.header.stamp.nanosec))
+    if not run_ids and src.run.get('run_id'):
+        run_ids.add(src.run['run_id'])
+    return run_ids, keys, counts
+
+
+def _copy_rows(db_path: Path, target: Path, run_ids: set[str]) -> int:
+    """The rows of `run_ids` into a new health database (HealthDB's public API on both sides)."""
+    n = 0
+    with HealthDB(db_path) as source, HealthDB(target) as out:
+        for crossing_id in source.crossing_ids():
+            for record in source.history(crossing_id):
+                if record.run_id in run_ids:
+                    out.append(record)
+                    n += 1
+    for suffix in ('-wal', '-shm'):   # closed cleanly: the WAL is checkpointed, nothing left beside it
+        Path(str(target) + suffix).unlink(missing_ok=True)
+    return n
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog='aba-export', description=__doc__.split('\n\n')[0])
+    ap.add_argument('run', help='run folder recorded by aba-record (a rosbag2 folder)')
+    ap.add_argument('--out', help='bundle folder to create (default: RUN_bundle beside RUN); never overwritten')
+    ap.add_argument('--params', help='parameter file of the run (default: the one the recorder was started with)')
+    ap.add_argument('--db', help='health database (default: detector_node.db_path of the parameter file)')
+    ap.add_argument('--calibration', help='calibration file (default: detector_node.calibration_file)')
+    ap.add_argument('--register', help='crossing register (default: localizer_node.register_path)')
+    args = ap.parse_args(argv)
+    try:
+        out = Path(args.out) if args.out else default_out(args.run)
+        if out.exists() or out.is_symlink():
+            raise ValueError(f'{out} exists: not overwritten (choose another --out)')
+        src = find_sources(args.run, args.params, args.db, args.calibration, args.register)
+        manifest = export_run(src, out)
+    except (OSError, ValueError) as exc:
+        print(f'aba-export: error: {exc}', file=sys.stderr)
+        return 2
+    raw = manifest['raw_bag']['size_bytes']
+    print(f'aba-export: {out}: {manifest["passages"]} passages, {manifest["assessments"]} assessments, '
+          f'{manifest["health_rows"]} health rows; {manifest["bundle_size_bytes"] / 1e6:.2f} MB '
+          f'({100 * manifest["bundle_size_bytes"] / max(raw, 1):.2f} % of the raw bag, {raw / 1e6:.1f} MB)')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
