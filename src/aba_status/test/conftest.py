@@ -9,3 +9,5 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / 'aba_acquisition' / 'test'))
+# ... and the detector tests' synthetic passage windows
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / 'crossing_detector' / 'test'))
