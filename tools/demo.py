@@ -7,7 +7,11 @@
 3. today's run LIVE: `aba-bringup` starts the bridge, localizer, detector and recorder as
    separate processes over DDS; every assessment is printed as it arrives;
 4. the recorded bag replayed offline through the batch path: same assessments as live;
-5. the per-crossing health table, the HTML report, and where the bag and the report are.
+5. the per-crossing health table, the HTML report, and where the bag and the report are;
+   the run bundle for the office (`aba-export`: passages, assessments, rows, report, manifest).
+
+While the live run goes on, `aba-status` serves the operator's page (its address is printed)
+and `aba-aggregator` rolls every node's status up into the coach status it shows.
 
 `--scenario short` runs the same on the short test route (used by the system test).
 """
@@ -84,7 +88,21 @@ def previous_run(out: Path, scenario: str, calibration: Path, db: Path) -> Path:
     return out / 'previous_assessed'
 
 
-def live_profile(out: Path, scenario: str, calibration: Path, db: Path, rate: float) -> Path:
+def add_operator_nodes(doc: dict, status_port: int) -> None:
+    """The coach status aggregator and the operator's page, started with the chain."""
+    cfg = doc['aba_bringup']['ros__parameters']
+    chain = list(cfg['nodes'])
+    for name, exe in (('aba_aggregator', 'aba-aggregator'), ('aba_status', 'aba-status')):
+        if name not in cfg['nodes']:
+            cfg['nodes'].append(name)
+            cfg['executables'].append(exe)
+            if 'stop_order' in cfg:
+                cfg['stop_order'].append(name)   # after the chain: the page shows the last assessments
+    doc.setdefault('aba_aggregator', {'ros__parameters': {}})['ros__parameters'].setdefault('expected_nodes', chain)
+    doc.setdefault('aba_status', {'ros__parameters': {}})['ros__parameters']['port'] = status_port
+
+
+def live_profile(out: Path, scenario: str, calibration: Path, db: Path, rate: float, status_port: int) -> Path:
     """A copy of the 'simulated' bring-up profile with this run's paths."""
     doc = yaml.safe_load(PROFILE.read_text())
     doc['sim_bridge_node']['ros__parameters'].update(
@@ -93,6 +111,7 @@ def live_profile(out: Path, scenario: str, calibration: Path, db: Path, rate: fl
     doc['detector_node']['ros__parameters'].update(calibration_file=str(calibration), db_path=str(db),
                                                    wait_for_subscribers=2)   # the recorder and this monitor
     doc['aba_record']['ros__parameters'].update(output=str(out / 'live_bag'), run_id='live')
+    add_operator_nodes(doc, status_port)
     path = out / 'simulated.yaml'
     path.write_text(yaml.safe_dump(doc, sort_keys=False))
     return path
@@ -123,6 +142,8 @@ def live_run(out: Path, profile: Path) -> list:
 
     node.create_subscription(CrossingAssessment, 'crossings/assessment', on_assessment, EVENT_QOS)
     bringup = subprocess.Popen(['aba-bringup', str(profile), '--log-dir', str(out / 'logs')])
+    port = yaml.safe_load(profile.read_text())['aba_status']['ros__parameters']['port']
+    say(f'   status page: http://127.0.0.1:{port}/ (live while the run goes on; JSON at /api/status)')
     try:
         while bringup.poll() is None:
             rclpy.spin_once(node, timeout_sec=0.1)
@@ -203,6 +224,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--out', default=str(ROOT / 'out' / 'demo'))
     ap.add_argument('--rate', type=float, default=float(os.environ.get('DEMO_RATE', '1.0')),
                     help='live run pace, x real time (default 1; env DEMO_RATE)')
+    ap.add_argument('--status-port', type=int, default=int(os.environ.get('DEMO_STATUS_PORT', '8080')),
+                    help='port of the operator\'s status page (default 8080; env DEMO_STATUS_PORT)')
     args = ap.parse_args(argv)
     out = Path(args.out).resolve()
     if out.exists():
@@ -217,7 +240,7 @@ def main(argv: list[str] | None = None) -> int:
         bags.append(previous_run(out, previous_scn, calibration, db))
     else:   # the register of the live route
         tool('crossing-sim', 'route', scenario_path(live_scn), '--check', '--register', out / 'register.csv')
-    profile = live_profile(out, live_scn, calibration, db, args.rate)
+    profile = live_profile(out, live_scn, calibration, db, args.rate, args.status_port)
     messages = live_run(out, profile)
     from dataclasses import asdict
 
@@ -231,13 +254,19 @@ def main(argv: list[str] | None = None) -> int:
     print(format_table(records))
     report = out / 'report.html'
     tool('crossing-report', '--db', db, *[a for b in bags for a in ('--bag', b)], '--out', report)
+    bundle = out / 'bundle'
+    say('   run bundle for the office: ' + tool('aba-export', out / 'live_bag', '--out', bundle).strip())
+    manifest = json.loads((bundle / 'manifest.json').read_text())
     summary = {'assessments_live': len(messages), 'db_rows_live': len(records), 'replay_matched': matched,
                'replay_total': total, 'live_inputs_complete': inputs_ok, 'bag': str(out / 'live_bag'), 'report': str(report), 'db': str(db),
-               'truth': str(out / 'live_truth.json'), 'wall_time_s': round(time.monotonic() - T0, 1)}
+               'truth': str(out / 'live_truth.json'), 'bundle': str(bundle),
+               'bundle_bytes': manifest['bundle_size_bytes'], 'raw_bag_bytes': manifest['raw_bag']['size_bytes'],
+               'wall_time_s': round(time.monotonic() - T0, 1)}
     (out / 'summary.json').write_text(json.dumps(summary, indent=1))
     say(f'bag:    {out / "live_bag"}')
     say(f'report: {report}')
     say(f'health database: {db}')
+    say(f'bundle: {bundle}')
     ok = len(messages) == len(records) > 0 and matched == total and inputs_ok
     say('done' if ok else 'done, with differences (see above)')
     return 0 if ok else 1
