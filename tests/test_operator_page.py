@@ -81,9 +81,10 @@ def watched_demo(tmp_path_factory):
         deadline = time.monotonic() + 900
         while time.monotonic() < deadline and proc.poll() is None:
             status = api(url)
-            if status and len(status['last_assessments']) >= 2 and status['coach_level'] != 'STALE':
+            # S1 (OK) and S2 (ERROR) assessed, S3 not yet: a live chain with levels of two colours
+            if status and len(status['last_assessments']) >= 4 and status['coach_level'] != 'STALE':
                 seen['api'] = status
-                # the DOM after the page's script ran (and polled once more)
+                # the page is static: what the DOM shows, its script fetched from /api/status and rendered
                 seen['dom'] = chromium(exe, '--virtual-time-budget=3000', '--dump-dom', url).stdout
                 seen['after'] = api(url)
                 shot = out / 'status_page.png'
@@ -116,10 +117,11 @@ def test_page_shows_the_chain_assessments_newest_first(watched_demo):
     assert api_now['recording']['path'].endswith('live_bag') and api_now['disk_free_gb'] > 0
     assert {'localizer_node', 'detector_node', 'sim_bridge_node', 'aba_record'} <= {s['name'] for s in api_now['sensors']}
     dom = seen['dom']
-    rows = [r for r in dom.split('<tr class="assessment ')[1:]]
+    rows = dom.split('<tr class="assessment ')[1:]
     assert len(rows) >= len(api_now['last_assessments'])
     for a in api_now['last_assessments']:      # every assessment the page had is in the DOM, with its level
-        assert a['crossing_id'] in dom and a['message'] in dom.replace('&amp;', '&')
+        assert any(a['crossing_id'] in r and a['message'] in r.replace('&amp;', '&') and r.startswith(a['level'])
+                   for r in rows), a
     # what the chain produced: the same assessments are in the health database of the run
     con = sqlite3.connect(out / 'crossing_health.sqlite')
     messages = {r[0] for r in con.execute("SELECT message FROM assessments WHERE run_id = 'live'")}
@@ -133,7 +135,8 @@ def test_screenshot_shows_the_levels_in_colour(watched_demo):
     _, _, _, seen, _ = watched_demo
     pixels = np.asarray(Image.open(seen['shot']).convert('RGB')).astype(int)
     levels = {a['level'] for a in seen['api']['last_assessments']}
-    for level in levels & set(LEVEL_RGB):
+    assert levels >= {'OK', 'ERROR'}
+    for level in LEVEL_RGB:
         near = (np.abs(pixels - LEVEL_RGB[level]).sum(axis=2) < 30).sum()
         assert near > 200, (level, near)
 

@@ -31,7 +31,7 @@ PARAMS = (
     Param('run_id', '', 'run id shown; "" = the recorder\'s, else that of the assessments'),
     Param('max_assessments', 50, 'assessments kept on the page (newest first)', positive, '> 0'),
     Param('disk_path', '', 'where free disk space is measured; "" = the recorder\'s bag path'),
-    Param('stale_timeout_s', 5.0, 'no /diagnostics_agg (or gps/fix: gps_timeout_s) for this long: STALE [s]',
+    Param('stale_timeout_s', 5.0, 'no /diagnostics_agg for this long: coach STALE [s]',
           positive, '> 0'),
     Param('gps_timeout_s', 3.0, 'no gps/fix for this long: GPS STALE [s]', positive, '> 0'),
 )

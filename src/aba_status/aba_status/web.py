@@ -1,14 +1,13 @@
 """The operator's page over HTTP (aiohttp), in a thread of its own beside the ROS executor.
 
-`GET /` is one self-contained page (no external resource) whose inline script renders the
-status and polls `GET /api/status` every second, so it updates without a reload; the first
-snapshot is embedded in the page, so it shows the state at once (and in a DOM dump).
+`GET /` is one static, self-contained page (no external resource) whose inline script fetches
+`GET /api/status` at once and then every second and renders it: the page updates without a
+reload, and everything it shows came through the JSON API.
 """
 from __future__ import annotations
 
 import asyncio
 import ipaddress
-import json
 import os
 import threading
 from typing import Any, Callable
@@ -30,7 +29,7 @@ tr.OK td{background:#e8f5e9}tr.WARN td{background:#fff3e0}tr.ERROR td{background
 .meta{color:#666;font-size:.9em}
 </style></head><body>
 <h1>ABA measurement coach &mdash; run <span id="run_id"></span></h1>
-<div id="coach"></div>
+<div id="coach" class="lvl STALE">waiting for /api/status</div>
 <div class="grid">
 <div><h2>Sensors and nodes</h2><table id="sensors"></table></div>
 <div><h2>GPS</h2><table id="gps"></table><h2>Recording</h2><table id="recording"></table></div>
@@ -40,7 +39,7 @@ tr.OK td{background:#e8f5e9}tr.WARN td{background:#fff3e0}tr.ERROR td{background
 <th>channel</th><th>km/h</th><th>level</th><th>verdict</th></tr></thead><tbody></tbody></table>
 <p class="meta">updated <span id="updated"></span> &middot; <a href="/api/status">/api/status</a></p>
 <script>
-const POLL_MS = %(poll_ms)d;
+const POLL_MS = POLL_PERIOD_MS;
 function esc(v){return v===null||v===undefined?'&ndash;':String(v).replace(/[&<>"]/g,c=>({'&':'&amp;','<':'&lt;','>':'&gt;','"':'&quot;'}[c]));}
 function lvl(l){return '<span class="lvl '+esc(l)+'">'+esc(l)+'</span>';}
 function rows(pairs){return pairs.map(p=>'<tr><th>'+esc(p[0])+'</th><td>'+p[1]+'</td></tr>').join('');}
@@ -55,7 +54,7 @@ function render(s){
   document.getElementById('gps').innerHTML=rows([['state',lvl(g.level)+' '+esc(g.status)],
     ['position',g.fixed?num(g.latitude_deg,6)+', '+num(g.longitude_deg,6):'&ndash;'],
     ['sigma (horizontal)',g.horizontal_sigma_m===null||g.horizontal_sigma_m===undefined?'&ndash;':num(g.horizontal_sigma_m,2)+' m'],
-    ['last fix',esc(g.stamp_utc)]]);
+    ['last message',esc(g.stamp_utc)]]);
   const r=s.recording;
   document.getElementById('recording').innerHTML=r?rows([['state',lvl(r.level)+' '+esc(r.message)],['path',esc(r.path)],
     ['size',num(r.file_mb,1)+' MB'],['messages',esc(r.written)],['dropped',esc(r.dropped)],
@@ -71,10 +70,9 @@ async function poll(){
   catch(e){const c=document.getElementById('coach'); c.className='lvl STALE'; c.textContent='status page: '+e;}
   setTimeout(poll,POLL_MS);
 }
-render(%(initial)s);
-setTimeout(poll,POLL_MS);
+poll();
 </script></body></html>
-"""
+""".replace('POLL_PERIOD_MS', str(POLL_PERIOD_MS))
 
 
 def check_bind(bind: str) -> bool:
@@ -83,11 +81,6 @@ def check_bind(bind: str) -> bool:
     except ValueError:
         return False
     return True
-
-
-def render_page(snapshot: dict[str, Any]) -> str:
-    initial = json.dumps(snapshot).replace('</', '<\\/')   # nothing in the data can close the script
-    return PAGE % {'poll_ms': POLL_PERIOD_MS, 'initial': initial}
 
 
 class StatusServer:
@@ -132,7 +125,7 @@ class StatusServer:
             self.port = self._runner.addresses[0][1]
 
     async def _page(self, _request: web.Request) -> web.Response:
-        return web.Response(text=render_page(self._snapshot()), content_type='text/html')
+        return web.Response(text=PAGE, content_type='text/html')
 
     async def _api(self, _request: web.Request) -> web.Response:
         return web.json_response(self._snapshot(), headers={'Cache-Control': 'no-store'})

@@ -93,8 +93,8 @@ def test_serves_what_the_chain_publishes(tmp_path):
         assert math.isclose(status['gps']['horizontal_sigma_m'], 1.5)
         assert status['recording']['file_mb'] == 12.5 and status['recording']['path'] == str(tmp_path / 'run')
         assert {s['name']: s['level'] for s in status['sensors']} == {'detector_node': 'WARN', '/tacho': 'OK'}
-        page = get(base + '/')
-        assert 'type 2 severity 3.1' in page and 'setTimeout(poll' in page
+        page = get(base + '/')   # static: its script renders /api/status (tests/test_operator_page.py)
+        assert "fetch('/api/status'" in page and 'const POLL_MS = 1000;' in page
         # a second instance on the same port: one line, exit code 2, the first one keeps serving
         clash = start_node('aba-status', {'port': port})
         clash.wait(60)
