@@ -60,11 +60,8 @@ class RunSources:
 
 
 def sha256(path: Path) -> str:
-    h = hashlib.sha256()
     with open(path, 'rb') as f:
-        for block in iter(lambda: f.read(1 << 20), b''):
-            h.update(block)
-    return h.hexdigest()
+        return hashlib.file_digest(f, 'sha256').hexdigest()
 
 
 def utc_text(ns: int | None) -> str | None:

@@ -11,13 +11,12 @@ import pytest
 import yaml
 
 from aba_acquisition.bag import BagWriter, bag_info, run_metadata
-from crossing_detector.assess import DEFAULT_CONFIG, nominal_gamma
+from crossing_detector.assess import DEFAULT_CONFIG
 from crossing_detector.assessment_conv import assessment_to_msg
-from crossing_detector.calibration import Calibration, ReferenceSample
 from crossing_detector.evaluation import evaluate
 from crossing_detector.health_db import HealthDB, health_record
 from crossing_detector.passage_conv import passage_to_msg
-from synthetic_passages import synthetic_passage
+from synthetic_passages import nominal_calibration, synthetic_passage
 
 T0_NS = 1_735_700_000_000_000_000
 RUN = {'D1': 'nominal', 'D2': 'type1', 'D3': 'type2', 'D4': 'degraded'}
@@ -33,12 +32,7 @@ def run_tool(*args) -> subprocess.CompletedProcess:
 def recorded(tmp_path_factory):
     """A run folder as aba-record leaves it, and the files of its profile."""
     tmp = tmp_path_factory.mktemp('run')
-    samples = []
-    for i, v in enumerate((20.0, 30.0, 40.0)):
-        p = synthetic_passage('nominal', speed_mps=v, seed=i)
-        samples.append(ReferenceSample(p.crossing_type, p.direction, p.wheel, v,
-                                       nominal_gamma(p.aba, p.sample_rate_hz, DEFAULT_CONFIG, p.impact_index)))
-    cal = Calibration.fit(samples, DEFAULT_CONFIG)
+    cal = nominal_calibration()
     cal.save(tmp / 'calibration.yaml')
     (tmp / 'register.csv').write_text('id,type,lat,lon,heading_deg,nose_side,track\n' + ''.join(
         f'{c},54E1-1:9,52.10{i},5.10{i},45.0,left,1\n' for i, c in enumerate(RUN)))

@@ -50,3 +50,15 @@ def synthetic_passage(kind: str, crossing_id: str = 'X1', crossing_type: str = '
                    channel_name='a1_left_z', speed_mps=speed_mps, sample_rate_hz=FS_HZ, aba=aba,
                    distance_m=distance_m, impact_index=impact, stamp_ns=stamp_ns, run_id=run_id,
                    impact_distance_m=0.3, position_sigma_m=0.2, complete=complete, flags=list(flags or []))
+
+
+def nominal_calibration(speeds_mps=(20.0, 30.0, 40.0)):
+    """A calibration fitted on nominal synthetic passages (facing, leading) at `speeds_mps`."""
+    from crossing_detector.assess import DEFAULT_CONFIG, nominal_gamma
+    from crossing_detector.calibration import Calibration, ReferenceSample
+    samples = []
+    for i, v in enumerate(speeds_mps):
+        p = synthetic_passage('nominal', speed_mps=v, seed=i)
+        samples.append(ReferenceSample(p.crossing_type, p.direction, p.wheel, v,
+                                       nominal_gamma(p.aba, p.sample_rate_hz, DEFAULT_CONFIG, p.impact_index)))
+    return Calibration.fit(samples, DEFAULT_CONFIG)

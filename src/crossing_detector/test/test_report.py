@@ -12,14 +12,13 @@ import pytest
 from PIL import Image
 
 from aba_acquisition.bag import BagWriter
-from crossing_detector.assess import DEFAULT_CONFIG, nominal_gamma
-from crossing_detector.calibration import Calibration, ReferenceSample
+from crossing_detector.assess import DEFAULT_CONFIG
 from crossing_detector.evaluation import evaluate
 from crossing_detector.health_db import HealthDB, health_record
 from crossing_detector.passage_conv import passage_to_msg
 from crossing_detector.report import change
 
-from synthetic_passages import synthetic_passage
+from synthetic_passages import nominal_calibration, synthetic_passage
 
 DAY_NS = 86_400 * 10**9
 PLAN = {   # run -> crossing -> (kind, passage overrides)
@@ -33,12 +32,7 @@ PLAN = {   # run -> crossing -> (kind, passage overrides)
 @pytest.fixture(scope='module')
 def data(tmp_path_factory):
     tmp = tmp_path_factory.mktemp('report')
-    samples = []
-    for i, v in enumerate((20.0, 30.0, 40.0)):
-        p = synthetic_passage('nominal', speed_mps=v, seed=i)
-        samples.append(ReferenceSample(p.crossing_type, p.direction, p.wheel, v,
-                                       nominal_gamma(p.aba, p.sample_rate_hz, DEFAULT_CONFIG, p.impact_index)))
-    cal = Calibration.fit(samples, DEFAULT_CONFIG)
+    cal = nominal_calibration()
     bags = []
     with HealthDB(tmp / 'health.sqlite') as db:
         for k, (run, crossings) in enumerate(PLAN.items()):
