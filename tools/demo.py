@@ -22,6 +22,7 @@ import json
 import math
 import os
 import shutil
+import socket
 import subprocess
 import sys
 import time
@@ -88,6 +89,18 @@ def previous_run(out: Path, scenario: str, calibration: Path, db: Path) -> Path:
     return out / 'previous_assessed'
 
 
+def status_port_free(preferred: int) -> int:
+    """`preferred` if nothing listens there, else a free port (another demo may hold 8080)."""
+    with socket.socket() as s:
+        try:
+            s.bind(('127.0.0.1', preferred))
+            return preferred
+        except OSError:
+            s.bind(('127.0.0.1', 0))
+            say(f'   port {preferred} is in use: the status page takes {s.getsockname()[1]}')
+            return s.getsockname()[1]
+
+
 def add_operator_nodes(doc: dict, status_port: int) -> None:
     """The coach status aggregator and the operator's page, started with the chain."""
     cfg = doc['aba_bringup']['ros__parameters']
@@ -109,7 +122,7 @@ def live_profile(out: Path, scenario: str, calibration: Path, db: Path, rate: fl
         scenario=str(scenario_path(scenario)), rate=float(rate), truth_path=str(out / 'live_truth.json'))
     doc['localizer_node']['ros__parameters'].update(register_path=str(out / 'register.csv'), run_id='live')
     doc['detector_node']['ros__parameters'].update(calibration_file=str(calibration), db_path=str(db),
-                                                   wait_for_subscribers=2)   # the recorder and this monitor
+                                                   wait_for_subscribers=3)   # recorder, this monitor, page
     doc['aba_record']['ros__parameters'].update(output=str(out / 'live_bag'), run_id='live')
     add_operator_nodes(doc, status_port)
     path = out / 'simulated.yaml'
@@ -240,7 +253,7 @@ def main(argv: list[str] | None = None) -> int:
         bags.append(previous_run(out, previous_scn, calibration, db))
     else:   # the register of the live route
         tool('crossing-sim', 'route', scenario_path(live_scn), '--check', '--register', out / 'register.csv')
-    profile = live_profile(out, live_scn, calibration, db, args.rate, args.status_port)
+    profile = live_profile(out, live_scn, calibration, db, args.rate, status_port_free(args.status_port))
     messages = live_run(out, profile)
     from dataclasses import asdict
 
