@@ -1,6 +1,7 @@
 """`aba-export RUN [--out BUNDLE]`: the run bundle that goes to the office.
 
-From a run recorded by aba-record (a rosbag2 folder) and the health database, one folder with
+From a run recorded by aba-record (a rosbag2 folder) and the health database, one folder (or,
+with `--out NAME.tar.gz`, one archive of it) with
 
     passages/         MCAP bag of the run's crossings/passage and crossings/assessment messages
                       (copied byte for byte from the recording: the windows the verdicts came from)
@@ -29,6 +30,7 @@ import json
 import os
 import shutil
 import sys
+import tarfile
 import warnings
 from dataclasses import dataclass
 from datetime import datetime, timezone
@@ -115,22 +117,35 @@ def default_out(run: str | Path) -> Path:
     return path.with_name(path.name + '_bundle')
 
 
+ARCHIVE_SUFFIXES = ('.tar.gz', '.tgz')
+
+
 def export_run(src: RunSources, out: Path) -> dict[str, Any]:
-    """Write the bundle at `out` (must not exist); returns the manifest."""
+    """Write the bundle at `out` (must not exist): a folder, or a gzipped tar of it when `out`
+    ends with .tar.gz / .tgz. Returns the manifest."""
     out = Path(out)
     if out.exists() or out.is_symlink():
         raise ValueError(f'{out} exists: not overwritten (choose another --out)')
+    archive = out.name.endswith(ARCHIVE_SUFFIXES)
+    stem = out.name[:-len(next(s for s in ARCHIVE_SUFFIXES if out.name.endswith(s)))] if archive else out.name
     tmp = out.with_name(f'.{out.name}.partial-{os.getpid()}')
-    if tmp.exists():
-        shutil.rmtree(tmp)
-    tmp.mkdir(parents=True)
+    folder = tmp / stem if archive else tmp
+    for leftover in (tmp, Path(f'{tmp}.tar.gz')):
+        if leftover.exists():
+            shutil.rmtree(leftover) if leftover.is_dir() else leftover.unlink()
+    folder.mkdir(parents=True)
     try:
-        manifest = _write_bundle(src, tmp)
-        (tmp / 'manifest.json').write_text(json.dumps(manifest, indent=1) + '\n')
-        os.rename(tmp, out)   # atomic; fails rather than replace a folder that appeared meanwhile
-    except BaseException:
+        manifest = _write_bundle(src, folder)
+        (folder / 'manifest.json').write_text(json.dumps(manifest, indent=1) + '\n')
+        if archive:
+            with tarfile.open(f'{tmp}.tar.gz', 'w:gz') as tar:
+                tar.add(folder, arcname=stem)
+            os.link(f'{tmp}.tar.gz', out)   # fails if `out` appeared meanwhile: never replaced
+        else:
+            os.rename(tmp, out)   # atomic; a folder that appeared meanwhile is replaced only if empty
+    finally:
         shutil.rmtree(tmp, ignore_errors=True)
-        raise
+        Path(f'{tmp}.tar.gz').unlink(missing_ok=True)
     return manifest
 
 
@@ -219,7 +234,8 @@ def _copy_rows(db_path: Path, target: Path, run_ids: set[str]) -> int:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog='aba-export', description=__doc__.split('\n\n')[0])
     ap.add_argument('run', help='run folder recorded by aba-record (a rosbag2 folder)')
-    ap.add_argument('--out', help='bundle folder to create (default: RUN_bundle beside RUN); never overwritten')
+    ap.add_argument('--out', help='bundle folder to create, or NAME.tar.gz for an archive of it (default: '
+                    'RUN_bundle beside RUN); never overwritten')
     ap.add_argument('--params', help='parameter file of the run (default: the one the recorder was started with)')
     ap.add_argument('--db', help='health database (default: detector_node.db_path of the parameter file)')
     ap.add_argument('--calibration', help='calibration file (default: detector_node.calibration_file)')
@@ -235,9 +251,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f'aba-export: error: {exc}', file=sys.stderr)
         return 2
     raw = manifest['raw_bag']['size_bytes']
+    size = out.stat().st_size if out.is_file() else manifest['bundle_size_bytes']
     print(f'aba-export: {out}: {manifest["passages"]} passages, {manifest["assessments"]} assessments, '
-          f'{manifest["health_rows"]} health rows; {manifest["bundle_size_bytes"] / 1e6:.2f} MB '
-          f'({100 * manifest["bundle_size_bytes"] / max(raw, 1):.2f} % of the raw bag, {raw / 1e6:.1f} MB)')
+          f'{manifest["health_rows"]} health rows; {size / 1e6:.2f} MB '
+          f'({100 * size / max(raw, 1):.2f} % of the raw bag, {raw / 1e6:.1f} MB)')
     return 0
 
 

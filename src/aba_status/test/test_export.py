@@ -6,6 +6,7 @@ import hashlib
 import json
 import sqlite3
 import subprocess
+import tarfile
 
 import pytest
 import yaml
@@ -120,3 +121,18 @@ def test_bad_input_one_line_nothing_overwritten(recorded, bundle, tmp_path):
     assert {p: p.read_bytes() for p in bundle.rglob('*') if p.is_file()} == before
     proc = run_tool('aba-export', recorded / 'run', '--out', tmp_path / 'b2', '--db', tmp_path / 'nope.sqlite')
     assert proc.returncode == 2 and 'health database' in proc.stderr and not (tmp_path / 'b2').exists()
+
+
+def test_archive_holds_the_same_bundle(recorded, bundle, tmp_path):
+    target = tmp_path / 'r1.tar.gz'
+    proc = run_tool('aba-export', recorded / 'run', '--out', target)
+    assert proc.returncode == 0, proc.stderr
+    with tarfile.open(target) as tar:
+        names = set(tar.getnames())
+        manifest = json.load(tar.extractfile('r1/manifest.json'))
+    assert {'r1/health.sqlite', 'r1/report.html', 'r1/parameters.yaml', 'r1/passages'} <= names
+    assert manifest['health_rows'] == 4 and manifest['run_id'] == 'r1'
+    assert sorted(p.name for p in tmp_path.iterdir()) == ['r1.tar.gz']   # no temporary left
+    before = target.read_bytes()
+    proc = run_tool('aba-export', recorded / 'run', '--out', target)
+    assert proc.returncode == 2 and 'exists: not overwritten' in proc.stderr and target.read_bytes() == before
