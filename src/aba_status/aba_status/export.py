@@ -5,7 +5,8 @@ with `--out NAME.tar.gz`, one archive of it) with
 
     passages/         MCAP bag of the run's crossings/passage and crossings/assessment messages
                       (copied byte for byte from the recording: the windows the verdicts came from)
-    health.sqlite     the run's rows of the health database (same schema, crossing_detector.health_db)
+    health.sqlite     the run's rows of the health store (SQLite, or PostgreSQL by URL), as a
+                      SQLite file of the same schema (crossing_detector.health_db)
     report.html       crossing-report of those rows and windows
     parameters.yaml, calibration.yaml, register.*   copies of the files the run was made with
     manifest.json     software version, those files with their sha256, coach, run id, start / end
@@ -40,7 +41,7 @@ from typing import Any
 from aba_acquisition import bag
 from aba_acquisition.params import load_node_params
 from crossing_detector import SOFTWARE_VERSION
-from crossing_detector.health_db import HealthDB
+from crossing_detector.health_db import HealthDB, parse_db_url, redact_url
 
 from . import __version__
 
@@ -56,7 +57,7 @@ class RunSources:
     info: bag.BagInfo
     run: dict[str, str]                 # the recording's aba_run metadata
     params: Path
-    db: Path
+    db: str                             # health store address (HealthDB: a file or a URL)
     calibration: Path | None
     register: Path | None
 
@@ -96,20 +97,23 @@ def find_sources(run: str | Path, params: str | None = None, db: str | None = No
     det = load_node_params(str(params_path), 'detector_node')
     loc = load_node_params(str(params_path), 'localizer_node')
 
-    def pick(given: str | None, from_profile: str, what: str, required: bool) -> Path | None:
+    def pick(given: str | None, from_profile: str, what: str) -> Path | None:
         text = given if given is not None else from_profile
         if not text:
-            if required:
-                raise ValueError(f'no {what}: give it as an option or in {params_path}')
             return None
         path = Path(text).expanduser()
         if not path.is_file():
             raise ValueError(f'{what} {path} does not exist')
         return path
-    return RunSources(bag_dir, info, dict(meta), params_path,
-                      pick(db, str(det.get('db_path', '')), 'health database', True),
-                      pick(calibration, str(det.get('calibration_file', '')), 'calibration file', False),
-                      pick(register, str(loc.get('register_path', '')), 'register', False))
+    db_address = db if db is not None else str(det.get('db_path', ''))
+    if not db_address:
+        raise ValueError(f'no health database: give --db or detector_node.db_path in {params_path}')
+    kind, target = parse_db_url(db_address)   # a file, sqlite:///PATH or postgresql://...
+    if kind == 'sqlite' and not Path(target).is_file():
+        raise ValueError(f'health database {target} does not exist')
+    return RunSources(bag_dir, info, dict(meta), params_path, db_address,
+                      pick(calibration, str(det.get('calibration_file', '')), 'calibration file'),
+                      pick(register, str(loc.get('register_path', '')), 'register'))
 
 
 def default_out(run: str | Path) -> Path:
@@ -181,7 +185,7 @@ def _write_bundle(src: RunSources, tmp: Path) -> dict[str, Any]:
         'raw_bag': {'path': str(src.bag_dir.resolve()), 'size_bytes': src.info.size_bytes,
                     'messages': src.info.message_count,
                     'truncated_files': [str(p) for p in src.info.truncated_files]},
-        'health_db': str(src.db.resolve()),
+        'health_db': redact_url(src.db),
         'bundle_size_bytes': size, 'reprocess': ' '.join(reprocess),
         'created_utc': datetime.now(timezone.utc).isoformat(timespec='seconds'),
     }
@@ -217,10 +221,10 @@ def _copy_events(src: RunSources, target: Path) -> tuple[set[str], list[tuple], 
     return run_ids, keys, counts
 
 
-def _copy_rows(db_path: Path, target: Path, run_ids: set[str]) -> int:
+def _copy_rows(db_address: str, target: Path, run_ids: set[str]) -> int:
     """The rows of `run_ids` into a new health database (HealthDB's public API on both sides)."""
     n = 0
-    with HealthDB(db_path) as source, HealthDB(target) as out:
+    with HealthDB(db_address) as source, HealthDB(target) as out:
         for crossing_id in source.crossing_ids():
             for record in source.history(crossing_id):
                 if record.run_id in run_ids:
@@ -237,7 +241,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--out', help='bundle folder to create, or NAME.tar.gz for an archive of it (default: '
                     'RUN_bundle beside RUN); never overwritten')
     ap.add_argument('--params', help='parameter file of the run (default: the one the recorder was started with)')
-    ap.add_argument('--db', help='health database (default: detector_node.db_path of the parameter file)')
+    ap.add_argument('--db', help='health store: a SQLite file or a postgresql:// URL (default: detector_node.db_path '
+                    'of the parameter file)')
     ap.add_argument('--calibration', help='calibration file (default: detector_node.calibration_file)')
     ap.add_argument('--register', help='crossing register (default: localizer_node.register_path)')
     args = ap.parse_args(argv)

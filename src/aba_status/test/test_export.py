@@ -136,3 +136,19 @@ def test_archive_holds_the_same_bundle(recorded, bundle, tmp_path):
     before = target.read_bytes()
     proc = run_tool('aba-export', recorded / 'run', '--out', target)
     assert proc.returncode == 2 and 'exists: not overwritten' in proc.stderr and target.read_bytes() == before
+
+
+def test_export_from_a_postgresql_store(recorded, tmp_path):
+    """The health store by URL (issue 19): the run's rows come from PostgreSQL into the bundle."""
+    from crossing_detector.pg_local import LocalPostgres
+    with LocalPostgres() as pg:
+        url = pg.create_database('export_source')
+        with HealthDB(recorded / 'health.sqlite') as source, HealthDB(url) as target:
+            for cid in source.crossing_ids():
+                for record in source.history(cid):
+                    target.append(record)
+        proc = run_tool('aba-export', recorded / 'run', '--out', tmp_path / 'pg_bundle', '--db', url)
+        assert proc.returncode == 0, proc.stderr
+    m = json.loads((tmp_path / 'pg_bundle' / 'manifest.json').read_text())
+    assert m['health_rows'] == 4 and m['health_db'].startswith('postgresql://')
+    assert {r['run_id'] for r in rows(tmp_path / 'pg_bundle' / 'health.sqlite')} == {'r1'}
