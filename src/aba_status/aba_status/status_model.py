@@ -3,7 +3,8 @@
 `/api/status`. The ROS executor writes, the web server's thread reads: every access holds one lock.
 
 JSON keys: `run_id`, `coach_level`, `coach_message`, `gps`, `sensors`, `recording`,
-`disk_free_gb`, `last_assessments` (newest first), `updated_utc`. Whatever has not been heard
+`disk_free_gb`, `last_assessments` (wheel passages, newest first), `last_crossings` (crossing
+verdicts of crossings/health, newest first), `updated_utc`. Whatever has not been heard
 from lately is reported STALE, never OK.
 """
 from __future__ import annotations
@@ -58,6 +59,7 @@ class StatusModel:
         self._fix: dict[str, Any] | None = None
         self._fix_s: float | None = None
         self._assessments: collections.deque = collections.deque(maxlen=max_assessments)
+        self._crossings: collections.deque = collections.deque(maxlen=max_assessments)
         self._assessment_count = 0
 
     # -- writers (the ROS side)
@@ -86,6 +88,11 @@ class StatusModel:
             if not self.run_id and assessment.get('run_id'):
                 self.run_id = str(assessment['run_id'])
 
+    def add_crossing(self, verdict: Mapping[str, Any]) -> None:
+        """One crossings/health verdict (every wheel of a pass combined) as a dict (`crossing_dict`)."""
+        with self._lock:
+            self._crossings.appendleft(dict(verdict))
+
     # -- reader (the web side)
     def snapshot(self, now_s: float) -> dict[str, Any]:
         with self._lock:
@@ -94,6 +101,7 @@ class StatusModel:
             fix = dict(self._fix) if self._fix else None
             fix_age = None if self._fix_s is None else now_s - self._fix_s
             assessments = list(self._assessments)
+            crossings = list(self._crossings)
             count = self._assessment_count
             run_id = self.run_id
         fresh = agg_age is not None and agg_age <= self.agg_timeout_s
@@ -124,7 +132,7 @@ class StatusModel:
             run_id = recording.get('run_id') or ''
         return {'run_id': run_id, 'coach_level': coach_level, 'coach_message': coach_message, 'gps': gps,
                 'sensors': sensors, 'recording': recording, 'disk_free_gb': self._disk_free_gb(recording),
-                'last_assessments': assessments, 'assessments_total': count,
+                'last_assessments': assessments, 'assessments_total': count, 'last_crossings': crossings,
                 'updated_utc': datetime.now(timezone.utc).isoformat(timespec='seconds')}
 
     @staticmethod
@@ -157,3 +165,10 @@ def assessment_dict(run_id: str, crossing_id: str, stamp_ns: int, direction: str
             'speed_kmh': round(speed_mps * 3.6, 1) if math.isfinite(speed_mps) else None, 'assessed': assessed,
             'level': LEVEL_NAMES.get(level, 'STALE'), 'message': message}
 
+
+
+def crossing_dict(run_id: str, crossing_id: str, stamp_ns: int, direction: str, verdict: str, confidence: float,
+                  passages: int, wheels: int, level: int, message: str) -> dict[str, Any]:
+    return {'run_id': run_id, 'crossing_id': crossing_id, 'time_utc': utc_text(stamp_ns), 'direction': direction,
+            'verdict': verdict, 'confidence': round(confidence, 3) if math.isfinite(confidence) else None,
+            'passages': passages, 'wheels': wheels, 'level': LEVEL_NAMES.get(level, 'STALE'), 'message': message}

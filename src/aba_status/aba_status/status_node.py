@@ -1,7 +1,7 @@
 """`aba-status`: the operator's live page on http://127.0.0.1:8080/ (parameters `bind`, `port`).
 
-Thin ROS shell: `/diagnostics_agg` (from aba-aggregator), `gps/fix` and `crossings/assessment`
-are translated into `status_model.StatusModel`; `web.StatusServer` (aiohttp, its own thread)
+Thin ROS shell: `/diagnostics_agg` (from aba-aggregator), `gps/fix`, `crossings/assessment` and
+`crossings/health` are translated into `status_model.StatusModel`; `web.StatusServer` (aiohttp, its own thread)
 serves the page and `/api/status` from the model's snapshots.
 """
 from __future__ import annotations
@@ -9,7 +9,7 @@ from __future__ import annotations
 import sys
 import time
 
-from aba_msgs.msg import CrossingAssessment
+from aba_msgs.msg import CrossingAssessment, CrossingHealth
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
 from sensor_msgs.msg import NavSatFix
@@ -20,7 +20,7 @@ from aba_acquisition.qos import EVENT_QOS, SENSOR_QOS
 from crossing_detector.passage import DIRECTIONS, WHEELS
 
 from .aggregator_node import AGG_TOPIC
-from .status_model import StatusModel, assessment_dict, horizontal_sigma_m
+from .status_model import StatusModel, assessment_dict, crossing_dict, horizontal_sigma_m
 from .web import StatusServer, check_bind
 
 PARAMS = (
@@ -50,6 +50,7 @@ class StatusNode(Node):
         self.create_subscription(DiagnosticArray, AGG_TOPIC, self._on_agg, 10)
         self.create_subscription(NavSatFix, 'gps/fix', self._on_fix, SENSOR_QOS)
         self.create_subscription(CrossingAssessment, 'crossings/assessment', self._on_assessment, EVENT_QOS)
+        self.create_subscription(CrossingHealth, 'crossings/health', self._on_crossing, EVENT_QOS)
         self.server = StatusServer(lambda: self.model.snapshot(time.monotonic()), p['bind'], p['port'])
         self.server.start()
         # printed, not only logged: the operator (and make demo) read the address here
@@ -72,6 +73,12 @@ class StatusNode(Node):
             m.run_id, m.crossing_id, stamp_ns, DIRECTIONS[m.direction] if m.direction < len(DIRECTIONS) else '?',
             WHEELS[m.wheel] if m.wheel < len(WHEELS) else '?', m.channel_name, m.speed_mps, m.assessed,
             m.level, m.message))
+
+    def _on_crossing(self, m: CrossingHealth) -> None:
+        stamp_ns = m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
+        self.model.add_crossing(crossing_dict(
+            m.run_id, m.crossing_id, stamp_ns, DIRECTIONS[m.direction] if m.direction < len(DIRECTIONS) else '?',
+            m.verdict, m.confidence, m.passages, m.wheels, m.level, m.message))
 
     def destroy_node(self) -> None:
         self.server.stop()

@@ -37,6 +37,9 @@ tr.OK td{background:#e8f5e9}tr.WARN td{background:#fff3e0}tr.ERROR td{background
 <h2>Last assessments (newest first, <span id="n_assessments">0</span> in this run)</h2>
 <table id="assessments"><thead><tr><th>time (UTC)</th><th>crossing</th><th>direction</th><th>wheel</th>
 <th>channel</th><th>km/h</th><th>level</th><th>verdict</th></tr></thead><tbody></tbody></table>
+<h2>Last crossing verdicts (every wheel of a pass combined)</h2>
+<table id="crossings"><thead><tr><th>time (UTC)</th><th>crossing</th><th>direction</th><th>verdict</th>
+<th>confidence</th><th>wheels</th><th>level</th><th>message</th></tr></thead><tbody></tbody></table>
 <p class="meta">updated <span id="updated"></span> &middot; <a href="/api/status">/api/status</a></p>
 <script>
 const POLL_MS = POLL_PERIOD_MS;
@@ -63,6 +66,9 @@ function render(s){
   document.querySelector('#assessments tbody').innerHTML=s.last_assessments.map(a=>'<tr class="assessment '+esc(a.level)+'"><td>'+
     esc(a.time_utc)+'</td><td>'+esc(a.crossing_id)+'</td><td>'+esc(a.direction)+'</td><td>'+esc(a.wheel)+'</td><td>'+
     esc(a.channel_name)+'</td><td>'+num(a.speed_kmh,1)+'</td><td>'+lvl(a.level)+'</td><td>'+esc(a.message)+'</td></tr>').join('');
+  document.querySelector('#crossings tbody').innerHTML=s.last_crossings.map(c=>'<tr class="crossing '+esc(c.level)+'"><td>'+
+    esc(c.time_utc)+'</td><td>'+esc(c.crossing_id)+'</td><td>'+esc(c.direction)+'</td><td>'+esc(c.verdict)+'</td><td>'+
+    num(c.confidence,3)+'</td><td>'+esc(c.passages)+'/'+esc(c.wheels)+'</td><td>'+lvl(c.level)+'</td><td>'+esc(c.message)+'</td></tr>').join('');
   document.getElementById('updated').textContent=s.updated_utc;
 }
 async function poll(){

@@ -8,7 +8,7 @@ import time
 import urllib.request
 
 import rclpy
-from aba_msgs.msg import CrossingAssessment
+from aba_msgs.msg import CrossingAssessment, CrossingHealth
 from diagnostic_msgs.msg import DiagnosticArray
 from sensor_msgs.msg import NavSatFix, NavSatStatus
 
@@ -58,6 +58,7 @@ def test_serves_what_the_chain_publishes(tmp_path):
     agg = node.create_publisher(DiagnosticArray, '/diagnostics_agg', 10)
     fix = node.create_publisher(NavSatFix, 'gps/fix', SENSOR_QOS)
     ass = node.create_publisher(CrossingAssessment, 'crossings/assessment', EVENT_QOS)
+    health = node.create_publisher(CrossingHealth, 'crossings/health', EVENT_QOS)
     try:
         wait_http(base + '/api/status', proc)
         first = json.loads(get(base + '/api/status'))
@@ -67,6 +68,10 @@ def test_serves_what_the_chain_publishes(tmp_path):
             rclpy.spin_once(node, timeout_sec=0.1)
         for m in (assessment('D1', 0, 'nominal'), assessment('D6', 2, 'type 2 severity 3.1')):
             ass.publish(m)
+        while health.get_subscription_count() == 0:
+            rclpy.spin_once(node, timeout_sec=0.1)
+        health.publish(CrossingHealth(run_id='run-7', crossing_id='D6', direction=0, verdict='type2', confidence=0.97,
+                                      passages=2, wheels=2, level=2, message='type 2 on both wheels'))
         deadline = time.monotonic() + 30
         status = first
         while time.monotonic() < deadline:
@@ -83,13 +88,17 @@ def test_serves_what_the_chain_publishes(tmp_path):
             f.status.status = NavSatStatus.STATUS_FIX
             fix.publish(f)
             status = json.loads(get(base + '/api/status'))
-            if len(status['last_assessments']) == 2 and status['coach_level'] == 'WARN' and status['gps']['fixed']:
+            if (len(status['last_assessments']) == 2 and status['last_crossings'] and status['coach_level'] == 'WARN'
+                    and status['gps']['fixed']):
                 break
             rclpy.spin_once(node, timeout_sec=0.2)
         assert [a['crossing_id'] for a in status['last_assessments']] == ['D6', 'D1']   # newest first
         assert status['last_assessments'][0]['level'] == 'ERROR'
         assert status['last_assessments'][0]['direction'] == 'trailing'
         assert status['coach_level'] == 'WARN' and status['run_id'] == 'run-7'
+        assert status['last_crossings'][0] | {'time_utc': None} == {
+            'run_id': 'run-7', 'crossing_id': 'D6', 'time_utc': None, 'direction': 'facing', 'verdict': 'type2',
+            'confidence': 0.97, 'passages': 2, 'wheels': 2, 'level': 'ERROR', 'message': 'type 2 on both wheels'}
         assert math.isclose(status['gps']['horizontal_sigma_m'], 1.5)
         assert status['recording']['file_mb'] == 12.5 and status['recording']['path'] == str(tmp_path / 'run')
         assert {s['name']: s['level'] for s in status['sensors']} == {'detector_node': 'WARN', '/tacho': 'OK'}
