@@ -3,8 +3,9 @@
 From a run recorded by aba-record (a rosbag2 folder) and the health database, one folder (or,
 with `--out NAME.tar.gz`, one archive of it) with
 
-    passages/         MCAP bag of the run's crossings/passage and crossings/assessment messages
-                      (copied byte for byte from the recording: the windows the verdicts came from)
+    passages/         MCAP bag of the run's crossings/passage, crossings/assessment and
+                      crossings/health messages (copied byte for byte from the recording: the
+                      windows the verdicts came from)
     health.sqlite     the run's rows of the health store (SQLite, or PostgreSQL by URL), as a
                       SQLite file of the same schema (crossing_detector.health_db)
     report.html       crossing-report of those rows and windows
@@ -46,6 +47,7 @@ from crossing_detector.health_db import HealthDB, parse_db_url, redact_url
 from . import __version__
 
 PASSAGE_TOPIC, ASSESSMENT_TOPIC = '/crossings/passage', '/crossings/assessment'
+VERDICT_TOPIC = '/crossings/health'   # crossing verdicts (every wheel of a pass combined), when recorded
 BUNDLE_FORMAT = 'aba_status.run_bundle'
 BUNDLE_VERSION = 1
 
@@ -180,7 +182,8 @@ def _write_bundle(src: RunSources, tmp: Path) -> dict[str, Any]:
         'software_version': {'recording': src.run.get('software_version', ''), 'detector': SOFTWARE_VERSION,
                              'exporter': f'aba_status {__version__}'},
         **files,
-        'passages': n[PASSAGE_TOPIC], 'assessments': n[ASSESSMENT_TOPIC], 'health_rows': rows,
+        'passages': n[PASSAGE_TOPIC], 'assessments': n[ASSESSMENT_TOPIC], 'crossing_verdicts': n[VERDICT_TOPIC],
+        'health_rows': rows,
         'assessment_run_ids': sorted(run_ids),
         'raw_bag': {'path': str(src.bag_dir.resolve()), 'size_bytes': src.info.size_bytes,
                     'messages': src.info.message_count,
@@ -200,7 +203,7 @@ def _copy(source: Path, target: Path) -> dict[str, Any]:
 def _copy_events(src: RunSources, target: Path) -> tuple[set[str], list[tuple], dict[str, int]]:
     """Passages and assessments into a new bag, CDR unchanged; the run ids and keys of the assessments."""
     run_ids, keys = set(), []
-    counts = {PASSAGE_TOPIC: 0, ASSESSMENT_TOPIC: 0}
+    counts = {PASSAGE_TOPIC: 0, ASSESSMENT_TOPIC: 0, VERDICT_TOPIC: 0}
     with bag.BagWriter(target, {**src.run, 'exported_from': str(src.bag_dir.resolve())}) as writer:
         for topic in counts:
             if topic in src.info.topics:
