@@ -81,3 +81,28 @@ def test_wrong_schema_version_is_refused(tmp_path):
     conn.close()
     with pytest.raises(ValueError, match='schema'):
         HealthDB(path)
+
+
+def test_localization_integrity_is_stored_and_a_schema_2_file_upgraded(tmp_path):
+    from crossing_detector.health_db import INTEGRITY_COLUMNS
+    path = tmp_path / 'h.sqlite'
+    with HealthDB(path) as db:
+        db.append(record(position_sigma_m=0.42, impact_where_expected=False))
+        r = db.history('X1')[0]
+        assert (r.position_sigma_m, r.impact_where_expected) == (0.42, False)
+    old = tmp_path / 'old.sqlite'                 # rebuilt as the schema-2 software left it
+    with HealthDB(old) as db:
+        db.append(record())
+    conn = sqlite3.connect(old)
+    with conn:
+        conn.executescript("DELETE FROM schema_version WHERE version = 3;"
+                           "UPDATE meta SET value = '2' WHERE key = 'schema_version';" + ''.join(
+                               f'ALTER TABLE {t} DROP COLUMN {name};' for t in ('assessments', 'assessment_versions')
+                               for name, _ in INTEGRITY_COLUMNS))
+    conn.close()
+    with HealthDB(old) as db:
+        assert db.schema_versions()[-1] == 3
+        (r,) = db.history('X1')
+        assert r.position_sigma_m is None and r.impact_where_expected is None    # unknown, not "fine"
+        db.append(record(stamp_ns=2_000, position_sigma_m=0.1, impact_where_expected=True))
+        assert db.history('X1')[1].impact_where_expected is True
