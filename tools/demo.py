@@ -27,7 +27,7 @@ import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 SIM_CONFIG = ROOT / 'src' / 'crossing_sim_bridge' / 'config'
-PROFILE = ROOT / 'src' / 'crossing_detector' / 'config' / 'simulated.yaml'
+PROFILE = ROOT / 'src' / 'aba_bringup' / 'config' / 'simulated.yaml'
 ROUTES = {   # name: (calibration scenario, previous run or None, live run)
     'demo': ('scenario_calibration.yaml', 'scenario_demo.yaml', 'scenario_demo_repaired.yaml'),
     'short': ('scenario_short_calibration.yaml', None, 'scenario_short.yaml'),

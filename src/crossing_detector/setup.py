@@ -29,7 +29,6 @@ setup(
             'crossing-calibrate = crossing_detector.cli_calibrate:main',
             'crossing-report = crossing_detector.cli_report:main',
             'crossing-batch = crossing_detector.cli_batch:main',
-            'aba-bringup = crossing_detector.bringup:main',
         ],
     },
 )

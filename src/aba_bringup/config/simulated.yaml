@@ -1,7 +1,7 @@
 # Bring-up profile "simulated": the simulation bridge instead of the acquisition nodes, then the
 # onboard chain and the recorder. Standard ROS 2 parameter format: every node of the profile can
 # also be started alone with `--ros-args --params-file simulated.yaml`.
-#   aba-bringup src/crossing_detector/config/simulated.yaml      (from the repository root)
+#   aba-bringup src/aba_bringup/config/simulated.yaml      (from the repository root)
 # Relative paths are relative to the working directory. `make demo` writes a copy with its own
 # output paths (out/demo/) and run id.
 aba_bringup:

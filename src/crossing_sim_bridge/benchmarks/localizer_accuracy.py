@@ -5,7 +5,7 @@ directions. Prints found / missed / invented passages, direction and wheel corre
 impact origin error (the window origin's true distance from the simulated impact).
 
     python benchmarks/localizer_accuracy.py [--crossings 12] [--speed 15] [--seeds 1 2 3]
-    python benchmarks/localizer_accuracy.py --bridge ../crossing_sim_bridge/config/scenario_demo.yaml
+    python benchmarks/localizer_accuracy.py --bridge config/scenario_demo.yaml
 
 The default generator is `crossing_detector.localizer_sim` (damped 280/550 Hz bursts); with
 ``--bridge`` the run comes from the simulation bridge (`crossing_sim_bridge.coach_run`: FE-based
