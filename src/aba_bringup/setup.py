@@ -23,6 +23,7 @@ setup(
     entry_points={
         'console_scripts': [
             'aba-bringup = aba_bringup.bringup:main',
+            'aba-service = aba_bringup.service:main',
         ],
     },
 )

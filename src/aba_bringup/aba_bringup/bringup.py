@@ -1,83 +1,141 @@
 """`aba-bringup PROFILE.yaml`: start a profile of the suite's nodes as separate processes.
 
 The profile is a standard ROS 2 parameter file (it works as is with `--ros-args --params-file`);
-its `aba_bringup` entry lists what to start:
+its `aba_bringup` entry lists what to start and how to supervise it (`aba_bringup.profile`).
 
-    aba_bringup:
-      ros__parameters:
-        nodes: [sim_bridge_node, localizer_node, detector_node, aba_record]
-        executables: [sim_bridge_node, localizer_node, detector_node, aba-record]
-        finite_nodes: [sim_bridge_node]   # may exit 0 by themselves; then the run is over
-        stop_order: [sim_bridge_node, localizer_node, detector_node, aba_record]
-        ready_timeout_s: 30.0
-        finish_grace_s: 5.0               # after the finite nodes end, time for the rest to drain
-
-Every node gets `--ros-args -r __node:=<name> --params-file PROFILE.yaml`. The tool waits until
-every node is on the ROS graph, forwards SIGINT/SIGTERM, stops all nodes when a finite node has
-finished, and exits non-zero naming the node when one dies or does not come up. Nodes are
-stopped one at a time in `stop_order` (default: the reverse of `nodes`), sources first, so what
-a node flushes on its way out (the localizer's last passages) reaches the nodes after it.
+The whole profile is checked first (every executable on PATH, every name known): a bad profile is
+one line on stderr, exit 2, and nothing is started. Every node gets `--ros-args -r
+__node:=<name> --params-file PROFILE.yaml`. The tool waits until every node is on the ROS graph,
+forwards SIGINT/SIGTERM, restarts the `respawn` nodes that die, stops all nodes when a finite node
+has finished or a `required` node is down for good, and exits non-zero naming every node that
+failed. Nodes are stopped one at a time in `stop_order`, sources first, so what a node flushes on
+its way out (the localizer's last passages) reaches the nodes after it. No node outlives the
+tool, even when it is SIGKILLed (`supervisor`). Node `aba_bringup` publishes one status per node
+on `/diagnostics` ("aba_bringup: <node>": state, pid, restarts, last exit code). Under systemd
+(`Type=notify`, see `aba-service`) it reports READY=1 once every node is up and WATCHDOG=1 while
+it supervises.
 """
 from __future__ import annotations
 
 import argparse
-import os
 import signal
 import sys
 import time
 
-import yaml
+from .profile import Profile, ProfileError, load_profile
+from .sd_notify import Notifier
+from .supervisor import Event, NodeState, StartError, Supervisor
 
-from .supervisor import NodeSpec, ProcessGroup
-
-
-def load_profile(path: str) -> tuple[list[NodeSpec], list[str], float, float]:
-    with open(path) as f:
-        doc = yaml.safe_load(f) or {}
-    try:
-        cfg = doc['aba_bringup']['ros__parameters']
-        nodes = list(cfg['nodes'])
-    except (KeyError, TypeError):
-        raise ValueError(f'{path}: no aba_bringup.ros__parameters.nodes list') from None
-    executables = list(cfg.get('executables', nodes))
-    if len(executables) != len(nodes):
-        raise ValueError(f'{path}: executables has {len(executables)} entries, nodes {len(nodes)}')
-    finite = set(cfg.get('finite_nodes', []))
-    unknown = finite - set(nodes)
-    if unknown:
-        raise ValueError(f'{path}: finite_nodes not in nodes: {sorted(unknown)}')
-    stop_order = list(cfg.get('stop_order', nodes[::-1]))
-    if sorted(stop_order) != sorted(nodes):
-        raise ValueError(f'{path}: stop_order must list every node once: {stop_order} vs {nodes}')
-    timeout_s = float(cfg.get('ready_timeout_s', 30.0))
-    grace_s = float(cfg.get('finish_grace_s', 5.0))
-    params = os.path.abspath(path)
-    specs = [NodeSpec(n, e, params, finite=n in finite) for n, e in zip(nodes, executables)]
-    return specs, stop_order, timeout_s, grace_s
+POLL_S = 0.1                  # supervision period [s]
+WATCHDOG_DEFAULT_S = 10.0     # WATCHDOG=1 period when systemd gives no $WATCHDOG_USEC [s]
 
 
-def wait_ready(group: ProcessGroup, names: list[str], timeout_s: float) -> list[str]:
-    """Names of the nodes not on the ROS graph after `timeout_s` (empty when all are up)."""
-    import rclpy
-    rclpy.init(args=[])
-    try:
-        probe = rclpy.create_node('aba_bringup_probe')
-        deadline = time.monotonic() + timeout_s
-        missing = list(names)
-        while time.monotonic() < deadline:
-            up = set(probe.get_node_names())
-            missing = [n for n in names if n not in up and not _ended_ok(group, n)]
-            if not missing or group.failures():
+def say(text: str, error: bool = False) -> None:
+    print(f'aba-bringup: {"error: " if error else ""}{text}', file=sys.stderr if error else sys.stdout, flush=True)
+
+
+def describe(event: Event) -> tuple[str, bool]:
+    """One console line per supervision event; True when it is an error."""
+    if event.kind == 'exited':
+        return f'node {event.name} exited with code {event.code}', event.code != 0
+    if event.kind == 'respawn scheduled':
+        return f'respawning {event.name} in {event.delay_s:g} s', False
+    if event.kind == 'respawned':
+        return f'respawned {event.name} (pid {event.pid})', False
+    if event.kind == 'gave up':
+        return f'node {event.name}: not respawned any more: {event.text}', True
+    return f'node {event.name} finished', False
+
+
+def node_status(node: NodeState, now_s: float) -> tuple[int, str, dict]:
+    """(level, message, values) of one node for /diagnostics: OK running, WARN while a respawn is
+    pending, ERROR down for good."""
+    from aba_acquisition.diagnostics import ERROR, OK, WARN
+    values = {'state': node.state, 'pid': node.pid or '', 'executable': node.spec.executable,
+              'restarts': node.restarts, 'last_exit_code': '' if node.last_exit_code is None else node.last_exit_code,
+              'respawn': node.spec.respawn, 'uptime_s': round(now_s - node.started_at, 1) if node.pid else 0.0}
+    if node.state == 'running':
+        return OK, f'running, restarted {node.restarts} times' if node.restarts else 'running', values
+    if node.state == 'respawn pending':
+        return WARN, f'exited with code {node.last_exit_code}, respawn pending (restarted {node.restarts} times)', values
+    if node.state == 'finished':
+        return OK, 'finished', values
+    return ERROR, node.error or f'exited with code {node.last_exit_code}', values
+
+
+class Bringup:
+    """The ROS side: node `aba_bringup` that watches the graph and publishes the nodes' statuses."""
+
+    def __init__(self, sup: Supervisor) -> None:
+        import rclpy
+        from rclpy.signals import SignalHandlerOptions
+
+        from aba_acquisition.diagnostics import Diagnostics
+        self.rclpy = rclpy
+        rclpy.init(args=[], signal_handler_options=SignalHandlerOptions.NO)
+        self.node = rclpy.create_node('aba_bringup')
+        self.diag = Diagnostics(self.node, hardware_id='aba-bringup')
+        for name, state in sup.nodes.items():
+            self.diag.add_task(name, lambda s=state: node_status(s, time.monotonic()))
+
+    def spin(self, timeout_s: float) -> None:
+        self.rclpy.spin_once(self.node, timeout_sec=timeout_s)
+
+    def on_graph(self) -> set[str]:
+        return set(self.node.get_node_names())
+
+    def close(self) -> None:
+        self.node.destroy_node()
+        self.rclpy.try_shutdown()
+
+
+class Run:
+    """The supervision loop of one bring-up."""
+
+    def __init__(self, profile: Profile, sup: Supervisor, ros: Bringup, notifier: Notifier) -> None:
+        self.profile, self.sup, self.ros, self.notifier = profile, sup, ros, notifier
+        self.stop_requested: list[int] = []
+        self._next_watchdog = 0.0
+        self._watchdog_s = notifier.watchdog_interval_s or WATCHDOG_DEFAULT_S
+        self.errors: list[str] = []
+
+    def tick(self) -> None:
+        self.ros.spin(POLL_S)
+        events = self.sup.step()
+        for ev in events:
+            text, error = describe(ev)
+            say(text, error)
+            if error:
+                self.errors.append(text)
+        if events:
+            self.ros.diag.update()    # say it on /diagnostics now, not only at the next period
+        now = time.monotonic()
+        if now >= self._next_watchdog:
+            self.notifier.watchdog()
+            self._next_watchdog = now + self._watchdog_s
+
+    def wait_ready(self) -> list[str]:
+        """Names of the nodes not on the ROS graph after the ready timeout (empty when all are up)."""
+        deadline = time.monotonic() + self.profile.ready_timeout_s
+        missing = self.profile.names
+        while time.monotonic() < deadline and not self.stop_requested and not self.sup.fatal():
+            up = self.ros.on_graph()
+            missing = [n for n in self.profile.names if n not in up and not self.sup.ended_ok(n)]
+            if not missing:
                 break
-            rclpy.spin_once(probe, timeout_sec=0.2)
-        probe.destroy_node()
+            self.tick()
         return missing
-    finally:
-        rclpy.shutdown()
 
-
-def _ended_ok(group: ProcessGroup, name: str) -> bool:
-    return group.procs[name].poll() == 0 and any(s.name == name and s.finite for s in group.specs)
+    def supervise(self) -> None:
+        while not self.stop_requested and not self.sup.fatal():
+            if self.sup.finished():
+                grace_s = self.profile.finish_grace_s
+                say(f'run finished; stopping the other nodes in {grace_s:g} s')
+                deadline = time.monotonic() + grace_s
+                while time.monotonic() < deadline and not self.stop_requested and not self.sup.fatal():
+                    self.tick()
+                return
+            self.tick()
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -86,40 +144,48 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--log-dir', help='write each node\'s output to LOG_DIR/<node>.log')
     args = parser.parse_args(argv)
     try:
-        specs, stop_order, ready_timeout_s, grace_s = load_profile(args.profile)
-    except (OSError, ValueError, yaml.YAMLError) as exc:
-        print(f'aba-bringup: error: {exc}', file=sys.stderr)
+        profile = load_profile(args.profile)
+    except ProfileError as exc:
+        say(str(exc), error=True)
         return 2
 
-    group = ProcessGroup(specs, args.log_dir)
-    stop_requested = []
+    sup = Supervisor(profile.specs, args.log_dir, required=profile.required,
+                     respawn_delay_s=profile.respawn_delay_s, respawn_max_delay_s=profile.respawn_max_delay_s,
+                     respawn_max=profile.respawn_max)
+    stop_requested: list[int] = []
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda s, _f: stop_requested.append(s))
-    group.start()
-    names = [s.name for s in specs]
-    print(f'aba-bringup: started {", ".join(names)}', flush=True)
-    missing = wait_ready(group, names, ready_timeout_s)
+    notifier = Notifier()
     rc = 0
-    if not group.failures() and missing:
-        print(f'aba-bringup: error: not up after {ready_timeout_s:g} s: {", ".join(missing)}', file=sys.stderr)
+    ros = None
+    try:
+        sup.start_all()
+        say('started ' + ', '.join(f'{n} (pid {p})' for n, p in sup.pids().items()))
+        ros = Bringup(sup)
+        run = Run(profile, sup, ros, notifier)
+        run.stop_requested = stop_requested
+        missing = run.wait_ready()
+        if missing and not sup.fatal() and not stop_requested:
+            say(f'not up after {profile.ready_timeout_s:g} s: {", ".join(missing)}', error=True)
+            rc = 1
+        elif not sup.fatal() and not stop_requested:
+            say('all nodes up')
+            notifier.ready(f'{len(profile.specs)} nodes up')
+            run.supervise()
+        for node in sup.failed():
+            rc = 1
+            if node.spec.name in sup.required:
+                say(f'required node {node.spec.name} is down ({node.error or f"exit code {node.last_exit_code}"}); '
+                    'ending the run', error=True)
+    except StartError as exc:
+        say(str(exc), error=True)
         rc = 1
-    elif not group.failures():
-        print('aba-bringup: all nodes up', flush=True)
-    while not rc and not stop_requested:
-        if group.finished():
-            print(f'aba-bringup: run finished; stopping the other nodes in {grace_s:g} s', flush=True)
-            deadline = time.monotonic() + grace_s
-            while time.monotonic() < deadline and not stop_requested and not group.failures():
-                time.sleep(0.1)
-            break
-        if group.failures():
-            break
-        time.sleep(0.1)
-    for name, code in group.failures():
-        print(f'aba-bringup: error: node {name} exited with code {code}', file=sys.stderr)
-        rc = 1
-    codes = group.stop(stop_order)
-    print('aba-bringup: stopped (' + ', '.join(f'{n}={c}' for n, c in codes.items()) + ')', flush=True)
+    finally:
+        notifier.stopping()
+        codes = sup.stop(profile.stop_order)
+        say('stopped (' + ', '.join(f'{n}={c}' for n, c in codes.items() if c is not None) + ')')
+        if ros is not None:
+            ros.close()
     return rc
 
 
