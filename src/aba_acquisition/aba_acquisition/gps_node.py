@@ -6,7 +6,8 @@ Decoding, counting of bad input and the covariance rules are in `nmea.NmeaDecode
 follows nmea_navsat_driver's conventions: parameters `port`, `baud`, `frame_id`,
 `time_ref_source`; the header stamp is the reception time (`stamp_source: receive`), or the
 receiver's UTC (`stamp_source: gps`, when the date is known); the velocity is ENU
-(linear.x east, linear.y north). A port that cannot be opened or fails while reading is
+(linear.x east, linear.y north). The PC clock's offset from GPS time is on `/diagnostics`
+("gps_node: clock", `clock_check`). A port that cannot be opened or fails while reading is
 reopened with exponential back-off. A GGA without a fix is published with STATUS_NO_FIX and
 NaN position, never swallowed.
 """
@@ -22,6 +23,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import NavSatFix, NavSatStatus, TimeReference
 
 from . import nmea
+from .clock_check import ClockCheck
 from .diagnostics import ERROR, OK, STALE, WARN, Diagnostics, RateCounter
 from .msg_conv import ns_to_stamp
 from .node_runner import run_node
@@ -73,11 +75,13 @@ class GpsNode(Node):
         self._last_port_error = ''
         self._rejected_seen = 0
         self._fix_rate = RateCounter(self.p['expected_rate_hz'], tolerance=0.5)
+        self.clock_check = ClockCheck()
         diag = Diagnostics(self, hardware_id=f"gps:{self.p['port']}")
         diag.add_task('serial', self._serial_status)
         diag.add_task('nmea', self._nmea_status)
         diag.add_task('fix', self._fix_status)
         diag.add_task('rate', self._fix_rate.take)
+        diag.add_task('clock', self.clock_check.status)
         self.create_timer(self.p['poll_period_s'], self._poll)
         self.get_logger().info(f"reading NMEA from {self.p['port']} at {self.p['baud']} Bd")
 
@@ -144,6 +148,7 @@ class GpsNode(Node):
             msg.header.stamp = ns_to_stamp(receive_ns)
             msg.header.frame_id = self.p['frame_id']
             msg.time_ref = ns_to_stamp(_utc_ns(event.utc))
+            self.clock_check.add(receive_ns, _utc_ns(event.utc))
             msg.source = self.p['time_ref_source']
             self.time_pub.publish(msg)
 

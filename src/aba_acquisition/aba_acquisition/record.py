@@ -3,7 +3,9 @@
 Thin ROS shell around `bag.BagWriter` + `bag.BackgroundWriter`: raw (CDR) subscriptions with the
 QoS of `aba_acquisition.qos`, messages handed to the writer thread (the executor never waits for
 the disk), size/duration splitting, a free-disk-space guard and `/diagnostics`
-("aba_record: recording": written, dropped, MB/s, free disk).
+("aba_record: recording": written, dropped, MB/s, free disk). Disk retention of the earlier runs
+(`retention_max_gb`, `retention_max_days`; `retention`, "aba_record: retention") and the PC/GPS
+clock offset of the run in its metadata (`clock_check`, custom_data `clock_check`).
 
     aba-record -o run_0612 --coach coach-7 --split-duration-s 600
     aba-record --topics aba/raw tacho --compression lz4
@@ -13,18 +15,27 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import json
 import sys
+import threading
 from datetime import datetime, timezone
+from pathlib import Path
 from typing import Any
 
 import rclpy
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import TimeReference
 
 from . import bag, diagnostics
+from .clock_check import ClockCheck
+from .msg_conv import stamp_to_ns
 from .node_runner import run_node
 from .params import Param, declare_all, non_negative, one_of, positive
 from .qos import EVENT_QOS, STREAM_QOS
+from .retention import Retention
+
+RETENTION_PERIOD_S = 60.0   # how often the retention limits are enforced while recording
 
 #: subscription QoS per suite topic (recording must not lose a block: reliable everywhere)
 TOPIC_QOS: dict[str, QoSProfile] = {
@@ -50,6 +61,11 @@ PARAMS = (
           positive, '> 0'),
     Param('coach', '', 'measurement coach, written in the bag\'s aba_run metadata'),
     Param('run_id', '', 'run identifier for the metadata ("" = run_<UTC time>)'),
+    Param('retention_max_gb', 0.0, 'keep the runs in the output\'s folder within this size, deleting the raw '
+          'data of the oldest finished runs (passages and assessments kept), 0 = no limit [GB]',
+          non_negative, '>= 0'),
+    Param('retention_max_days', 0.0, 'delete the raw data of finished runs older than this, 0 = never [days]',
+          non_negative, '>= 0'),
 )
 
 
@@ -83,6 +99,17 @@ class RecorderNode(Node):
         self._subs: dict[str, Any] = {}
         self._diag = diagnostics.Diagnostics(self, hardware_id='aba-record')
         self._diag.add_task('recording', self._status)
+        self.clock_check = ClockCheck()
+        self.create_subscription(TimeReference, '/gps/time_reference',
+                                 lambda m: self.clock_check.add(stamp_to_ns(m.header.stamp), stamp_to_ns(m.time_ref)), STREAM_QOS)
+        self.retention = Retention(Path(writer.path).absolute().parent, writer.path,
+                                   max_bytes=int(p['retention_max_gb'] * 1e9) if p['retention_max_gb'] else None,
+                                   max_age_s=p['retention_max_days'] * 86400 if p['retention_max_days'] else None,
+                                   log=self.get_logger().info)
+        self._retention_stop = threading.Event()
+        if self.retention.enabled:
+            self._diag.add_task('retention', self.retention.status)
+            threading.Thread(target=self._retention_loop, name='retention', daemon=True).start()
         self._subscribe_known()
         if len(self._subs) < len(self.topics):
             self._discovery = self.create_timer(0.5, self._subscribe_known)
@@ -142,7 +169,15 @@ class RecorderNode(Node):
         self.close()
         super().destroy_node()
 
+    def _retention_loop(self) -> None:
+        """On a thread of its own (rewriting an old run takes seconds): at start, then periodically."""
+        while not self._retention_stop.is_set():
+            self.retention.enforce()
+            self._retention_stop.wait(RETENTION_PERIOD_S)
+
     def close(self) -> None:
+        self._retention_stop.set()
+        self.background.writer.metadata['clock_check'] = json.dumps(self.clock_check.summary())
         self.background.close()
         s = self.background.stats()
         # printed, not logged: the last line of the run, also when /rosout has no subscriber left
@@ -164,6 +199,8 @@ def parse_args(argv: list[str]) -> tuple[dict[str, Any], list[str]]:
     ap.add_argument('--min-free-disk-mb', type=float)
     ap.add_argument('--coach')
     ap.add_argument('--run-id')
+    ap.add_argument('--retention-max-gb', type=float)
+    ap.add_argument('--retention-max-days', type=float)
     ap.add_argument('--params-file', help='YAML with parameters of node "aba_record"')
     ros_args: list[str] = []
     if '--ros-args' in argv:

@@ -2,6 +2,7 @@
 # receiver on a serial port, a tachometer pulse line on a GPIO), the onboard chain and the
 # recorder. Standard ROS 2 parameter format; every node reads its own section.
 #   aba-bringup coach.yaml --log-dir /var/log/aba
+#   sudo aba-service install /etc/aba/coach.yaml --user aba       (start at boot, systemd)
 # Copy this file and adapt channels, ports and paths to the coach (see docs of each node).
 aba_bringup:
   ros__parameters:
@@ -10,6 +11,11 @@ aba_bringup:
     finite_nodes: []
     stop_order: [accelerometer_node, gps_node, tacho_node, localizer_node, detector_node, aba_record]   # sources first
     ready_timeout_s: 30.0
+    respawn: [aba_record, accelerometer_node, gps_node, tacho_node, localizer_node, detector_node]
+    respawn_delay_s: 1.0                  # doubled per quick death, up to respawn_max_delay_s
+    respawn_max_delay_s: 30.0
+    respawn_max: 5                        # then the run ends (under systemd: the service restarts)
+    # required: every node (default): one that is down for good ends the run
 
 accelerometer_node:
   ros__parameters:

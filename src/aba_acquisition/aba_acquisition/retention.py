@@ -1,0 +1,172 @@
+"""Disk retention of the recorder's raw bags (ROS-free; issue 17).
+
+Raw bags grow by about 2.7 GB per hour of 8 channels. The runs that `aba-record` wrote next to
+the current one (bag directories in the same folder whose metadata.yaml names `recorder:
+aba-record`) are kept to at most `max_bytes` in total and `max_age_s` since their last write:
+the oldest finished run goes first. A run's raw data is deleted, its passages and assessments
+(`crossings/passage`, `crossings/assessment`: each passage carries its own ABA window) are kept:
+the run's directory is rewritten as a bag of just those topics, with the original `aba_run`
+metadata plus a `retention` record (when, how many bytes went). Never touched: the run being
+recorded, runs without metadata.yaml (killed recordings: not known to be finished; `aba_bag
+repair` them first), anything that is not an aba-record bag, and runs already pruned.
+"""
+from __future__ import annotations
+
+import json
+import shutil
+import time
+from dataclasses import dataclass, field
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Callable
+
+import yaml
+
+from . import bag
+
+KEEP_TOPICS = ('/crossings/passage', '/crossings/assessment')
+WORK_DIR = '.aba_retention'          # inside the runs' folder: rewrites in progress
+
+
+@dataclass
+class RunDir:
+    path: Path
+    size_bytes: int
+    last_write_s: float               # newest file's mtime [s since the epoch]
+    finished: bool                    # has metadata.yaml (closed by the recorder)
+    pruned: bool                      # raw data already deleted by retention
+    custom_data: dict = field(default_factory=dict)
+
+
+@dataclass
+class Deletion:
+    run: str
+    freed_bytes: int
+    reason: str                       # 'quota' | 'age'
+    kept_messages: int
+
+
+def _dir_size(path: Path) -> tuple[int, float]:
+    size, newest = 0, 0.0
+    for f in path.rglob('*'):
+        if f.is_file():
+            st = f.stat()
+            size += st.st_size
+            newest = max(newest, st.st_mtime)
+    return size, newest or path.stat().st_mtime
+
+
+def _custom_data(path: Path) -> dict | None:
+    """metadata.yaml's custom_data of an aba-record bag directory; None for anything else."""
+    try:
+        info = yaml.safe_load((path / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+        data = dict(info.get('custom_data') or {})
+    except (OSError, yaml.YAMLError, KeyError, TypeError, ValueError):
+        return None
+    return data
+
+
+class Retention:
+    """Keeps the runs' folder `root` within `max_bytes` / `max_age_s` (None: no limit)."""
+
+    def __init__(self, root: Path, current: Path, max_bytes: int | None = None, max_age_s: float | None = None,
+                 log: Callable[[str], None] = print, now: Callable[[], float] = time.time) -> None:
+        if max_bytes is not None and max_bytes < 0:
+            raise ValueError(f'retention quota must be >= 0 bytes, got {max_bytes}')
+        if max_age_s is not None and max_age_s < 0:
+            raise ValueError(f'retention age must be >= 0 s, got {max_age_s}')
+        self.root, self.current = Path(root).resolve(), Path(current).resolve()
+        self.max_bytes, self.max_age_s = max_bytes, max_age_s
+        self.log, self.now = log, now
+        self.deletions: list[Deletion] = []
+        self.total_bytes = 0              # of all aba-record runs in root, the current one included
+        self.over_quota = False           # still above the quota with nothing left to delete
+        self.error = ''
+
+    @property
+    def enabled(self) -> bool:
+        return self.max_bytes is not None or self.max_age_s is not None
+
+    def runs(self) -> list[RunDir]:
+        """The aba-record runs in root (the current one included), oldest last write first."""
+        found = []
+        for path in self.root.iterdir() if self.root.is_dir() else ():
+            if not path.is_dir() or path.name.startswith('.'):
+                continue
+            data = _custom_data(path)
+            is_current = path.resolve() == self.current
+            if data is None and not is_current:
+                continue
+            if data is not None and data.get('recorder') != 'aba-record' and not is_current:
+                continue
+            size, newest = _dir_size(path)
+            found.append(RunDir(path, size, newest, finished=data is not None and not is_current,
+                                pruned=bool(data and 'retention' in data), custom_data=data or {}))
+        return sorted(found, key=lambda r: r.last_write_s)
+
+    def enforce(self) -> list[Deletion]:
+        """Delete the raw data of the runs over age, then of the oldest until within the quota."""
+        done: list[Deletion] = []
+        try:
+            self._clean_work_dir()
+            runs = self.runs()
+            candidates = [r for r in runs if r.finished and not r.pruned]
+            if self.max_age_s is not None:
+                for run in [r for r in candidates if self.now() - r.last_write_s > self.max_age_s]:
+                    done.append(self._prune(run, 'age'))
+                    candidates.remove(run)
+            self.total_bytes = sum(r.size_bytes for r in self.runs())
+            while self.max_bytes is not None and self.total_bytes > self.max_bytes and candidates:
+                run = candidates.pop(0)
+                done.append(self._prune(run, 'quota'))
+                self.total_bytes -= done[-1].freed_bytes
+            self.over_quota = self.max_bytes is not None and self.total_bytes > self.max_bytes
+            self.error = ''
+        except OSError as exc:
+            self.error = f'retention failed: {exc}'
+            self.log(self.error)
+        self.deletions += done
+        return done
+
+    def _clean_work_dir(self) -> None:
+        work = self.root / WORK_DIR
+        if work.exists():   # a rewrite interrupted (power loss): the original run is still in place
+            shutil.rmtree(work)
+
+    def _prune(self, run: RunDir, reason: str) -> Deletion:
+        work = self.root / WORK_DIR
+        work.mkdir(exist_ok=True)
+        kept_path = work / run.path.name
+        meta = dict(run.custom_data)
+        meta['retention'] = json.dumps({'raw_deleted_utc': datetime.now(timezone.utc).isoformat(timespec='seconds'),
+                                        'raw_bytes': run.size_bytes, 'reason': reason,
+                                        'kept_topics': list(KEEP_TOPICS)})
+        count = 0
+        with bag.BagWriter(kept_path, meta) as writer:
+            for m in bag.read_messages(run.path, topics=KEEP_TOPICS):
+                writer.write_cdr(m.topic, m.msgtype, m.cdr, m.log_time_ns)
+                count += 1
+        doomed = work / (run.path.name + '.deleting')
+        run.path.rename(doomed)
+        kept_path.rename(run.path)
+        shutil.rmtree(doomed)
+        shutil.rmtree(work)
+        freed = run.size_bytes - _dir_size(run.path)[0]
+        ended = datetime.fromtimestamp(run.last_write_s, timezone.utc).isoformat(timespec='seconds')
+        self.log(f'retention ({reason}): deleted the raw data of run {run.path.name} '
+                 f'({freed / 1e6:.1f} MB, last written {ended}); kept its {count} passages and assessments')
+        return Deletion(run.path.name, freed, reason, count)
+
+    def status(self) -> tuple[int, str, dict]:
+        """(level, message, values) for /diagnostics: 0 OK, 1 WARN over quota, 2 ERROR failed."""
+        freed = sum(d.freed_bytes for d in self.deletions)
+        values = {'deleted_runs': len(self.deletions), 'deleted_gb': freed / 1e9, 'runs_gb': self.total_bytes / 1e9,
+                  'max_gb': '' if self.max_bytes is None else self.max_bytes / 1e9,
+                  'max_days': '' if self.max_age_s is None else self.max_age_s / 86400,
+                  'last_deleted': self.deletions[-1].run if self.deletions else ''}
+        if self.error:
+            return 2, self.error, values
+        if self.over_quota:
+            return 1, (f'runs take {self.total_bytes / 1e9:.3g} GB > quota {self.max_bytes / 1e9:.3g} GB and only '
+                       'the current run is left to delete'), values
+        return 0, f'{len(self.deletions)} runs\' raw data deleted ({freed / 1e9:.3g} GB)', values
