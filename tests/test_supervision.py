@@ -239,6 +239,7 @@ def test_sigkilled_node_of_a_running_chain_is_respawned_and_loses_no_passage_aft
     passages: list[tuple[float, tuple]] = []
     assessments: set[tuple] = set()
     diags: list = []
+    detector_alive: list[float] = []     # reception times of the detector's own /diagnostics
 
     def key(m) -> tuple:
         return m.header.stamp.sec, m.header.stamp.nanosec, m.channel_name
@@ -246,8 +247,13 @@ def test_sigkilled_node_of_a_running_chain_is_respawned_and_loses_no_passage_aft
     node.create_subscription(CrossingPassage, 'crossings/passage', lambda m: passages.append((time.monotonic(), key(m))),
                              EVENT_QOS)
     node.create_subscription(CrossingAssessment, 'crossings/assessment', lambda m: assessments.add(key(m)), EVENT_QOS)
-    node.create_subscription(DiagnosticArray, '/diagnostics',
-                             lambda m: diags.extend(s for s in m.status if s.name == 'aba_bringup: detector_node'), 50)
+
+    def on_diagnostics(m) -> None:
+        diags.extend(s for s in m.status if s.name == 'aba_bringup: detector_node')
+        if any(s.name.startswith('detector_node: ') for s in m.status):
+            detector_alive.append(time.monotonic())
+
+    node.create_subscription(DiagnosticArray, '/diagnostics', on_diagnostics, 50)
 
     def spin_until(cond, timeout_s: float) -> bool:
         deadline = time.monotonic() + timeout_s
@@ -255,16 +261,17 @@ def test_sigkilled_node_of_a_running_chain_is_respawned_and_loses_no_passage_aft
             rclpy.spin_once(node, timeout_sec=0.1)
         return cond()
 
-    def detector_listens() -> bool:
-        return any(i.node_name == 'detector_node' for i in node.get_subscriptions_info_by_topic('/crossings/passage'))
-
     proc, out = start(profile)
     try:
         pids = started_pids(out.wait('started', 60))
         assert spin_until(lambda: any('all nodes up' in line for line in out.lines), 180), out.text
+        killed = time.monotonic()
         os.kill(pids['detector_node'], signal.SIGKILL)
         assert spin_until(lambda: any('respawned detector_node' in line for line in out.lines), 60), out.text
-        assert spin_until(detector_listens, 60)
+        respawned = time.monotonic()
+        # back: the new process publishes (its subscriptions exist from its constructor on); the
+        # graph alone would still show the killed one until its DDS lease expires
+        assert spin_until(lambda: any(t > respawned for t in detector_alive), 60)
         back = time.monotonic()
         assert spin_until(lambda: proc.poll() is not None, 600), out.text
         spin_until(lambda: False, 2.0)          # the last assessments and statuses still on their way
@@ -276,6 +283,8 @@ def test_sigkilled_node_of_a_running_chain_is_respawned_and_loses_no_passage_aft
     assert proc.returncode == 0, out.text
     assert 'node detector_node exited with code -9' in out.text
     after = [k for t, k in passages if t > back + 1.0]
+    print(f'detector back on crossings/passage {back - killed:.1f} s after its SIGKILL; '
+          f'{len(after)} of {len(passages)} passages after its return, all assessed')
     assert len(after) >= 4, (len(passages), out.text)
     assert [k for k in after if k not in assessments] == []
     restarted = [s for s in diags if {kv.key: kv.value for kv in s.values}.get('restarts') == '1']
