@@ -6,7 +6,6 @@ import subprocess
 import time
 from pathlib import Path
 
-import pytest
 import rclpy
 import yaml
 
@@ -31,13 +30,6 @@ def read_until(proc: subprocess.Popen, text: str, timeout_s: float) -> list[str]
         if text in line:
             return lines
     raise AssertionError(f'{text!r} not seen; got {lines}')
-
-
-@pytest.fixture()
-def register(tmp_path: Path) -> Path:
-    path = tmp_path / 'crossings.csv'
-    path.write_text('id,type,lat,lon,heading_deg,nose_side,track\nX1,54E1-1:9,52.1,5.1,45.0,left,1\n')
-    return path
 
 
 def test_nodes_come_up_and_sigint_stops_them_all_cleanly(tmp_path, register):

@@ -8,7 +8,6 @@ import threading
 import time
 from pathlib import Path
 
-import pytest
 import rclpy
 import yaml
 
@@ -96,13 +95,6 @@ def started_pids(line: str) -> dict[str, int]:
         name, pid = part.strip().rstrip(')').split(' (pid ')
         out[name] = int(pid)
     return out
-
-
-@pytest.fixture()
-def register(tmp_path: Path) -> Path:
-    path = tmp_path / 'crossings.csv'
-    path.write_text('id,type,lat,lon,heading_deg,nose_side,track\nX1,54E1-1:9,52.1,5.1,45.0,left,1\n')
-    return path
 
 
 def test_sigkill_of_aba_bringup_leaves_no_node_behind(tmp_path, register):
