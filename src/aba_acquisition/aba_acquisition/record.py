@@ -36,6 +36,7 @@ from .qos import EVENT_QOS, STREAM_QOS
 from .retention import Retention
 
 RETENTION_PERIOD_S = 60.0   # how often the retention limits are enforced while recording
+RETENTION_JOIN_S = 30.0     # on close, how long a deletion in progress may still take
 
 #: subscription QoS per suite topic (recording must not lose a block: reliable everywhere)
 TOPIC_QOS: dict[str, QoSProfile] = {
@@ -100,16 +101,16 @@ class RecorderNode(Node):
         self._diag = diagnostics.Diagnostics(self, hardware_id='aba-record')
         self._diag.add_task('recording', self._status)
         self.clock_check = ClockCheck()
-        self.create_subscription(TimeReference, '/gps/time_reference',
-                                 lambda m: self.clock_check.add(stamp_to_ns(m.header.stamp), stamp_to_ns(m.time_ref)), STREAM_QOS)
+        self.create_subscription(TimeReference, '/gps/time_reference', self._on_time_reference, STREAM_QOS)
         self.retention = Retention(Path(writer.path).absolute().parent, writer.path,
                                    max_bytes=int(p['retention_max_gb'] * 1e9) if p['retention_max_gb'] else None,
                                    max_age_s=p['retention_max_days'] * 86400 if p['retention_max_days'] else None,
                                    log=self.get_logger().info)
         self._retention_stop = threading.Event()
+        self._retention_thread = threading.Thread(target=self._retention_loop, name='retention', daemon=True)
         if self.retention.enabled:
             self._diag.add_task('retention', self.retention.status)
-            threading.Thread(target=self._retention_loop, name='retention', daemon=True).start()
+            self._retention_thread.start()
         self._subscribe_known()
         if len(self._subs) < len(self.topics):
             self._discovery = self.create_timer(0.5, self._subscribe_known)
@@ -169,6 +170,9 @@ class RecorderNode(Node):
         self.close()
         super().destroy_node()
 
+    def _on_time_reference(self, msg: TimeReference) -> None:
+        self.clock_check.add(stamp_to_ns(msg.header.stamp), stamp_to_ns(msg.time_ref))
+
     def _retention_loop(self) -> None:
         """On a thread of its own (rewriting an old run takes seconds): at start, then periodically."""
         while not self._retention_stop.is_set():
@@ -177,6 +181,8 @@ class RecorderNode(Node):
 
     def close(self) -> None:
         self._retention_stop.set()
+        if self._retention_thread.is_alive():   # a run being rewritten: let it finish (it is crash-safe anyway)
+            self._retention_thread.join(RETENTION_JOIN_S)
         self.background.writer.metadata['clock_check'] = json.dumps(self.clock_check.summary())
         self.background.close()
         s = self.background.stats()

@@ -129,9 +129,17 @@ class Retention:
         return done
 
     def _clean_work_dir(self) -> None:
+        """Finish or undo a rewrite that was interrupted (power cut, SIGKILL), then clear the work
+        folder: a run moved aside (`<run>.deleting`) goes back unless its kept bag was complete."""
         work = self.root / WORK_DIR
-        if work.exists():   # a rewrite interrupted (power loss): the original run is still in place
-            shutil.rmtree(work)
+        if not work.exists():
+            return
+        for doomed in work.glob('*.deleting'):
+            target = self.root / doomed.name[:-len('.deleting')]
+            kept = work / target.name
+            if not target.exists():
+                (kept if (kept / 'metadata.yaml').exists() else doomed).rename(target)
+        shutil.rmtree(work)
 
     def _prune(self, run: RunDir, reason: str) -> Deletion:
         work = self.root / WORK_DIR

@@ -139,3 +139,23 @@ def test_recorder_enforces_a_small_quota_and_counts_it_on_diagnostics(runs):
     assert [set(topics(p)) == {'/crossings/passage', '/crossings/assessment'} for p in paths] == [True] * 3 + [False]
     assert err.count('retention (quota): deleted the raw data of run') == 3, err
     assert (folder / 'aba_new' / 'metadata.yaml').exists()
+
+
+@pytest.mark.parametrize('kept_complete', [True, False])
+def test_a_rewrite_interrupted_between_its_renames_loses_nothing(runs, kept_complete):
+    """Power cut after the run was moved aside: the next start puts the kept bag (complete) or the
+    original run (kept bag incomplete) back in place."""
+    folder, paths, current = runs
+    work = folder / '.aba_retention'
+    work.mkdir()
+    victim = paths[0]
+    if kept_complete:
+        write_run(work, victim.name, blocks=0, passages=2)
+    else:
+        (work / victim.name).mkdir()
+        (work / victim.name / f'{victim.name}_0.mcap').write_bytes(b'half')
+    victim.rename(work / f'{victim.name}.deleting')
+    Retention(folder, current, max_bytes=10**12).enforce()
+    assert not work.exists()
+    assert topics(victim) == ({'/crossings/passage': 2, '/crossings/assessment': 2} if kept_complete else
+                              {'/aba/raw': 40, '/crossings/passage': 3, '/crossings/assessment': 3})
