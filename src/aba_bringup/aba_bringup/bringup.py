@@ -105,6 +105,7 @@ class Run:
         for ev in events:
             text, error = describe(ev)
             say(text, error)
+            self.notifier.status(text)      # systemctl status shows the last supervision event
             if error:
                 self.errors.append(text)
         if events:
