@@ -81,6 +81,7 @@ class Retention:
         self.deletions: list[Deletion] = []
         self.total_bytes = 0              # of all aba-record runs in root, the current one included
         self.over_quota = False           # still above the quota with nothing left to delete
+        self.unfinished: list[RunDir] = []  # bag folders without metadata.yaml (killed recordings): kept
         self.error = ''
 
     @property
@@ -95,8 +96,8 @@ class Retention:
                 continue
             data = _custom_data(path)
             is_current = path.resolve() == self.current
-            if data is None and not is_current:
-                continue
+            if data is None and not is_current and not any(path.glob('*.mcap')):
+                continue   # not a bag (a killed recording has .mcap files but no metadata.yaml)
             if data is not None and data.get('recorder') != 'aba-record' and not is_current:
                 continue
             size, newest = _dir_size(path)
@@ -115,7 +116,9 @@ class Retention:
                 for run in [r for r in candidates if self.now() - r.last_write_s > self.max_age_s]:
                     done.append(self._prune(run, 'age'))
                     candidates.remove(run)
-            self.total_bytes = sum(r.size_bytes for r in self.runs())
+            runs = self.runs()
+            self.unfinished = [r for r in runs if not r.finished and r.path.resolve() != self.current]
+            self.total_bytes = sum(r.size_bytes for r in runs)
             while self.max_bytes is not None and self.total_bytes > self.max_bytes and candidates:
                 run = candidates.pop(0)
                 done.append(self._prune(run, 'quota'))
@@ -171,10 +174,14 @@ class Retention:
         values = {'deleted_runs': len(self.deletions), 'deleted_gb': freed / 1e9, 'runs_gb': self.total_bytes / 1e9,
                   'max_gb': '' if self.max_bytes is None else self.max_bytes / 1e9,
                   'max_days': '' if self.max_age_s is None else self.max_age_s / 86400,
-                  'last_deleted': self.deletions[-1].run if self.deletions else ''}
+                  'last_deleted': self.deletions[-1].run if self.deletions else '',
+                  'unfinished_runs': ' '.join(r.path.name for r in self.unfinished),
+                  'unfinished_gb': sum(r.size_bytes for r in self.unfinished) / 1e9}
         if self.error:
             return 2, self.error, values
         if self.over_quota:
+            unfinished = (f'; {len(self.unfinished)} killed recordings without metadata.yaml are kept '
+                          f'(repair them: python -m aba_acquisition.bag repair)') if self.unfinished else ''
             return 1, (f'runs take {self.total_bytes / 1e9:.3g} GB > quota {self.max_bytes / 1e9:.3g} GB and only '
-                       'the current run is left to delete'), values
+                       f'the current run is left to delete{unfinished}'), values
         return 0, f'{len(self.deletions)} runs\' raw data deleted ({freed / 1e9:.3g} GB)', values

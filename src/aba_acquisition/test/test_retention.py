@@ -91,10 +91,19 @@ def test_age_limit_and_what_is_never_touched(runs, tmp_path):
     (killed / 'aba_killed_0.mcap').write_bytes(b'x' * 1000)
     old = time.time() - 40 * 86400
     os.utime(killed / 'aba_killed_0.mcap', (old, old))
+    (folder / 'notes').mkdir()              # not a bag at all
+    (folder / 'notes' / 'todo.txt').write_text('x' * 10_000)
     r = Retention(folder, current, max_age_s=7.5 * 86400)
     done = r.enforce()
     assert sorted(d.run for d in done) == ['aba_20260101', 'aba_20260102'] and {d.reason for d in done} == {'age'}
     assert topics(foreign)['/aba/raw'] == 5 and (killed / 'aba_killed_0.mcap').exists()
+    assert (folder / 'notes' / 'todo.txt').exists()
+    # the killed recording is counted (it takes disk space) and named, never deleted
+    r = Retention(folder, current, max_bytes=1000)
+    r.enforce()
+    level, message, values = r.status()
+    assert level == 1 and '1 killed recordings without metadata.yaml are kept' in message
+    assert values['unfinished_runs'] == 'aba_killed' and (killed / 'aba_killed_0.mcap').exists()
 
 
 def test_quota_smaller_than_the_current_run_warns(runs):
