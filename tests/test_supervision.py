@@ -128,7 +128,8 @@ def test_a_start_that_fails_stops_the_nodes_already_started(tmp_path, register):
     env = dict(os.environ, PATH=f'{bad.parent}:{os.environ["PATH"]}')
     proc = subprocess.run(['aba-bringup', str(profile)], capture_output=True, text=True, timeout=120, env=env)
     assert proc.returncode == 1
-    errors = [line for line in proc.stderr.splitlines() if 'error' in line]
+    # aba-bringup's own lines (the localizer, stopped while Python was still starting, may print more)
+    errors = [line for line in proc.stderr.splitlines() if line.startswith('aba-bringup: error')]
     assert len(errors) == 1 and 'broken_node' in errors[0] and 'cannot start' in errors[0], proc.stderr
     assert 'localizer_node=' in proc.stdout      # stopped, with its exit code
     assert processes_of(profile) == []
