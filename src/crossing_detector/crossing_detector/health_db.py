@@ -70,8 +70,13 @@ _ASSESSMENT_COLUMNS_DDL = """
     message              TEXT    NOT NULL,
     software_version     TEXT    NOT NULL,"""
 
-#: (version, description, DDL); `{id}` is the dialect's auto-increment primary key. Frozen once
-#: released: a schema change is a new entry (existing stores are upgraded on open).
+#: localization integrity of the passage (issue 16), added by migration 3: (column, SQL type)
+INTEGRITY_COLUMNS = (('position_sigma_m', 'DOUBLE PRECISION'),   # 1-sigma along-track position at the impact [m]
+                     ('impact_where_expected', 'INTEGER'))       # impact found where the position put it
+
+#: (version, description, DDL); `{id}` is the dialect's auto-increment primary key, `{columns}`
+#: the columns of migrations 1-2 (`_V2_COLUMNS`). Frozen once released: a schema change is a new
+#: entry (existing stores are upgraded on open).
 MIGRATIONS: list[tuple[int, str, str]] = [
     (1, 'assessments', f"""
 CREATE TABLE IF NOT EXISTS meta (
@@ -107,6 +112,9 @@ CREATE INDEX IF NOT EXISTS assessment_versions_by_version ON assessment_versions
 INSERT INTO assessment_versions ({{columns}}) SELECT {{columns}} FROM assessments WHERE 1 = 1
     ON CONFLICT DO NOTHING;
 """),
+    (3, 'localization integrity of each passage', ''.join(
+        f'ALTER TABLE {table} ADD COLUMN {name} {kind};\n'
+        for table in ('assessments', 'assessment_versions') for name, kind in INTEGRITY_COLUMNS)),
 ]
 SCHEMA_VERSION = MIGRATIONS[-1][0]
 _ID_DDL = {'sqlite': 'INTEGER PRIMARY KEY AUTOINCREMENT',
@@ -169,11 +177,14 @@ class HealthRecord:
     type2_severity: float | None = None
     type2_distances_m: list[float] = field(default_factory=list)
     flags: list[str] = field(default_factory=list)
+    position_sigma_m: float | None = None       # INTEGRITY_COLUMNS (None: stored before migration 3)
+    impact_where_expected: bool | None = None
 
 
 _COLUMNS = [f.name for f in fields(HealthRecord) if f.name not in ('band1_hz', 'band2_hz')] + [
     'band1_lo_hz', 'band1_hi_hz', 'band2_lo_hz', 'band2_hi_hz']
-_BOOLS = ('complete', 'assessed', 'type1_detected', 'type2_detected')
+_V2_COLUMNS = [c for c in _COLUMNS if c not in dict(INTEGRITY_COLUMNS)]
+_BOOLS = ('complete', 'assessed', 'type1_detected', 'type2_detected', 'impact_where_expected')
 
 
 def _to_row(r: HealthRecord) -> dict:
@@ -357,7 +368,7 @@ class HealthDB:
             for number, description, ddl in MIGRATIONS:
                 if number <= version:
                     continue
-                db.script(ddl.replace('{id}', _ID_DDL[db.dialect]).replace('{columns}', ', '.join(_COLUMNS)))
+                db.script(ddl.replace('{id}', _ID_DDL[db.dialect]).replace('{columns}', ', '.join(_V2_COLUMNS)))
                 db.execute('INSERT INTO schema_version (version, description, applied_at) VALUES (:v, :d, :t) '
                            'ON CONFLICT DO NOTHING', {'v': number, 'd': description, 't': _utc_now()})
             db.execute("INSERT INTO meta (key, value) VALUES ('schema_version', :v) "
@@ -515,4 +526,6 @@ def health_record(passage: 'Passage', evaluation: 'Evaluation', config: 'Detecto
         type2_detected=None if a is None else a.type2_detected,
         type2_severity=None if a is None else a.type2_severity,
         type2_distances_m=[] if a is None else [float(passage.distance_m[i]) for i in a.type2_indices],
-        flags=list(passage.flags))
+        flags=list(passage.flags),
+        position_sigma_m=float(passage.position_sigma_m),
+        impact_where_expected=bool(passage.impact_where_expected))
