@@ -36,6 +36,8 @@ else
   say "colcon build"
   exec 9>"$ROOT/.setup.lock"; flock 9   # one build at a time in this workspace
   export PATH="$VENV/bin:$PATH" CMAKE_PREFIX_PATH="$VENV" AMENT_PREFIX_PATH="$VENV"
+  # --symlink-install leaves links to files that were moved or deleted since; setuptools refuses them
+  [ -d build ] && find build install -xtype l -delete 2>/dev/null || true
   "$VENV/bin/colcon" build --symlink-install --metas colcon.meta --event-handlers console_cohesion- summary+ status- \
     --cmake-args -DPython3_EXECUTABLE="$VENV/bin/python" -DBUILD_TESTING=OFF
   echo "$src_sha" > install/.src-sha256
