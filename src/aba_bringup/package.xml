@@ -12,6 +12,7 @@
   <exec_depend>aba_acquisition</exec_depend>
   <exec_depend>crossing_detector</exec_depend>
   <exec_depend>crossing_sim_bridge</exec_depend>
+  <exec_depend>aba_status</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
 
   <test_depend>python3-pytest</test_depend>

@@ -6,12 +6,16 @@
 # Copy this file and adapt channels, ports and paths to the coach (see docs of each node).
 aba_bringup:
   ros__parameters:
-    nodes: [aba_record, accelerometer_node, gps_node, tacho_node, localizer_node, detector_node]
-    executables: [aba-record, accelerometer_node, gps_node, tacho_node, localizer_node, detector_node]
+    nodes: [aba_record, accelerometer_node, gps_node, tacho_node, localizer_node, detector_node, aba_aggregator,
+            aba_status]
+    executables: [aba-record, accelerometer_node, gps_node, tacho_node, localizer_node, detector_node, aba-aggregator,
+                  aba-status]
     finite_nodes: []
-    stop_order: [accelerometer_node, gps_node, tacho_node, localizer_node, detector_node, aba_record]   # sources first
+    stop_order: [accelerometer_node, gps_node, tacho_node, localizer_node, detector_node, aba_record, aba_aggregator,
+                 aba_status]   # sources first; the operator's page last
     ready_timeout_s: 30.0
-    respawn: [aba_record, accelerometer_node, gps_node, tacho_node, localizer_node, detector_node]
+    respawn: [aba_record, accelerometer_node, gps_node, tacho_node, localizer_node, detector_node, aba_aggregator,
+              aba_status]
     respawn_delay_s: 1.0                  # doubled per quick death, up to respawn_max_delay_s
     respawn_max_delay_s: 30.0
     respawn_max: 5                        # then the run ends (under systemd: the service restarts)
@@ -55,7 +59,7 @@ detector_node:
   ros__parameters:
     calibration_file: /etc/aba/calibration.yaml
     db_path: /var/lib/aba/crossing_health.sqlite
-    wait_for_subscribers: 1        # the recorder
+    wait_for_subscribers: 2        # the recorder and the operator's page
 
 aba_record:
   ros__parameters:
@@ -63,3 +67,12 @@ aba_record:
     coach: coach-1
     split_duration_s: 600.0
     min_free_disk_mb: 2000.0
+
+aba_aggregator:                           # one coach status on /diagnostics_agg (docs/operator.md)
+  ros__parameters:
+    expected_nodes: [aba_record, accelerometer_node, gps_node, tacho_node, localizer_node, detector_node]
+
+aba_status:                               # the operator's page: http://127.0.0.1:8080/
+  ros__parameters:
+    bind: 127.0.0.1
+    port: 8080
