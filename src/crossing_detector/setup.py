@@ -31,7 +31,6 @@ setup(
             'crossing-batch = crossing_detector.cli_batch:main',
             'crossing-score = crossing_detector.cli_score:main',
             'crossing-fleet = crossing_detector.cli_fleet:main',
-            'aba-bringup = crossing_detector.bringup:main',
         ],
     },
 )

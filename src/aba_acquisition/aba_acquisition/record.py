@@ -7,6 +7,9 @@ the disk), size/duration splitting, a free-disk-space guard and `/diagnostics`
 run's failure: below the free-space limit it does not start (one line, exit code 2); a write
 error (full disk) or the guard stopping it later ends the process with one line
 ``aba-record: error: ...`` and exit code 1, the bag kept as far as it is on disk.
+Disk retention of the earlier runs
+(`retention_max_gb`, `retention_max_days`; `retention`, "aba_record: retention") and the PC/GPS
+clock offset of the run in its metadata (`clock_check`, custom_data `clock_check`).
 
     aba-record -o run_0612 --coach coach-7 --split-duration-s 600
     aba-record --topics aba/raw tacho --compression lz4
@@ -16,19 +19,29 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import json
 import os
 import sys
+import threading
 from datetime import datetime, timezone
+from pathlib import Path
 from typing import Any
 
 import rclpy
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import TimeReference
 
 from . import bag, diagnostics
+from .clock_check import ClockCheck
+from .msg_conv import stamp_to_ns
 from .node_runner import run_node
 from .params import Param, declare_all, non_negative, one_of, positive
-from .qos import EVENT_QOS, LOSSLESS_QOS
+from .qos import EVENT_QOS, LOSSLESS_QOS, STREAM_QOS
+from .retention import Retention
+
+RETENTION_PERIOD_S = 60.0   # how often the retention limits are enforced while recording
+RETENTION_JOIN_S = 30.0     # on close, how long a deletion in progress may still take
 
 #: subscription QoS per suite topic (recording must not lose a block: reliable everywhere, keep-all
 #: for the streams so that a recorder lagging behind a fast replay holds the writer back instead
@@ -59,6 +72,11 @@ PARAMS = (
           positive, '> 0'),
     Param('coach', '', 'measurement coach, written in the bag\'s aba_run metadata'),
     Param('run_id', '', 'run identifier for the metadata ("" = run_<UTC time>)'),
+    Param('retention_max_gb', 0.0, 'keep the runs in the output\'s folder within this size, deleting the raw '
+          'data of the oldest finished runs (passages and assessments kept), 0 = no limit [GB]',
+          non_negative, '>= 0'),
+    Param('retention_max_days', 0.0, 'delete the raw data of finished runs older than this, 0 = never [days]',
+          non_negative, '>= 0'),
 )
 
 
@@ -101,6 +119,17 @@ class RecorderNode(Node):
         self._diag = diagnostics.Diagnostics(self, hardware_id='aba-record')
         self._diag.add_task('recording', self._status)
         self._watch = self.create_timer(0.5, self._check_failed)
+        self.clock_check = ClockCheck()
+        self.create_subscription(TimeReference, '/gps/time_reference', self._on_time_reference, STREAM_QOS)
+        self.retention = Retention(Path(writer.path).absolute().parent, writer.path,
+                                   max_bytes=int(p['retention_max_gb'] * 1e9) if p['retention_max_gb'] else None,
+                                   max_age_s=p['retention_max_days'] * 86400 if p['retention_max_days'] else None,
+                                   log=self.get_logger().info)
+        self._retention_stop = threading.Event()
+        self._retention_thread = threading.Thread(target=self._retention_loop, name='retention', daemon=True)
+        if self.retention.enabled:
+            self._diag.add_task('retention', self.retention.status)
+            self._retention_thread.start()
         self._subscribe_known()
         if len(self._subs) < len(self.topics):
             self._discovery = self.create_timer(0.5, self._subscribe_known)
@@ -167,7 +196,20 @@ class RecorderNode(Node):
         self.close()
         super().destroy_node()
 
+    def _on_time_reference(self, msg: TimeReference) -> None:
+        self.clock_check.add(stamp_to_ns(msg.header.stamp), stamp_to_ns(msg.time_ref))
+
+    def _retention_loop(self) -> None:
+        """On a thread of its own (rewriting an old run takes seconds): at start, then periodically."""
+        while not self._retention_stop.is_set():
+            self.retention.enforce()
+            self._retention_stop.wait(RETENTION_PERIOD_S)
+
     def close(self) -> None:
+        self._retention_stop.set()
+        if self._retention_thread.is_alive():   # a run being rewritten: let it finish (it is crash-safe anyway)
+            self._retention_thread.join(RETENTION_JOIN_S)
+        self.background.writer.metadata['clock_check'] = json.dumps(self.clock_check.summary())
         self.background.close()
         self._check_failed()    # closing can fail too (no room for the footer)
         s = self.background.stats()
@@ -190,6 +232,8 @@ def parse_args(argv: list[str]) -> tuple[dict[str, Any], list[str]]:
     ap.add_argument('--min-free-disk-mb', type=float)
     ap.add_argument('--coach')
     ap.add_argument('--run-id')
+    ap.add_argument('--retention-max-gb', type=float)
+    ap.add_argument('--retention-max-days', type=float)
     ap.add_argument('--params-file', help='YAML with parameters of node "aba_record"')
     ros_args: list[str] = []
     if '--ros-args' in argv:
