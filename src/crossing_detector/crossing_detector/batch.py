@@ -230,9 +230,11 @@ def _feed(core: Localizer, kind: str, item) -> list[Passage]:
     return [] if item is None else handle(core, kind, item)
 
 
-def iter_bag_inputs(bag_path: str | Path, topics: Mapping[str, str] | None = None) -> Iterator[tuple[str, object]]:
+def iter_bag_inputs(bag_path: str | Path, topics: Mapping[str, str] | None = None,
+                    damage: list | None = None) -> Iterator[tuple[str, object]]:
     """(kind, item) of every localizer input in the bag's order: a `LazyBlock`/`Block` for 'aba',
-    the `core_inputs` item for 'tacho', 'fix', 'vel'."""
+    the `core_inputs` item for 'tacho', 'fix', 'vel'; what the reader skipped in a damaged bag is
+    appended to `damage` (`aba_acquisition.bag.FileDamage`)."""
     names = {kind: normalize_topic((topics or {}).get(kind, default)) for kind, (default, _) in TOPICS.items()}
     kind_of = {topic: kind for kind, topic in names.items()}
     aba = AbaDecoder()
@@ -251,7 +253,7 @@ def iter_bag_inputs(bag_path: str | Path, topics: Mapping[str, str] | None = Non
             yield kind, (aba(cdr) if kind == 'aba' else decoded[i])
         batch.clear()
 
-    for m in read_messages(bag_path, topics=list(kind_of)):
+    for m in read_messages(bag_path, topics=list(kind_of), damage=damage):
         batch.append((kind_of[m.topic], m.cdr))
         if len(batch) >= BATCH_MESSAGES:
             yield from flush()
@@ -260,11 +262,12 @@ def iter_bag_inputs(bag_path: str | Path, topics: Mapping[str, str] | None = Non
 
 def iter_bag_passages(bag_path: str | Path, register: Register,
                       config: LocalizerConfig = LocalizerConfig(),
-                      topics: Mapping[str, str] | None = None) -> Iterator[Passage]:
+                      topics: Mapping[str, str] | None = None, damage: list | None = None) -> Iterator[Passage]:
     """Passages as they are found; `topics` maps input kinds ('aba', 'tacho', 'fix', 'vel') to
-    bag topics when they were recorded under other names."""
+    bag topics when they were recorded under other names; what the reader skipped in a damaged
+    bag is appended to `damage` (`aba_acquisition.bag.FileDamage`)."""
     core = Localizer(register, config)
-    for kind, item in iter_bag_inputs(bag_path, topics):
+    for kind, item in iter_bag_inputs(bag_path, topics, damage):
         yield from _feed(core, kind, item)
     yield from core.flush()
 

@@ -15,9 +15,11 @@ import argparse
 import dataclasses
 import json
 import sys
+import warnings
 from pathlib import Path
 from typing import Iterator
 
+from aba_acquisition.bag import BagDamageWarning
 from aba_acquisition.params import load_node_params
 
 from . import SOFTWARE_VERSION
@@ -38,10 +40,10 @@ def localizer_config(params: dict) -> LocalizerConfig:
     return LocalizerConfig.from_mapping({k: v for k, v in params.items() if k not in NODE_ONLY_PARAMS})
 
 
-def passages(args, register_path: str, loc_config: LocalizerConfig) -> Iterator[Passage]:
+def passages(args, register_path: str, loc_config: LocalizerConfig, damage: list) -> Iterator[Passage]:
     if args.recorded_passages:
         from .bag_passages import read_passages
-        yield from read_passages(args.bags)
+        yield from read_passages(args.bags, damage)
         return
     from .batch import iter_bag_passages
     from .register import load_register
@@ -49,7 +51,7 @@ def passages(args, register_path: str, loc_config: LocalizerConfig) -> Iterator[
     for w in register.warnings:
         print(f'crossing-batch: warning: {w}', file=sys.stderr)
     for bag in args.bags:
-        yield from iter_bag_passages(bag, register, loc_config)
+        yield from iter_bag_passages(bag, register, loc_config, damage=damage)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -104,7 +106,10 @@ def load_settings(params_path: str | None, register: str | None, calibration: st
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Exit codes: 0 done; 1 done, but an input bag was damaged (its intact part was processed,
+    what was skipped is said on stderr), or no passage at all in the input; 2 error (one line)."""
     args = build_parser().parse_args(argv)
+    warnings.simplefilter('ignore', BagDamageWarning)    # reported once, with counts, at the end
     try:
         st = load_settings(args.params, args.register, args.calibration, args.run_id,
                            need_register=not args.recorded_passages)
@@ -123,10 +128,10 @@ def run(args, register_path: str, loc_config: LocalizerConfig, det_config: Detec
         from aba_acquisition.bag import BagWriter, run_metadata
         writer = BagWriter(args.out_bag, metadata=run_metadata(run_id=loc_config.run_id, parameters={
             'tool': 'crossing-batch', 'inputs': [str(b) for b in args.bags]}))
-    records, out_json, verdicts = [], [], []
+    records, out_json, verdicts, damage = [], [], [], []
     collector = CrossingCollector(calibration, det_config, error_severity, wheels)
     try:
-        for passage in passages(args, register_path, loc_config):
+        for passage in passages(args, register_path, loc_config, damage):
             if args.run_id is not None:
                 passage = dataclasses.replace(passage, run_id=args.run_id)
             ev = evaluate(passage, calibration, det_config, error_severity)
@@ -151,6 +156,8 @@ def run(args, register_path: str, loc_config: LocalizerConfig, det_config: Detec
             db.close()
         if writer is not None:
             writer.close()
+    for d in damage:
+        print(f'crossing-batch: warning: damaged input, processed its intact part: {d.describe()}', file=sys.stderr)
     if not records:
         print('crossing-batch: error: no crossing passage in the input (empty run?)', file=sys.stderr)
         return 1
@@ -166,7 +173,7 @@ def run(args, register_path: str, loc_config: LocalizerConfig, det_config: Detec
           f'{sum(r.assessed for r in records)} assessed; {len(verdicts)} crossing verdicts '
           f'({sum(v.verdict not in ("nominal", "not_assessed") for v in verdicts)} degraded, '
           f'{sum(v.verdict == "not_assessed" for v in verdicts)} not assessed)', file=sys.stderr)
-    return 0
+    return 1 if damage else 0
 
 
 def _write(writer, passage: Passage, ev, det_config: DetectorConfig, version: str) -> None:

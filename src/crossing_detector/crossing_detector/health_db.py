@@ -236,15 +236,84 @@ _PASSAGE_KEY = ('run_id', 'crossing_id', 'channel_name', 'stamp_ns')
 _VERDICT_FIELDS = ('level', 'assessed', 'type1_detected', 'type2_detected')
 
 
+class HealthDBError(ValueError):
+    """The health database cannot be used (not SQLite, damaged, foreign, unwritable); one line."""
+
+
+def db_error(path: Path, exc: BaseException) -> HealthDBError:
+    """One line naming the file and the cause for an sqlite3 or OS error on the database."""
+    text = (str(exc).splitlines() or [type(exc).__name__])[0]
+    if isinstance(exc, sqlite3.DatabaseError) and ('not a database' in text or 'malformed' in text):
+        return HealthDBError(f'{path}: not a usable SQLite health database ({text})')
+    if 'readonly' in text or 'read-only' in text or getattr(exc, 'errno', None) == 30:
+        return HealthDBError(f'{path}: cannot write the health database, the file or its folder is read-only ({text})')
+    if 'unable to open' in text:
+        return HealthDBError(f'{path}: cannot open the health database ({text}; is its folder writable?)')
+    return HealthDBError(f'{path}: health database error: {text}')
+
+
+def connect_sqlite(path: Path, read_only: bool) -> sqlite3.Connection:
+    """An sqlite3 connection (WAL is set once the file is known to be a health store); `read_only`:
+    nothing is written, not even WAL index files (URI ``mode=ro``, or ``immutable=1`` where the
+    file or its folder cannot be written, e.g. a database on read-only media)."""
+    if path.is_dir():
+        raise HealthDBError(f'{path}: is a directory, not a health database file')
+    if not read_only:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        return sqlite3.connect(str(path), timeout=120.0, isolation_level=None)
+    if not path.is_file():
+        raise HealthDBError(f'{path}: health database does not exist')
+    uri = path.resolve().as_uri()
+    conn = sqlite3.connect(f'{uri}?mode=ro', uri=True, timeout=120.0, isolation_level=None)
+    try:
+        conn.execute('SELECT COUNT(*) FROM sqlite_master').fetchone()
+        return conn
+    except sqlite3.OperationalError:    # a WAL database whose folder we cannot write
+        conn.close()
+    return sqlite3.connect(f'{uri}?immutable=1', uri=True, isolation_level=None)
+
+
+def refuse_foreign(conn: sqlite3.Connection, path: Path) -> None:
+    """Another application's database is refused, not given the suite's tables."""
+    tables = {r[0] for r in conn.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
+    if tables and not {'meta', 'assessments'} <= tables:
+        raise HealthDBError(f'{path}: not a health database (it has tables {", ".join(sorted(tables))})')
+
+
+#: columns every schema version's `assessments` had: a table without them is another application's
+_CORE_COLUMNS = ('run_id', 'crossing_id', 'channel_name', 'stamp_ns', 'level', 'message', 'software_version')
+
+
+def check_columns(db, where: str, table_needed: bool = True, required: Sequence[str] | None = None) -> None:
+    """The `assessments` table has the `required` columns (default: this schema's; a foreign one
+    may not); without `table_needed` a store without the table yet passes."""
+    if db.dialect == 'sqlite':
+        have = {r['name'] for r in db.execute('PRAGMA table_info(assessments)')}
+    else:
+        have = {r['column_name'] for r in db.execute(
+            "SELECT column_name FROM information_schema.columns WHERE table_name = 'assessments'")}
+    missing = sorted(set(_COLUMNS if required is None else required) - have)
+    if missing and (have or table_needed):
+        raise HealthDBError(f'{where}: not a health database of this software (assessments lacks {", ".join(missing)})')
+
+
 class _Sqlite:
-    """The embedded store: one file, WAL, synchronous=FULL; concurrent writers wait for the lock."""
+    """The embedded store: one file, WAL, synchronous=FULL; concurrent writers wait for the lock.
+    `read_only` writes nothing (`connect_sqlite`)."""
     dialect = 'sqlite'
 
-    def __init__(self, path: str) -> None:
+    def __init__(self, path: str, read_only: bool = False) -> None:
         target = Path(path)
-        target.parent.mkdir(parents=True, exist_ok=True)
-        self.conn = sqlite3.connect(str(target), timeout=120.0, isolation_level=None)
+        self.conn = connect_sqlite(target, read_only)
         self.conn.row_factory = sqlite3.Row
+        try:
+            refuse_foreign(self.conn, target)
+        except BaseException:
+            self.conn.close()
+            raise
+
+    def prepare_writes(self) -> None:
+        """WAL and synchronous=FULL, once the file is known to be a health store (they change it)."""
         self.conn.execute('PRAGMA journal_mode=WAL')
         self.conn.execute('PRAGMA synchronous=FULL')
 
@@ -340,17 +409,40 @@ class HealthDB:
     """The health history (`parse_db_url` says which store). Use as a context manager or call
     `close()`. Opening creates the schema or upgrades it (`MIGRATIONS`)."""
 
-    def __init__(self, path: str | Path) -> None:
+    def __init__(self, path: str | Path, read_only: bool = False) -> None:
         self.dialect, target = parse_db_url(path)
         self.url = target
         self.path = Path(target) if self.dialect == 'sqlite' else None
-        self._db = _Sqlite(target) if self.dialect == 'sqlite' else _Postgres(target)
-        self._conn = self._db.conn
+        self.read_only = read_only
         try:
-            self._migrate()
-        except BaseException:
-            self._db.close()
-            raise
+            self._db = _Sqlite(target, read_only) if self.dialect == 'sqlite' else _Postgres(target)
+            self._conn = self._db.conn
+            try:
+                check_columns(self._db, redact_url(self.url), False, _CORE_COLUMNS)   # before any change
+                if not read_only and self.dialect == 'sqlite':
+                    self._db.prepare_writes()
+                self._check_readable() if read_only else self._migrate()
+                check_columns(self._db, redact_url(self.url), required=_CORE_COLUMNS if read_only else None)
+            except BaseException:
+                self._db.close()
+                raise
+        except sqlite3.Error as exc:
+            raise db_error(self.path, exc) from None
+        except OSError as exc:
+            if self.dialect != 'sqlite' or isinstance(exc, ConnectionError):
+                raise
+            raise db_error(self.path, exc) from None
+
+    def _check_readable(self) -> None:
+        """read_only: a store of a schema this software reads (nothing is created or upgraded)."""
+        where = redact_url(self.url)
+        try:
+            meta = self._db.execute("SELECT value FROM meta WHERE key = 'schema_version'")
+        except sqlite3.Error:
+            raise HealthDBError(f'{where}: empty database or not a health database (no meta table)') from None
+        version = int(meta[0]['value']) if meta and str(meta[0]['value']).isdigit() else None
+        if version is None or version > SCHEMA_VERSION:
+            raise HealthDBError(f'{where}: health database schema {version}, this software reads up to {SCHEMA_VERSION}')
 
     def _migrate(self) -> None:
         db = self._db
@@ -406,6 +498,9 @@ class HealthDB:
                 db.execute(f'INSERT INTO runs ({cols}) VALUES ({", ".join(":" + c for c in _RUN_FIELDS)}) '
                            f'ON CONFLICT ({", ".join(_RUN_FIELDS[:5])}) DO UPDATE SET {update}', values)
             db.commit()
+        except sqlite3.Error as exc:
+            db.rollback()
+            raise db_error(self.path, exc) from None
         except BaseException:
             db.rollback()
             raise

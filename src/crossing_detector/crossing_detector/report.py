@@ -404,7 +404,7 @@ def _state_rows(db_path: str) -> dict[str, list[dict]]:
     from .crossing_db import CrossingStore, sqlite_path
     if sqlite_path(db_path) is None:
         return {}
-    with CrossingStore(db_path) as store:
+    with CrossingStore(db_path, read_only=True) as store:
         rows = store.verdicts()
     out: dict[str, list[dict]] = defaultdict(list)
     for r in rows:
@@ -445,7 +445,7 @@ def _state_section(db_path: str, crossings: Sequence[CrossingSummary]) -> list[s
 def build_report(db_path: str, bags: Sequence[str], title: str = 'Crossing health report',
                  crossing_ids: Sequence[str] | None = None) -> tuple[str, ReportStats]:
     """(HTML text, stats) for the crossings of the database (all, or `crossing_ids`)."""
-    with HealthDB(db_path) as db:
+    with HealthDB(db_path, read_only=True) as db:
         crossings = summarize(db, crossing_ids)
         runs = db.run_ids()
     crossings.sort(key=lambda c: (-_severity_rank(c.level), c.crossing_id))

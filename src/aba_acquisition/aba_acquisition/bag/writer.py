@@ -1,0 +1,335 @@
+"""`BagWriter`: a ROS 2 MCAP bag (one file or a split rosbag2 directory), crash-safe chunks."""
+from __future__ import annotations
+
+import json
+import os
+import time
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import yaml
+from mcap.writer import Writer
+
+from .metadata import FileStats, TopicStats, software_version, write_metadata_yaml
+from .types import (COMPRESSIONS, RUN_METADATA_NAME, PathLike, encode, message_definition, normalize_msgtype,
+                    normalize_topic, qos_profile_dict, type_hash)
+
+
+class _UnbufferedFile:
+    """Write-through file for mcap.Writer: every record reaches the OS at once (SIGKILL-safe)."""
+
+    def __init__(self, path: Path) -> None:
+        self._file = open(path, 'wb', buffering=0)
+        self._pos = 0
+
+    def write(self, data) -> int:
+        view = memoryview(data).cast('B')
+        total = len(view)
+        while view:
+            view = view[self._file.write(view):]
+        self._pos += total
+        return total
+
+    def tell(self) -> int:
+        return self._pos
+
+    def flush(self) -> None:
+        pass
+
+    def close(self) -> None:
+        self._file.close()
+
+
+class BagWriter:
+    """Writes a ROS 2 MCAP bag (see the module docstring for the layout); a context manager.
+
+    `path` ending in ``.mcap`` -> one file; otherwise a rosbag2 directory, split into a new
+    ``<bag>_<i>.mcap`` when the current file exceeds `split_size_bytes` or spans more than
+    `split_duration_s` of log time. `metadata` (str -> str, e.g. from `run_metadata`) goes into
+    every file's ``aba_run`` record and into metadata.yaml's custom_data. `qos` maps a topic to
+    its offered QoS profile dicts (`qos_profile_dict`); unknown topics get reliable, depth 10.
+    """
+
+    def __init__(self, path: PathLike, metadata: Mapping[str, Any] | None = None, compression: str = 'zstd',
+                 chunk_size: int = 1 << 20, split_size_bytes: int | None = None,
+                 split_duration_s: float | None = None, flush_interval_s: float = 2.0,
+                 qos: Mapping[str, Sequence[Mapping]] | None = None, reserve_bytes: int = 0) -> None:
+        if compression not in COMPRESSIONS:
+            raise ValueError(f'compression must be one of {sorted(COMPRESSIONS)}, got {compression!r}')
+        if chunk_size <= 0 or flush_interval_s <= 0:
+            raise ValueError('chunk_size and flush_interval_s must be > 0')
+        if split_size_bytes is not None and split_size_bytes <= 0:
+            raise ValueError('split_size_bytes must be > 0')
+        if split_duration_s is not None and split_duration_s <= 0:
+            raise ValueError('split_duration_s must be > 0')
+        self.path = Path(path)
+        self.single_file = self.path.suffix == '.mcap'
+        if self.single_file and (split_size_bytes or split_duration_s):
+            raise ValueError('a single .mcap file cannot be split: give a directory path to split')
+        if self.path.exists() and (self.single_file or any(self.path.iterdir())):
+            raise FileExistsError(f'bag {self.path} exists already; choose a new name')
+        self.metadata = {str(k): v if isinstance(v, str) else json.dumps(v) for k, v in (metadata or {}).items()}
+        self.compression = compression
+        self.chunk_size = int(chunk_size)
+        self.split_size_bytes = split_size_bytes
+        self.split_duration_ns = None if split_duration_s is None else int(split_duration_s * 1e9)
+        self.flush_interval_s = flush_interval_s
+        self._qos = {normalize_topic(t): [dict(p) for p in v] for t, v in (qos or {}).items()}
+        self._topics: dict[str, TopicStats] = {}
+        self._files: list[FileStats] = []
+        self._writer: Writer | None = None
+        self._stream: _UnbufferedFile | None = None
+        self._channels: dict[str, int] = {}
+        self._schemas: dict[str, int] = {}
+        self._chunk_opened = 0.0
+        self._closed_bytes = 0
+        self._closed = False
+        self._failed = ''
+        self._durable_offset = 0
+        self._durable_file: tuple[int, int | None, int] = (0, None, 0)
+        self._durable_topics: dict[str, int] = {}
+        self._reserve = _make_reserve(self.path, reserve_bytes)
+        if not self.single_file:
+            self.path.mkdir(parents=True, exist_ok=True)
+        self._open_file()
+
+    # -- public API
+    def add_topic(self, topic: str, msgtype: str, qos: Sequence[Mapping] | None = None) -> None:
+        """Declare a topic before its first message (optional; `write*` declares on first use)."""
+        topic, msgtype = normalize_topic(topic), normalize_msgtype(msgtype)
+        known = self._topics.get(topic)
+        if known is not None:
+            if known.msgtype != msgtype:
+                raise ValueError(f'topic {topic} already has type {known.msgtype}, not {msgtype}')
+            return
+        profiles = [dict(p) for p in qos] if qos is not None else self._qos.get(topic, [qos_profile_dict()])
+        try:
+            message_definition(msgtype)
+        except Exception as exc:  # rosbags TypesysError: say which type and topic
+            raise ValueError(f'topic {topic}: unknown message type {msgtype} ({exc})') from None
+        self._topics[topic] = TopicStats(msgtype, profiles)
+
+    def write_cdr(self, topic: str, msgtype: str, cdr: bytes, log_time_ns: int,
+                  publish_time_ns: int | None = None) -> None:
+        """Write one serialized message."""
+        topic = normalize_topic(topic)
+        stats = self._topics.get(topic)
+        if stats is None:
+            self.add_topic(topic, msgtype)
+            stats = self._topics[topic]
+        elif msgtype != stats.msgtype and normalize_msgtype(msgtype) != stats.msgtype:
+            raise ValueError(f'topic {topic} has type {stats.msgtype}, not {msgtype}')
+        if self._failed:
+            raise OSError(f'bag {self.path} was abandoned after a write error: {self._failed}')
+        with self._abandon_on_oserror():
+            self._add(topic, stats, cdr, log_time_ns, publish_time_ns)
+
+    def _add(self, topic: str, stats: TopicStats, cdr: bytes, log_time_ns: int, publish_time_ns: int | None) -> None:
+        self._maybe_split(log_time_ns)
+        channel_id = self._channel(topic, stats)
+        if self._writer_chunk_empty:
+            self._chunk_opened = time.monotonic()
+            self._writer_chunk_empty = False
+        written = self._stream.tell()
+        self._writer.add_message(channel_id, log_time=int(log_time_ns), data=cdr,
+                                 publish_time=int(log_time_ns if publish_time_ns is None else publish_time_ns),
+                                 sequence=stats.count & 0xFFFFFFFF)
+        stats.count += 1
+        current = self._files[-1]
+        current.count += 1
+        current.start_ns = log_time_ns if current.start_ns is None else min(current.start_ns, log_time_ns)
+        current.end_ns = max(current.end_ns, log_time_ns)
+        if self._stream.tell() != written:   # mcap wrote the full chunk (this message may start the next)
+            self._writer_chunk_empty = True
+            self._mark_durable()
+        self.maybe_flush()
+
+    def write(self, topic: str, msgtype: str, msg: Any, log_time_ns: int) -> None:
+        """Write a message object (rclpy or rosbags), serialized here."""
+        self.write_cdr(topic, msgtype, encode(msgtype, msg), log_time_ns)
+
+    def add_metadata(self, name: str, data: Mapping[str, str]) -> None:
+        """An extra MCAP metadata record `name` in the current file (e.g. `repair`'s account of what
+        it skipped); a directory bag also gets it in metadata.yaml's custom_data (as JSON)."""
+        self._writer.add_metadata(name, {str(k): str(v) for k, v in data.items()})
+        self.metadata[name] = json.dumps(dict(data), sort_keys=True)
+
+    def maybe_flush(self) -> None:
+        """Close the chunk in progress if it is older than `flush_interval_s` (bounds crash loss)."""
+        if not self._writer_chunk_empty and time.monotonic() - self._chunk_opened > self.flush_interval_s:
+            self.flush()
+
+    def flush(self) -> None:
+        """Write the chunk in progress to the file now."""
+        if self._failed:
+            return
+        with self._abandon_on_oserror():
+            self._writer.flush()
+            self._writer_chunk_empty = True
+            self._mark_durable()
+
+    @property
+    def files(self) -> list[Path]:
+        return [f.path for f in self._files]
+
+    @property
+    def message_count(self) -> int:
+        return sum(f.count for f in self._files)
+
+    @property
+    def durable_count(self) -> int:
+        """Messages in complete chunks on disk (what a reader finds if the process dies now)."""
+        if self._failed or self._closed:    # the counts were set back to what the files hold
+            return sum(f.count for f in self._files)
+        return sum(f.count for f in self._files[:-1]) + self._durable_file[0]
+
+    @property
+    def failed(self) -> str:
+        """'' or the write error after which the bag was abandoned (see `_abandon`)."""
+        return self._failed
+
+    @property
+    def bytes_written(self) -> int:
+        """Bytes in the files so far (closed files plus the current one, chunk in progress excluded)."""
+        return self._closed_bytes + (self._stream.tell() if self._stream else 0)
+
+    def close(self) -> None:
+        """Finish the current file (summary, footer) and write metadata.yaml."""
+        if self._closed:
+            return
+        if not self._failed:
+            with self._abandon_on_oserror():
+                self._close_file()
+                if not self.single_file:
+                    write_metadata_yaml(self.path, self._files, self._topics, self.compression, self.metadata)
+                self._closed = True
+                _remove_reserve(self._reserve)
+
+    def __enter__(self) -> 'BagWriter':
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    # -- internals
+    def _file_path(self, index: int) -> Path:
+        return self.path if self.single_file else self.path / f'{self.path.name}_{index}.mcap'
+
+    def _open_file(self) -> None:
+        path = self._file_path(len(self._files))
+        self._files.append(FileStats(path))
+        self._durable_offset, self._durable_file = 0, (0, None, 0)
+        self._stream = _UnbufferedFile(path)
+        self._writer = Writer(self._stream, chunk_size=self.chunk_size, compression=COMPRESSIONS[self.compression])
+        self._writer.start(profile='ros2', library=f'aba_acquisition/{software_version()}')
+        self._writer.add_metadata(RUN_METADATA_NAME, {**self.metadata, 'split_index': str(len(self._files) - 1)})
+        self._channels, self._schemas = {}, {}
+        self._writer_chunk_empty = True
+        self._mark_durable()
+
+    def _mark_durable(self) -> None:
+        """Everything written so far is on disk in complete records: remember it (see `_abandon`)."""
+        current = self._files[-1]
+        self._durable_offset = self._stream.tell() if self._stream else 0
+        self._durable_file = (current.count, current.start_ns, current.end_ns)
+        self._durable_topics = {t: s.count for t, s in self._topics.items()}
+
+    @contextmanager
+    def _abandon_on_oserror(self):
+        try:
+            yield
+        except OSError as exc:
+            self._abandon(exc)
+            raise
+
+    def _abandon(self, exc: OSError) -> None:
+        """After a write error (full disk): keep the bag as far as it is on disk.
+
+        The current file is cut back to its last complete chunk (a reader and `repair` read it
+        like a killed recording's), the reserve file is deleted to make room, and a directory
+        bag gets a metadata.yaml with the counts of what the files hold and the error in
+        `custom_data['recording_error']`. `failed` then says what happened and what was kept.
+        """
+        if self._failed:
+            return
+        self._failed = f'write failed: {exc}'
+        self._closed = True
+        _remove_reserve(self._reserve)
+        current = self._files[-1]
+        current.count, current.start_ns, current.end_ns = self._durable_file
+        for topic, stats in self._topics.items():
+            stats.count = self._durable_topics.get(topic, 0)
+        kept = [f'bag kept up to its last complete chunk ({self.durable_count} messages)']
+        try:
+            if self._stream is not None:
+                self._stream.close()
+            if self._durable_offset == 0:   # not even its header made it: no file rather than a broken one
+                current.path.unlink(missing_ok=True)
+                self._files.pop()
+            elif self._stream is not None:
+                os.truncate(current.path, self._durable_offset)
+        except OSError as err:
+            kept.append(f'cutting {current.path.name} back failed: {err}')
+        self._writer, self._stream = None, None
+        if not self.single_file:
+            try:
+                write_metadata_yaml(self.path, self._files, self._topics, self.compression,
+                                    {**self.metadata, 'recording_error': self._failed})
+                kept.append('metadata.yaml written')
+            except OSError as err:
+                kept.append(f'metadata.yaml not written: {err}')
+        self._failed += ('; ' + ', '.join(kept)
+                         + '; no MCAP footer (`python -m aba_acquisition.bag repair` completes it)')
+
+
+    def _close_file(self) -> None:
+        self._writer.finish()
+        self._mark_durable()
+        self._closed_bytes += self._stream.tell()
+        self._stream.close()
+        self._writer, self._stream = None, None
+
+    def _maybe_split(self, log_time_ns: int) -> None:
+        current = self._files[-1]
+        if current.count == 0:
+            return
+        too_big = self.split_size_bytes is not None and self._stream.tell() >= self.split_size_bytes
+        too_long = (self.split_duration_ns is not None and current.start_ns is not None
+                    and log_time_ns - current.start_ns >= self.split_duration_ns)
+        if too_big or too_long:
+            self._close_file()
+            self._open_file()
+
+    def _channel(self, topic: str, stats: TopicStats) -> int:
+        channel_id = self._channels.get(topic)
+        if channel_id is None:
+            schema_id = self._schemas.get(stats.msgtype)
+            if schema_id is None:
+                schema_id = self._writer.register_schema(stats.msgtype, 'ros2msg',
+                                                         message_definition(stats.msgtype).encode())
+                self._schemas[stats.msgtype] = schema_id
+            channel_id = self._writer.register_channel(
+                topic, 'cdr', schema_id,
+                {'offered_qos_profiles': yaml.safe_dump(stats.qos, default_flow_style=False).strip(),
+                 'topic_type_hash': type_hash(stats.msgtype)})
+            self._channels[topic] = channel_id
+        return channel_id
+
+
+
+def _make_reserve(path: Path, nbytes: int) -> Path | None:
+    """A file of `nbytes` next to the bag, deleted after a write error so that the bag can still be
+    cut back and its metadata.yaml written on a full disk (and deleted when the bag is closed)."""
+    if nbytes <= 0:
+        return None
+    reserve = path / '.reserve' if path.suffix != '.mcap' else path.with_name(path.name + '.reserve')
+    reserve.parent.mkdir(parents=True, exist_ok=True)
+    with open(reserve, 'wb') as f:
+        f.write(b'\0' * nbytes)
+    return reserve
+
+
+def _remove_reserve(reserve: Path | None) -> None:
+    if reserve is not None:
+        reserve.unlink(missing_ok=True)
