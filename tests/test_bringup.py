@@ -44,7 +44,8 @@ def test_nodes_come_up_and_sigint_stops_them_all_cleanly(tmp_path, register):
         try:   # the nodes are on the graph under the profile's names, with the profile's parameters
             probe = rclpy.create_node('bringup_probe')
             deadline = time.monotonic() + 20
-            while time.monotonic() < deadline and not {'localizer_node', 'detector_node'} <= set(probe.get_node_names()):
+            while (time.monotonic() < deadline
+                   and not {'localizer_node', 'detector_node'} <= set(probe.get_node_names())):
                 rclpy.spin_once(probe, timeout_sec=0.1)
             assert {'localizer_node', 'detector_node'} <= set(probe.get_node_names())
         finally:

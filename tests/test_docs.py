@@ -27,7 +27,8 @@ def test_a_stale_table_and_an_undocumented_node_are_reported(tmp_path):
     assert '| `rearm_m` | float | `30.0` |' in text
     page.write_text(text.replace('| `rearm_m` | float | `30.0` |', '| `rearm_m` | float | `31.0` |'))
     gps = docs / 'acquisition.md'
-    gps.write_text(re.sub(r'<!-- BEGIN PARAMS aba_acquisition.gps_node -->.*?<!-- END PARAMS aba_acquisition.gps_node -->',
+    gps.write_text(re.sub(r'<!-- BEGIN PARAMS aba_acquisition.gps_node -->'
+                          r'.*?<!-- END PARAMS aba_acquisition.gps_node -->',
                           '', gps.read_text(), flags=re.S))
     r = run_tool('--check', '--docs', str(docs))
     assert r.returncode == 1

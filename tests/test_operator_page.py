@@ -115,7 +115,8 @@ def test_page_shows_the_chain_assessments_newest_first(watched_demo):
                             'last_assessments'}
     assert api_now['run_id'] == 'live' and api_now['gps']['fixed'] and api_now['gps']['horizontal_sigma_m'] > 0
     assert api_now['recording']['path'].endswith('live_bag') and api_now['disk_free_gb'] > 0
-    assert {'localizer_node', 'detector_node', 'sim_bridge_node', 'aba_record'} <= {s['name'] for s in api_now['sensors']}
+    assert ({'localizer_node', 'detector_node', 'sim_bridge_node', 'aba_record'}
+            <= {s['name'] for s in api_now['sensors']})
     dom = seen['dom']
     rows = dom.split('<tr class="assessment ')[1:]
     assert len(rows) >= len(api_now['last_assessments'])
@@ -154,8 +155,8 @@ def test_bundle_small_and_reprocessing_gives_the_live_assessments(watched_demo, 
     assert proc.returncode == 0, proc.stderr
     con = sqlite3.connect(out / 'crossing_health.sqlite')
     con.row_factory = sqlite3.Row
-    live = sorted((tuple(r[k] for k in COMPARED) for r in con.execute(
-        "SELECT * FROM assessments WHERE run_id = 'live'")))
+    live = sorted(tuple(r[k] for k in COMPARED) for r in con.execute(
+        "SELECT * FROM assessments WHERE run_id = 'live'"))
     con.close()
     replay = sorted(tuple(r[k] if not isinstance(r[k], bool) else int(r[k]) for k in COMPARED)
                     for r in json.loads(again.read_text()))

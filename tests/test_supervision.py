@@ -237,8 +237,8 @@ def test_sigkilled_node_of_a_running_chain_is_respawned_and_loses_no_passage_aft
     def key(m) -> tuple:
         return m.header.stamp.sec, m.header.stamp.nanosec, m.channel_name
 
-    node.create_subscription(CrossingPassage, 'crossings/passage', lambda m: passages.append((time.monotonic(), key(m))),
-                             EVENT_QOS)
+    node.create_subscription(CrossingPassage, 'crossings/passage',
+                             lambda m: passages.append((time.monotonic(), key(m))), EVENT_QOS)
     node.create_subscription(CrossingAssessment, 'crossings/assessment', lambda m: assessments.add(key(m)), EVENT_QOS)
 
     def on_diagnostics(m) -> None:

@@ -63,9 +63,11 @@ def run_seed(out: Path, base: Path, seed: int, calibration: Path) -> dict:
     d = out / f'seed{seed}'
     d.mkdir(parents=True, exist_ok=True)
     scn = seed_scenario(d, base, seed)
-    tool('crossing-sim', 'route', scn, '--bag', d / 'raw', '--truth', d / 'truth.json', '--register', d / 'register.csv')
+    tool('crossing-sim', 'route', scn, '--bag', d / 'raw', '--truth', d / 'truth.json',
+         '--register', d / 'register.csv')
     tool('crossing-batch', d / 'raw', '--register', d / 'register.csv', '--calibration', calibration,
-         '--run-id', f'seed{seed}', '--json', d / 'assessments.json', '--crossings-json', d / 'crossings.json', '--quiet')
+         '--run-id', f'seed{seed}', '--json', d / 'assessments.json', '--crossings-json', d / 'crossings.json',
+         '--quiet')
     tool('crossing-score', '--truth', d / 'truth.json', '--assessments', d / 'assessments.json',
          '--crossings', d / 'crossings.json', '--json', d / 'score.json')
     return json.loads((d / 'score.json').read_text())
@@ -121,10 +123,14 @@ def main(argv: list[str] | None = None) -> int:
                    found=s['passages_found'], exp=s['passages_expected'], exact=s['degraded_exact'])
         for k in tot:
             tot[k] += row[k]
-        print(f'{seed:>4} {row["found"]:>5}/{row["exp"]:<6} {pct(row["lf"], row["ln"]):>18} {pct(row["rf"], row["rn"]):>18} '
-              f'{100.0 * row["cf"] / max(row["cn"], 1):>12.1f} ({row["cf"]}/{row["cn"]}) {pct(row["dr"], row["dn"]):>22} {row["m"]:>6}')
-    print(f'{"all":>4} {tot["found"]:>5}/{tot["exp"]:<6} {pct(tot["lf"], tot["ln"]):>18} {pct(tot["rf"], tot["rn"]):>18} '
-          f'{100.0 * tot["cf"] / max(tot["cn"], 1):>12.1f} ({tot["cf"]}/{tot["cn"]}) {pct(tot["dr"], tot["dn"]):>22} {tot["m"]:>6}')
+        print(f'{seed:>4} {row["found"]:>5}/{row["exp"]:<6} '
+              f'{pct(row["lf"], row["ln"]):>18} {pct(row["rf"], row["rn"]):>18} '
+              f'{100.0 * row["cf"] / max(row["cn"], 1):>12.1f} ({row["cf"]}/{row["cn"]}) '
+              f'{pct(row["dr"], row["dn"]):>22} {row["m"]:>6}')
+    print(f'{"all":>4} {tot["found"]:>5}/{tot["exp"]:<6} '
+          f'{pct(tot["lf"], tot["ln"]):>18} {pct(tot["rf"], tot["rn"]):>18} '
+          f'{100.0 * tot["cf"] / max(tot["cn"], 1):>12.1f} ({tot["cf"]}/{tot["cn"]}) '
+          f'{pct(tot["dr"], tot["dn"]):>22} {tot["m"]:>6}')
     print(f'degraded crossings with exactly the expected verdict (repaired -> type1): {pct(tot["exact"], tot["dn"])}')
     reliability(out, args.seeds)
     print(f'benchmark: {len(args.seeds)} seeds in {time.monotonic() - t0:.0f} s; outputs in {out}')

@@ -276,7 +276,8 @@ def main(argv: list[str] | None = None) -> int:
     say('   run bundle for the office: ' + tool('aba-export', out / 'live_bag', '--out', bundle).strip())
     manifest = json.loads((bundle / 'manifest.json').read_text())
     summary = {'assessments_live': len(messages), 'db_rows_live': len(records), 'replay_matched': matched,
-               'replay_total': total, 'live_inputs_complete': inputs_ok, 'bag': str(out / 'live_bag'), 'report': str(report), 'db': str(db),
+               'replay_total': total, 'live_inputs_complete': inputs_ok, 'bag': str(out / 'live_bag'),
+               'report': str(report), 'db': str(db),
                'truth': str(out / 'live_truth.json'), 'bundle': str(bundle),
                'bundle_bytes': manifest['bundle_size_bytes'], 'raw_bag_bytes': manifest['raw_bag']['size_bytes'],
                'wall_time_s': round(time.monotonic() - T0, 1)}

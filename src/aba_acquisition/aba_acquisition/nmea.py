@@ -307,7 +307,7 @@ class NmeaDecoder:
                 day += dt.timedelta(days=1)
             elif delta > 43200:
                 day -= dt.timedelta(days=1)
-        return dt.datetime.combine(day, tod.replace(tzinfo=None), tzinfo=dt.timezone.utc)
+        return dt.datetime.combine(day, tod.replace(tzinfo=None), tzinfo=dt.UTC)
 
     def _set_date(self, date: dt.date, tod: dt.time | None, sentence: str) -> list:
         self._date, self._date_tod = date, tod
@@ -449,7 +449,7 @@ def format_sentences(utc: dt.datetime, latitude_deg: float, longitude_deg: float
 
     `altitude_m` is ellipsoidal, as in NavSatFix; GGA gets altitude - geoid separation.
     Positions carry 6 decimals of minutes (~2 mm)."""
-    t = utc.astimezone(dt.timezone.utc)
+    t = utc.astimezone(dt.UTC)
     hms = f'{t.hour:02d}{t.minute:02d}{t.second:02d}.{t.microsecond // 10000:02d}'
     lat, ns = _ddmm(latitude_deg, 2, 'NS')
     lon, ew = _ddmm(longitude_deg, 3, 'EW')

@@ -23,7 +23,7 @@ import json
 import os
 import sys
 import threading
-from datetime import datetime, timezone
+from datetime import datetime, UTC
 from pathlib import Path
 from typing import Any
 
@@ -98,7 +98,7 @@ class RecorderNode(Node):
         super().__init__('aba_record', parameter_overrides=[rclpy.parameter.Parameter(k, value=v)
                                                             for k, v in overrides.items()])
         p = declare_all(self, PARAMS)
-        now = datetime.now(timezone.utc).strftime('%Y%m%dT%H%M%SZ')
+        now = datetime.now(UTC).strftime('%Y%m%dT%H%M%SZ')
         output = p['output'] or f'aba_{now}'
         low_disk = bag.low_disk_error(output, int(p['min_free_disk_mb'] * 1e6))
         if low_disk:    # say so and exit non-zero (run_node), rather than "recording" nothing

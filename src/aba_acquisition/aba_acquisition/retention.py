@@ -16,7 +16,7 @@ import json
 import shutil
 import time
 from dataclasses import dataclass, field
-from datetime import datetime, timezone
+from datetime import datetime, UTC
 from pathlib import Path
 from typing import Callable
 
@@ -149,7 +149,7 @@ class Retention:
         work.mkdir(exist_ok=True)
         kept_path = work / run.path.name
         meta = dict(run.custom_data)
-        meta['retention'] = json.dumps({'raw_deleted_utc': datetime.now(timezone.utc).isoformat(timespec='seconds'),
+        meta['retention'] = json.dumps({'raw_deleted_utc': datetime.now(UTC).isoformat(timespec='seconds'),
                                         'raw_bytes': run.size_bytes, 'reason': reason,
                                         'kept_topics': list(KEEP_TOPICS)})
         count = 0
@@ -163,7 +163,7 @@ class Retention:
         shutil.rmtree(doomed)
         shutil.rmtree(work)
         freed = run.size_bytes - _dir_size(run.path)[0]
-        ended = datetime.fromtimestamp(run.last_write_s, timezone.utc).isoformat(timespec='seconds')
+        ended = datetime.fromtimestamp(run.last_write_s, UTC).isoformat(timespec='seconds')
         self.log(f'retention ({reason}): deleted the raw data of run {run.path.name} '
                  f'({freed / 1e6:.1f} MB, last written {ended}); kept its {count} passages and assessments')
         return Deletion(run.path.name, freed, reason, count)
@@ -182,6 +182,7 @@ class Retention:
         if self.over_quota:
             unfinished = (f'; {len(self.unfinished)} killed recordings without metadata.yaml are kept '
                           f'(repair them: python -m aba_acquisition.bag repair)') if self.unfinished else ''
+            assert self.max_bytes is not None   # over_quota implies a quota
             return 1, (f'runs take {self.total_bytes / 1e9:.3g} GB > quota {self.max_bytes / 1e9:.3g} GB and only '
                        f'the current run is left to delete{unfinished}'), values
         return 0, f'{len(self.deletions)} runs\' raw data deleted ({freed / 1e9:.3g} GB)', values

@@ -91,7 +91,8 @@ def record(node, executor, out: Path, duration_s: float, speedup: float) -> dict
     info = bag.bag_info(out)
     in_bag = info.topics['/aba/raw'].count + info.topics['/tacho'].count
     payload_mb = sum(len(m.cdr) for m in bag.read_messages(out, ['aba/raw'])) / 1e6
-    return {'speedup': speedup, 'wall_s': wall, 'payload_mb_s': payload_mb / publish_s, 'file_mb': info.size_bytes / 1e6,
+    return {'speedup': speedup, 'wall_s': wall, 'payload_mb_s': payload_mb / publish_s,
+            'file_mb': info.size_bytes / 1e6,
             'cpu_pct': 100 * cpu / wall, 'published': published, 'in_bag': in_bag,
             'dropped': published - in_bag, 'recorder_dropped': written['dropped'],
             'bag_s': info.duration_s, 'ratio': info.size_bytes / 1e6 / payload_mb}

@@ -74,7 +74,7 @@ def test_gps_on_a_pty_two_seconds_off_is_an_error_on_diagnostics_and_in_the_run_
 
     def receiver_two_seconds_behind() -> None:
         while not stop_writing.is_set():
-            utc = dt.datetime.now(dt.timezone.utc) - dt.timedelta(seconds=2)
+            utc = dt.datetime.now(dt.UTC) - dt.timedelta(seconds=2)
             pty.write_paced(('\r\n'.join(nmea.format_sentences(utc, 52.0, 4.3, 50.0, 20.0, 90.0)) + '\r\n').encode())
             time.sleep(0.2)
 

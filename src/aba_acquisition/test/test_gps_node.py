@@ -65,7 +65,7 @@ def replay():
     """All corpus logs, each through its own pty and gps_node (in parallel), collected."""
     ptys = {name: Pty() for name in LOGS}
     topics = {'/diagnostics': DiagnosticArray}
-    for i, name in enumerate(LOGS):
+    for i, _name in enumerate(LOGS):
         topics |= ns_topics(f'f{i}')
     col = Collector(topics)
     procs = {name: start_node('gps_node', {'port': ptys[name].path, 'baud': 38400, 'stamp_source': 'gps',
@@ -101,9 +101,10 @@ def replay():
                         f'{len(col.get(f"/f{i}/gps/time_reference"))}/{n_time} time; '
                         f'{diag_values(col, ptys[name].path, "nmea")}')
         # the decoder counts reach /diagnostics within a period or two
-        for i, name in enumerate(LOGS):
+        for _i, name in enumerate(LOGS):
             port = ptys[name].path
-            col.wait_for(lambda: (diag_values(col, port, 'nmea') or {}).get('valid') == str(expected[name][0].stats.valid),
+            col.wait_for(lambda: (diag_values(col, port, 'nmea') or {}).get('valid')
+                         == str(expected[name][0].stats.valid),
                          5.0)
         yield col, procs, ptys, expected
     finally:
@@ -144,7 +145,7 @@ def test_node_publishes_the_fixes_of_the_log(replay, name):
         assert same(msg.altitude, fix.altitude_m)
         assert msg.position_covariance_type == fix.covariance_type
         if fix.utc is not None:     # stamp_source gps: the receiver's UTC with the RMC/ZDA date
-            stamp = dt.datetime.fromtimestamp(stamp_to_ns(msg.header.stamp) / 1e9, dt.timezone.utc)
+            stamp = dt.datetime.fromtimestamp(stamp_to_ns(msg.header.stamp) / 1e9, dt.UTC)
             assert abs((stamp - fix.utc).total_seconds()) < 1e-6
             assert stamp.time().replace(microsecond=0) == fix.utc_time.replace(tzinfo=None, microsecond=0)
     # gpsd's own reading of the same log: every GGA/RMC TPV position and altHAE is published
@@ -201,7 +202,7 @@ def test_binary_garbage_then_fix_and_reopen_after_unplug(tmp_path):
     col = Collector({'/gps/fix': NavSatFix, '/diagnostics': DiagnosticArray})
     proc = start_node('gps_node', {'port': str(link), 'reopen_backoff_initial_s': 0.1,
                                    'reopen_backoff_max_s': 0.4})
-    utc = dt.datetime(2026, 1, 2, 3, 4, 5, tzinfo=dt.timezone.utc)
+    utc = dt.datetime(2026, 1, 2, 3, 4, 5, tzinfo=dt.UTC)
     epoch = ('\r\n'.join(nmea.format_sentences(utc, 52.0, 4.3, 50.0, 20.0, 90.0)) + '\r\n').encode()
     try:
         assert col.wait_for(lambda: (diag_values(col, str(link), 'serial') or {}).get('open') == 'True', 20.0, proc)

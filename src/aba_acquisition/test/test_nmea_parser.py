@@ -18,7 +18,7 @@ LOGS = ['bt451.log', 'bu353s4.log', 'firefly-II.log', 'gp-320fw-2019-04-07-coldb
 
 # -- independent readings of the corpus (no code under test) ----------------------------------
 def raw_lines(name):
-    return [l.rstrip(b'\r') for l in (CORPUS / name).read_bytes().split(b'\n')]
+    return [line.rstrip(b'\r') for line in (CORPUS / name).read_bytes().split(b'\n')]
 
 
 def xor_ok(s: str) -> bool:
@@ -41,8 +41,8 @@ def valid_sentences(name):
 
 
 def gpsd_echo(name):
-    return [l.rstrip('\r\n') for l in (CORPUS / (name + '.chk')).read_text(errors='replace').splitlines()
-            if l.startswith('$')]
+    return [line.rstrip('\r\n') for line in (CORPUS / (name + '.chk')).read_text(errors='replace').splitlines()
+            if line.startswith('$')]
 
 
 def gpsd_tpv(name, triggers=None):
@@ -84,17 +84,17 @@ def test_accepts_exactly_the_checksummed_sentences_gpsd_accepted(name):
     echoed = [s for s in gpsd_echo(name) if re.search(r'\*[0-9A-Fa-f]{2}$', s)]
     assert d.stats.valid == len(echoed) == len(valid_sentences(name))
     assert sorted(valid_sentences(name)) == sorted(echoed)
-    non_empty = [l for l in raw_lines(name) if l]
+    non_empty = [line for line in raw_lines(name) if line]
     assert d.stats.lines == len(non_empty)
-    assert d.stats.comment == sum(l.startswith(b'#') for l in non_empty)
-    assert d.stats.sentences == sum(l.count(b'$') for l in non_empty if not l.startswith(b'#'))
+    assert d.stats.comment == sum(line.startswith(b'#') for line in non_empty)
+    assert d.stats.sentences == sum(line.count(b'$') for line in non_empty if not line.startswith(b'#'))
     assert d.stats.sentences == (d.stats.valid + d.stats.bad_checksum + d.stats.no_checksum + d.stats.binary
                                  + d.stats.collided)
 
 
 def test_firefly_every_gga_fails_its_checksum_and_rmc_takes_over():
     d, events = decode('firefly-II.log')
-    n_gga = sum(b'GGA' in l for l in raw_lines('firefly-II.log'))
+    n_gga = sum(b'GGA' in line for line in raw_lines('firefly-II.log'))
     assert n_gga == 23 and d.stats.bad_checksum == n_gga and d.stats.used['GGA'] == 0
     fixes = of(events, nmea.GpsFix)
     assert fixes and all(f.sentence == 'RMC' for f in fixes)
@@ -254,7 +254,7 @@ def test_unknown_types_are_bounded_and_long_lines_dropped():
 @pytest.mark.parametrize('lat,lon', [(52.0, 4.3), (-45.8775655, 170.500111), (0.5, -179.99999999),
                                      (51.99999999999, -0.0000001)])
 def test_formatted_sentences_round_trip(lat, lon):
-    utc = dt.datetime(2024, 5, 1, 23, 59, 59, 500000, tzinfo=dt.timezone.utc)
+    utc = dt.datetime(2024, 5, 1, 23, 59, 59, 500000, tzinfo=dt.UTC)
     lines = nmea.format_sentences(utc, lat, lon, 45.25, 21.0, 123.4, geoid_separation_m=43.1,
                                   std_enu_m=(1.2, 0.8, 2.5))
     for s in lines:
@@ -276,7 +276,7 @@ def test_formatted_sentences_round_trip(lat, lon):
                                             ('GA', nmea.SERVICE_GALILEO), ('GB', nmea.SERVICE_COMPASS),
                                             ('BD', nmea.SERVICE_COMPASS)])
 def test_single_constellation_talkers(talker, service):
-    utc = dt.datetime(2024, 5, 1, 10, 0, 0, tzinfo=dt.timezone.utc)
+    utc = dt.datetime(2024, 5, 1, 10, 0, 0, tzinfo=dt.UTC)
     d = nmea.NmeaDecoder()
     events = d.feed(''.join(s + '\n' for s in nmea.format_sentences(utc, 10.0, 20.0, 5.0, 3.0, 45.0,
                                                                     talker=talker)).encode())

@@ -127,7 +127,7 @@ def test_recorded_bag_is_decoded_by_rosbags_and_mcap_ros2(ros, tmp_path):
         with open(file, 'rb') as stream:
             reader = make_reader(stream, decoder_factories=[DecoderFactory()])
             run = run or {m.name: m.metadata for m in reader.iter_metadata()}['aba_run']
-            for _, channel, message, msg in reader.iter_decoded_messages():
+            for _, channel, _message, msg in reader.iter_decoded_messages():
                 mcap_counts[channel.topic] = mcap_counts.get(channel.topic, 0) + 1
                 if channel.topic == '/aba/raw':
                     assert len(msg.data) == 25600 and msg.channels[7].name == 'a4_right_z'

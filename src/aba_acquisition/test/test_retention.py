@@ -140,7 +140,8 @@ def test_recorder_enforces_a_small_quota_and_counts_it_on_diagnostics(runs):
                     return {kv.key: kv.value for kv in s.values}
         return None
     try:
-        assert col.wait_for(lambda: (retention_status() or {}).get('deleted_runs') == '3', 60.0, rec), retention_status()
+        assert col.wait_for(lambda: (retention_status() or {}).get('deleted_runs') == '3', 60.0, rec), \
+            retention_status()
     finally:
         rc, err = stop_node(rec, 30.0)
         col.close()

@@ -156,7 +156,7 @@ def test_gpiod_quadrature_gives_direction(fake_gpiod, order, direction):
 
 @pytest.mark.parametrize('two_phase,sign,expected', [(False, 1, DIRECTION_UNKNOWN), (True, 1, DIRECTION_FORWARD),
                                                      (True, -1, DIRECTION_REVERSE)])
-def test_nidaqmx_counter(fake_nidaqmx, monkeypatch, two_phase, sign, expected):
+def test_nidaqmx_counter(fake_nidaqmx, monkeypatch, two_phase, sign, expected):  # noqa: F811 -- pytest injects the imported fixture
     from aba_acquisition.tacho_sources import NidaqmxCounterSource
     monkeypatch.setenv('FAKE_NIDAQMX_PULSE_HZ', '2000')
     monkeypatch.setenv('FAKE_NIDAQMX_DIRECTION', str(sign))

@@ -57,7 +57,8 @@ def node_status(node: NodeState, now_s: float) -> tuple[int, str, dict]:
     if node.state == 'running':
         return OK, f'running, restarted {node.restarts} times' if node.restarts else 'running', values
     if node.state == 'respawn pending':
-        return WARN, f'exited with code {node.last_exit_code}, respawn pending (restarted {node.restarts} times)', values
+        return (WARN, f'exited with code {node.last_exit_code}, respawn pending (restarted {node.restarts} times)',
+                values)
     if node.state == 'finished':
         return OK, 'finished', values
     return ERROR, node.error or f'exited with code {node.last_exit_code}', values

@@ -86,7 +86,8 @@ def load_profile(path: str, check_executables: bool = True) -> Profile:
         raise ProfileError(f'{path}: aba_bringup.ros__parameters must be a mapping')
     unknown_keys = sorted(set(cfg) - KEYS)
     if unknown_keys:
-        raise ProfileError(f'{path}: unknown aba_bringup keys: {", ".join(unknown_keys)} (known: {", ".join(sorted(KEYS))})')
+        raise ProfileError(f'{path}: unknown aba_bringup keys: {", ".join(unknown_keys)} '
+                           f'(known: {", ".join(sorted(KEYS))})')
     if not isinstance(nodes, list) or not all(isinstance(n, str) and n for n in nodes):
         raise ProfileError(f'{path}: nodes must be a list of node names, got {nodes!r}')
     if not nodes:

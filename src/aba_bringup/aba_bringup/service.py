@@ -37,7 +37,8 @@ def default_prefix() -> str:
     """The install prefix of the sourced workspace that holds aba_bringup ($COLCON_PREFIX_PATH)."""
     for prefix in os.environ.get('COLCON_PREFIX_PATH', '').split(os.pathsep):
         p = Path(prefix)
-        if prefix and (p / 'setup.bash').is_file() and ((p / 'aba_bringup').is_dir() or (p / 'share' / 'aba_bringup').is_dir()):
+        if prefix and (p / 'setup.bash').is_file() and ((p / 'aba_bringup').is_dir()
+                                                        or (p / 'share' / 'aba_bringup').is_dir()):
             return prefix
     raise ServiceError('cannot find the workspace install prefix (install/setup.bash) in $COLCON_PREFIX_PATH; '
                        'give --prefix')

@@ -18,7 +18,8 @@ def test_a_node_that_keeps_dying_is_respawned_with_back_off_then_given_up(tmp_pa
     sup.start_all()
     events = run_until(sup, lambda ev: any(e.kind == 'gave up' for e in ev))
     assert [e.delay_s for e in events if e.kind == 'respawn scheduled'] == [0.05, 0.1, 0.1]
-    assert [e.kind for e in events].count('respawned') == 3 and [e.code for e in events if e.kind == 'exited'] == [1] * 4
+    assert ([e.kind for e in events].count('respawned') == 3
+            and [e.code for e in events if e.kind == 'exited'] == [1] * 4)
     node = sup.nodes['flaky']
     assert node.state == 'failed' and node.restarts == 3 and 'died 4 times in a row' in node.error
     assert [n.spec.name for n in sup.fatal()] == ['flaky']     # required by default

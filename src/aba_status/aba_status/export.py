@@ -35,7 +35,7 @@ import sys
 import tarfile
 import warnings
 from dataclasses import dataclass
-from datetime import datetime, timezone
+from datetime import datetime, UTC
 from pathlib import Path
 from typing import Any
 
@@ -70,7 +70,7 @@ def sha256(path: Path) -> str:
 
 
 def utc_text(ns: int | None) -> str | None:
-    return None if ns is None else datetime.fromtimestamp(ns / 1e9, timezone.utc).isoformat(timespec='milliseconds')
+    return None if ns is None else datetime.fromtimestamp(ns / 1e9, UTC).isoformat(timespec='milliseconds')
 
 
 def find_sources(run: str | Path, params: str | None = None, db: str | None = None,
@@ -190,7 +190,7 @@ def _write_bundle(src: RunSources, tmp: Path) -> dict[str, Any]:
                     'truncated_files': [str(p) for p in src.info.truncated_files]},
         'health_db': redact_url(src.db),
         'bundle_size_bytes': size, 'reprocess': ' '.join(reprocess),
-        'created_utc': datetime.now(timezone.utc).isoformat(timespec='seconds'),
+        'created_utc': datetime.now(UTC).isoformat(timespec='seconds'),
     }
 
 

@@ -108,8 +108,9 @@ class Rollup:
             nodes.append(Item(node, worst.level, worst.message if len(tasks[node]) == 1 else
                               f'{worst.name.partition(": ")[2]}: {worst.message}',
                               {i.name.partition(': ')[2]: f'{LEVEL_NAMES[i.level]} {i.message}' for i in tasks[node]},
-                              min(i.age_s for i in tasks[node])))
-        topics = [self._topic_item(topic, timeout_s, now_s) for topic, timeout_s in sorted(self.topic_timeouts_s.items())]
+                              min(i.age_s for i in tasks[node] if i.age_s is not None)))   # all set above
+        topics = [self._topic_item(topic, timeout_s, now_s)
+                  for topic, timeout_s in sorted(self.topic_timeouts_s.items())]
         return Summary(self._coach(nodes, topics), nodes, tasks, topics)
 
     def _topic_item(self, topic: str, timeout_s: float, now_s: float) -> Item:

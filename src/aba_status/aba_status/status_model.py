@@ -13,7 +13,7 @@ import collections
 import math
 import shutil
 import threading
-from datetime import datetime, timezone
+from datetime import datetime, UTC
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
@@ -27,7 +27,7 @@ RECORDING_TASK = 'recording'      # the recorder's diagnostic task ("aba_record:
 def utc_text(stamp_ns: int | None) -> str | None:
     if stamp_ns is None:
         return None
-    return datetime.fromtimestamp(stamp_ns / 1e9, timezone.utc).isoformat(timespec='milliseconds')
+    return datetime.fromtimestamp(stamp_ns / 1e9, UTC).isoformat(timespec='milliseconds')
 
 
 def horizontal_sigma_m(covariance: Sequence[float], covariance_type: int) -> float | None:
@@ -125,6 +125,7 @@ class StatusModel:
         if fix is None:
             gps = {'status': 'no message', 'fixed': False, 'level': 'STALE', 'age_s': None}
         else:
+            assert fix_age is not None   # the fix and its time are stored together
             stale = fix_age > self.gps_timeout_s
             gps = {**fix, 'age_s': round(fix_age, 2),
                    'level': 'STALE' if stale else ('OK' if fix['fixed'] else 'WARN')}
@@ -133,7 +134,7 @@ class StatusModel:
         return {'run_id': run_id, 'coach_level': coach_level, 'coach_message': coach_message, 'gps': gps,
                 'sensors': sensors, 'recording': recording, 'disk_free_gb': self._disk_free_gb(recording),
                 'last_assessments': assessments, 'assessments_total': count, 'last_crossings': crossings,
-                'updated_utc': datetime.now(timezone.utc).isoformat(timespec='seconds')}
+                'updated_utc': datetime.now(UTC).isoformat(timespec='seconds')}
 
     @staticmethod
     def _recording(agg: Mapping[str, Mapping[str, Any]], fresh: bool) -> dict[str, Any] | None:

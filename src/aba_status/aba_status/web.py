@@ -78,7 +78,7 @@ async function poll(){
 }
 poll();
 </script></body></html>
-""".replace('POLL_PERIOD_MS', str(POLL_PERIOD_MS))
+""".replace('POLL_PERIOD_MS', str(POLL_PERIOD_MS))  # noqa: E501 -- inline JavaScript served as-is; wrapping would change the page
 
 
 def check_bind(bind: str) -> bool:

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -63,14 +64,15 @@ class DetectorConfig:
         return (self.band1_hz, self.band2_hz)
 
     @classmethod
-    def from_dict(cls, d: dict) -> 'DetectorConfig':
+    def from_dict(cls, d: dict) -> DetectorConfig:
         if not isinstance(d, dict):
             raise ValueError(f'detector configuration must be a mapping, got {type(d).__name__}')
         names = {f.name for f in dataclasses.fields(cls)}
         unknown = sorted(set(d) - names)
         if unknown:
             raise ValueError(f'unknown detector parameter(s) {unknown}; known: {sorted(names)}')
-        return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in d.items()})
+        kwargs: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v for k, v in d.items()}
+        return cls(**kwargs)
 
     def to_dict(self) -> dict:
         return {f.name: list(getattr(self, f.name)) if f.name.endswith('_hz') else getattr(self, f.name)
@@ -101,11 +103,11 @@ class Assessment:
 
     @property
     def raw_band1_at_impact(self) -> float:
-        return self.sawp_band1_at_impact * (self.gamma if self.calibrated else 1.0)
+        return self.sawp_band1_at_impact * (self.gamma if self.calibrated and self.gamma is not None else 1.0)
 
     @property
     def raw_band2_at_impact(self) -> float:
-        return self.sawp_band2_at_impact * (self.gamma if self.calibrated else 1.0)
+        return self.sawp_band2_at_impact * (self.gamma if self.calibrated and self.gamma is not None else 1.0)
 
     def to_dict(self) -> dict:
         """The JSON object of `crossing-diagnose --json` (issue 3). Normalized values are null
@@ -190,7 +192,7 @@ def assess_window(aba: np.ndarray, fs_hz: float, gamma: float | None,
     b1, b2 = sawp_curves(aba, fs_hz, config)
     i = _impact_in(b1, None) if impact_index is None else _check_index(impact_index, b1.size)
     calibrated = gamma is not None
-    scale = 1.0 / gamma if calibrated else 1.0
+    scale = 1.0 / gamma if gamma is not None else 1.0   # i.e. calibrated
     n1 = (b1 * scale).astype(np.float32)
     n2 = (b2 * scale).astype(np.float32)
     v1, v2 = float(b1[i] * scale), float(b2[i] * scale)

@@ -78,7 +78,7 @@ def diagnostic_values(msg: CrossingAssessment, flags: list[str]) -> dict[str, ob
     }
 
 
-def health_to_msg(v: 'CrossingVerdict'):
+def health_to_msg(v: CrossingVerdict):
     """`aba_msgs/CrossingHealth` of one crossing verdict (topic crossings/health)."""
     from aba_msgs.msg import CrossingHealth
     msg = CrossingHealth()
@@ -92,13 +92,14 @@ def health_to_msg(v: 'CrossingVerdict'):
     msg.sawp_band1_at_impact = NAN if v.sawp_band1 is None else float(v.sawp_band1)
     msg.sawp_band2_at_impact = NAN if v.sawp_band2 is None else float(v.sawp_band2)
     msg.type2_candidate = NAN if v.type2_candidate is None else float(v.type2_candidate)
-    msg.speed_mps, msg.latitude_deg, msg.longitude_deg = float(v.speed_mps), float(v.latitude_deg), float(v.longitude_deg)
+    msg.speed_mps, msg.latitude_deg, msg.longitude_deg = (float(v.speed_mps), float(v.latitude_deg),
+                                                          float(v.longitude_deg))
     msg.level = int(v.level)
     msg.wheel_messages = list(v.wheel_messages)
     return msg
 
 
-def health_values(v: 'CrossingVerdict') -> dict[str, object]:
+def health_values(v: CrossingVerdict) -> dict[str, object]:
     """Key-values of the crossing's DiagnosticStatus, driven by its crossing verdict."""
     def num(x) -> object:
         return 'nan' if x is None or math.isnan(x) else float(x)

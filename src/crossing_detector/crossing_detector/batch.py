@@ -8,7 +8,8 @@ passages the live run gave.
 The input path decodes no more than the passages need: tacho, GPS fix and GPS velocity messages
 of a chunk are read at once as numpy records (`cdr_layout`: one structured dtype per message
 layout, checked against the message length; a message of another layout goes through the
-rosbags decoder) and turned into the core's call arguments with array operations (`core_inputs`), and an ABA block keeps its serialized bytes, its samples decoded only when the
+rosbags decoder) and turned into the core's call arguments with array operations (`core_inputs`), and an ABA
+block keeps its serialized bytes, its samples decoded only when the
 localizer cuts a window out of it (`LazyBlock`): blocks outside every crossing window are never
 decoded. The values handed to the core are the ones `localizer_input.handle` reads from the
 decoded messages (test_localizer_batch compares both paths on a simulated run).
@@ -18,7 +19,7 @@ from __future__ import annotations
 import struct
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterator, Mapping
+from typing import Callable, Iterable, Iterator, Mapping
 
 import numpy as np
 
@@ -33,6 +34,7 @@ from .register import Register
 
 CDR_HEADER = 4            # encapsulation header before the CDR body (alignment counts from its end)
 BATCH_MESSAGES = 2000     # messages decoded together
+DEFAULT_LOCALIZER_CONFIG = LocalizerConfig()   # frozen: one shared default instance
 
 # fields after std_msgs/Header, in CDR order: (name, numpy type, count)
 _FIELDS: dict[str, list[tuple[str, str, int]]] = {
@@ -47,7 +49,8 @@ _FIELDS: dict[str, list[tuple[str, str, int]]] = {
 def cdr_layout(kind: str, frame_id_bytes: int) -> np.dtype:
     """Structured dtype of one whole CDR message of input `kind` whose header's frame_id takes
     `frame_id_bytes` (with its NUL): XCDR1 little endian, primitives aligned to their size."""
-    names, formats, offsets = ['sec', 'nanosec'], ['<i4', '<u4'], [CDR_HEADER, CDR_HEADER + 4]
+    names, offsets = ['sec', 'nanosec'], [CDR_HEADER, CDR_HEADER + 4]
+    formats: list[str | tuple[str, tuple[int]]] = ['<i4', '<u4']
     pos = 12 + frame_id_bytes                     # body offset after sec, nanosec, string length, string
     for name, fmt, count in _FIELDS[kind]:
         size = np.dtype(fmt).itemsize
@@ -90,6 +93,7 @@ def core_inputs(kind: str, messages: list[bytes]) -> list:
             continue
         r = np.frombuffer(b''.join(messages[i] for i in idx), dtype=dt)
         stamps = (r['sec'].astype(np.int64) * 1_000_000_000 + r['nanosec'].astype(np.int64)).tolist()
+        rows: Iterable[tuple | None]
         if kind == 'tacho':
             rows = zip(stamps, r['distance_m'].tolist(), r['direction'].astype(int).tolist(),
                        r['speed_mps'].tolist())
@@ -217,7 +221,8 @@ def _channel_ranges(cdr: bytes, pos: int, n_ch: int) -> list[tuple[int, int]]:
     return out
 
 
-_CALLS = {'tacho': Localizer.on_tacho, 'fix': Localizer.on_fix, 'vel': Localizer.on_velocity}
+_CALLS: dict[str, Callable[..., list[Passage]]] = {'tacho': Localizer.on_tacho, 'fix': Localizer.on_fix,
+                                                   'vel': Localizer.on_velocity}
 
 
 def _feed(core: Localizer, kind: str, item) -> list[Passage]:
@@ -261,7 +266,7 @@ def iter_bag_inputs(bag_path: str | Path, topics: Mapping[str, str] | None = Non
 
 
 def iter_bag_passages(bag_path: str | Path, register: Register,
-                      config: LocalizerConfig = LocalizerConfig(),
+                      config: LocalizerConfig = DEFAULT_LOCALIZER_CONFIG,
                       topics: Mapping[str, str] | None = None, damage: list | None = None) -> Iterator[Passage]:
     """Passages as they are found; `topics` maps input kinds ('aba', 'tacho', 'fix', 'vel') to
     bag topics when they were recorded under other names; what the reader skipped in a damaged
@@ -272,7 +277,7 @@ def iter_bag_passages(bag_path: str | Path, register: Register,
     yield from core.flush()
 
 
-def localize_bag(bag_path: str | Path, register: Register, config: LocalizerConfig = LocalizerConfig(),
+def localize_bag(bag_path: str | Path, register: Register, config: LocalizerConfig = DEFAULT_LOCALIZER_CONFIG,
                  topics: Mapping[str, str] | None = None) -> list[Passage]:
     """Every passage of a bag (see `iter_bag_passages`)."""
     return list(iter_bag_passages(bag_path, register, config, topics))

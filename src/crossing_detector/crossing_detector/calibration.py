@@ -132,7 +132,7 @@ class Calibration:
 
     @classmethod
     def fit(cls, samples: Iterable[ReferenceSample], config: DetectorConfig,
-            speed_tolerance: float = DEFAULT_SPEED_TOLERANCE) -> 'Calibration':
+            speed_tolerance: float = DEFAULT_SPEED_TOLERANCE) -> Calibration:
         groups: dict[tuple[str, str, str], list[ReferenceSample]] = defaultdict(list)
         for s in samples:
             if not isinstance(s, ReferenceSample):
@@ -181,7 +181,7 @@ class Calibration:
         Path(path).write_text(yaml.safe_dump(self.to_dict(), sort_keys=False))
 
     @classmethod
-    def load(cls, path) -> 'Calibration':
+    def load(cls, path) -> Calibration:
         path = Path(path)
         try:
             data = yaml.safe_load(path.read_text())
@@ -192,7 +192,7 @@ class Calibration:
         return cls.from_dict(data, str(path))
 
     @classmethod
-    def from_dict(cls, data, where: str = 'calibration') -> 'Calibration':
+    def from_dict(cls, data, where: str = 'calibration') -> Calibration:
         if not isinstance(data, dict) or data.get('format') != FORMAT:
             raise ValueError(f'{where}: not a calibration file (expected format: {FORMAT})')
         if data.get('version') != VERSION:
@@ -206,18 +206,18 @@ class Calibration:
             raise ValueError(f'{where}: detector: {e}') from None
         if not isinstance(data['entries'], list):
             raise ValueError(f'{where}: entries must be a list')
-        models = {}
+        models: dict[tuple[str, str, str], SpeedModel] = {}
         fields = list(SpeedModel.__dataclass_fields__)
-        for i, e in enumerate(data['entries']):
-            if not isinstance(e, dict):
+        for i, entry in enumerate(data['entries']):
+            if not isinstance(entry, dict):
                 raise ValueError(f'{where}: entries[{i}] must be a mapping')
             missing = [f for f in ['crossing_type', 'direction', 'wheel', *fields]
-                       if f not in e and f not in OPTIONAL_FIELDS]
+                       if f not in entry and f not in OPTIONAL_FIELDS]
             if missing:
                 raise ValueError(f'{where}: entries[{i}] missing {missing}')
             try:
-                _check_key(e['crossing_type'], e['direction'], e['wheel'])
-                vals = {f: e[f] for f in fields if e.get(f) is not None or f not in OPTIONAL_FIELDS}
+                _check_key(entry['crossing_type'], entry['direction'], entry['wheel'])
+                vals = {f: entry[f] for f in fields if entry.get(f) is not None or f not in OPTIONAL_FIELDS}
                 for f, v in vals.items():
                     if not is_finite_number(v):
                         raise ValueError(f'{f} must be a finite number, got {v!r}')
@@ -227,11 +227,11 @@ class Calibration:
                 require_gamma('gamma_ref', vals['gamma_ref'])
             except ValueError as err:
                 raise ValueError(f'{where}: entries[{i}]: {err}') from None
-            key = (e['crossing_type'], e['direction'], e['wheel'])
-            if key in models:
-                raise ValueError(f'{where}: entries[{i}] duplicates {key}')
+            model_key = (entry['crossing_type'], entry['direction'], entry['wheel'])
+            if model_key in models:
+                raise ValueError(f'{where}: entries[{i}] duplicates {model_key}')
             vals['n_references'] = int(vals['n_references'])
-            models[key] = SpeedModel(**vals)
+            models[model_key] = SpeedModel(**vals)
         try:
             return cls(models, config, data.get('speed_tolerance', DEFAULT_SPEED_TOLERANCE))
         except ValueError as err:

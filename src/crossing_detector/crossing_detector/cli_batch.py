@@ -19,7 +19,7 @@ import warnings
 from pathlib import Path
 from typing import Iterator
 
-from aba_acquisition.bag import BagDamageWarning
+from aba_acquisition.bag import BagDamageWarning, FileDamage
 from aba_acquisition.params import load_node_params
 
 from . import SOFTWARE_VERSION
@@ -128,7 +128,8 @@ def run(args, register_path: str, loc_config: LocalizerConfig, det_config: Detec
         from aba_acquisition.bag import BagWriter, run_metadata
         writer = BagWriter(args.out_bag, metadata=run_metadata(run_id=loc_config.run_id, parameters={
             'tool': 'crossing-batch', 'inputs': [str(b) for b in args.bags]}))
-    records, out_json, verdicts, damage = [], [], [], []
+    records, out_json, verdicts = [], [], []
+    damage: list[FileDamage] = []
     collector = CrossingCollector(calibration, det_config, error_severity, wheels)
     try:
         for passage in passages(args, register_path, loc_config, damage):

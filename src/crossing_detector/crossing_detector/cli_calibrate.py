@@ -99,9 +99,12 @@ def summary(cal: Calibration) -> str:
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog='crossing-calibrate', description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument('--bag', nargs='+', action='extend', default=[], help='bags (files or rosbag2 directories) of nominal passages')
-    ap.add_argument('--truth', nargs='+', action='extend', default=[], help='FE passages FILE.npy (with FILE.json beside)')
-    ap.add_argument('--crossing-id', nargs='+', action='extend', default=[], help='use only the bag passages of these crossings')
+    ap.add_argument('--bag', nargs='+', action='extend', default=[],
+                    help='bags (files or rosbag2 directories) of nominal passages')
+    ap.add_argument('--truth', nargs='+', action='extend', default=[],
+                    help='FE passages FILE.npy (with FILE.json beside)')
+    ap.add_argument('--crossing-id', nargs='+', action='extend', default=[],
+                    help='use only the bag passages of these crossings')
     ap.add_argument('--crossing-type', default='', help='crossing type of truth files whose JSON has none')
     ap.add_argument('--wheel', default='leading', choices=['leading', 'rear'],
                     help='wheel of truth files whose JSON has none (default leading)')

@@ -15,6 +15,7 @@ import json
 import math
 import sys
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 import yaml
@@ -232,7 +233,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--wheel', choices=('leading', 'rear'), default=None)
     p.add_argument('--speed-kmh', type=float, default=None)
     p.add_argument('--impact-index', type=int, default=None, help='impact sample (default: max of SAWP[band1])')
-    p.add_argument('--config', default=None, help='detector parameters: a YAML mapping of DetectorConfig fields, or a ROS --params-file such as '
+    p.add_argument('--config', default=None,
+                   help='detector parameters: a YAML mapping of DetectorConfig fields, or a ROS --params-file such as '
                    'config/detector.yaml')
     p.add_argument('--json', action='store_true', help='print one JSON object')
     p.add_argument('--plot', default=None, metavar='FILE.png', help='draw WPS and SAWP like thesis Fig. 5.10')
@@ -267,7 +269,8 @@ def main(argv: list[str] | None = None) -> int:
         d['gamma_source'] = next((f'{n}:{getattr(args, n)}' for n in ('gamma', 'reference', 'calibration')
                                   if getattr(args, n) is not None), None)
         d['window'] = str(args.window)
-        d, non_finite = json_safe(d)
+        safe, non_finite = json_safe(d)
+        d = cast(dict, safe)   # json_safe keeps a dict a dict
         if non_finite:      # never a bare NaN: null, and the fields named
             d['non_finite'] = non_finite
         print(json.dumps(d, allow_nan=False))

@@ -155,6 +155,7 @@ def run_diff(args) -> int:
     for c in changes:
         a, b = c.before, c.after
         ref = a or b
+        assert ref is not None   # a change has a before, an after or both
 
         def pair(name: str, names: dict | None = None) -> str:
             def one(r):

@@ -14,9 +14,11 @@ from .report import build_report
 
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog='crossing-report', description=__doc__)
-    ap.add_argument('--db', required=True, help='health store written by detector_node / crossing-batch / crossing-fleet '
+    ap.add_argument('--db', required=True,
+                    help='health store written by detector_node / crossing-batch / crossing-fleet '
                     '(SQLite path or postgresql://...)')
-    ap.add_argument('--bag', nargs='+', action='extend', default=[], help='bags (files or rosbag2 directories) with the passages')
+    ap.add_argument('--bag', nargs='+', action='extend', default=[],
+                    help='bags (files or rosbag2 directories) with the passages')
     ap.add_argument('--out', required=True, help='HTML file to write')
     ap.add_argument('--crossing-id', nargs='+', action='extend', default=None, help='only these crossings')
     ap.add_argument('--title', default='Crossing health report')

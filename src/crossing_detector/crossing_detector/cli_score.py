@@ -150,7 +150,8 @@ def score_crossings(state: dict, crossings: list, run_id: str) -> dict:
 
 
 def format_score(s: dict) -> str:
-    lines = [f'run {s["run_id"]} ({s["scenario"]}): wheel passages found {s["passages_found"]}/{s["passages_expected"]}, '
+    lines = [f'run {s["run_id"]} ({s["scenario"]}): '
+             f'wheel passages found {s["passages_found"]}/{s["passages_expected"]}, '
              f'{s["passages_not_assessed"]} not assessed']
     for wheel, w in s['per_wheel'].items():
         pct = '-' if w['false_alarm_pct'] is None else f'{w["false_alarm_pct"]:.1f} %'
@@ -168,7 +169,8 @@ def format_score(s: dict) -> str:
     if 'false_alarms' in s:
         fa = s['false_alarms_per_100_nominal']
         lines.append(f'  crossings: {s["crossings_passed"]}/{s["crossings_in_truth"]} passed, false alarms '
-                     f'{s["false_alarms"]}/{s["nominal_crossings"]} nominal ({"-" if fa is None else f"{fa:.1f}"} per 100), '
+                     f'{s["false_alarms"]}/{s["nominal_crossings"]} nominal '
+                     f'({"-" if fa is None else f"{fa:.1f}"} per 100), '
                      f'degraded typed right {s["degraded_typed_right"]}/{s["degraded_crossings"]} '
                      f'(exact {s["degraded_exact"]}), missed {s["detections_missed"]}')
     return '\n'.join(lines)

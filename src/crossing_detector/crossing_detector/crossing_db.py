@@ -109,7 +109,7 @@ class CrossingStore:
     def close(self) -> None:
         self._conn.close()
 
-    def __enter__(self) -> 'CrossingStore':
+    def __enter__(self) -> CrossingStore:
         return self
 
     def __exit__(self, *exc) -> None:

@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, field
-from typing import Iterable, Sequence
+from typing import Any, Iterable, Sequence, cast
 
 import numpy as np
 from scipy.stats import norm
@@ -45,6 +45,7 @@ VERDICTS = ('nominal', 'type1', 'type2', 'type1+type2', 'not_assessed')
 REPEATABILITY_LOG_SIGMA = math.log(1.12 ** 2)
 #: ln of a band-2 candidate when the curve has no second position (far below any threshold)
 NO_CANDIDATE = 1e-6
+Vec3 = tuple[float, float, float]   # the three log quantities (ln b1, ln b2, ln type-2 candidate)
 
 
 @dataclass(frozen=True)
@@ -74,10 +75,12 @@ def wheel_evidence(passage: Passage, evaluation: Evaluation, calibration: Calibr
     if not evaluation.assessed or calibration is None:
         return WheelEvidence(passage.wheel, passage.channel_name, False, evaluation.message)
     a = evaluation.assessment
+    assert a is not None   # evaluation.assessed
     sep = int(round(config.type2_min_separation_s * a.fs_hz))
     cand = rules.type2_candidate(a.sawp_band2.astype(np.float64), a.impact_index, sep,
                                  config.type2_min_prominence_ratio)
-    x = tuple(math.log(max(v, NO_CANDIDATE)) for v in (a.sawp_band1_at_impact, a.sawp_band2_at_impact, cand))
+    x = cast(Vec3, tuple(math.log(max(v, NO_CANDIDATE))
+                         for v in (a.sawp_band1_at_impact, a.sawp_band2_at_impact, cand)))
     return WheelEvidence(passage.wheel, passage.channel_name, True, evaluation.message, x,
                          wheel_sigmas(calibration, passage))
 
@@ -100,7 +103,7 @@ def combine(xs: Sequence[Sequence[float]], sigmas: Sequence[Sequence[float]]) ->
     if n > 1:
         chi2 = (w * (x - mean) ** 2).sum(axis=0)
         se = se * np.sqrt(np.maximum(chi2 / (n - 1), 1.0))
-    return Combined(tuple(float(v) for v in mean), tuple(float(v) for v in se), n)
+    return Combined(cast(Vec3, tuple(float(v) for v in mean)), cast(Vec3, tuple(float(v) for v in se)), n)
 
 
 def probabilities(c: Combined, config: DetectorConfig) -> tuple[float, float]:
@@ -154,10 +157,12 @@ def crossing_verdict(passages: Sequence[Passage], evidence: Sequence[WheelEviden
     first = passages[0]
     used = [e for e in evidence if e.assessed]
     msgs = [f'{e.wheel} {e.channel_name}: {e.message}' for e in evidence]
-    base = dict(run_id=first.run_id, crossing_id=first.crossing_id, crossing_type=first.crossing_type,
-                direction=first.direction, stamp_ns=int(min(p.stamp_ns for p in passages)),
-                speed_mps=float(np.mean([p.speed_mps for p in passages])), latitude_deg=first.latitude_deg,
-                longitude_deg=first.longitude_deg, wheels=len(evidence), passages=len(used), wheel_messages=msgs)
+    base: dict[str, Any] = dict(run_id=first.run_id, crossing_id=first.crossing_id,
+                                crossing_type=first.crossing_type, direction=first.direction,
+                                stamp_ns=int(min(p.stamp_ns for p in passages)),
+                                speed_mps=float(np.mean([p.speed_mps for p in passages])),
+                                latitude_deg=first.latitude_deg, longitude_deg=first.longitude_deg,
+                                wheels=len(evidence), passages=len(used), wheel_messages=msgs)
     if not used:
         return CrossingVerdict(**base, verdict='not_assessed', confidence=0.0, p_type1=math.nan, p_type2=math.nan,
                                sawp_band1=None, sawp_band2=None, type2_candidate=None, level=STALE,

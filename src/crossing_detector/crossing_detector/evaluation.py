@@ -105,6 +105,7 @@ def evaluate(passage: Passage, calibration: Calibration | None, config: Detector
         return Evaluation(a, STALE, what, state)
     level, message = verdict(a, passage, error_severity)
     if state == 'out_of_range':
+        assert calibration is not None   # the state comes from _gamma(calibration, ...)
         model = calibration.models[(passage.crossing_type, passage.direction, passage.wheel)]
         level = max(level, WARN)
         message += (f'; speed {passage.speed_mps:.1f} m/s outside the calibrated '

@@ -20,7 +20,7 @@ import time
 import traceback
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterable, Sequence
+from typing import Any, Iterable, Sequence
 
 from . import SOFTWARE_VERSION
 from .cli_batch import BatchSettings
@@ -110,7 +110,13 @@ def discover_runs(archives: Sequence[str | Path]) -> list[Path]:
             raise FileNotFoundError(f'archive {root} holds no bag (rosbag2 directory or .mcap file)')
         out += found
     seen: set[Path] = set()
-    return [p for p in out if not (p.resolve() in seen or seen.add(p.resolve()))]
+    unique = []
+    for p in out:
+        resolved = p.resolve()
+        if resolved not in seen:
+            seen.add(resolved)
+            unique.append(p)
+    return unique
 
 
 def run_identity(bag: Path) -> tuple[str, float]:
@@ -143,6 +149,7 @@ def nearest_crossing_m(bag: Path, register: Register) -> float:
     from .batch import iter_bag_inputs
     from .geodesy import LocalPlane
     lat, lon = [], []
+    item: Any     # core call arguments (a tuple) or a rosbags message
     for kind, item in iter_bag_inputs(bag):
         if kind == 'fix':
             la, lo = item[1:3] if type(item) is tuple else (item.latitude, item.longitude)

@@ -240,7 +240,7 @@ class HealthDBError(ValueError):
     """The health database cannot be used (not SQLite, damaged, foreign, unwritable); one line."""
 
 
-def db_error(path: Path, exc: BaseException) -> HealthDBError:
+def db_error(path: Path | None, exc: BaseException) -> HealthDBError:
     """One line naming the file and the cause for an sqlite3 or OS error on the database."""
     text = (str(exc).splitlines() or [type(exc).__name__])[0]
     if isinstance(exc, sqlite3.DatabaseError) and ('not a database' in text or 'malformed' in text):
@@ -419,7 +419,7 @@ class HealthDB:
             self._conn = self._db.conn
             try:
                 check_columns(self._db, redact_url(self.url), False, _CORE_COLUMNS)   # before any change
-                if not read_only and self.dialect == 'sqlite':
+                if not read_only and isinstance(self._db, _Sqlite):   # i.e. dialect sqlite
                     self._db.prepare_writes()
                 self._check_readable() if read_only else self._migrate()
                 check_columns(self._db, redact_url(self.url), required=_CORE_COLUMNS if read_only else None)
@@ -442,7 +442,8 @@ class HealthDB:
             raise HealthDBError(f'{where}: empty database or not a health database (no meta table)') from None
         version = int(meta[0]['value']) if meta and str(meta[0]['value']).isdigit() else None
         if version is None or version > SCHEMA_VERSION:
-            raise HealthDBError(f'{where}: health database schema {version}, this software reads up to {SCHEMA_VERSION}')
+            raise HealthDBError(f'{where}: health database schema {version}, '
+                                f'this software reads up to {SCHEMA_VERSION}')
 
     def _migrate(self) -> None:
         db = self._db
@@ -599,7 +600,7 @@ def _utc_now() -> str:
     return time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime())
 
 
-def health_record(passage: 'Passage', evaluation: 'Evaluation', config: 'DetectorConfig',
+def health_record(passage: Passage, evaluation: Evaluation, config: DetectorConfig,
                   software_version: str) -> HealthRecord:
     """The stored row of one evaluated passage; verdict columns NULL when it was not assessed."""
     a = evaluation.assessment if evaluation.assessed else None

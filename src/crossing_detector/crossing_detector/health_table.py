@@ -37,7 +37,7 @@ def format_table(records: Iterable[HealthRecord]) -> str:
     return '\n'.join(lines)
 
 
-def format_crossing_table(verdicts: Iterable['CrossingVerdict']) -> str:
+def format_crossing_table(verdicts: Iterable[CrossingVerdict]) -> str:
     """One line per crossing pass (every wheel combined, issue 15), in route order."""
     head = ('crossing', 'dir', 'km/h', 'verdict', 'confidence', 'wheels', 'level', 'message')
     rows = [head]

@@ -89,7 +89,7 @@ class LocalizerConfig:
             raise ValueError('LocalizerConfig.min_search_m must be <= max_search_m')
 
     @classmethod
-    def from_mapping(cls, values: Mapping[str, Any]) -> 'LocalizerConfig':
+    def from_mapping(cls, values: Mapping[str, Any]) -> LocalizerConfig:
         """From flat keys (``fusion.<name>`` for the filter), as ROS parameters or YAML give them."""
         own = {f.name for f in dataclasses.fields(cls)} - {'fusion'}
         fusion_names = {f.name for f in dataclasses.fields(FusionConfig)}

@@ -82,7 +82,7 @@ def _crossing_from_fields(values: Mapping[str, object]) -> Crossing:
         if isinstance(raw, bool):
             raise ValueError(f'{key} {raw!r} is not a number')
         try:
-            return float(raw)
+            return float(raw)   # type: ignore[arg-type]  # any YAML/CSV value: a non-number raises, caught here
         except (TypeError, ValueError):
             raise ValueError(f'{key} {raw!r} is not a number') from None
 

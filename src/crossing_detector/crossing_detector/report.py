@@ -25,8 +25,8 @@ import io
 import math
 from collections import defaultdict
 from dataclasses import dataclass, field
-from datetime import datetime, timezone
-from typing import Iterable, Sequence
+from datetime import datetime, UTC
+from typing import Iterable, Sequence, cast
 
 import numpy as np
 
@@ -62,7 +62,10 @@ def detected_types(r: HealthRecord) -> set[int]:
 
 
 def worst_severity(r: HealthRecord) -> float:
-    return max([r.type1_severity if r.type1_detected else 0.0, r.type2_severity if r.type2_detected else 0.0])
+    s1 = r.type1_severity if r.type1_detected else 0.0
+    s2 = r.type2_severity if r.type2_detected else 0.0
+    assert s1 is not None and s2 is not None   # a detected type has its severity
+    return max([s1, s2])
 
 
 def change(prev: HealthRecord | None, cur: HealthRecord) -> str:
@@ -114,8 +117,10 @@ def history_rows(records: Sequence[HealthRecord]) -> list[HistoryRow]:
         series = (r.direction, r.wheel)
         prev = last.get(series)
         out.append(HistoryRow(r, change(prev, r),
-                              relative_change(prev and prev.sawp_band1_at_impact, r.sawp_band1_at_impact),
-                              relative_change(prev and prev.sawp_band2_at_impact, r.sawp_band2_at_impact)))
+                              relative_change(None if prev is None else prev.sawp_band1_at_impact,
+                                              r.sawp_band1_at_impact),
+                              relative_change(None if prev is None else prev.sawp_band2_at_impact,
+                                              r.sawp_band2_at_impact)))
         if r.assessed:
             last[series] = r
     return out
@@ -156,7 +161,8 @@ def summarize(db: HealthDB, crossing_ids: Iterable[str] | None = None) -> list[C
 
 def record_config(r: HealthRecord) -> DetectorConfig:
     """The detector configuration stored with a record (what its curves depend on)."""
-    return DetectorConfig(band1_hz=tuple(r.band1_hz), band2_hz=tuple(r.band2_hz), dj=r.dj,
+    return DetectorConfig(band1_hz=cast(tuple[float, float], tuple(r.band1_hz)),   # stored as a (lo, hi) pair
+                          band2_hz=cast(tuple[float, float], tuple(r.band2_hz)), dj=r.dj,
                           type1_band1_threshold=r.type1_band1_threshold,
                           type1_band2_threshold=r.type1_band2_threshold,
                           type2_band2_threshold=r.type2_band2_threshold)
@@ -273,7 +279,7 @@ def history_figure(rows: Sequence[HistoryRow]) -> str:
         ax.plot(x, [h.record.sawp_band2_at_impact for h in hs], '-s', color='#c62828',
                 label=f'band 2, {direction} {wheel}')
         b = [(xi, h.record.type2_severity * h.record.type2_band2_threshold)
-             for h, xi in zip(hs, x) if h.record.type2_detected]
+             for h, xi in zip(hs, x) if h.record.type2_detected and h.record.type2_severity is not None]
         if b:
             ax.plot(*zip(*b), 'v', color='#6a1b9a', ms=8, label=f'band 2 at B (type 2), {direction} {wheel}')
         for h, xi in zip(hs, x):
@@ -324,7 +330,7 @@ def _pct(v: float | None) -> str:
 
 
 def _time(stamp_ns: int) -> str:
-    return datetime.fromtimestamp(stamp_ns / 1e9, timezone.utc).strftime('%Y-%m-%d %H:%M:%S')
+    return datetime.fromtimestamp(stamp_ns / 1e9, UTC).strftime('%Y-%m-%d %H:%M:%S')
 
 
 def _verdict(r: HealthRecord) -> tuple[str, str]:
@@ -430,7 +436,8 @@ def _state_section(db_path: str, crossings: Sequence[CrossingSummary]) -> list[s
         badge = f'<span class="lvl" style="background:{STATE_COLOURS[s.verdict]}">{_e(s.verdict)}</span>'
         trend = '–' if s.trend_pct_per_30d is None else f'{s.trend_pct_per_30d:+.1f} % / 30 d'
         body.append(f'<tr><td class="num">{i}</td><td><a href="#c-{_e(s.crossing_id)}">{_e(s.crossing_id)}</a></td>'
-                    f'<td>{badge}</td><td class="num">{s.confidence:.3f}</td><td class="num">{s.runs} ({s.runs_in_state})</td>'
+                    f'<td>{badge}</td><td class="num">{s.confidence:.3f}</td>'
+                    f'<td class="num">{s.runs} ({s.runs_in_state})</td>'
                     f'<td>{_time(s.since_ns) if s.since_ns is not None else "–"}</td>'
                     f'<td>{_e(s.change) or "–"}{"<br>" + _time(s.change_ns) if s.change_ns is not None else ""}</td>'
                     f'<td class="num">{trend}</td><td>{_e(s.latest_run)}</td></tr>')
@@ -468,7 +475,7 @@ def build_report(db_path: str, bags: Sequence[str], title: str = 'Crossing healt
              f'<div class="meta">database {_e(db_path)} · {len(runs)} run(s): {_e(", ".join(runs))} · '
              f'{len(crossings)} crossing(s): ' +
              ', '.join(f'{n} {k}' for k, n in sorted(stats.levels.items())) +
-             f' · generated {datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")} by crossing_detector '
+             f' · generated {datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")} by crossing_detector '
              f'{_e(__version__)}</div>',
              '<p>Verdicts after thesis 5.3.3: type 1 (uneven deformation between wing rail and nose) when '
              'SAWP[band 1] and SAWP[band 2] at the impact reach their thresholds; type 2 (local irregularity '

@@ -3,7 +3,6 @@ grouping of a stream of passages, the state over runs and `crossing-score`'s che
 import json
 import math
 
-import numpy as np
 import pytest
 
 from crossing_detector.assess import DEFAULT_CONFIG, nominal_reference

@@ -8,8 +8,10 @@ import pytest
 from crossing_detector.fusion import FusionConfig, OdometerHistory, PositionFilter
 from crossing_detector.localizer_sim import T0_NS, Scenario, SimConfig
 
+DEFAULT_FUSION = FusionConfig()
 
-def run(cfg: SimConfig, fusion: FusionConfig = FusionConfig(), every_s: float = 1.0):
+
+def run(cfg: SimConfig, fusion: FusionConfig = DEFAULT_FUSION, every_s: float = 1.0):
     """Feed tacho/fix/vel of a scenario to a filter; sample (t, along error, lateral error, sigma)."""
     sc = Scenario(cfg)
     f = PositionFilter(fusion)

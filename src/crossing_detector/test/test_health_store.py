@@ -60,7 +60,7 @@ def test_run_is_stored_whole_and_recorded(store_url):
         assert db.processed_bag(key) == '/a/run-1'
         (run,) = db.runs()
         assert run['passages'] == 2 and run['assessed'] == 2 and run['bag'] == '/a/run-1'
-        with pytest.raises(Exception):
+        with pytest.raises(AttributeError):   # the None record has no `assessed`
             db.append_run(RunKey('run-2', 'v1', 'cal', 'reg', 'set'), [record(run_id='run-2'), None])
         assert db.count() == 2 and len(db.runs()) == 1           # the failed run left nothing
 

@@ -54,7 +54,8 @@ def test_bag_without_a_topic_gives_no_passages(tmp_path):
 
 def test_batch_decoding_equals_the_rosbags_decoder(tmp_path):
     """Every item `iter_bag_inputs` gives (core call arguments, lazy ABA blocks) carries the values
-    `localizer_input.handle` reads from the full rosbags decode, also when the layout changes mid-bag (another frame id, another
+    `localizer_input.handle` reads from the full rosbags decode, also when the layout changes mid-bag (another frame
+    id, another
     channel set) and for unknown covariance, no fix, non-finite velocity."""
     from aba_acquisition.bag import decode, normalize_topic, read_messages
     from aba_acquisition.channels import Block, ChannelInfo

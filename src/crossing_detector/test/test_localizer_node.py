@@ -102,7 +102,8 @@ def test_node_publishes_aligned_passages_over_dds(ros, tmp_path):
                  10.0, 'diagnostics with the passage count')
         sent = collections.Counter(ev[0] if ev[0] != 'block' else 'aba' for ev in sc.events())
         wait_for(lambda: all(diagnostics['localizer_node: passages'][1].get(f'inputs_{k}') == str(n)
-                             for k, n in sent.items()), 10.0, f'diagnostics counting the inputs {dict(sent)}: {diagnostics}')
+                             for k, n in sent.items()), 10.0,
+                 f'diagnostics counting the inputs {dict(sent)}: {diagnostics}')
     finally:
         log = stop_node(proc)
     assert len(received) == len(sc.truth) == 8, log

@@ -23,7 +23,8 @@ from synthetic_passages import nominal_calibration, synthetic_passage
 DAY_NS = 86_400 * 10**9
 PLAN = {   # run -> crossing -> (kind, passage overrides)
     'run-2025-01': {'A': ('nominal', {}), 'B': ('nominal', {}), 'C': ('type2', {'crossing_type': '60E1-1:12'})},
-    'run-2025-06': {'A': ('degraded', {'impact_where_expected': False}), 'B': ('nominal', {}), 'C': ('type2', {'crossing_type': '60E1-1:12'})},
+    'run-2025-06': {'A': ('degraded', {'impact_where_expected': False}), 'B': ('nominal', {}),
+                    'C': ('type2', {'crossing_type': '60E1-1:12'})},
     'run-2025-09': {'A': ('repaired', {}), 'B': ('type2', {}), 'C': ('type2', {'crossing_type': '60E1-1:12'}),
                     'D': ('nominal', {'complete': False, 'flags': ['missing_samples']})},
 }

@@ -88,7 +88,8 @@ def main() -> None:
     print(f'scenario {sc.name}: {sim_s:.1f} s simulated, {len(sc.coach.channels)} channels x '
           f'{sc.sample_rate_hz:g} Hz, blocks of {sc.block_samples}, {run.n_blocks} blocks; '
           f'load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores')
-    for name, fn in (('generator only', lambda: bench_generator(run)), ('generator + MCAP bag', lambda: bench_bag(run))):
+    for name, fn in (('generator only', lambda: bench_generator(run)),
+                     ('generator + MCAP bag', lambda: bench_bag(run))):
         best = min(fn() for _ in range(args.repeat))
         print(f'{name:28s} {best:6.2f} s  -> {sim_s / best:6.1f} x real time')
     best_live = None

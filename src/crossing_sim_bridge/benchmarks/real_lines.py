@@ -98,7 +98,7 @@ def run_route(path: Path, heading_errors: bool = True) -> dict:
     ok = (np.abs(s[:, 1]) <= 3 * s[:, 3] + 0.1) & (np.abs(s[:, 2]) <= 3.0) & (s[:, 4] > 0)
     transients = _transients(sc, tuple(inject))
     recoveries = []
-    for i, (name, a, b) in enumerate(transients):
+    for i, (name, _a, b) in enumerate(transients):
         nxt = transients[i + 1][1] if i + 1 < len(transients) else s[-1, 0]
         in_outage = [(oa, ob) for oa, ob in outages if oa <= b < ob]
         start = in_outage[0][1] if in_outage else b        # good GPS again

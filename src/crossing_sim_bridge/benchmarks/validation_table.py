@@ -72,7 +72,8 @@ def main(argv: list[str] | None = None) -> int:
     rows.append(('peak nose contact force, 21 m/s facing', '167.1 kN (2.0x static)',
                  f'{r21.peak_force_n / 1e3:.1f} kN ({r21.peak_force_n / r21.static_load_n:.2f}x)',
                  'nominal geometry (3+7 mrad dip)'))
-    rows.append(('  rise to the peak', 'within 2 ms', f'{rise_time_ms(r21, base):.2f} ms', 'from the transfer point to the peak'))
+    rows.append(('  rise to the peak', 'within 2 ms', f'{rise_time_ms(r21, base):.2f} ms',
+                 'from the transfer point to the peak'))
     ch2 = merge_params(base)
     ch2['geometry'].update(CH2_GEOMETRY['geometry'])
     r21b = synthesize_passage('nominal', 21.0, 'facing', ch2)

@@ -8,7 +8,8 @@ the fast mode: as fast as the subscribers take it, at most `max_rate` x real tim
 every message, however long that takes (back-pressure, so a KEEP_LAST writer never overwrites a
 message a slow reader has not got; the readers that must not lose one, localizer and recorder,
 are keep-all, `LOSSLESS_QOS`, so nothing acknowledged is overwritten in a reader either;
-`wait_for_all_acked` holds the GIL and costs up to a DDS heartbeat, hence not per block). Before the first event the node waits for `wait_for_subscribers` matched subscriptions
+`wait_for_all_acked` holds the GIL and costs up to a DDS heartbeat, hence not per block). Before the first event the
+node waits for `wait_for_subscribers` matched subscriptions
 on `aba/raw` (0: start at once). The truth JSON, register CSV and GeoJSON are written at start;
 at the end the node exits (`on_end: exit`) after the last messages are acknowledged, or stays idle.
 """

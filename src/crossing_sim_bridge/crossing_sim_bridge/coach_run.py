@@ -23,7 +23,8 @@ Stream
   placed so that each wheel's impact sample sits where that wheel reaches the impact position.
   Generated block by block: memory does not grow with the run.
 - GPS fixes and velocity at `gps.rate_hz` (Gauss-Markov position error of `sigma_m`,
-  NO_FIX during outages, offset by `gps.jumps` while still claiming the usual accuracy), tachometer readings at `tacho.rate_hz` from pulses of the true wheel
+  NO_FIX during outages, offset by `gps.jumps` while still claiming the usual accuracy), tachometer readings at
+  `tacho.rate_hz` from pulses of the true wheel
   (diameter * (1 + wheel_diameter_error)) counted with the nominal diameter.
 - An event's `time_ns` is when the reading is complete (a block: after its last sample), the
   log time of a bag and the publish schedule of the bridge; the payload carries the header stamp.
@@ -31,6 +32,7 @@ Stream
 from __future__ import annotations
 
 import dataclasses
+import functools
 import heapq
 import json
 import math
@@ -214,7 +216,8 @@ class CoachRun:
                 gain = (1.0 if wheel == 'leading' else sc.coach.rear_wheel_gain) \
                     * float(np.exp(rng.normal(0.0, sc.synthesis.gain_sigma)))
                 rows, row_gains = self._wheel_rows(axle, rail)
-                wave = passage.aba_mps2 * np.float32(gain) * tukey(passage.aba_mps2.size, PASSAGE_TAPER).astype(np.float32)
+                wave = (passage.aba_mps2 * np.float32(gain)
+                        * tukey(passage.aba_mps2.size, PASSAGE_TAPER).astype(np.float32))
                 self._crossing_insertions.append(_Insertion(idx - passage.impact_index, rows, row_gains, wave=wave))
                 impacts.append(Impact(
                     crossing_id=c.id, crossing_type=c.type, state=c.state, fe_file=c.fe_file,
@@ -243,7 +246,7 @@ class CoachRun:
                     rows, gains = self._wheel_rows(axle, w.rail)
                     v = float(kin.state(t)[1])
                     out.append(_Insertion(int(round(t * self.fs)), rows, gains,
-                                          make=lambda w=w, v=v: weld_response(w, sc.welds, v, self.fs)))
+                                          make=functools.partial(weld_response, w, sc.welds, v, self.fs)))
         out.sort(key=lambda ins: ins.start)
         return out
 
@@ -261,12 +264,14 @@ class CoachRun:
             while nxt < len(pending) and pending[nxt].start < i1:
                 ins = pending[nxt]
                 if ins.wave is None:
+                    assert ins.make is not None   # an insertion has its wave or a maker
                     ins.wave = ins.make()
                 active.append(ins)
                 nxt += 1
             for ins in active:
                 a, e = max(i0, ins.start), min(i1, ins.end)
-                if a < e:
+                if a < e:   # so the wave is there (end > start)
+                    assert ins.wave is not None
                     data[ins.rows, a - i0:e - i0] += ins.row_gains * ins.wave[a - ins.start:e - ins.start]
             still = []
             for ins in active:

@@ -173,4 +173,4 @@ class PassageSource:
                      direction=p.direction, key=json.dumps(key, sort_keys=True))
             os.replace(tmp, path)
         except OSError as exc:   # a read-only cache only costs time
-            warnings.warn(f'passage cache {path.parent} not writable ({exc}); synthesizing each run')
+            warnings.warn(f'passage cache {path.parent} not writable ({exc}); synthesizing each run', stacklevel=2)

@@ -110,7 +110,8 @@ class _ArcPath:
             if tangent[i] + tangent[i + 1] > length + 1e-9:
                 raise ValueError(f'route points {i}-{i + 1}: the corner arcs of radius {radius_m:g} m need '
                                  f'{tangent[i] + tangent[i + 1]:.1f} m of this {length:.1f} m leg '
-                                 f'(corner(s) of {", ".join(f"{math.degrees(abs(t)):.1f}" for t in turn[max(i - 1, 0):i + 1])} deg); '
+                                 f'(corner(s) of '
+                                 f'{", ".join(f"{math.degrees(abs(t)):.1f}" for t in turn[max(i - 1, 0):i + 1])} deg); '
                                  f'use a smaller corner_radius_m or more room between the points')
         kinds, s0, a0, alpha0, lens = [], [], [], [], []
         s = 0.0
@@ -119,12 +120,18 @@ class _ArcPath:
             start = p[i] + tangent[i] * u[i]
             line = length - tangent[i] - tangent[i + 1]
             kinds.append(0.0)
-            s0.append(s), a0.append(start), alpha0.append(alpha), lens.append(line)
+            s0.append(s)
+            a0.append(start)
+            alpha0.append(alpha)
+            lens.append(line)
             s += line
             if i < len(turn):
                 arc = radius_m * abs(turn[i])
                 kinds.append(float(np.sign(turn[i])))
-                s0.append(s), a0.append(p[i + 1] - tangent[i + 1] * u[i]), alpha0.append(alpha), lens.append(arc)
+                s0.append(s)
+                a0.append(p[i + 1] - tangent[i + 1] * u[i])
+                alpha0.append(alpha)
+                lens.append(arc)
                 s += arc
         self.radius_m = radius_m
         self.length_m = float(s)

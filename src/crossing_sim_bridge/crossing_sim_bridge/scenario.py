@@ -16,9 +16,9 @@ from __future__ import annotations
 import copy
 import math
 from dataclasses import dataclass, field
-from datetime import datetime, timezone
+from datetime import datetime, UTC
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, cast
 
 import numpy as np
 import yaml
@@ -182,7 +182,8 @@ class _Section:
             data = {}
         if not isinstance(data, dict):
             raise ScenarioError(f'{path or "scenario"}: expected a mapping, got {type(data).__name__}')
-        self.data, self.path, self._used = data, path, set()
+        self._used: set[str] = set()
+        self.data, self.path = data, path
 
     def key(self, name: str) -> str:
         return f'{self.path}.{name}' if self.path else name
@@ -232,7 +233,7 @@ class _Section:
             raise ScenarioError(f'{self.key(name)}: expected a list, got {v!r}')
         return v
 
-    def section(self, name: str) -> '_Section':
+    def section(self, name: str) -> _Section:
         return _Section(self.raw(name, {}), self.key(name))
 
     def done(self) -> None:
@@ -320,7 +321,7 @@ def _start_time_ns(value: Any, key: str) -> int:
     else:
         raise ScenarioError(f'{key}: expected an ISO 8601 time, got {value!r}')
     if dt.tzinfo is None:
-        dt = dt.replace(tzinfo=timezone.utc)
+        dt = dt.replace(tzinfo=UTC)
     return int(round(dt.timestamp() * 1e6)) * 1000
 
 
@@ -416,7 +417,7 @@ def scenario_from_dict(data: dict, base_dir: Path | str = '.', source: str = '<d
             raise ScenarioError(f'{ssec.key("profile")}[{i}]: speed {v:g} {unit} is below the minimum '
                                 f'{MIN_SPEED_MPS / factor:.3g} {unit}')
     try:
-        kin = Kinematics([(x, v * factor) for x, v in profile], along=along)
+        profile_kin = Kinematics([(x, v * factor) for x, v in profile], along=along)
     except ValueError as exc:
         raise ScenarioError(f'{ssec.key("profile")}: {exc}') from None
     decel = ssec.number('decel_mps2', 0.5, lambda v: 0 < v <= 3.0, 'in (0, 3] m/s^2')
@@ -435,7 +436,7 @@ def scenario_from_dict(data: dict, base_dir: Path | str = '.', source: str = '<d
         stops.append((abs(reverse_at - start_m), reverse_dwell, rsec.key('reverse_at_m')))
     stops.sort()
     try:
-        kin = Motion(kin, [(p, d) for p, d, _ in stops], decel)
+        kin = Motion(profile_kin, [(p, d) for p, d, _ in stops], decel)
     except ValueError as exc:
         raise ScenarioError(f'{ssec.key("stops")}: {exc}') from None
     travelled_m = 2.0 * abs(reverse_at - start_m) if reverse_at is not None else abs(end_m - start_m)
@@ -477,7 +478,7 @@ def scenario_from_dict(data: dict, base_dir: Path | str = '.', source: str = '<d
                      ref_speed_mps=wsec.number('ref_speed_mps', 10.0, _positive, '> 0'),
                      beside_crossings_m=tuple(float(x) for x in beside),
                      clear_of_crossings_m=wsec.number('clear_of_crossings_m', 3.0, _non_negative, '>= 0'),
-                     bands_hz=tuple(bands))
+                     bands_hz=cast(tuple[tuple[float, float], ...], tuple(bands)))   # _pair_list: n=2
     if 0 < welds.spacing_m <= 2 * welds.jitter_m:
         raise ScenarioError(f'{wsec.key("jitter_m")}: must be below half of spacing_m')
     wsec.done()
@@ -499,7 +500,8 @@ def scenario_from_dict(data: dict, base_dir: Path | str = '.', source: str = '<d
                   sigma_m=gsec.number('sigma_m', 1.5, _non_negative, '>= 0'),
                   correlation_s=gsec.number('correlation_s', 5.0, _non_negative, '>= 0'),
                   velocity_sigma_mps=gsec.number('velocity_sigma_mps', 0.05, _non_negative, '>= 0'),
-                  outages=tuple(outages), jumps=tuple(jumps))
+                  outages=cast(tuple[tuple[float, float], ...], tuple(outages)),   # _pair_list: n=2
+                  jumps=cast(tuple[tuple[float, float, float, float], ...], tuple(jumps)))   # n=4
     gsec.done()
 
     tsec = top.section('tacho')

@@ -15,6 +15,7 @@ import functools
 import math
 from dataclasses import dataclass, fields
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import scipy.signal as ss
@@ -204,7 +205,8 @@ def synthesize_passage(state: str, speed_mps: float, direction: str, params: dic
     tp.validate()
     vehicle = VehicleParams(**prm['vehicle'])
     vehicle.validate()
-    cm = CrossingModes(**{k: tuple(v) if isinstance(v, list) else v for k, v in prm['crossing_modes'].items()})
+    cm_args: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v for k, v in prm['crossing_modes'].items()}
+    cm = CrossingModes(**cm_args)
     cm.validate()
     base = CrossingGeometry(**prm['geometry'])
     geom = state_geometry(state, base, prm['states'])

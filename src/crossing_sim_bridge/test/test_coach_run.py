@@ -264,7 +264,8 @@ def test_a_stop_is_a_true_stand_still(real_line):
     still = [e.payload.reading for e in real_line.tacho()
              if a + 1.0 < (e.time_ns - real_line.sc.start_time_ns) / 1e9 < b - 1.0]
     assert len(still) > 10 and len({r.distance_m for r in still}) == 1    # no pulse at all
-    assert max(r.speed_mps for r in still) < 0.1          # the tacho speed bound decays with the time since the last pulse
+    # the tacho speed bound decays with the time since the last pulse
+    assert max(r.speed_mps for r in still) < 0.1
     vel = [e.payload for e in real_line.gps() if e.topic == TOPIC_VEL
            and a + 1.0 < (e.payload.stamp_ns - real_line.sc.start_time_ns) / 1e9 < b - 1.0]
     assert max(math.hypot(v.east_mps, v.north_mps) for v in vel) < 5 * real_line.sc.gps.velocity_sigma_mps

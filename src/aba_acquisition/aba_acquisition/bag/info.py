@@ -34,7 +34,7 @@ class BagInfo:
 
     @property
     def duration_s(self) -> float:
-        return 0.0 if self.start_ns is None else (self.end_ns - self.start_ns) / 1e9
+        return 0.0 if self.start_ns is None or self.end_ns is None else (self.end_ns - self.start_ns) / 1e9
 
     def summary(self) -> str:
         lines = [f'files: {len(self.files)} ({self.size_bytes / 1e6:.2f} MB)',
@@ -96,6 +96,7 @@ def _file_info(path: Path, verify: bool = False) -> tuple[dict[str, TopicInfo], 
     for channel in state.channels.values():   # topics declared without messages
         schema = state.schemas.get(channel.schema_id)
         topics.setdefault(channel.topic, TopicInfo(schema.name if schema else '', qos=_channel_qos(channel)))
+    assert state.damage is not None   # ScanState.__post_init__ sets it
     return topics, count, start, end, state.metadata, state.has_footer, state.damage
 
 
@@ -110,7 +111,9 @@ def bag_info(source: BagSource, verify: bool = False) -> BagInfo:
     topics: dict[str, TopicInfo] = {}
     metadata: dict[str, dict[str, str]] = {}
     truncated: list[Path] = []
-    starts, ends, total = [], [], 0
+    starts: list[int] = []
+    ends: list[int] = []
+    total = 0
     for path in files:
         file_topics, count, start, end, file_meta, has_footer, file_damage = _file_info(path, verify)
         if file_damage.corrupt:
@@ -119,7 +122,7 @@ def bag_info(source: BagSource, verify: bool = False) -> BagInfo:
             known = topics.setdefault(topic, TopicInfo(info.msgtype, qos=info.qos))
             known.count += info.count
         total += count
-        if start is not None:
+        if start is not None and end is not None:   # both or neither
             starts.append(start)
             ends.append(end)
         for name, data in file_meta.items():

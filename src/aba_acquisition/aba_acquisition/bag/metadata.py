@@ -4,7 +4,7 @@ from __future__ import annotations
 import json
 import socket
 from dataclasses import dataclass
-from datetime import datetime, timezone
+from datetime import datetime, UTC
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
@@ -34,7 +34,7 @@ def software_version() -> str:
 def run_metadata(coach: str = '', run_id: str = '', parameters: Mapping[str, Any] | None = None,
                  **extra: Any) -> dict[str, str]:
     """The `aba_run` metadata record: who, when, which software, with which parameters."""
-    now = datetime.now(timezone.utc)
+    now = datetime.now(UTC)
     data = {'coach': coach, 'run_id': run_id or now.strftime('run_%Y%m%dT%H%M%SZ'),
             'date': now.isoformat(timespec='seconds'), 'software_version': software_version(),
             'host': socket.gethostname(), 'parameters': json.dumps(dict(parameters or {}), sort_keys=True)}
@@ -78,7 +78,8 @@ def write_metadata_yaml(bag_dir: Path, files: Sequence[FileStats], topics: Mappi
         'compression_mode': '',
         'files': [{'path': f.path.name,
                    'starting_time': {'nanoseconds_since_epoch': f.start_ns or 0},
-                   'duration': {'nanoseconds': (f.end_ns - f.start_ns) if f.count else 0},
+                   'duration': {'nanoseconds': (f.end_ns - f.start_ns)
+                                if f.count and f.start_ns is not None else 0},
                    'message_count': f.count} for f in files],
         'custom_data': dict(custom_data) or None,
         'ros_distro': 'jazzy',
@@ -104,4 +105,5 @@ def read_metadata_yaml(path: Path) -> dict[str, Any]:
     files = info.get('relative_file_paths') if isinstance(info, dict) else None
     if not isinstance(files, list) or not all(isinstance(f, str) for f in files):
         raise ValueError(f'{path}: not rosbag2 metadata (no rosbag2_bagfile_information.relative_file_paths list)')
+    assert isinstance(info, dict)   # files is a list only when info is a dict
     return info

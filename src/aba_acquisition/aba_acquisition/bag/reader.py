@@ -140,6 +140,7 @@ def scan_file(path: Path, state: ScanState, start_ns: int | None = None,
     has_summary = _load_summary(path, state)
     can_skip = (start_ns is not None or end_ns is not None) and has_summary
     damage = state.damage
+    assert damage is not None   # ScanState.__post_init__ sets it
     with open(path, 'rb') as f:
         if f.read(8) != MCAP_MAGIC:
             raise ValueError(f'{path} is not an MCAP file (bad magic)')
@@ -342,6 +343,7 @@ def _handle(record, state: ScanState, start_ns: int | None, end_ns: int | None) 
 
 def _warn_damage(state: ScanState, count: int) -> None:
     damage = state.damage
+    assert damage is not None   # ScanState.__post_init__ sets it
     category = CorruptBagWarning if damage.corrupt else TruncatedBagWarning
     warnings.warn(f'{damage.describe()}; read {count} messages from the intact part', category, stacklevel=3)
 
@@ -358,6 +360,7 @@ def read_messages(source: BagSource, topics: Iterable[str] | None = None, start_
     wanted = None if topics is None else {normalize_topic(t) for t in topics}
     for path in bag_files(source):
         state = ScanState(path)
+        assert state.damage is not None   # ScanState.__post_init__ sets it
         count = 0
         for message in scan_file(path, state, start_ns, end_ns):
             channel = state.channels.get(message.channel_id)

@@ -4,12 +4,12 @@ from __future__ import annotations
 import os
 from functools import lru_cache
 from pathlib import Path
-from typing import Any, NamedTuple, Sequence, Union
+from typing import Any, NamedTuple, Sequence
 
 from mcap.writer import CompressionType
 
-PathLike = Union[str, os.PathLike]
-BagSource = Union[PathLike, Sequence[PathLike]]
+PathLike = str | os.PathLike
+BagSource = PathLike | Sequence[PathLike]
 
 MCAP_MAGIC = b'\x89MCAP0\r\n'
 RUN_METADATA_NAME = 'aba_run'

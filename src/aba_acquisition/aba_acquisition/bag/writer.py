@@ -83,6 +83,7 @@ class BagWriter:
         self._channels: dict[str, int] = {}
         self._schemas: dict[str, int] = {}
         self._chunk_opened = 0.0
+        self._writer_chunk_empty = True
         self._closed_bytes = 0
         self._closed = False
         self._failed = ''
@@ -131,6 +132,7 @@ class BagWriter:
         if self._writer_chunk_empty:
             self._chunk_opened = time.monotonic()
             self._writer_chunk_empty = False
+        assert self._writer is not None and self._stream is not None   # open until close/abandon
         written = self._stream.tell()
         self._writer.add_message(channel_id, log_time=int(log_time_ns), data=cdr,
                                  publish_time=int(log_time_ns if publish_time_ns is None else publish_time_ns),
@@ -152,6 +154,7 @@ class BagWriter:
     def add_metadata(self, name: str, data: Mapping[str, str]) -> None:
         """An extra MCAP metadata record `name` in the current file (e.g. `repair`'s account of what
         it skipped); a directory bag also gets it in metadata.yaml's custom_data (as JSON)."""
+        assert self._writer is not None
         self._writer.add_metadata(name, {str(k): str(v) for k, v in data.items()})
         self.metadata[name] = json.dumps(dict(data), sort_keys=True)
 
@@ -165,6 +168,7 @@ class BagWriter:
         if self._failed:
             return
         with self._abandon_on_oserror():
+            assert self._writer is not None
             self._writer.flush()
             self._writer_chunk_empty = True
             self._mark_durable()
@@ -206,7 +210,7 @@ class BagWriter:
                 self._closed = True
                 _remove_reserve(self._reserve)
 
-    def __enter__(self) -> 'BagWriter':
+    def __enter__(self) -> BagWriter:
         return self
 
     def __exit__(self, *exc) -> None:
@@ -284,6 +288,7 @@ class BagWriter:
 
 
     def _close_file(self) -> None:
+        assert self._writer is not None and self._stream is not None
         self._writer.finish()
         self._mark_durable()
         self._closed_bytes += self._stream.tell()
@@ -294,6 +299,7 @@ class BagWriter:
         current = self._files[-1]
         if current.count == 0:
             return
+        assert self._stream is not None
         too_big = self.split_size_bytes is not None and self._stream.tell() >= self.split_size_bytes
         too_long = (self.split_duration_ns is not None and current.start_ns is not None
                     and log_time_ns - current.start_ns >= self.split_duration_ns)
@@ -304,6 +310,7 @@ class BagWriter:
     def _channel(self, topic: str, stats: TopicStats) -> int:
         channel_id = self._channels.get(topic)
         if channel_id is None:
+            assert self._writer is not None
             schema_id = self._schemas.get(stats.msgtype)
             if schema_id is None:
                 schema_id = self._writer.register_schema(stats.msgtype, 'ros2msg',
