@@ -67,7 +67,7 @@ class Block:
     stamp_ns: int                       # acquisition time of the first sample [ns since epoch]
     channels: tuple[ChannelInfo, ...]
     data: np.ndarray
-    clipped: np.ndarray = field(default=None)  # (n_channels,) bool; computed from ranges when None
+    clipped: np.ndarray = field(default=None)  # type: ignore[arg-type]  # (n_channels,) bool; None: computed from ranges in __post_init__
 
     def __post_init__(self) -> None:
         self.data = np.asarray(self.data, dtype=np.float32)

@@ -166,7 +166,7 @@ def nominal_reference(aba: np.ndarray, fs_hz: float, config: DetectorConfig = DE
     g = float(b1[i])
     if not g > 0:
         raise ValueError(f'nominal window has no band-1 energy at its impact (SAWP = {g})')
-    return g, max(float(b2[i]), np.finfo(np.float32).tiny)
+    return g, max(float(b2[i]), float(np.finfo(np.float32).tiny))
 
 
 def nominal_gamma(aba: np.ndarray, fs_hz: float, config: DetectorConfig = DEFAULT_CONFIG,

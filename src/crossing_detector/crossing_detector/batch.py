@@ -124,7 +124,7 @@ class LazyBlock(Block):
         self._data: np.ndarray | None = None
 
     @property
-    def data(self) -> np.ndarray:
+    def data(self) -> np.ndarray:  # type: ignore[override]  # Block.data, decoded on first use
         if self._data is None:
             self._data = np.frombuffer(self._cdr, dtype='<f4', count=self._shape[0] * self._shape[1],
                                        offset=self._offset).reshape(self._shape)

@@ -234,16 +234,19 @@ def route_map_png(states: list[CrossingState]) -> str:
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
     from .report import _png
-    pts = [s for s in states if s.latitude_deg is not None and math.isfinite(s.latitude_deg)]
+    pts = [s for s in states if s.latitude_deg is not None and s.longitude_deg is not None
+           and math.isfinite(s.latitude_deg)]
     fig, ax = plt.subplots(figsize=(9, 6))
     if pts:
-        lat0, lon0 = np.mean([s.latitude_deg for s in pts]), np.mean([s.longitude_deg for s in pts])
+        lats = [float(s.latitude_deg) for s in pts if s.latitude_deg is not None]
+        lons = [float(s.longitude_deg) for s in pts if s.longitude_deg is not None]
+        lat0, lon0 = float(np.mean(lats)), float(np.mean(lons))
         k = math.cos(math.radians(lat0))
         for name, colour in STATE_COLOURS.items():
             sel = [s for s in pts if s.verdict == name]
             if sel:
-                x = [(s.longitude_deg - lon0) * 111_320.0 * k for s in sel]
-                y = [(s.latitude_deg - lat0) * 110_574.0 for s in sel]
+                x = [(float(s.longitude_deg or 0.0) - lon0) * 111_320.0 * k for s in sel]   # None filtered above
+                y = [(float(s.latitude_deg or 0.0) - lat0) * 110_574.0 for s in sel]
                 ax.scatter(x, y, c=colour, s=[30 + 60 * s.confidence for s in sel], label=f'{name} ({len(sel)})',
                            edgecolors='k', linewidths=0.4, zorder=3)
                 for s, xi, yi in zip(sel, x, y):

@@ -260,6 +260,11 @@ def window_figure(p: Passage, r: HealthRecord, overlays: Sequence[tuple[HealthRe
     return _png(fig)
 
 
+def _or_nan(value: float | None) -> float:
+    """A value to plot: a missing one is a gap in the line."""
+    return math.nan if value is None else value
+
+
 def history_figure(rows: Sequence[HistoryRow]) -> str:
     """SAWP at the impact per run, one line per direction / wheel, thresholds drawn; base64 PNG."""
     import matplotlib
@@ -274,16 +279,16 @@ def history_figure(rows: Sequence[HistoryRow]) -> str:
             series[(h.record.direction, h.record.wheel)].append(h)
     for (direction, wheel), hs in sorted(series.items()):
         x = [runs.index(h.record.run_id) for h in hs]
-        ax.plot(x, [h.record.sawp_band1_at_impact for h in hs], '-o', color='#1565c0',
+        ax.plot(x, [_or_nan(h.record.sawp_band1_at_impact) for h in hs], '-o', color='#1565c0',
                 label=f'band 1, {direction} {wheel}')
-        ax.plot(x, [h.record.sawp_band2_at_impact for h in hs], '-s', color='#c62828',
+        ax.plot(x, [_or_nan(h.record.sawp_band2_at_impact) for h in hs], '-s', color='#c62828',
                 label=f'band 2, {direction} {wheel}')
         b = [(xi, h.record.type2_severity * h.record.type2_band2_threshold)
              for h, xi in zip(hs, x) if h.record.type2_detected and h.record.type2_severity is not None]
         if b:
             ax.plot(*zip(*b), 'v', color='#6a1b9a', ms=8, label=f'band 2 at B (type 2), {direction} {wheel}')
         for h, xi in zip(hs, x):
-            ax.plot(xi, h.record.sawp_band1_at_impact, 'o', ms=11, mfc='none',
+            ax.plot(xi, _or_nan(h.record.sawp_band1_at_impact), 'o', ms=11, mfc='none',
                     mec=LEVEL_COLOURS[h.record.level], mew=2)
     r0 = rows[-1].record
     ax.axhline(r0.type1_band1_threshold, color='#1565c0', ls='--', lw=1)

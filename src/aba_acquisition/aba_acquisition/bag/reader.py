@@ -18,7 +18,7 @@ import struct
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Iterable, Iterator
+from typing import Any, Iterable, Iterator
 
 from mcap.data_stream import ReadDataStream
 from mcap.opcode import Opcode
@@ -68,7 +68,8 @@ def _split_index(path: Path) -> tuple[int, str]:
 
 _RECORD_OPCODES = frozenset(int(op) for op in Opcode)
 _CHUNK_HEADER = struct.Struct('<BQQQQI')     # opcode, length, start, end, uncompressed size, crc
-_READ_RECORDS = {Opcode.SCHEMA: Schema, Opcode.CHANNEL: Channel, Opcode.MESSAGE: Message, Opcode.METADATA: Metadata}
+_READ_RECORDS: dict[int, Any] = {Opcode.SCHEMA: Schema, Opcode.CHANNEL: Channel, Opcode.MESSAGE: Message,
+                                 Opcode.METADATA: Metadata}
 
 
 @dataclass

@@ -6,7 +6,7 @@ import os
 import time
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import IO, Any, Mapping, Sequence, cast
 
 import yaml
 from mcap.writer import Writer
@@ -225,7 +225,8 @@ class BagWriter:
         self._files.append(FileStats(path))
         self._durable_offset, self._durable_file = 0, (0, None, 0)
         self._stream = _UnbufferedFile(path)
-        self._writer = Writer(self._stream, chunk_size=self.chunk_size, compression=COMPRESSIONS[self.compression])
+        self._writer = Writer(cast(IO[bytes], self._stream), chunk_size=self.chunk_size,
+                              compression=COMPRESSIONS[self.compression])
         self._writer.start(profile='ros2', library=f'aba_acquisition/{software_version()}')
         self._writer.add_metadata(RUN_METADATA_NAME, {**self.metadata, 'split_index': str(len(self._files) - 1)})
         self._channels, self._schemas = {}, {}
