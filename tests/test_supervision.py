@@ -176,7 +176,8 @@ def test_readiness_and_watchdog_reach_the_notify_socket(tmp_path, register):
     sock.bind(str(sock_path))
     sock.settimeout(1.0)
     profile = write_profile(tmp_path, {'localizer_node': {'register_path': str(register)}})
-    env = dict(os.environ, NOTIFY_SOCKET=str(sock_path), WATCHDOG_USEC='1000000')
+    # 4 s: WATCHDOG=1 every 2 s; a gap must stay below the period even when CI stalls the process
+    env = dict(os.environ, NOTIFY_SOCKET=str(sock_path), WATCHDOG_USEC='4000000')
     proc, out = start(profile, env)
     got: list[tuple[float, str]] = []
     try:
@@ -206,7 +207,8 @@ def test_readiness_and_watchdog_reach_the_notify_socket(tmp_path, register):
     assert 'all nodes up' in out.text
     assert sum('WATCHDOG=1' in m for m in messages[ready[0]:]) >= 3, messages
     watchdog_t = [t for t, m in got if 'WATCHDOG=1' in m]
-    assert max(b - a for a, b in zip(watchdog_t, watchdog_t[1:])) < 1.0   # within WATCHDOG_USEC
+    gaps = [b - a for a, b in zip(watchdog_t, watchdog_t[1:])]
+    assert 1.5 < min(gaps) and max(gaps) < 4.0, gaps   # every WATCHDOG_USEC / 2, never a period missed
     assert 'STOPPING=1' in messages[-1]
     assert proc.returncode == 0
 
