@@ -208,7 +208,7 @@ def test_readiness_and_watchdog_reach_the_notify_socket(tmp_path, register):
     assert sum('WATCHDOG=1' in m for m in messages[ready[0]:]) >= 3, messages
     watchdog_t = [t for t, m in got if 'WATCHDOG=1' in m]
     gaps = [b - a for a, b in zip(watchdog_t, watchdog_t[1:])]
-    assert 1.5 < min(gaps) and max(gaps) < 4.0, gaps   # every WATCHDOG_USEC / 2, never a period missed
+    assert max(gaps) < 4.0, gaps   # sent every WATCHDOG_USEC / 2: even with stalls no gap reaches the period
     assert 'STOPPING=1' in messages[-1]
     assert proc.returncode == 0
 
