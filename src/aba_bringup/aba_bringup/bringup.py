@@ -24,7 +24,7 @@ import time
 
 from .profile import Profile, ProfileError, load_profile
 from .sd_notify import Notifier
-from .supervisor import Event, NodeState, StartError, Supervisor
+from .supervisor import NodeEvent, NodeState, StartError, Supervisor
 
 POLL_S = 0.1                  # supervision period [s]
 WATCHDOG_DEFAULT_S = 10.0     # WATCHDOG=1 period when systemd gives no $WATCHDOG_USEC [s]
@@ -34,7 +34,7 @@ def say(text: str, error: bool = False) -> None:
     print(f'aba-bringup: {"error: " if error else ""}{text}', file=sys.stderr if error else sys.stdout, flush=True)
 
 
-def describe(event: Event) -> tuple[str, bool]:
+def describe(event: NodeEvent) -> tuple[str, bool]:
     """One console line per supervision event; True when it is an error."""
     if event.kind == 'exited':
         return f'node {event.name} exited with code {event.code}', event.code != 0

@@ -56,7 +56,7 @@ class NodeState:
 
 
 @dataclass
-class Event:
+class NodeEvent:
     kind: str                   # exited | respawn scheduled | respawned | gave up | finished
     name: str
     code: int | None = None
@@ -116,9 +116,9 @@ class Supervisor:
         node.state, node.started_at, node.respawn_at = 'running', self.clock(), None
 
     # -- watching --------------------------------------------------------------------------------
-    def step(self) -> list[Event]:
+    def step(self) -> list[NodeEvent]:
         """Reap the nodes that ended, schedule respawns and start those due; what happened."""
-        events: list[Event] = []
+        events: list[NodeEvent] = []
         now = self.clock()
         for node in self.nodes.values():
             if node.state == 'running' and node.proc is not None and node.proc.poll() is not None:
@@ -127,13 +127,13 @@ class Supervisor:
                 try:
                     self._start(node)
                 except StartError as exc:
-                    events.append(Event('gave up', node.spec.name, text=str(exc)))
+                    events.append(NodeEvent('gave up', node.spec.name, text=str(exc)))
                     continue
                 node.restarts += 1
-                events.append(Event('respawned', node.spec.name, pid=node.pid))
+                events.append(NodeEvent('respawned', node.spec.name, pid=node.pid))
         return events
 
-    def _ended(self, node: NodeState, code: int, now: float) -> list[Event]:
+    def _ended(self, node: NodeState, code: int, now: float) -> list[NodeEvent]:
         node.last_exit_code = code
         name = node.spec.name
         if self.stopping:
@@ -141,8 +141,8 @@ class Supervisor:
             return []
         if node.spec.finite and code == 0:
             node.state = 'finished'
-            return [Event('finished', name, code)]
-        events = [Event('exited', name, code)]
+            return [NodeEvent('finished', name, code)]
+        events = [NodeEvent('exited', name, code)]
         if not node.spec.respawn:
             node.state = 'failed'
             return events
@@ -150,10 +150,10 @@ class Supervisor:
         if self.respawn_max and node.quick_deaths > self.respawn_max:
             node.state = 'failed'
             node.error = f'died {node.quick_deaths} times in a row, each within {self.stable_s:g} s of its start'
-            return events + [Event('gave up', name, code, text=node.error)]
+            return events + [NodeEvent('gave up', name, code, text=node.error)]
         delay_s = min(self.respawn_delay_s * 2 ** (node.quick_deaths - 1), self.respawn_max_delay_s)
         node.state, node.respawn_at = 'respawn pending', now + delay_s
-        return events + [Event('respawn scheduled', name, code, delay_s=delay_s)]
+        return events + [NodeEvent('respawn scheduled', name, code, delay_s=delay_s)]
 
     def failed(self) -> list[NodeState]:
         """Nodes that are down for good (not finished, no respawn coming)."""

@@ -42,7 +42,7 @@ def localizer_config(params: dict) -> LocalizerConfig:
 
 def passages(args, register_path: str, loc_config: LocalizerConfig, damage: list) -> Iterator[Passage]:
     if args.recorded_passages:
-        from .bag_passages import read_passages
+        from .recorded_passages import read_passages
         yield from read_passages(args.bags, damage)
         return
     from .batch import iter_bag_passages

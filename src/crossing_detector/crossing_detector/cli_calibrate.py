@@ -71,7 +71,7 @@ def truth_sample(npy_path: str, config: DetectorConfig, crossing_type: str, whee
 def bag_samples(bags: Iterable[str], config: DetectorConfig, crossing_ids: set[str],
                 skipped: list[str]) -> Iterator[ReferenceSample]:
     """References from the complete passages of the bags; what was left out goes to `skipped`."""
-    from .bag_passages import read_passages
+    from .recorded_passages import read_passages
     for p in read_passages(list(bags)):
         if crossing_ids and p.crossing_id not in crossing_ids:
             continue

@@ -38,7 +38,7 @@ from aba_acquisition.channels import Block
 from .fusion import PSI, SCALE, FusionConfig, PositionFilter
 from .geodesy import LocalPlane
 from .passage import Passage
-from .passages import CrossingGeometry, PassageTrigger, Triggered, nose_channels, wheel_positions_m
+from .pass_trigger import RegisterPlane, PassageTrigger, Triggered, nose_channels, wheel_positions_m
 from .register import Register
 from .window import AbaRing
 
@@ -148,7 +148,7 @@ class Localizer:
         lat0 = float(np.mean([c.lat_deg for c in register.crossings]))
         lon0 = float(np.mean([c.lon_deg for c in register.crossings]))
         self.plane = LocalPlane(lat0, lon0)
-        self.geometry = CrossingGeometry(register, self.plane)
+        self.geometry = RegisterPlane(register, self.plane)
         self.filter = PositionFilter(config.fusion)
         self.trigger = PassageTrigger(self.geometry, config.lateral_tolerance_m,
                                       config.max_heading_error_deg, config.rearm_m)

@@ -104,7 +104,7 @@ class _Path:
         return np.interp(s, self.s, self.e), np.interp(s, self.s, self.n), np.interp(s, self.s, self.h)
 
 
-class Scenario:
+class SimulatedRun:
     """Everything a run produces, in arrival order (`events`), and the truth to score against."""
 
     def __init__(self, config: SimConfig) -> None:
@@ -307,7 +307,7 @@ class Scenario:
 
 
 def feed_one(localizer, ev) -> list:
-    """One event of `Scenario.events` into a `Localizer` core; returns the passages it released."""
+    """One event of `SimulatedRun.events` into a `Localizer` core; returns the passages it released."""
     kind = ev[0]
     if kind == 'tacho':
         return localizer.on_tacho(ev[1], ev[2], ev[4], ev[3])
@@ -348,7 +348,7 @@ def two_way_route(n_crossings: int = 12, spacing_m: float = 350.0, seed: int = 3
 
 
 def to_message(event: tuple, pulses_per_rev: int = 200, wheel_diameter_m: float = 0.92):
-    """(input kind, ROS message) of one `Scenario.events` item, as the acquisition nodes publish them."""
+    """(input kind, ROS message) of one `SimulatedRun.events` item, as the acquisition nodes publish them."""
     from aba_msgs.msg import Tacho
     from geometry_msgs.msg import TwistStamped
     from sensor_msgs.msg import NavSatFix, NavSatStatus

@@ -402,7 +402,7 @@ class ReportStats:
 
 def load_windows(bags: Sequence[str], wanted: set[Key]) -> dict[Key, Passage]:
     """The passages of `wanted` found in the bags (others are not kept: memory stays small)."""
-    from .bag_passages import read_passages
+    from .recorded_passages import read_passages
     found: dict[Key, Passage] = {}
     for p in read_passages(list(bags)):
         k = passage_key(p)

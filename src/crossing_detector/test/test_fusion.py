@@ -6,14 +6,14 @@ import numpy as np
 import pytest
 
 from crossing_detector.fusion import FusionConfig, OdometerHistory, PositionFilter
-from crossing_detector.localizer_sim import T0_NS, Scenario, SimConfig
+from crossing_detector.localizer_sim import T0_NS, SimulatedRun, SimConfig
 
 DEFAULT_FUSION = FusionConfig()
 
 
 def run(cfg: SimConfig, fusion: FusionConfig = DEFAULT_FUSION, every_s: float = 1.0):
     """Feed tacho/fix/vel of a scenario to a filter; sample (t, along error, lateral error, sigma)."""
-    sc = Scenario(cfg)
+    sc = SimulatedRun(cfg)
     f = PositionFilter(fusion)
     fixes, vels = sc.gps()
     events = heapq.merge(((a, 0, ('t',) + tuple(r)) for a, *r in sc.tacho()),

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from crossing_detector.localizer import Localizer, LocalizerConfig
-from crossing_detector.localizer_sim import T0_NS, Scenario, SimConfig, SimCrossing, feed, feed_one
-from crossing_detector.passages import nose_channels
+from crossing_detector.localizer_sim import T0_NS, SimulatedRun, SimConfig, SimCrossing, feed, feed_one
+from crossing_detector.pass_trigger import nose_channels
 from crossing_detector.register import Register
 from aba_acquisition.channels import Block, ChannelInfo
 
@@ -15,17 +15,17 @@ ROUTE = dict(segments=((700.0, 0.0), (300.0, 1 / 2000)), speed_mps=15.0, accel_m
              start_s_m=20.0, end_s_m=760.0, seed=11)
 
 
-def scenario(**overrides) -> Scenario:
-    return Scenario(SimConfig(**{**ROUTE, **overrides}))
+def scenario(**overrides) -> SimulatedRun:
+    return SimulatedRun(SimConfig(**{**ROUTE, **overrides}))
 
 
-def localize(sc: Scenario, extra_crossings=(), **config):
+def localize(sc: SimulatedRun, extra_crossings=(), **config):
     reg = Register(tuple(sc.crossings) + tuple(extra_crossings))
     loc = Localizer(reg, LocalizerConfig(**config))
     return loc, feed(loc, sc.events())
 
 
-def origin_error_m(sc: Scenario, p) -> float:
+def origin_error_m(sc: SimulatedRun, p) -> float:
     """True distance of the window origin from the simulated impact of that wheel passage."""
     truth = [t for t in sc.truth if t.crossing_id == p.crossing_id and t.channel_name == p.channel_name
              and t.direction == p.direction]
@@ -193,11 +193,11 @@ def test_config_validation():
 
 def test_trigger_fires_once_despite_a_moving_line_and_position_jumps():
     from crossing_detector.geodesy import LocalPlane
-    from crossing_detector.passages import CrossingGeometry, PassageTrigger
+    from crossing_detector.pass_trigger import RegisterPlane, PassageTrigger
     from crossing_detector.register import Crossing
     reg = Register((Crossing('N', 't', 52.0, 4.0, 0.0, 'left'),))   # through route heading north
     plane = LocalPlane(52.0, 4.0)
-    trig = PassageTrigger(CrossingGeometry(reg, plane), 5.0, 30.0, 30.0)
+    trig = PassageTrigger(RegisterPlane(reg, plane), 5.0, 30.0, 30.0)
     fired = []
     north = 0.0
     for k in range(200):                               # run north at 0.1 m per step
@@ -207,17 +207,17 @@ def test_trigger_fires_once_despite_a_moving_line_and_position_jumps():
         fired += trig.step(np.array([0.5, north + jump]), 0.0, line)
     assert [(f.index, f.direction) for f in fired] == [(0, 'facing')]
     # southbound on the same crossing: trailing, after leaving it far behind
-    trig2 = PassageTrigger(CrossingGeometry(reg, plane), 5.0, 30.0, 30.0)
+    trig2 = PassageTrigger(RegisterPlane(reg, plane), 5.0, 30.0, 30.0)
     fired = [f for k in range(100) for f in trig2.step(np.array([0.0, 10.0 - 0.2 * k]), np.pi, 0.0)]
     assert [(f.index, f.direction) for f in fired] == [(0, 'trailing')]
     # 6 m to the side (a parallel track) or across: nothing
-    trig3 = PassageTrigger(CrossingGeometry(reg, plane), 5.0, 30.0, 30.0)
+    trig3 = PassageTrigger(RegisterPlane(reg, plane), 5.0, 30.0, 30.0)
     assert not [f for k in range(100) for f in trig3.step(np.array([6.0, -10.0 + 0.2 * k]), 0.0, 0.0)]
     assert not [f for k in range(100) for f in trig3.step(np.array([-10.0 + 0.2 * k, 0.0]), np.pi / 2, 0.0)]
     # a dead-reckoned heading 40 deg off the through route: only fires when its sigma allows it
     off = np.radians(40.0)
     for heading_sigma, expect in ((0.0, []), (np.radians(20.0), [(0, 'facing')])):
-        trig4 = PassageTrigger(CrossingGeometry(reg, plane), 5.0, 30.0, 30.0)
+        trig4 = PassageTrigger(RegisterPlane(reg, plane), 5.0, 30.0, 30.0)
         fired = [f for k in range(100) for f in trig4.step(np.array([0.0, -10.0 + 0.2 * k]), off, 0.0, 0.0,
                                                             heading_sigma)]
         assert [(f.index, f.direction) for f in fired] == expect

@@ -5,7 +5,7 @@ from aba_acquisition.bag import BagWriter
 from crossing_detector.batch import localize_bag
 from crossing_detector.localizer import Localizer, LocalizerConfig
 from crossing_detector.localizer_input import TOPICS, handle
-from crossing_detector.localizer_sim import T0_NS, Scenario, SimConfig, SimCrossing, to_message
+from crossing_detector.localizer_sim import T0_NS, SimulatedRun, SimConfig, SimCrossing, to_message
 from crossing_detector.register import Register
 
 ROUTE = SimConfig(segments=((600.0, 0.0),), speed_mps=15.0, accel_mps2=1.5, out_and_back=False,
@@ -14,7 +14,7 @@ ROUTE = SimConfig(segments=((600.0, 0.0),), speed_mps=15.0, accel_mps2=1.5, out_
 
 
 def test_bag_replay_gives_the_live_passages(tmp_path):
-    sc = Scenario(ROUTE)
+    sc = SimulatedRun(ROUTE)
     register = Register(sc.crossings)
     live = Localizer(register, LocalizerConfig(run_id='r1'))
     live_passages = []
@@ -40,7 +40,7 @@ def test_bag_replay_gives_the_live_passages(tmp_path):
 
 
 def test_bag_without_a_topic_gives_no_passages(tmp_path):
-    sc = Scenario(ROUTE)
+    sc = SimulatedRun(ROUTE)
     bag = tmp_path / 'no_tacho.mcap'
     with BagWriter(bag, compression='none') as w:
         for ev in sc.events():

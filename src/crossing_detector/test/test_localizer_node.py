@@ -18,7 +18,7 @@ from sensor_msgs.msg import NavSatFix
 from aba_acquisition.qos import EVENT_QOS, STREAM_QOS
 from crossing_detector.localizer import Localizer
 from crossing_detector.localizer_input import handle
-from crossing_detector.localizer_sim import T0_NS, Scenario, SimConfig, SimCrossing, feed, to_message
+from crossing_detector.localizer_sim import T0_NS, SimulatedRun, SimConfig, SimCrossing, feed, to_message
 from crossing_detector.passage_conv import passage_from_msg
 from crossing_detector.register import Register, write_csv
 from node_process import stop_node
@@ -62,9 +62,9 @@ def start_node(register_path, *extra):
 
 def test_node_publishes_aligned_passages_over_dds(ros, tmp_path):
     # one block lost right after X01's first impact: that window is flagged, the others complete
-    first = Scenario(ROUTE).truth[0]
+    first = SimulatedRun(ROUTE).truth[0]
     lost = int((first.stamp_ns - T0_NS) * 1e-9 * ROUTE.fs_hz // ROUTE.block_samples) + 1
-    sc = Scenario(dataclasses.replace(ROUTE, gaps=(lost,)))
+    sc = SimulatedRun(dataclasses.replace(ROUTE, gaps=(lost,)))
     register = tmp_path / 'crossings.csv'
     write_csv(sc.crossings, register)
     received, diagnostics = [], {}
@@ -130,7 +130,7 @@ def test_node_publishes_aligned_passages_over_dds(ros, tmp_path):
     assert diagnostics['localizer_node: register'][1]['crossings'] == '2'
 
 
-def timed_events(sc: Scenario):
+def timed_events(sc: SimulatedRun):
     """Events with the time they become available in the run [s] (blocks after their last sample)."""
     for ev in sc.events():
         if ev[0] == 'block':
@@ -154,7 +154,7 @@ def test_node_refuses_a_bad_register(tmp_path):
 
 def test_node_rejects_a_bad_parameter(tmp_path):
     reg = tmp_path / 'ok.csv'
-    write_csv(Scenario(ROUTE).crossings, reg)
+    write_csv(SimulatedRun(ROUTE).crossings, reg)
     proc = start_node(reg, '-p', 'window_after_m:=-1.0')
     try:
         rc = proc.wait(timeout=60)
@@ -166,7 +166,7 @@ def test_node_rejects_a_bad_parameter(tmp_path):
 def test_stopping_the_node_publishes_the_passages_still_queued(ros, tmp_path):
     """The run ends right after X01: its passages are still in the stamp-order queue when the
     node gets SIGINT; it publishes them before it exits (the batch path's flush, live)."""
-    sc = Scenario(ROUTE)
+    sc = SimulatedRun(ROUTE)
     timed = list(timed_events(sc))
     messages = [to_message(ev) for ev, _ in timed]
     core = Localizer(Register(sc.crossings))      # through the node's own message reads

@@ -20,7 +20,7 @@ import time
 import numpy as np
 
 from crossing_detector.localizer import Localizer, LocalizerConfig
-from crossing_detector.localizer_sim import T0_NS, Scenario, feed, two_way_route
+from crossing_detector.localizer_sim import T0_NS, SimulatedRun, feed, two_way_route
 from crossing_detector.register import Register
 
 
@@ -30,7 +30,7 @@ def run(seed: int, n_crossings: int, speed_mps: float, outage_start_s: float,
                         gps_correlation_s=gps_correlation_s,
                         diameter_error=0.005, outage=(outage_start_s, 60.0),
                         jumps=((40.0, 40.0, 1), (outage_start_s + 150.0, 25.0, 3), (350.0, 60.0, 2)))
-    sc = Scenario(cfg)
+    sc = SimulatedRun(cfg)
     loc = Localizer(Register(sc.crossings), LocalizerConfig())
     t0 = time.perf_counter()
     passages = feed(loc, sc.events())

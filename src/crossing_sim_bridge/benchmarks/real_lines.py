@@ -31,15 +31,15 @@ TARGET_S = 10.0
 
 def feed_coach_event(loc: Localizer, ev) -> list:
     """One `crossing_sim_bridge.coach_run.Event` into a `Localizer` core (as the node would)."""
-    from crossing_sim_bridge.coach_run import GpsFix, GpsVelocity, TachoMessage
+    from crossing_sim_bridge.coach_run import SimFix, SimVelocity, SimTacho
     m = ev.payload
-    if isinstance(m, TachoMessage):
+    if isinstance(m, SimTacho):
         r = m.reading
         return loc.on_tacho(r.stamp_ns, r.distance_m, r.direction, r.speed_mps)
-    if isinstance(m, GpsFix):
+    if isinstance(m, SimFix):
         cov = None if m.covariance_type == 0 else np.array(m.covariance_m2, float)
         return loc.on_fix(m.stamp_ns, m.latitude_deg, m.longitude_deg, cov, has_fix=m.status >= 0)
-    if isinstance(m, GpsVelocity):
+    if isinstance(m, SimVelocity):
         return loc.on_velocity(m.stamp_ns, m.east_mps, m.north_mps)
     return loc.on_block(m)
 

@@ -14,7 +14,7 @@ import numpy as np
 
 from crossing_detector import cwt
 from crossing_detector.assess import DetectorConfig, assess_window, nominal_gamma, sawp_curves
-from crossing_sim_bridge.geometry import CrossingGeometry, transfer_position_m
+from crossing_sim_bridge.geometry import CrossingProfile, transfer_position_m
 from crossing_sim_bridge.synthesis import load_params_file, merge_params, synthesize_passage
 
 FS = 25600.0
@@ -49,7 +49,7 @@ def top_peaks(f: np.ndarray, g: np.ndarray, n: int = 2) -> list[float]:
 def rise_time_ms(r, params: dict | None) -> float:
     """Time from the wheel reaching the wing-to-nose transfer (first nose contact in the thesis's
     3-D model, 2.4.1) to the peak contact force."""
-    geom = CrossingGeometry(**merge_params(params)['geometry'])
+    geom = CrossingProfile(**merge_params(params)['geometry'])
     s_transfer = transfer_position_m(geom)
     j = int(np.argmin(np.abs(r.wheel_position_m - s_transfer)))
     return (r.impact_index - j) / FS * 1e3

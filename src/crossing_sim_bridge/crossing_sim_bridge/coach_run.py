@@ -48,7 +48,7 @@ from aba_acquisition.tacho import (DIRECTION_FORWARD, DIRECTION_REVERSE, Odomete
                                    distance_per_pulse_m)
 from aba_acquisition.track_vibration import TrackVibration
 
-from .passages import PassageSource
+from .passage_cache import PassageSource
 from .route import offset_latlon
 from .scenario import CrossingSpec, Scenario
 from .welds import plan_welds, weld_response
@@ -66,7 +66,7 @@ def _flip(side: str) -> str:
 
 
 @dataclass(frozen=True)
-class GpsFix:
+class SimFix:
     stamp_ns: int
     latitude_deg: float          # NaN without fix
     longitude_deg: float
@@ -77,14 +77,14 @@ class GpsFix:
 
 
 @dataclass(frozen=True)
-class GpsVelocity:
+class SimVelocity:
     stamp_ns: int
     east_mps: float
     north_mps: float
 
 
 @dataclass(frozen=True)
-class TachoMessage:
+class SimTacho:
     reading: TachoReading        # stamp = latest pulse edge; distance signed in the coach frame
     pulses_per_revolution: int
     wheel_diameter_m: float      # nominal: what the tacho uses for distance
@@ -94,7 +94,7 @@ class TachoMessage:
 class Event:
     time_ns: int                 # when the reading is available (bag log time, publish schedule)
     topic: str
-    payload: object              # Block | GpsFix | GpsVelocity | TachoMessage
+    payload: object              # Block | SimFix | SimVelocity | SimTacho
 
 
 @dataclass(frozen=True)
@@ -305,7 +305,7 @@ class CoachRun:
                 err = phi * err + math.sqrt(1.0 - phi * phi) * rng.normal(0.0, g.sigma_m, 2)
             stamp = self._stamp(t)
             if any(s <= t < s + d for s, d in g.outages):
-                yield Event(stamp, TOPIC_FIX, GpsFix(stamp, nan, nan, nan, STATUS_NO_FIX, (0.0,) * 9,
+                yield Event(stamp, TOPIC_FIX, SimFix(stamp, nan, nan, nan, STATUS_NO_FIX, (0.0,) * 9,
                                                      COVARIANCE_TYPE_UNKNOWN))
                 continue
             p, v = sc.kinematics.state(t)
@@ -315,9 +315,9 @@ class CoachRun:
             lat_n, lon_n = offset_latlon(lat, lon, err[0] + de, err[1] + dn)
             course = math.radians(float(heading[0]) + (0.0 if sc.route_sign_at(float(p)) == 1 else 180.0))
             speed = float(v) + rng.normal(0.0, g.velocity_sigma_mps)
-            yield Event(stamp, TOPIC_FIX, GpsFix(stamp, float(lat_n[0]), float(lon_n[0]), sc.altitude_m,
+            yield Event(stamp, TOPIC_FIX, SimFix(stamp, float(lat_n[0]), float(lon_n[0]), sc.altitude_m,
                                                  STATUS_FIX, cov_fix, COVARIANCE_TYPE_DIAGONAL_KNOWN))
-            yield Event(stamp, TOPIC_VEL, GpsVelocity(stamp, speed * math.sin(course), speed * math.cos(course)))
+            yield Event(stamp, TOPIC_VEL, SimVelocity(stamp, speed * math.sin(course), speed * math.cos(course)))
 
     def tacho(self) -> Iterator[Event]:
         """Tachometer readings: pulses of the true wheel (diameter * (1 + wheel_diameter_error))
@@ -337,7 +337,7 @@ class CoachRun:
             for t, p in zip(times_s, p_pulse):
                 odo.add_pulse(self._stamp(t), out if p <= sc.reverse_p_m else back)
             done = n
-            yield Event(now, TOPIC_TACHO, TachoMessage(odo.reading(now), ppr, d_nom))
+            yield Event(now, TOPIC_TACHO, SimTacho(odo.reading(now), ppr, d_nom))
 
     def events(self) -> Iterator[Event]:
         """Every reading of the run in the order it becomes available."""

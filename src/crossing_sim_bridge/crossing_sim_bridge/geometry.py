@@ -57,7 +57,7 @@ class Degradation:
 
 
 @dataclass(frozen=True)
-class CrossingGeometry:
+class CrossingProfile:
     """Nominal 54E1-1:9 crossing as seen by the wheel, plus a degradation."""
     wing_drop_start_m: float = -0.10
     wing_slope_rad: float = 3.0e-3
@@ -160,7 +160,7 @@ def load_profile_csv(path: str | Path) -> MeasuredProfile:
     return MeasuredProfile(data[:, 0], data[:, 1], data[:, 2], str(path))
 
 
-def running_surface(geom: CrossingGeometry, s_m: np.ndarray,
+def running_surface(geom: CrossingProfile, s_m: np.ndarray,
                     measured: MeasuredProfile | None = None) -> np.ndarray:
     """Upper envelope of W1 and N1 (the surface the wheel can touch)."""
     wing, nose = geom.profiles(s_m)
@@ -170,7 +170,7 @@ def running_surface(geom: CrossingGeometry, s_m: np.ndarray,
     return np.maximum(wing, nose)
 
 
-def wheel_trajectory(geom: CrossingGeometry, s_m: np.ndarray,
+def wheel_trajectory(geom: CrossingProfile, s_m: np.ndarray,
                      measured: MeasuredProfile | None = None) -> np.ndarray:
     """Lowest point of the rolling wheel (its centre height minus R) above each s: the envelope of
     a circle of radius R rolling on the running surface, sampled on the grid s_m (evenly spaced)."""
@@ -188,7 +188,7 @@ def wheel_trajectory(geom: CrossingGeometry, s_m: np.ndarray,
     return best
 
 
-def transfer_position_m(geom: CrossingGeometry, measured: MeasuredProfile | None = None) -> float:
+def transfer_position_m(geom: CrossingProfile, measured: MeasuredProfile | None = None) -> float:
     """Position where the nose profile first rises above the wing rail (facing coordinates)."""
     s = np.arange(0.0, 1.5, GRID_M)
     wing, nose = geom.profiles(s)
@@ -201,7 +201,7 @@ def transfer_position_m(geom: CrossingGeometry, measured: MeasuredProfile | None
     return float(s[above[0]])
 
 
-def state_geometry(state: str, base: CrossingGeometry, states_params: dict) -> CrossingGeometry:
+def state_geometry(state: str, base: CrossingProfile, states_params: dict) -> CrossingProfile:
     """Geometry of a named state: the base geometry with that state's degradation."""
     if state not in STATES:
         raise ValueError(f'unknown crossing state {state!r}; expected one of {", ".join(STATES)}')

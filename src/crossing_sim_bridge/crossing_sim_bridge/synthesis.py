@@ -24,7 +24,7 @@ import yaml
 from .contact import hertz_constant
 from .crossing_modes import CrossingModes
 from .fe_model import SimResult, VehicleParams, simulate
-from .geometry import (DIRECTIONS, GRID_M, STATES, CrossingGeometry, load_profile_csv,
+from .geometry import (DIRECTIONS, GRID_M, STATES, CrossingProfile, load_profile_csv,
                        state_geometry, transfer_position_m, wheel_trajectory)
 from .track import TrackParams, track_modes
 
@@ -49,7 +49,7 @@ DEFAULT_PARAMS: dict = {
     'vehicle': _dataclass_defaults(VehicleParams),
     'contact': {'wheel_radius_m': 0.46, 'rail_transverse_radius_m': 0.1,
                 'wheel_transverse_radius_m': 0.5},
-    'geometry': _dataclass_defaults(CrossingGeometry, skip=('degradation',)),
+    'geometry': _dataclass_defaults(CrossingProfile, skip=('degradation',)),
     # degradations per state (thesis 5.2.2 Figure 5.7, 5.4.3 Figure 5.13); see geometry.py
     'states': {
         'nominal': {},
@@ -174,7 +174,7 @@ def load_params_file(path: str | Path) -> dict:
 
 
 @functools.lru_cache(maxsize=8)
-def _trajectory(geom: CrossingGeometry, profile_csv: str) -> tuple[np.ndarray, np.ndarray, float]:
+def _trajectory(geom: CrossingProfile, profile_csv: str) -> tuple[np.ndarray, np.ndarray, float]:
     measured = load_profile_csv(profile_csv) if profile_csv else None
     s = np.arange(-30.0, 30.0 + GRID_M / 2, GRID_M)
     h = wheel_trajectory(geom, s, measured)
@@ -208,7 +208,7 @@ def synthesize_passage(state: str, speed_mps: float, direction: str, params: dic
     cm_args: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v for k, v in prm['crossing_modes'].items()}
     cm = CrossingModes(**cm_args)
     cm.validate()
-    base = CrossingGeometry(**prm['geometry'])
+    base = CrossingProfile(**prm['geometry'])
     geom = state_geometry(state, base, prm['states'])
     geom.validate()
     c_h = hertz_constant(**prm['contact'])

@@ -12,7 +12,7 @@ from pyproj import Geod
 from crossing_detector.register import load_register
 from crossing_sim_bridge.coach_run import (STATUS_FIX, STATUS_NO_FIX, TOPIC_ABA, TOPIC_FIX, TOPIC_TACHO,
                                            TOPIC_VEL, CoachRun)
-from crossing_sim_bridge.passages import PassageSource
+from crossing_sim_bridge.passage_cache import PassageSource
 from crossing_sim_bridge.scenario import load_scenario, scenario_from_dict
 from crossing_sim_bridge.welds import weld_response
 

@@ -5,7 +5,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from crossing_sim_bridge.geometry import (CrossingGeometry, Degradation, load_profile_csv,
+from crossing_sim_bridge.geometry import (CrossingProfile, Degradation, load_profile_csv,
                                           running_surface, state_geometry, transfer_position_m,
                                           wheel_trajectory)
 from crossing_sim_bridge.synthesis import DEFAULT_PARAMS, synthesize_passage
@@ -14,11 +14,11 @@ DATA = Path(__file__).parent / 'data'
 
 
 def test_nominal_transfer_is_a_quarter_metre_after_the_tip():
-    assert transfer_position_m(CrossingGeometry()) == pytest.approx(0.25, abs=0.005)
+    assert transfer_position_m(CrossingProfile()) == pytest.approx(0.25, abs=0.005)
 
 
 def test_wheel_envelope_never_penetrates_and_touches_the_surface():
-    g = CrossingGeometry()
+    g = CrossingProfile()
     s = np.arange(-1.0, 1.0, 2.5e-4)
     surf = running_surface(g, s)
     h = wheel_trajectory(g, s)
@@ -29,7 +29,7 @@ def test_wheel_envelope_never_penetrates_and_touches_the_surface():
 
 
 def test_type1_moves_the_transfer_forward_and_deepens_the_dip():
-    base = CrossingGeometry()
+    base = CrossingProfile()
     t1 = state_geometry('type1', base, DEFAULT_PARAMS['states'])
     assert transfer_position_m(t1) > transfer_position_m(base) + 0.02
     s = np.arange(-0.5, 1.0, 2.5e-4)
@@ -37,7 +37,7 @@ def test_type1_moves_the_transfer_forward_and_deepens_the_dip():
 
 
 def test_type2_irregularity_is_local_beyond_a_third_of_a_metre():
-    base = CrossingGeometry()
+    base = CrossingProfile()
     t2 = state_geometry('type2', base, DEFAULT_PARAMS['states'])
     s = np.arange(0.0, 1.0, 2.5e-4)
     diff = np.abs(running_surface(t2, s) - running_surface(base, s))
@@ -47,8 +47,8 @@ def test_type2_irregularity_is_local_beyond_a_third_of_a_metre():
 
 def test_unknown_state_and_bad_degradation():
     with pytest.raises(ValueError, match='unknown crossing state'):
-        state_geometry('rusty', CrossingGeometry(), {})
-    bad = replace(CrossingGeometry(), degradation=replace(Degradation(), nose_loss_at_m=0.9))
+        state_geometry('rusty', CrossingProfile(), {})
+    bad = replace(CrossingProfile(), degradation=replace(Degradation(), nose_loss_at_m=0.9))
     with pytest.raises(ValueError, match='nose_loss_start_m'):
         bad.validate()
 
@@ -62,7 +62,7 @@ def test_measured_profile_csv(tmp_path):
                            before_m=1.0, after_m=1.0)
     ref = synthesize_passage('nominal', 9.0, 'facing', before_m=1.0, after_m=1.0)
     # the lowered nose moves the transfer later, and the passage follows the measured profile
-    assert transfer_position_m(CrossingGeometry(), prof) > transfer_position_m(CrossingGeometry()) + 0.02
+    assert transfer_position_m(CrossingProfile(), prof) > transfer_position_m(CrossingProfile()) + 0.02
     assert r.peak_force_n != ref.peak_force_n
     bad = tmp_path / 'bad.csv'
     bad.write_text('s,w,n\n0,0,0\n')

@@ -28,7 +28,7 @@ DEFAULT_CACHE_DIR = Path('~/.cache/aba-crossing/passages')
 
 
 @dataclass(frozen=True)
-class Passage:
+class SynthesizedPassage:
     """One wheel's synthesized ABA over a crossing, at the stream's sample rate."""
 
     aba_mps2: np.ndarray            # float32 [m/s^2]
@@ -101,13 +101,13 @@ def _import_fe(spec: CrossingSpec):
 
 
 class PassageSource:
-    """Gives the `Passage` of a crossing spec at a speed; one synthesis per distinct key."""
+    """Gives the `SynthesizedPassage` of a crossing spec at a speed; one synthesis per distinct key."""
 
     def __init__(self, fs_hz: float, cache_dir: str | Path | None = None, use_disk: bool = True) -> None:
         self.fs_hz = float(fs_hz)
         self.cache_dir = Path(os.path.expanduser(str(cache_dir or DEFAULT_CACHE_DIR)))
         self.use_disk = use_disk
-        self._memory: dict[str, Passage] = {}
+        self._memory: dict[str, SynthesizedPassage] = {}
         self._version = model_version()
         self.synthesized = 0        # passages computed by this source (not found in a cache)
 
@@ -118,7 +118,7 @@ class PassageSource:
                 'direction': spec.orientation, 'before_m': synthesis.before_m,
                 'after_m': synthesis.after_m, **source}
 
-    def get(self, spec: CrossingSpec, speed_mps: float, synthesis: SynthesisSpec) -> Passage:
+    def get(self, spec: CrossingSpec, speed_mps: float, synthesis: SynthesisSpec) -> SynthesizedPassage:
         key = self.key(spec, speed_mps, synthesis)
         digest = hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:32]
         if digest in self._memory:
@@ -133,7 +133,7 @@ class PassageSource:
         self._memory[digest] = passage
         return passage
 
-    def _compute(self, spec: CrossingSpec, speed_mps: float, synthesis: SynthesisSpec) -> Passage:
+    def _compute(self, spec: CrossingSpec, speed_mps: float, synthesis: SynthesisSpec) -> SynthesizedPassage:
         if spec.fe_file:
             result, impact_m = _import_fe(spec)
             speed = float(result.speed_mps) if math.isfinite(result.speed_mps) else float(speed_mps)
@@ -149,22 +149,23 @@ class PassageSource:
             pos = impact_m + (np.arange(aba.size) - impact) * speed / float(result.fs_hz)
         aba, pos, impact = _resampled(aba, pos, impact, float(result.fs_hz), self.fs_hz)
         peak = float(result.peak_force_n)
-        return Passage(aba_mps2=aba, wheel_position_m=pos, impact_index=impact,
+        return SynthesizedPassage(aba_mps2=aba, wheel_position_m=pos, impact_index=impact,
                        peak_force_n=peak if math.isfinite(peak) else 0.0, speed_mps=speed,
                        direction=spec.orientation)
 
     @staticmethod
-    def _load(path: Path) -> Passage | None:
+    def _load(path: Path) -> SynthesizedPassage | None:
         try:
             with np.load(path, allow_pickle=False) as z:
-                return Passage(aba_mps2=z['aba_mps2'].astype(np.float32), wheel_position_m=z['wheel_position_m'],
-                               impact_index=int(z['impact_index']), peak_force_n=float(z['peak_force_n']),
-                               speed_mps=float(z['speed_mps']), direction=str(z['direction']))
+                return SynthesizedPassage(aba_mps2=z['aba_mps2'].astype(np.float32),
+                                          wheel_position_m=z['wheel_position_m'],
+                                          impact_index=int(z['impact_index']), peak_force_n=float(z['peak_force_n']),
+                                          speed_mps=float(z['speed_mps']), direction=str(z['direction']))
         except (OSError, KeyError, ValueError):
             return None          # absent or unreadable: synthesize again
 
     @staticmethod
-    def _store(path: Path, p: Passage, key: dict) -> None:
+    def _store(path: Path, p: SynthesizedPassage, key: dict) -> None:
         try:
             path.parent.mkdir(parents=True, exist_ok=True)
             tmp = path.with_suffix(f'.{os.getpid()}.tmp.npz')

@@ -63,7 +63,7 @@ class Triggered:
     direction: str        # 'facing' | 'trailing'
 
 
-class CrossingGeometry:
+class RegisterPlane:
     """The register in the local plane, with a vectorised passage test."""
 
     def __init__(self, register: Register, plane: LocalPlane) -> None:
@@ -108,7 +108,7 @@ class PassageTrigger:
     the line does not invent a second passage.
     """
 
-    def __init__(self, geometry: CrossingGeometry, lateral_tolerance_m: float,
+    def __init__(self, geometry: RegisterPlane, lateral_tolerance_m: float,
                  max_heading_error_deg: float, rearm_m: float) -> None:
         self.geometry = geometry
         self.lateral_tolerance_m = lateral_tolerance_m
