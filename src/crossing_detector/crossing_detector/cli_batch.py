@@ -146,12 +146,8 @@ def run(args, register_path: str, loc_config: LocalizerConfig, det_config: Detec
             verdicts += collector.add(passage, ev)
         verdicts += collector.flush()
         if db is not None:
-            from .crossing_db import NOT_ON_POSTGRES, CrossingStore, sqlite_path
-            if sqlite_path(args.db) is None:
-                print(f'crossing-batch: warning: {NOT_ON_POSTGRES}; use --crossings-json', file=sys.stderr)
-            else:
-                with CrossingStore(args.db, det_config) as store:
-                    store.append_verdicts(verdicts)
+            from .crossing_db import CrossingStore
+            CrossingStore(db, det_config).append_verdicts(verdicts)
     finally:
         if db is not None:
             db.close()

@@ -1,8 +1,8 @@
-"""Crossing verdicts in the health database, and the crossing health state over runs (issue 15).
-
-Self-contained on purpose: `CROSSING_SCHEMA` is the one place defining the new table, so it can
-become a schema migration of `health_db` (the per-wheel `assessments` table stays as it is). The
-table lives in the same SQLite file; this module opens its own connection (WAL allows both).
+"""Crossing verdicts and the crossing health state over runs in the health store (issue 15), on
+SQLite and PostgreSQL alike: the tables ``crossing_verdicts`` (the latest verdict of every crossing
+pass), ``crossing_verdict_versions`` (the verdict of every software version, for
+`diff_crossing_versions`) and ``crossing_states`` (one row per crossing) are migration 4 of
+`health_schema`, written through the same `health_db.HealthDB` connection as the per-wheel rows.
 
 State over runs (`crossing_states`): the runs of a crossing, oldest first, are combined with the
 same inverse-variance rule as the wheels of one run (`crossing_verdict.combine`), so evidence
@@ -11,103 +11,87 @@ accumulates over passes. A run whose log levels differ from the accumulated ones
 type-2 candidate) is a change (degradation or repair, thesis 5.4): it is dated at that run and the
 accumulation restarts from it. The trend is the least-squares slope of ln SAWP[band1] at the
 impact against time over every assessed run, reported as % per 30 days.
+
+Concurrent writers (fleet workers): a crossing's state is recomputed from all its stored verdicts
+inside the writing transaction, under the store-wide `STATE_LOCK` (SQLite: its single writer), so
+whatever order the runs arrive in, the last commit leaves the state of every run.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
-import sqlite3
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Iterable
+from typing import Iterable, Sequence
 
 import numpy as np
 
+from . import SOFTWARE_VERSION
 from .assess import DetectorConfig
 from .crossing_verdict import Combined, CrossingVerdict, combine, probabilities, verdict_of
+from .health_db import HealthDB, check_versions, pair_in_order
+from .health_schema import CROSSING_VERDICT_COLUMNS
+from .health_sql import upsert_sql
 
-CROSSING_SCHEMA = """
-CREATE TABLE IF NOT EXISTS crossing_verdicts (
-    id            INTEGER PRIMARY KEY AUTOINCREMENT,
-    run_id        TEXT    NOT NULL,
-    crossing_id   TEXT    NOT NULL,
-    crossing_type TEXT    NOT NULL,
-    direction     TEXT    NOT NULL,
-    stamp_ns      INTEGER NOT NULL,   -- impact time of the first wheel [ns since epoch]
-    speed_mps     REAL    NOT NULL,
-    latitude_deg  REAL, longitude_deg REAL,
-    verdict       TEXT    NOT NULL,   -- nominal | type1 | type2 | type1+type2 | not_assessed
-    confidence    REAL    NOT NULL,   -- probability that the verdict is right (0 not assessed)
-    p_type1 REAL, p_type2 REAL,
-    passages      INTEGER NOT NULL,   -- wheel passages used
-    wheels        INTEGER NOT NULL,   -- wheel passages seen
-    sawp_band1 REAL, sawp_band2 REAL, type2_candidate REAL,
-    log_mean_1 REAL, log_mean_2 REAL, log_mean_3 REAL,
-    log_stderr_1 REAL, log_stderr_2 REAL, log_stderr_3 REAL,
-    level         INTEGER NOT NULL,
-    message       TEXT    NOT NULL,
-    UNIQUE (run_id, crossing_id, stamp_ns)
-);
-CREATE INDEX IF NOT EXISTS crossing_verdicts_by_crossing ON crossing_verdicts (crossing_id, stamp_ns);
-CREATE TABLE IF NOT EXISTS crossing_states (   -- crossing_state() of every crossing, kept up to date
-    crossing_id       TEXT PRIMARY KEY,
-    verdict           TEXT    NOT NULL,   -- state since the last change
-    confidence        REAL    NOT NULL,
-    runs              INTEGER NOT NULL,
-    runs_in_state     INTEGER NOT NULL,
-    since_ns          INTEGER,            -- first run of the current state
-    change_ns         INTEGER,            -- date of the last detected change
-    change            TEXT    NOT NULL,   -- '' or 'previous -> current'
-    trend_pct_per_30d REAL,               -- SAWP[band1] at the impact
-    latitude_deg REAL, longitude_deg REAL,
-    latest_run        TEXT    NOT NULL
-);
-"""
 #: a run this many combined standard errors away from the accumulated state is a change
 CHANGE_SIGMAS = 3.0
-_FIELDS = ('run_id', 'crossing_id', 'crossing_type', 'direction', 'stamp_ns', 'speed_mps', 'latitude_deg',
-           'longitude_deg', 'verdict', 'confidence', 'p_type1', 'p_type2', 'passages', 'wheels', 'sawp_band1',
-           'sawp_band2', 'type2_candidate', 'level', 'message')
+#: advisory lock key of a crossing-state update (PostgreSQL; SQLite has one writer at a time)
+STATE_LOCK = 1920
+_THRESHOLDS = ('type1_band1_threshold', 'type1_band2_threshold', 'type2_band2_threshold')
+_VERDICT_KEY = ('run_id', 'crossing_id', 'stamp_ns')
+_UPSERT_VERDICT = upsert_sql('crossing_verdicts', CROSSING_VERDICT_COLUMNS, _VERDICT_KEY)
+_UPSERT_VERDICT_VERSION = upsert_sql('crossing_verdict_versions', CROSSING_VERDICT_COLUMNS,
+                                     _VERDICT_KEY + ('software_version',))
+#: what a diff compares of two crossing verdicts of the same pass
+_CROSSING_VERDICT_FIELDS = ('verdict', 'level')
 
 
 def _nan_none(v):
     return None if isinstance(v, float) and math.isnan(v) else v
 
 
-def sqlite_path(url: str | Path) -> str | None:
-    """The SQLite file of a health store address (`health_db.parse_db_url`), None for PostgreSQL:
-    the crossing tables are SQLite-only until they become a migration of the health store."""
-    from .health_db import parse_db_url
-    kind, target = parse_db_url(url)
-    return target if kind == 'sqlite' else None
+def verdict_row(v: CrossingVerdict, software_version: str, config: DetectorConfig | None) -> dict:
+    """The stored row of one crossing verdict (NaN as NULL; thresholds NULL without a config)."""
+    row = {f: _nan_none(getattr(v, f)) for f in CROSSING_VERDICT_COLUMNS
+           if f in CrossingVerdict.__dataclass_fields__}
+    for k in range(3):
+        row[f'log_mean_{k + 1}'] = None if v.log_mean is None else v.log_mean[k]
+        row[f'log_stderr_{k + 1}'] = None if v.log_stderr is None else v.log_stderr[k]
+    row['software_version'] = software_version
+    for name in _THRESHOLDS:
+        row[name] = None if config is None else float(getattr(config, name))
+    return row
 
 
-NOT_ON_POSTGRES = 'crossing verdicts are kept in SQLite health stores only (PostgreSQL: not stored)'
+def verdict_config(rows: Sequence[dict], default: DetectorConfig | None = None) -> DetectorConfig:
+    """The detector thresholds the latest of these verdict rows was made with (`default` where the
+    rows do not say, e.g. verdicts stored before migration 4 without assessments of their pass)."""
+    default = default or DetectorConfig()
+    known = [r for r in rows if all(r.get(n) is not None for n in _THRESHOLDS)]
+    if not known:
+        return default
+    last = max(known, key=lambda r: r['stamp_ns'])
+    return dataclasses.replace(default, type1_band1_threshold=float(last['type1_band1_threshold']),
+                               type1_band2_threshold=float(last['type1_band2_threshold']),
+                               type2_band2_threshold=float(last['type2_band2_threshold']))
 
 
 class CrossingStore:
-    """The `crossing_verdicts` and `crossing_states` tables of a health database file. With a
-    detector configuration (its thresholds), every append also brings the crossing's state up to date."""
+    """The crossing tables of a health store (an address, or an open `HealthDB` to share its
+    connection and transactions). With a detector configuration (its thresholds), every append
+    also brings the states of the crossings it touches up to date."""
 
-    def __init__(self, path: str | Path, config: DetectorConfig | None = None, read_only: bool = False) -> None:
-        self.config = config
-        file = sqlite_path(path)
-        if file is None:
-            raise ValueError(f'{NOT_ON_POSTGRES}: {path}')
-        self.read_only = read_only
-        if read_only:       # a report: nothing written, also on read-only media (health_db.connect_sqlite)
-            from .health_db import connect_sqlite
-            self._conn = connect_sqlite(Path(file), read_only=True)
-            self._conn.row_factory = sqlite3.Row
-            return
-        self._conn = sqlite3.connect(file, timeout=10.0)
-        self._conn.row_factory = sqlite3.Row
-        self._conn.execute('PRAGMA journal_mode=WAL')
-        self._conn.execute('PRAGMA synchronous=FULL')
-        with self._conn:
-            self._conn.executescript(CROSSING_SCHEMA)
+    def __init__(self, db: HealthDB | str | Path, config: DetectorConfig | None = None, read_only: bool = False,
+                 software_version: str = SOFTWARE_VERSION) -> None:
+        self.config, self.software_version = config, software_version
+        self._own = not isinstance(db, HealthDB)
+        self.db = HealthDB(db, read_only=read_only) if not isinstance(db, HealthDB) else db
+        self.read_only = self.db.read_only
+        self._tables = self.db.tables()
 
     def close(self) -> None:
-        self._conn.close()
+        if self._own:
+            self.db.close()
 
     def __enter__(self) -> CrossingStore:
         return self
@@ -117,40 +101,60 @@ class CrossingStore:
 
     def append(self, v: CrossingVerdict) -> None:
         """One verdict in its own transaction (a re-assessed pass replaces its row)."""
-        row = {f: _nan_none(getattr(v, f)) for f in _FIELDS}
-        for k in range(3):
-            row[f'log_mean_{k + 1}'] = None if v.log_mean is None else v.log_mean[k]
-            row[f'log_stderr_{k + 1}'] = None if v.log_stderr is None else v.log_stderr[k]
-        with self._conn:
-            self._upsert('crossing_verdicts', row, 'run_id, crossing_id, stamp_ns')
-            if self.config is not None:
-                state = crossing_state(self.verdicts(v.crossing_id), self.config)
-                self._upsert('crossing_states', {k: _nan_none(x) for k, x in asdict(state).items()}, 'crossing_id')
+        self.append_verdicts([v])
 
-    def _upsert(self, table: str, row: dict, key: str) -> None:
-        cols = list(row)
-        self._conn.execute(
-            f'INSERT INTO {table} ({", ".join(cols)}) VALUES ({", ".join(":" + c for c in cols)}) '
-            f'ON CONFLICT ({key}) DO UPDATE SET ' + ', '.join(f'{c} = excluded.{c}' for c in cols), row)
+    def append_verdicts(self, verdicts: Iterable[CrossingVerdict]) -> None:
+        """The verdicts (of one run, typically) and the states of their crossings, in one
+        transaction (or the caller's, e.g. with the run's assessments: `HealthDB.transaction`)."""
+        rows = [verdict_row(v, self.software_version, self.config) for v in verdicts]
+        if not rows:
+            return
+        with self.db.transaction():
+            self.db.lock(STATE_LOCK)
+            self.db.executemany(_UPSERT_VERDICT, rows)
+            self.db.executemany(_UPSERT_VERDICT_VERSION, rows)
+            if self.config is not None:
+                for crossing_id in sorted({r['crossing_id'] for r in rows}):
+                    self.update_state(crossing_id, self.config)
+
+    def update_state(self, crossing_id: str, config: DetectorConfig) -> CrossingState:
+        """Recompute and store one crossing's state from all its verdicts."""
+        state = crossing_state(self.verdicts(crossing_id), config)
+        row = {k: _nan_none(x) for k, x in asdict(state).items()}
+        with self.db.transaction():
+            self.db.execute(upsert_sql('crossing_states', list(row), ('crossing_id',)), row)
+        return state
 
     def states(self) -> list[dict]:
         """The stored states, by crossing id."""
-        return [dict(r) for r in self._conn.execute('SELECT * FROM crossing_states ORDER BY crossing_id')]
-
-    def append_verdicts(self, verdicts: Iterable[CrossingVerdict]) -> None:
-        for v in verdicts:
-            self.append(v)
+        if 'crossing_states' not in self._tables:
+            return []
+        return self.db.execute('SELECT * FROM crossing_states ORDER BY crossing_id')
 
     def verdicts(self, crossing_id: str | None = None) -> list[dict]:
-        """Rows as dicts, by crossing and time."""
-        q = 'SELECT * FROM crossing_verdicts'
-        args: tuple = ()
-        if crossing_id is not None:
-            q, args = q + ' WHERE crossing_id = ?', (crossing_id,)
-        if self.read_only and not self._conn.execute(
-                "SELECT 1 FROM sqlite_master WHERE type = 'table' AND name = 'crossing_verdicts'").fetchone():
-            return []       # a store written before crossing verdicts existed
-        return [dict(r) for r in self._conn.execute(q + ' ORDER BY crossing_id, stamp_ns, id', args)]
+        """The latest verdict rows as dicts (without their id), by crossing, time and run."""
+        return self._select('crossing_verdicts', 'crossing_id', crossing_id)
+
+    def version_verdicts(self, software_version: str) -> list[dict]:
+        """Every verdict row one software version stored, by run, crossing and time."""
+        return self._select('crossing_verdict_versions', 'software_version', software_version)
+
+    def software_versions(self) -> list[str]:
+        if 'crossing_verdict_versions' not in self._tables:
+            return []
+        return [r['software_version'] for r in self.db.execute(
+            'SELECT DISTINCT software_version FROM crossing_verdict_versions ORDER BY software_version')]
+
+    def _select(self, table: str, column: str, value: str | None) -> list[dict]:
+        if table not in self._tables:
+            return []       # a read-only store written before crossing verdicts were stored
+        where = '' if value is None else f' WHERE {column} = :v'
+        order = 'run_id, crossing_id, stamp_ns' if table.endswith('versions') else 'crossing_id, stamp_ns, run_id'
+        rows = self.db.execute(f'SELECT * FROM {table}{where} ORDER BY {order}',
+                               {'v': value} if value is not None else ())
+        for r in rows:
+            r.pop('id', None)
+        return rows
 
 
 @dataclass
@@ -221,6 +225,54 @@ def crossing_states_ranked(states: list[CrossingState]) -> list[CrossingState]:
     state the most confident first."""
     rank = {'type1+type2': 0, 'type1': 1, 'type2': 2, 'nominal': 3, 'not_assessed': 4}
     return sorted(states, key=lambda s: (rank[s.verdict], -s.confidence, s.crossing_id))
+
+
+#: a confidence that moved by more than this between two versions is a change (`diff_crossing_versions`)
+CONFIDENCE_TOL = 0.01
+
+
+@dataclass(frozen=True)
+class CrossingChange:
+    """A crossing pass (`run_id` set) or a crossing's state over runs (`run_id` '') whose verdict,
+    level or confidence differs between two software versions; `before`/`after` is None when only
+    one version has it (rows of `CrossingStore.version_verdicts`, or `CrossingState`s)."""
+    run_id: str
+    crossing_id: str
+    before: dict | CrossingState | None
+    after: dict | CrossingState | None
+
+
+def _changed(a, b, fields: Sequence[str], confidence_tol: float) -> bool:
+    if a is None or b is None:
+        return True
+    get = (lambda x, f: x[f]) if isinstance(a, dict) else getattr
+    return (any(get(a, f) != get(b, f) for f in fields)
+            or abs(float(get(a, 'confidence')) - float(get(b, 'confidence'))) > confidence_tol)
+
+
+def diff_crossing_versions(store: CrossingStore, version_a: str, version_b: str,
+                           confidence_tol: float = CONFIDENCE_TOL) -> tuple[list[CrossingChange], list[CrossingChange]]:
+    """(passes, states): the crossing verdicts of the runs both versions processed whose verdict,
+    level or confidence (by more than `confidence_tol`) differ, paired by run, crossing and order
+    in the run (`health_db.pair_in_order`); and the crossings whose state over those runs differs,
+    each version's state computed from its own verdicts and thresholds (`verdict_config`)."""
+    check_versions(store.software_versions(), version_a, version_b, what='crossing verdicts')
+    rows_a, rows_b = store.version_verdicts(version_a), store.version_verdicts(version_b)
+    passes = [CrossingChange(k[0], k[1], a, b)
+              for k, a, b in pair_in_order(rows_a, rows_b, lambda r: (r['run_id'], r['crossing_id']))
+              if _changed(a, b, _CROSSING_VERDICT_FIELDS, confidence_tol)]
+    both = {r['run_id'] for r in rows_a} & {r['run_id'] for r in rows_b}
+    states: list[dict[str, CrossingState]] = []
+    for rows in (rows_a, rows_b):
+        by_id: dict[str, list[dict]] = {}
+        for r in rows:
+            if r['run_id'] in both:
+                by_id.setdefault(r['crossing_id'], []).append(r)
+        states.append({c: crossing_state(v, verdict_config(v)) for c, v in by_id.items()})
+    changed = [CrossingChange('', c, states[0].get(c), states[1].get(c))
+               for c in sorted(set(states[0]) | set(states[1]))
+               if _changed(states[0].get(c), states[1].get(c), ('verdict', 'change'), confidence_tol)]
+    return passes, changed
 
 
 STATE_COLOURS = {'nominal': '#2e7d32', 'type1': '#ef6c00', 'type2': '#f9a825', 'type1+type2': '#c62828',

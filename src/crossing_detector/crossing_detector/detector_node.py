@@ -26,10 +26,10 @@ from . import SOFTWARE_VERSION
 from .assess import DEFAULT_CONFIG
 from .assessment_conv import assessment_to_msg, diagnostic_values, health_to_msg, health_values
 from .calibration import Calibration
-from .crossing_db import NOT_ON_POSTGRES, CrossingStore, sqlite_path
+from .crossing_db import CrossingStore
 from .crossing_verdict import CrossingCollector
 from .evaluation import DEFAULT_ERROR_SEVERITY, detector_settings, evaluate
-from .health_db import HealthDB, health_record
+from .health_db import HealthDB, HealthDBError, health_record
 from .passage_conv import passage_from_msg
 
 LATENCY_WINDOW = 100          # passages over which the processing time is summarized
@@ -98,12 +98,7 @@ class DetectorNode(Node):
                                          p['wait_for_subscribers'], p['wait_timeout_s'])
         self._collector = CrossingCollector(self._calibration, self._config, self._error_severity,
                                             p['instrumented_wheels'])
-        self._store = None
-        if p['db_path']:
-            if sqlite_path(p['db_path']) is None:
-                self.get_logger().warning(NOT_ON_POSTGRES)
-            else:
-                self._store = CrossingStore(p['db_path'], self._config)
+        self._store = CrossingStore(self._db, self._config) if self._db is not None else None
         self._crossing_timeout_s = p['crossing_timeout_s']
         self._last_passage_t = time.monotonic()
         self.create_timer(min(0.25, self._crossing_timeout_s / 4), self._on_timer)
@@ -140,7 +135,7 @@ class DetectorNode(Node):
             try:
                 self._db.append(health_record(passage, ev, self._config, SOFTWARE_VERSION))
                 self._counts['db_rows'] += 1
-            except sqlite3.Error as exc:
+            except (sqlite3.Error, HealthDBError) as exc:
                 self._counts['db_errors'] += 1
                 self._last_db_error = str(exc)
                 self.get_logger().error(f'health db {self._db_path}: {exc}')
@@ -156,7 +151,7 @@ class DetectorNode(Node):
             if self._store is not None:          # stored first: whoever saw the message finds the row
                 try:
                     self._store.append(v)
-                except sqlite3.Error as exc:
+                except (sqlite3.Error, HealthDBError) as exc:
                     self._counts['db_errors'] += 1
                     self._last_db_error = str(exc)
                     self.get_logger().error(f'health db {self._db_path}: {exc}')

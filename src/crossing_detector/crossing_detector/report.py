@@ -412,9 +412,7 @@ def load_windows(bags: Sequence[str], wanted: set[Key]) -> dict[Key, Passage]:
 
 
 def _state_rows(db_path: str) -> dict[str, list[dict]]:
-    from .crossing_db import CrossingStore, sqlite_path
-    if sqlite_path(db_path) is None:
-        return {}
+    from .crossing_db import CrossingStore
     with CrossingStore(db_path, read_only=True) as store:
         rows = store.verdicts()
     out: dict[str, list[dict]] = defaultdict(list)

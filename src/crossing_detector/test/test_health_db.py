@@ -21,6 +21,27 @@ def record(**over) -> HealthRecord:
     return HealthRecord(**base)
 
 
+def downgrade(path, version: int) -> None:
+    """Rebuild a store of this software as the schema-`version` software left it."""
+    from crossing_detector.health_db import INTEGRITY_COLUMNS
+    sql = []
+    if version < 4:
+        sql += ['DROP TABLE crossing_verdicts', 'DROP TABLE crossing_verdict_versions', 'DROP TABLE crossing_states',
+                'ALTER TABLE runs DROP COLUMN crossings', 'ALTER TABLE runs DROP COLUMN damage']
+    if version < 3:
+        sql += [f'ALTER TABLE {t} DROP COLUMN {name}' for t in ('assessments', 'assessment_versions')
+                for name, _ in INTEGRITY_COLUMNS]
+    if version < 2:
+        sql += ['DROP TABLE runs', 'DROP TABLE assessment_versions', 'DROP TABLE schema_version']
+    else:
+        sql += [f'DELETE FROM schema_version WHERE version > {version}']
+    sql += [f"UPDATE meta SET value = '{version}' WHERE key = 'schema_version'"]
+    conn = sqlite3.connect(path)
+    with conn:
+        conn.executescript(';'.join(sql))
+    conn.close()
+
+
 def test_round_trip_and_history_order(tmp_path):
     path = tmp_path / 'sub' / 'health.sqlite'
     with HealthDB(path) as db:
@@ -66,8 +87,8 @@ def test_durable_settings_and_independent_reader(tmp_path):
                           str(path)], capture_output=True, text=True, check=True).stdout.split('\n')
     assert out[0] == 'wal'
     assert out[1] == "[('X1', 1.02)]"
-    assert db._conn.execute('PRAGMA synchronous').fetchone()[0] == 2   # FULL
-    indexes = {r[0] for r in db._conn.execute("SELECT name FROM sqlite_master WHERE type = 'index'")}
+    assert db.execute('PRAGMA synchronous')[0]['synchronous'] == 2   # FULL
+    indexes = {r['name'] for r in db.execute("SELECT name FROM sqlite_master WHERE type = 'index'")}
     assert 'assessments_by_crossing' in indexes
     db.close()
 
@@ -84,7 +105,6 @@ def test_wrong_schema_version_is_refused(tmp_path):
 
 
 def test_localization_integrity_is_stored_and_a_schema_2_file_upgraded(tmp_path):
-    from crossing_detector.health_db import INTEGRITY_COLUMNS
     path = tmp_path / 'h.sqlite'
     with HealthDB(path) as db:
         db.append(record(position_sigma_m=0.42, impact_where_expected=False))
@@ -93,15 +113,9 @@ def test_localization_integrity_is_stored_and_a_schema_2_file_upgraded(tmp_path)
     old = tmp_path / 'old.sqlite'                 # rebuilt as the schema-2 software left it
     with HealthDB(old) as db:
         db.append(record())
-    conn = sqlite3.connect(old)
-    with conn:
-        conn.executescript("DELETE FROM schema_version WHERE version = 3;"
-                           "UPDATE meta SET value = '2' WHERE key = 'schema_version';" + ''.join(
-                               f'ALTER TABLE {t} DROP COLUMN {name};' for t in ('assessments', 'assessment_versions')
-                               for name, _ in INTEGRITY_COLUMNS))
-    conn.close()
+    downgrade(old, 2)
     with HealthDB(old) as db:
-        assert db.schema_versions()[-1] == 3
+        assert db.schema_versions() == list(range(1, SCHEMA_VERSION + 1))
         (r,) = db.history('X1')
         assert r.position_sigma_m is None and r.impact_where_expected is None    # unknown, not "fine"
         db.append(record(stamp_ns=2_000, position_sigma_m=0.1, impact_where_expected=True))

@@ -2,13 +2,12 @@
 `postgres` fixture, never a mock) give the same rows; migrations upgrade a schema-1 file;
 concurrent writers in several processes lose nothing; `diff_versions` pairs two processings."""
 import multiprocessing
-import sqlite3
 
 import pytest
 
-from crossing_detector.health_db import (INTEGRITY_COLUMNS, MIGRATIONS, SCHEMA_VERSION, HealthDB, RunKey,
+from crossing_detector.health_db import (MIGRATIONS, SCHEMA_VERSION, HealthDB, RunKey,
                                          diff_versions, parse_db_url, redact_url)
-from test_health_db import record
+from test_health_db import downgrade, record
 
 
 @pytest.fixture(params=['sqlite', 'postgresql'])
@@ -104,14 +103,9 @@ def test_schema_1_file_is_upgraded_keeping_its_rows(tmp_path):
     path = tmp_path / 'old.sqlite'
     with HealthDB(path) as db:
         db.append(record())
-    conn = sqlite3.connect(path)                  # rebuild it as the schema-1 software left it
-    with conn:
-        conn.executescript('DROP TABLE runs; DROP TABLE assessment_versions; DROP TABLE schema_version;'
-                           "UPDATE meta SET value = '1' WHERE key = 'schema_version';"
-                           + ''.join(f'ALTER TABLE assessments DROP COLUMN {name};' for name, _ in INTEGRITY_COLUMNS))
-    conn.close()
+    downgrade(path, 1)
     with HealthDB(path) as db:
-        assert db.schema_versions() == [2, 3] and SCHEMA_VERSION == 3
+        assert db.schema_versions() == [2, 3, 4] and SCHEMA_VERSION == 4
         assert db.count() == 1 and db.version_records('0.1.0') == [record()]
 
 
