@@ -1,8 +1,9 @@
 """crossing-fleet over an archive of simulated runs (the shipped short scenario with other seeds):
-the batch input path gives the passages of the per-message path; SQLite with 1 worker and a real
-PostgreSQL server (started here) with 2 workers give the same crossing histories; reprocessing
-adds nothing; a corrupt bag, a register that does not match and unreachable services are
-one-line errors while the rest of the archive is processed; `diff` lists what a version changed."""
+the batch input path gives the passages of the per-message path; SQLite with 1 and 2 workers and
+a real PostgreSQL server (started here) with 2 workers give the same wheel and crossing histories
+(verdicts per run, states over runs); reprocessing adds nothing; a bag that is not one, a damaged
+bag, a register that does not match and unreachable services are reported per run or as one-line
+errors while the rest of the archive is processed; `diff` lists what a version changed."""
 import re
 import shutil
 import subprocess
@@ -39,11 +40,12 @@ def fleet(*args, timeout=600):
 
 
 def histories(url):
+    """Every stored row of the archive's wheel passages, crossing verdicts and crossing states."""
+    from crossing_detector.crossing_db import CrossingStore
     from crossing_detector.health_db import HealthDB
     with HealthDB(url) as db:
-        return {c: [(r.run_id, r.channel_name, r.stamp_ns, r.level, r.type1_detected, r.type2_detected,
-                     r.sawp_band1_at_impact, r.sawp_band2_at_impact) for r in db.history(c)]
-                for c in db.crossing_ids()}
+        store = CrossingStore(db)
+        return ({c: db.history(c) for c in db.crossing_ids()}, store.verdicts(), store.states())
 
 
 def test_batch_input_path_gives_the_per_message_passages(archive):
@@ -68,29 +70,42 @@ def test_batch_input_path_gives_the_per_message_passages(archive):
             assert (np.array_equal(a, b) if isinstance(a, np.ndarray) else a == b), name
 
 
-def test_sqlite_one_worker_and_postgres_two_workers_agree(archive, tmp_path):
+def test_sqlite_and_postgres_with_one_and_two_workers_agree(archive, tmp_path):
     from crossing_detector.pg_local import LocalPostgres
     tmp, bags = archive
     common = ['--register', tmp / 'reg.csv', '--calibration', CALIBRATION]
-    sqlite = tmp_path / 'fleet.sqlite'
-    one = fleet(tmp / 'archive', *common, '--db', sqlite, '--workers', 1)
-    assert one.returncode == 0, one.stderr
-    assert one.stderr.count('6 passages (') == RUNS and f'{RUNS} done, 0 skipped, 0 failed' in one.stderr
-    again = fleet(tmp / 'archive', *common, '--db', sqlite, '--workers', 2)   # idempotent
-    assert again.returncode == 0 and f'0 done, {RUNS} skipped' in again.stderr
+    stored = {}
+    for name, workers in (('sqlite1', 1), ('sqlite2', 2)):
+        url = tmp_path / f'{name}.sqlite'
+        proc = fleet(tmp / 'archive', *common, '--db', url, '--workers', workers)
+        assert proc.returncode == 0, proc.stderr
+        assert proc.stderr.count('6 passages (') == RUNS and proc.stderr.count('3 crossing verdicts (') == RUNS
+        assert f'{RUNS} done (0 from damaged bags), 0 skipped, 0 failed' in proc.stderr
+        stored[name] = histories(url)
+    again = fleet(tmp / 'archive', *common, '--db', tmp_path / 'sqlite1.sqlite', '--workers', 2)   # idempotent
+    assert again.returncode == 0 and f'0 done (0 from damaged bags), {RUNS} skipped' in again.stderr
+    assert histories(tmp_path / 'sqlite1.sqlite') == stored['sqlite1']
     with LocalPostgres() as pg:
         url = pg.create_database('fleet')
         two = fleet(tmp / 'archive', *common, '--db', url, '--workers', 2)
         assert two.returncode == 0, two.stderr
-        h_pg = histories(url)
+        stored['postgresql2'] = histories(url)
         report = subprocess.run(['crossing-report', '--db', url, '--out', str(tmp_path / 'r.html')],
                                 capture_output=True, text=True, timeout=300)   # the report reads the server too
         assert report.returncode == 0 and report.stdout.startswith('3 crossings ('), report.stderr
-    h_sqlite = histories(sqlite)
-    assert h_sqlite == h_pg
-    assert sum(len(v) for v in h_sqlite.values()) == 6 * RUNS
-    assert {r[0] for v in h_sqlite.values() for r in v} == {f'short-{i}' for i in range(1, RUNS + 1)}
-    assert any(r[5] for r in h_sqlite['S3'])                     # the type-2 crossing found in the runs
+        assert 'Crossings by state and confidence' in (tmp_path / 'r.html').read_text()
+    assert stored['sqlite1'] == stored['sqlite2'] == stored['postgresql2']
+    wheels, verdicts, states = stored['sqlite1']
+    assert sum(len(v) for v in wheels.values()) == 6 * RUNS
+    assert {r.run_id for v in wheels.values() for r in v} == {f'short-{i}' for i in range(1, RUNS + 1)}
+    assert any(r.type2_detected for r in wheels['S3'])              # the type-2 crossing found in the runs
+    assert len(verdicts) == 3 * RUNS and {v['crossing_id'] for v in verdicts} == {'S1', 'S2', 'S3'}
+    assert all(v['passages'] == v['wheels'] == 2 for v in verdicts)   # both wheels of each pass combined
+    by_id = {s['crossing_id']: s for s in states}
+    assert sorted(by_id) == ['S1', 'S2', 'S3'] and all(s['runs'] == RUNS for s in states)
+    assert by_id['S1']['verdict'] == 'nominal' and 'type1' in by_id['S2']['verdict']
+    assert 'type2' in by_id['S3']['verdict']
+    assert all(s['trend_pct_per_30d'] is not None and s['latest_run'] == f'short-{RUNS}' for s in states)
 
 
 def test_an_existing_dask_cluster_by_address(archive, tmp_path):
@@ -101,31 +116,52 @@ def test_an_existing_dask_cluster_by_address(archive, tmp_path):
                      '--scheduler', cluster.scheduler_address)
     assert proc.returncode == 0, proc.stderr
     assert f'1 runs on 1 Dask workers ({cluster.scheduler_address})' in proc.stderr
-    assert '1 done, 0 skipped, 0 failed; 6 passages' in proc.stderr
+    assert '1 done (0 from damaged bags), 0 skipped, 0 failed; 6 passages, 3 crossing verdicts' in proc.stderr
+
+
+def damage_middle(bag: Path) -> None:
+    """Overwrite 4 kB in the middle of the bag's (largest) MCAP file: a chunk or two lost."""
+    file = max(bag.glob('*.mcap'), key=lambda f: f.stat().st_size) if bag.is_dir() else bag
+    data = bytearray(file.read_bytes())
+    offset = len(data) // 2
+    data[offset:offset + 4096] = np.random.default_rng(7).integers(0, 256, 4096, dtype=np.uint8).tobytes()
+    file.write_bytes(bytes(data))
 
 
 def test_bad_inputs_are_reported_and_the_rest_processed(archive, tmp_path):
+    from crossing_detector.health_db import HealthDB
     tmp, bags = archive
     arch = tmp_path / 'arch'
     shutil.copytree(bags[0], arch / 'good')
     (arch / 'corrupt.mcap').write_bytes(b'not a bag at all' * 100)
     shutil.copy(bags[1], arch / 'copy-of-short-2.mcap')         # two bags, one run id: both named
     shutil.copy(bags[1], arch / 'short-2.mcap')
+    shutil.copytree(bags[2], arch / 'damaged')                   # short-3 with a chunk destroyed
+    damage_middle(arch / 'damaged')
     db = tmp_path / 'h.sqlite'
     proc = fleet(arch, '--register', tmp / 'reg.csv', '--db', db, '--workers', 1)
     assert proc.returncode == 1
-    assert '2 done, 1 skipped, 1 failed' in proc.stderr       # 1 worker: the second short-2 comes later
+    assert '3 done (1 from damaged bags), 1 skipped, 1 failed' in proc.stderr   # 1 worker: 2nd short-2 comes later
     assert "skipped, warning: run id 'short-2' was processed from another bag" in proc.stderr
     (line,) = [ln for ln in proc.stderr.splitlines() if 'FAILED' in ln]
     assert 'corrupt.mcap' in line and 'not an MCAP file' in line
+    (line,) = [ln for ln in proc.stderr.splitlines() if 'DAMAGED' in ln]     # which run, what was lost
+    assert line.startswith('[') and ' short-3: ' in line and 'damaged chunk(s) skipped' in line
+    assert re.search(r'\(\d+ bytes, (at least )?\d+ messages\)', line) and str(arch / 'damaged') in line
+    with HealthDB(db) as h:
+        runs = {r['run_id']: r for r in h.runs()}
+        assert runs['short-3']['damage'] and 'damaged chunk(s) skipped' in runs['short-3']['damage']
+        assert runs['short-1']['damage'] == runs['short-2']['damage'] == ''
+        assert runs['short-3']['crossings'] >= 1 and runs['short-1']['crossings'] == 3
     far = tmp_path / 'far.csv'                                   # the register of another line, 100 km off
     rows = (tmp / 'reg.csv').read_text().splitlines()
     header = rows[0].split(',')
     lat = header.index('lat')
     far.write_text('\n'.join([rows[0]] + [','.join(str(float(v) + 1.0) if k == lat else v
                                                       for k, v in enumerate(r.split(','))) for r in rows[1:]]) + '\n')
-    proc = fleet(arch / 'good', '--register', far, '--db', db, '--workers', 1)
-    assert proc.returncode == 1 and 'register does not match the run' in proc.stderr
+    proc = fleet(arch / 'good', bags[1], '--register', far, '--db', db, '--workers', 1)
+    assert proc.returncode == 1 and proc.stderr.count('register does not match the run') == 2   # per run
+    assert 'short-1: FAILED: register does not match' in proc.stderr and '0 done' in proc.stderr
     km = float(re.search(r'stays ([\d.]+) km from every crossing', proc.stderr).group(1))
     assert 105 < km < 118                                      # 1 degree of latitude: 111 km
     proc = fleet(arch, '--register', tmp / 'reg.csv', '--db', db, '--scheduler', 'tcp://127.0.0.1:9',
@@ -138,18 +174,21 @@ def test_bad_inputs_are_reported_and_the_rest_processed(archive, tmp_path):
 def test_diff_lists_what_another_version_changed(archive, tmp_path):
     tmp, bags = archive
     db = tmp_path / 'h.sqlite'
-    assert fleet(bags[0], '--register', tmp / 'reg.csv', '--calibration', CALIBRATION, '--db', db,
-                 '--workers', 1).returncode == 0
-    # the same run without calibration: nothing assessed, every level changes
-    assert fleet(bags[0], '--register', tmp / 'reg.csv', '--calibration', '', '--db', db, '--workers', 1,
-                 '--version-tag', 'uncalibrated').returncode == 0
+    common = ['--register', tmp / 'reg.csv', '--calibration', CALIBRATION, '--db', db, '--workers', 1]
+    assert fleet(bags[0], *common).returncode == 0
+    # the same run with a type 2 threshold (thesis 0.3) no band-2 candidate reaches: only S3 changes
+    params = tmp_path / 'thresholds.yaml'
+    params.write_text('detector_node:\n  ros__parameters:\n    type2_band2_threshold: 30.0\n')
+    assert fleet(bags[0], *common, '--params', params, '--version-tag', 'type2-30').returncode == 0
     from crossing_detector import SOFTWARE_VERSION
-    proc = fleet('diff', '--db', db, '--from', SOFTWARE_VERSION, '--to', SOFTWARE_VERSION + '+uncalibrated')
+    proc = fleet('diff', '--db', db, '--from', SOFTWARE_VERSION, '--to', SOFTWARE_VERSION + '+type2-30')
     assert proc.returncode == 0, proc.stderr
     lines = proc.stdout.splitlines()
-    assert lines[0].startswith('6 passages changed') and len(lines) == 2 + 6
-    assert all('short-1' in ln and '-> absent' not in ln for ln in lines[2:])
-    assert all('-> STALE' in ln for ln in lines[2:])             # not assessed without calibration
-    assert any('ERROR -> STALE\tyes -> -' in ln for ln in lines[2:])   # S2's type 1 verdict is gone
+    assert lines[0].startswith('2 passages changed') and lines[1].startswith('run\tcrossing\tchannel')
+    assert all(ln.startswith('short-1\tS3\t') and '\tyes -> no\t' in ln for ln in lines[2:4])
+    assert lines[4].startswith('1 crossing verdicts changed') and lines[5].startswith('run\tcrossing\ttime_ns')
+    assert lines[6].startswith('short-1\tS3\t') and '\ttype2 -> nominal\t' in lines[6]   # S1, S2 unchanged
+    assert lines[7].startswith('1 crossing states changed') and lines[9].startswith('S3\ttype2 -> nominal\t')
+    assert len(lines) == 10
     proc = fleet('diff', '--db', db, '--from', 'nope', '--to', SOFTWARE_VERSION)
     assert proc.returncode == 2 and "no assessments of software version 'nope'" in proc.stderr

@@ -6,10 +6,13 @@ existing Dask cluster by its scheduler address; the workers write the health sto
 (a file path/``sqlite:///`` for workers on this machine, ``postgresql://...`` for any cluster),
 and must see the bags at the same paths. A run already processed with the same software
 version, calibration, register and settings adds nothing; a failed run is reported and the
-others go on (exit code 1 when any failed, 2 when nothing could start).
+others go on; a damaged bag is processed up to what could be recovered and its line says what
+was lost (exit code 1 when any run failed or was damaged, 2 when nothing could start).
 
 `crossing-fleet diff --db URL --from VERSION_A --to VERSION_B`: the passages whose verdict or
-level changed between two processings of the same runs, with the values.
+level changed between two processings of the same runs, the crossing passes whose crossing
+verdict, level or confidence changed, and the crossings whose state over those runs changed,
+with the values.
 """
 from __future__ import annotations
 
@@ -48,6 +51,9 @@ def build_diff_parser() -> argparse.ArgumentParser:
     p.add_argument('--db', required=True, help='health store: a file path, sqlite:///PATH or postgresql://...')
     p.add_argument('--from', dest='version_a', required=True, help='software version before')
     p.add_argument('--to', dest='version_b', required=True, help='software version after')
+    p.add_argument('--confidence-tol', type=float, default=None,
+                   help='a crossing verdict whose confidence moved by more than this is listed '
+                        '(default crossing_db.CONFIDENCE_TOL, 0.01)')
     return p
 
 
@@ -77,8 +83,10 @@ def _line(i: int, n: int, r) -> str:
             return f'{head}: skipped, warning: {r.error} ({r.bag})'
         return f'{head}: skipped (already processed with this version, calibration, register and settings)'
     speed = r.recording_s / r.cpu_s if r.cpu_s > 0 else float('inf')
-    return (f'{head}: {r.passages} passages ({r.assessed} assessed), {r.recording_s:.0f} s recorded '
-            f'in {r.wall_s:.1f} s ({speed:.0f}x real time per core)')
+    line = (f'{head}: {r.passages} passages ({r.assessed} assessed), {r.crossings} crossing verdicts '
+            f'({r.degraded} degraded), {r.recording_s:.0f} s recorded in {r.wall_s:.1f} s '
+            f'({speed:.0f}x real time per core)')
+    return line + (f'; DAMAGED bag, its intact part processed, lost: {r.damage}' if r.damage else '')
 
 
 def run_fleet(args) -> int:
@@ -126,11 +134,13 @@ def run_fleet(args) -> int:
                   'their passages are stored under one run', file=sys.stderr)
     s = summarize(results)
     rate = s['recording_s'] / wall if wall > 0 else 0.0
-    print(f'{PROG}: {s["done"]} done, {s["skipped"]} skipped, {s["failed"]} failed; {s["passages"]} passages; '
+    print(f'{PROG}: {s["done"]} done ({s["damaged"]} from damaged bags), {s["skipped"]} skipped, '
+          f'{s["failed"]} failed; {s["passages"]} passages, {s["crossings"]} crossing verdicts '
+          f'({s["degraded"]} degraded); '
           f'{s["recording_s"]:.0f} s of recording in {wall:.1f} s wall on {workers} workers '
           f'({rate:.0f}x real time, {rate / max(workers, 1):.0f}x per worker); task CPU {s["cpu_s"]:.1f} s '
           f'({s["recording_s"] / s["cpu_s"] if s["cpu_s"] > 0 else 0:.0f}x real time per core)', file=sys.stderr)
-    return 1 if s['failed'] else 0
+    return 1 if s['failed'] or s['damaged'] else 0
 
 
 def _fmt(v) -> str:
@@ -143,29 +153,69 @@ def _fmt(v) -> str:
     return str(v)
 
 
-def run_diff(args) -> int:
+def _pair(a, b, name: str, fmt=_fmt) -> str:
+    """'before -> after' of one field of two rows (dicts or objects); 'absent' for a missing side."""
+    def one(x) -> str:
+        if x is None:
+            return 'absent'
+        return fmt(x[name] if isinstance(x, dict) else getattr(x, name))
+    return f'{one(a)} -> {one(b)}'
+
+
+def _level(v) -> str:
     from .evaluation import LEVEL_NAMES
+    return '-' if v is None else LEVEL_NAMES.get(v, str(v))
+
+
+def _confidence(v) -> str:
+    return '-' if v is None else f'{v:.3f}'
+
+
+def run_diff(args) -> int:
+    from .crossing_db import CONFIDENCE_TOL, CrossingStore, diff_crossing_versions
     from .health_db import HealthDB, diff_versions
+    tol = CONFIDENCE_TOL if args.confidence_tol is None else args.confidence_tol
+    if not tol >= 0:
+        raise ValueError(f'--confidence-tol must be >= 0, got {tol}')
+    span = f'from {args.version_a!r} to {args.version_b!r}'
     with HealthDB(args.db) as db:
         changes = diff_versions(db, args.version_a, args.version_b)
-    print(f'{len(changes)} passages changed from {args.version_a!r} to {args.version_b!r}')
-    if not changes:
-        return 0
-    print('run\tcrossing\tchannel\ttime_ns\tlevel\ttype1\ttype2\ttype1_severity\ttype2_severity')
+        store = CrossingStore(db)
+        stored = store.software_versions()
+        missing = [v for v in (args.version_a, args.version_b) if v not in stored]
+        passes, states = ([], []) if missing else diff_crossing_versions(store, args.version_a, args.version_b, tol)
+    print(f'{len(changes)} passages changed {span}')
+    if changes:
+        print('run\tcrossing\tchannel\ttime_ns\tlevel\ttype1\ttype2\ttype1_severity\ttype2_severity')
     for c in changes:
         a, b = c.before, c.after
         ref = a or b
         assert ref is not None   # a change has a before, an after or both
-
-        def pair(name: str, names: dict | None = None) -> str:
-            def one(r):
-                v = None if r is None else getattr(r, name)
-                return (names.get(v, str(v)) if names and v is not None else _fmt(v)) if r is not None else 'absent'
-            return f'{one(a)} -> {one(b)}'
-
-        print('\t'.join([c.run_id, c.crossing_id, c.channel_name, str(ref.stamp_ns), pair('level', LEVEL_NAMES),
-                         pair('type1_detected'), pair('type2_detected'), pair('type1_severity'),
-                         pair('type2_severity')]))
+        print('\t'.join([c.run_id, c.crossing_id, c.channel_name, str(ref.stamp_ns), _pair(a, b, 'level', _level),
+                         _pair(a, b, 'type1_detected'), _pair(a, b, 'type2_detected'),
+                         _pair(a, b, 'type1_severity'), _pair(a, b, 'type2_severity')]))
+    if missing:
+        print(f'crossing verdicts: none stored by {", ".join(repr(v) for v in missing)} (processed before '
+              f'crossing verdicts were stored): not compared')
+        return 0
+    print(f'{len(passes)} crossing verdicts changed {span} (confidence by more than {tol:g})')
+    if passes:
+        print('run\tcrossing\ttime_ns\tverdict\tconfidence\tlevel\tp_type1\tp_type2')
+    for p in passes:
+        row = p.before or p.after
+        assert isinstance(row, dict)
+        print('\t'.join([p.run_id, p.crossing_id, str(row['stamp_ns']), _pair(p.before, p.after, 'verdict'),
+                         _pair(p.before, p.after, 'confidence', _confidence), _pair(p.before, p.after, 'level', _level),
+                         _pair(p.before, p.after, 'p_type1'), _pair(p.before, p.after, 'p_type2')]))
+    print(f'{len(states)} crossing states changed {span} (over the runs both processed)')
+    if states:
+        print('crossing\tstate\tconfidence\truns_in_state\tchange\ttrend_pct_per_30d')
+    for st in states:
+        print('\t'.join([st.crossing_id, _pair(st.before, st.after, 'verdict'),
+                         _pair(st.before, st.after, 'confidence', _confidence),
+                         _pair(st.before, st.after, 'runs_in_state'),
+                         _pair(st.before, st.after, 'change', lambda v: v or 'none'),
+                         _pair(st.before, st.after, 'trend_pct_per_30d')]))
     return 0
 
 
