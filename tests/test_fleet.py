@@ -82,9 +82,6 @@ def test_sqlite_and_postgres_with_one_and_two_workers_agree(archive, tmp_path):
         assert proc.stderr.count('6 passages (') == RUNS and proc.stderr.count('3 crossing verdicts (') == RUNS
         assert f'{RUNS} done (0 from damaged bags), 0 skipped, 0 failed' in proc.stderr
         stored[name] = histories(url)
-    again = fleet(tmp / 'archive', *common, '--db', tmp_path / 'sqlite1.sqlite', '--workers', 2)   # idempotent
-    assert again.returncode == 0 and f'0 done (0 from damaged bags), {RUNS} skipped' in again.stderr
-    assert histories(tmp_path / 'sqlite1.sqlite') == stored['sqlite1']
     with LocalPostgres() as pg:
         url = pg.create_database('fleet')
         two = fleet(tmp / 'archive', *common, '--db', url, '--workers', 2)
@@ -108,15 +105,19 @@ def test_sqlite_and_postgres_with_one_and_two_workers_agree(archive, tmp_path):
     assert all(s['trend_pct_per_30d'] is not None and s['latest_run'] == f'short-{RUNS}' for s in states)
 
 
-def test_an_existing_dask_cluster_by_address(archive, tmp_path):
+def test_an_existing_dask_cluster_by_address_and_reprocessing_adds_nothing(archive, tmp_path):
     from distributed import LocalCluster
     tmp, bags = archive
+    db = tmp_path / 'h.sqlite'
     with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
-        proc = fleet(bags[2], '--register', tmp / 'reg.csv', '--db', tmp_path / 'h.sqlite',
-                     '--scheduler', cluster.scheduler_address)
+        proc = fleet(bags[2], '--register', tmp / 'reg.csv', '--db', db, '--scheduler', cluster.scheduler_address)
+        before = histories(db)
+        again = fleet(bags[2], '--register', tmp / 'reg.csv', '--db', db, '--scheduler', cluster.scheduler_address)
     assert proc.returncode == 0, proc.stderr
     assert f'1 runs on 1 Dask workers ({cluster.scheduler_address})' in proc.stderr
     assert '1 done (0 from damaged bags), 0 skipped, 0 failed; 6 passages, 3 crossing verdicts' in proc.stderr
+    assert again.returncode == 0 and '0 done (0 from damaged bags), 1 skipped' in again.stderr
+    assert histories(db) == before and len(before[1]) == 3 and len(before[2]) == 3
 
 
 def damage_middle(bag: Path) -> None:

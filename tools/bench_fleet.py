@@ -3,7 +3,7 @@
 through `crossing-fleet` with 1 and 2 Dask workers; prints the throughput per worker, the
 scaling ratio, the batch path's speed per core against the per-message path, the PostgreSQL vs
 SQLite write rate, and whether SQLite/1 worker, SQLite/2 workers and PostgreSQL/2 workers stored
-the same crossing histories.
+the same crossing histories (every wheel row, crossing verdict and crossing state).
 
     source tools/env.sh && python tools/bench_fleet.py [--runs 20] [--work DIR]
 """
@@ -55,10 +55,14 @@ def fleet(archive: Path, register: Path, db: str, workers: int) -> tuple[float, 
     return total, float(match.group(1)), float(match.group(3))
 
 
-def histories(url: str) -> dict:
+def histories(url: str) -> tuple:
+    """Every stored wheel row, crossing verdict and crossing state."""
+    from crossing_detector.crossing_db import CrossingStore
     from crossing_detector.health_db import HealthDB
     with HealthDB(url) as db:
-        return {c: [dataclasses.astuple(r) for r in db.history(c)] for c in db.crossing_ids()}
+        store = CrossingStore(db)
+        return ({c: [dataclasses.astuple(r) for r in db.history(c)] for c in db.crossing_ids()},
+                store.verdicts(), store.states())
 
 
 def batch_speed(bag: Path, register_path: Path) -> tuple[float, float, float]:
@@ -83,8 +87,12 @@ def batch_speed(bag: Path, register_path: Path) -> tuple[float, float, float]:
     return bag_info(bag).duration_s, fast, slow
 
 
-def write_rates(url_sqlite: str, url_pg: str, records, n_runs: int) -> dict[str, tuple[float, float]]:
-    """records/s for one transaction per record and one per run of len(records), per store."""
+def write_rates(url_sqlite: str, url_pg: str, job, records, verdicts, n_runs: int
+                ) -> dict[str, tuple[float, float, float]]:
+    """Per store: wheel records/s with one transaction per record, records/s with one per run
+    (`append_run`), and runs/s as crossing-fleet writes them (`fleet.store_run`: the wheel rows,
+    the run's crossing verdicts and the states of its crossings, one transaction)."""
+    from crossing_detector.fleet import store_run
     from crossing_detector.health_db import HealthDB, RunKey
     out = {}
     for name, url in (('SQLite', url_sqlite), ('PostgreSQL', url_pg)):
@@ -101,7 +109,16 @@ def write_rates(url_sqlite: str, url_pg: str, records, n_runs: int) -> dict[str,
                 db.append_run(RunKey(f'run-{k}', 'bench', '', '', ''),
                               [dataclasses.replace(r, run_id=f'run-{k}') for r in records])
             batched = n / (time.perf_counter() - t0)
-        out[name] = (single, batched)
+            t0 = time.perf_counter()
+            day_ns = 86400 * 10**9
+            for k in range(n_runs):       # one run a day: each run adds to the crossings' histories
+                store_run(db, job, RunKey(f'fleet-{k}', 'bench', '', '', ''),
+                          [dataclasses.replace(r, run_id=f'fleet-{k}', stamp_ns=r.stamp_ns + k * day_ns)
+                           for r in records],
+                          [dataclasses.replace(v, run_id=f'fleet-{k}', stamp_ns=v.stamp_ns + k * day_ns)
+                           for v in verdicts], 'bench', 0.0)
+            runs = n_runs / (time.perf_counter() - t0)
+        out[name] = (single, batched, runs)
     return out
 
 
@@ -136,16 +153,19 @@ def main() -> int:
         h = {k: histories(db) for k, (db, _) in results.items()}
         same_workers = h[(1, 'sqlite')] == h[(2, 'sqlite')]
         same_stores = h[(2, 'sqlite')] == h[(2, 'postgresql')]
-        n_rows = sum(len(v) for v in h[(1, 'sqlite')].values())
+        n_rows = sum(len(v) for v in h[(1, 'sqlite')][0].values())
+        n_verdicts, n_states = len(h[(1, 'sqlite')][1]), len(h[(1, 'sqlite')][2])
         st = load_settings(None, str(register), str(CALIBRATION))
         job = make_job(st, load_register(register), '')
-        records = localize_and_assess(bags[0], job, 'bench')
+        records, verdicts = localize_and_assess(bags[0], job, 'bench')
         for old in args.work.glob('rates.sqlite*'):
             old.unlink()
-        rates = write_rates(str(args.work / 'rates.sqlite'), pg.create_database('rates'), records, 50)
+        rates = write_rates(str(args.work / 'rates.sqlite'), pg.create_database('rates'), job, records, verdicts,
+                            50)
     span, fast, slow = batch_speed(bags[0], register)
 
-    print(f'\nfleet: {len(bags)} runs, {recorded_s:.0f} s of 8-channel recording, {n_rows} passages stored; '
+    print(f'\nfleet: {len(bags)} runs, {recorded_s:.0f} s of 8-channel recording, {n_rows} passages, '
+          f'{n_verdicts} crossing verdicts and {n_states} crossing states stored; '
           f'load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs')
     print('| workers | store | command [s] | processing wall [s] | throughput [x real time] | per worker | '
           'per core (task CPU) |')
@@ -156,10 +176,12 @@ def main() -> int:
     print(f'same crossing histories: 1 vs 2 workers {same_workers}; SQLite vs PostgreSQL {same_stores}')
     print(f'\nbatch path, one run ({span:.1f} s, 8 channels), CPU time: {fast:.3f} s = {span / fast:.0f}x real time '
           f'per core; per-message path {slow:.3f} s = {span / slow:.0f}x')
-    print('\n| store | records/s, one transaction each | records/s, one transaction per run |')
-    print('|---|---|---|')
-    for name, (single, batched) in rates.items():
-        print(f'| {name} | {single:.0f} | {batched:.0f} |')
+    print(f'\n| store | wheel records/s, one transaction each | wheel records/s, one transaction per run '
+          f'({len(records)}) | runs/s as crossing-fleet writes them ({len(records)} wheel rows, {len(verdicts)} '
+          'crossing verdicts and states) |')
+    print('|---|---|---|---|')
+    for name, (single, batched, runs) in rates.items():
+        print(f'| {name} | {single:.0f} | {batched:.0f} | {runs:.1f} |')
     return 0 if same_workers and same_stores else 1
 
 
