@@ -8,7 +8,7 @@ run's failure: below the free-space limit it does not start (one line, exit code
 error (full disk) or the guard stopping it later ends the process with one line
 ``aba-record: error: ...`` and exit code 1, the bag kept as far as it is on disk.
 Disk retention of the earlier runs
-(`retention_max_gb`, `retention_max_days`; `retention`, "aba_record: retention") and the PC/GPS
+(`retention_max_gb`, `retention_max_days`, `retention_min_free_mb`; `retention`, "aba_record: retention") and the PC/GPS
 clock offset of the run in its metadata (`clock_check`, custom_data `clock_check`).
 
     aba-record -o run_0612 --coach coach-7 --split-duration-s 600
@@ -77,6 +77,9 @@ PARAMS = (
           non_negative, '>= 0'),
     Param('retention_max_days', 0.0, 'delete the raw data of finished runs older than this, 0 = never [days]',
           non_negative, '>= 0'),
+    Param('retention_min_free_mb', 0.0, 'delete the raw data of the oldest finished runs while the disk has less '
+          'free space than this (checked at start and every minute); 0 = off, else >= min_free_disk_mb [MB]',
+          non_negative, '>= 0'),
 )
 
 
@@ -100,6 +103,18 @@ class RecorderNode(Node):
         p = declare_all(self, PARAMS)
         now = datetime.now(UTC).strftime('%Y%m%dT%H%M%SZ')
         output = p['output'] or f'aba_{now}'
+        if p['retention_min_free_mb'] and p['retention_min_free_mb'] < p['min_free_disk_mb']:
+            raise ValueError(f"retention_min_free_mb {p['retention_min_free_mb']} must be 0 or >= min_free_disk_mb "
+                             f"{p['min_free_disk_mb']}: retention must make room before the guard stops a run")
+        # retention first, so that the free-space guard below sees the room it made
+        self.retention = Retention(Path(output).absolute().parent, Path(output),
+                                   max_bytes=int(p['retention_max_gb'] * 1e9) if p['retention_max_gb'] else None,
+                                   max_age_s=p['retention_max_days'] * 86400 if p['retention_max_days'] else None,
+                                   min_free_bytes=(int(p['retention_min_free_mb'] * 1e6)
+                                                   if p['retention_min_free_mb'] else None),
+                                   log=self.get_logger().info)
+        if self.retention.enabled:
+            self.retention.enforce()
         low_disk = bag.low_disk_error(output, int(p['min_free_disk_mb'] * 1e6))
         if low_disk:    # say so and exit non-zero (run_node), rather than "recording" nothing
             raise RuntimeError(f'not recording into {output}: {low_disk} (min_free_disk_mb)')
@@ -121,10 +136,6 @@ class RecorderNode(Node):
         self._watch = self.create_timer(0.5, self._check_failed)
         self.clock_check = ClockCheck()
         self.create_subscription(TimeReference, '/gps/time_reference', self._on_time_reference, STREAM_QOS)
-        self.retention = Retention(Path(writer.path).absolute().parent, writer.path,
-                                   max_bytes=int(p['retention_max_gb'] * 1e9) if p['retention_max_gb'] else None,
-                                   max_age_s=p['retention_max_days'] * 86400 if p['retention_max_days'] else None,
-                                   log=self.get_logger().info)
         self._retention_stop = threading.Event()
         self._retention_thread = threading.Thread(target=self._retention_loop, name='retention', daemon=True)
         if self.retention.enabled:
@@ -234,6 +245,7 @@ def parse_args(argv: list[str]) -> tuple[dict[str, Any], list[str]]:
     ap.add_argument('--run-id')
     ap.add_argument('--retention-max-gb', type=float)
     ap.add_argument('--retention-max-days', type=float)
+    ap.add_argument('--retention-min-free-mb', type=float)
     ap.add_argument('--params-file', help='YAML with parameters of node "aba_record"')
     ros_args: list[str] = []
     if '--ros-args' in argv:

@@ -3,7 +3,10 @@
 Raw bags grow by about 2.7 GB per hour of 8 channels. The runs that `aba-record` wrote next to
 the current one (bag directories in the same folder whose metadata.yaml names `recorder:
 aba-record`) are kept to at most `max_bytes` in total and `max_age_s` since their last write:
-the oldest finished run goes first. A run's raw data is deleted, its passages and assessments
+the oldest finished run goes first. With `min_free_bytes`, the oldest finished runs also go while
+the file system has less free space than that (other files filling the disk), so the recorder's
+free-space guard does not stop a run while old raw data could still make room.
+A run's raw data is deleted, its passages and assessments
 (`crossings/passage`, `crossings/assessment`: each passage carries its own ABA window) are kept:
 the run's directory is rewritten as a bag of just those topics, with the original `aba_run`
 metadata plus a `retention` record (when, how many bytes went). Never touched: the run being
@@ -42,7 +45,7 @@ class RunDir:
 class Deletion:
     run: str
     freed_bytes: int
-    reason: str                       # 'quota' | 'age'
+    reason: str                       # 'quota' | 'age' | 'free_space'
     kept_messages: int
 
 
@@ -70,23 +73,27 @@ class Retention:
     """Keeps the runs' folder `root` within `max_bytes` / `max_age_s` (None: no limit)."""
 
     def __init__(self, root: Path, current: Path, max_bytes: int | None = None, max_age_s: float | None = None,
+                 min_free_bytes: int | None = None,
                  log: Callable[[str], None] = print, now: Callable[[], float] = time.time) -> None:
-        if max_bytes is not None and max_bytes < 0:
-            raise ValueError(f'retention quota must be >= 0 bytes, got {max_bytes}')
-        if max_age_s is not None and max_age_s < 0:
-            raise ValueError(f'retention age must be >= 0 s, got {max_age_s}')
+        for name, value in (('quota', max_bytes), ('age', max_age_s), ('free-space target', min_free_bytes)):
+            if value is not None and value < 0:
+                raise ValueError(f'retention {name} must be >= 0, got {value}')
         self.root, self.current = Path(root).resolve(), Path(current).resolve()
-        self.max_bytes, self.max_age_s = max_bytes, max_age_s
+        self.max_bytes, self.max_age_s, self.min_free_bytes = max_bytes, max_age_s, min_free_bytes
         self.log, self.now = log, now
         self.deletions: list[Deletion] = []
         self.total_bytes = 0              # of all aba-record runs in root, the current one included
         self.over_quota = False           # still above the quota with nothing left to delete
+        self.free_bytes = -1              # free space of root's file system after the last enforce
         self.unfinished: list[RunDir] = []  # bag folders without metadata.yaml (killed recordings): kept
         self.error = ''
 
     @property
     def enabled(self) -> bool:
-        return self.max_bytes is not None or self.max_age_s is not None
+        return self.max_bytes is not None or self.max_age_s is not None or self.min_free_bytes is not None
+
+    def _short_of_space(self) -> bool:
+        return self.min_free_bytes is not None and bag.free_disk_bytes(self.root) < self.min_free_bytes
 
     def runs(self) -> list[RunDir]:
         """The aba-record runs in root (the current one included), oldest last write first."""
@@ -106,7 +113,8 @@ class Retention:
         return sorted(found, key=lambda r: r.last_write_s)
 
     def enforce(self) -> list[Deletion]:
-        """Delete the raw data of the runs over age, then of the oldest until within the quota."""
+        """Delete the raw data of the runs over age, then of the oldest until within the quota and
+        the free-space target."""
         done: list[Deletion] = []
         try:
             self._clean_work_dir()
@@ -123,7 +131,11 @@ class Retention:
                 run = candidates.pop(0)
                 done.append(self._prune(run, 'quota'))
                 self.total_bytes -= done[-1].freed_bytes
+            while self._short_of_space() and candidates:
+                done.append(self._prune(candidates.pop(0), 'free_space'))
+                self.total_bytes -= done[-1].freed_bytes
             self.over_quota = self.max_bytes is not None and self.total_bytes > self.max_bytes
+            self.free_bytes = bag.free_disk_bytes(self.root)
             self.error = ''
         except OSError as exc:
             self.error = f'retention failed: {exc}'
@@ -169,11 +181,13 @@ class Retention:
         return Deletion(run.path.name, freed, reason, count)
 
     def status(self) -> tuple[int, str, dict]:
-        """(level, message, values) for /diagnostics: 0 OK, 1 WARN over quota, 2 ERROR failed."""
+        """(level, message, values) for /diagnostics: 0 OK, 1 WARN over quota or short of space, 2 ERROR failed."""
         freed = sum(d.freed_bytes for d in self.deletions)
         values = {'deleted_runs': len(self.deletions), 'deleted_gb': freed / 1e9, 'runs_gb': self.total_bytes / 1e9,
                   'max_gb': '' if self.max_bytes is None else self.max_bytes / 1e9,
                   'max_days': '' if self.max_age_s is None else self.max_age_s / 86400,
+                  'min_free_gb': '' if self.min_free_bytes is None else self.min_free_bytes / 1e9,
+                  'free_gb': self.free_bytes / 1e9,
                   'last_deleted': self.deletions[-1].run if self.deletions else '',
                   'unfinished_runs': ' '.join(r.path.name for r in self.unfinished),
                   'unfinished_gb': sum(r.size_bytes for r in self.unfinished) / 1e9}
@@ -185,4 +199,7 @@ class Retention:
             assert self.max_bytes is not None   # over_quota implies a quota
             return 1, (f'runs take {self.total_bytes / 1e9:.3g} GB > quota {self.max_bytes / 1e9:.3g} GB and only '
                        f'the current run is left to delete{unfinished}'), values
+        if self.min_free_bytes is not None and 0 <= self.free_bytes < self.min_free_bytes:
+            return 1, (f'free disk {self.free_bytes / 1e9:.3g} GB < target {self.min_free_bytes / 1e9:.3g} GB and '
+                       f'no finished run\'s raw data is left to delete'), values
         return 0, f'{len(self.deletions)} runs\' raw data deleted ({freed / 1e9:.3g} GB)', values

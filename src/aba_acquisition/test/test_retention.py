@@ -169,3 +169,49 @@ def test_a_rewrite_interrupted_between_its_renames_loses_nothing(runs, kept_comp
     assert not work.exists()
     assert topics(victim) == ({'/crossings/passage': 2, '/crossings/assessment': 2} if kept_complete else
                               {'/aba/raw': 40, '/crossings/passage': 3, '/crossings/assessment': 3})
+
+
+@pytest.fixture
+def tmpfs(tmp_path):
+    """A real 24 MB file system (tmpfs) for the runs; mounting one needs root."""
+    disk = tmp_path / 'disk'
+    disk.mkdir()
+    r = subprocess.run(['mount', '-t', 'tmpfs', '-o', 'size=24m', 'tmpfs', str(disk)], capture_output=True, text=True)
+    if r.returncode != 0:
+        pytest.skip(f'cannot mount a tmpfs here (needs root): {r.stderr.strip()}')
+    yield disk
+    subprocess.run(['umount', '-l', str(disk)], check=True)
+
+
+def test_a_full_disk_is_made_room_for_before_the_guard_refuses_to_record(tmpfs):
+    """The free-space guard used to run before retention: a disk filled by old runs refused to
+    record although their raw data could go. Now retention runs first (and every minute) and
+    deletes the oldest finished runs' raw data until `retention_min_free_mb` is free."""
+    runs = [write_run(tmpfs, f'aba_2026010{i}', blocks=50, passages=2, age_days=10 - i) for i in range(1, 5)]
+    run_bytes = sizes(runs[0])
+    (tmpfs / 'filler').write_bytes(b'\0' * (bag.free_disk_bytes(tmpfs) - int(0.5 * run_bytes)))
+    free = bag.free_disk_bytes(tmpfs)
+    guard_mb = (free + 0.25 * run_bytes) / 1e6             # not enough to start ...
+    target_mb = (free + 1.5 * run_bytes) / 1e6            # ... and retention must free two runs' worth
+    cmd = ['aba-record', '--topics', 'tacho', '--min-free-disk-mb', repr(guard_mb)]
+    refused = subprocess.run(cmd + ['-o', str(tmpfs / 'aba_a')], capture_output=True, text=True, timeout=60)
+    assert refused.returncode == 2 and 'free disk space' in refused.stderr, refused.stderr
+    assert all('/aba/raw' in topics(p) for p in runs)                       # no retention: nothing deleted
+    bad = subprocess.run(cmd + ['-o', str(tmpfs / 'aba_b'), '--retention-min-free-mb', repr(guard_mb / 2)],
+                         capture_output=True, text=True, timeout=60)
+    assert bad.returncode == 2 and 'retention_min_free_mb' in bad.stderr, bad.stderr
+    assert all('/aba/raw' in topics(p) for p in runs)
+    rec = subprocess.Popen(cmd + ['-o', str(tmpfs / 'aba_new'), '--retention-min-free-mb', repr(target_mb)],
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    col = Collector({'/diagnostics': DiagnosticArray})
+    try:
+        assert col.wait_for(lambda: any(s.name == 'aba_record: recording' for a in col.get('/diagnostics')
+                                        for s in a.status), 60.0, rec)
+    finally:
+        rc, err = stop_node(rec, 30.0)
+        col.close()
+    assert rc == 0, err
+    assert err.count('retention (free_space): deleted the raw data of run') == 2, err
+    assert [set(topics(p)) == {'/crossings/passage', '/crossings/assessment'} for p in runs] == [True] * 2 + [False] * 2
+    assert bag.free_disk_bytes(tmpfs) >= target_mb * 1e6 - sizes(tmpfs / 'aba_new')
+    assert (tmpfs / 'aba_new' / 'metadata.yaml').exists()

@@ -67,6 +67,7 @@ aba_record:
     coach: coach-1
     split_duration_s: 600.0
     min_free_disk_mb: 2000.0
+    retention_min_free_mb: 10000.0         # old runs' raw data goes before the disk fills (docs/recording.md)
 
 aba_aggregator:                           # one coach status on /diagnostics_agg (docs/operator.md)
   ros__parameters:
