@@ -55,6 +55,18 @@ def split_name(name: str) -> tuple[str, str] | None:
     return node, task
 
 
+def _node_message(tasks: list[Item], level: int) -> str:
+    """One line for a node's row: its only task's message, else every task at the node's (worst)
+    level, named, and how many of the node's tasks that is (e.g. aba_bringup's status per node)."""
+    if len(tasks) == 1:
+        return tasks[0].message
+    worst = [i for i in tasks if i.level == level]
+    if level == OK:
+        return f'all {len(tasks)} tasks OK'
+    named = '; '.join(f'{i.name.partition(": ")[2]}: {i.message}' for i in worst)
+    return f'{len(worst)} of {len(tasks)} {LEVEL_NAMES[level]}: {named}'
+
+
 class Rollup:
     """Latest task statuses and topic arrivals -> one coach status. Not thread-safe: feed it
     from one thread (the aggregator's executor). Times are monotonic seconds."""
@@ -105,8 +117,7 @@ class Rollup:
                 nodes.append(Item(node, STALE, 'no status received yet'))
                 continue
             worst = max(tasks[node], key=lambda i: i.level)
-            nodes.append(Item(node, worst.level, worst.message if len(tasks[node]) == 1 else
-                              f'{worst.name.partition(": ")[2]}: {worst.message}',
+            nodes.append(Item(node, worst.level, _node_message(tasks[node], worst.level),
                               {i.name.partition(': ')[2]: f'{LEVEL_NAMES[i.level]} {i.message}' for i in tasks[node]},
                               min(i.age_s for i in tasks[node] if i.age_s is not None)))   # all set above
         topics = [self._topic_item(topic, timeout_s, now_s)

@@ -17,6 +17,21 @@ def test_worst_task_of_every_node_becomes_the_coach_level():
     assert r.evaluate(now_s=2.0).coach.level == ERROR
 
 
+def test_a_node_row_with_several_tasks_names_every_task_at_its_level():
+    """aba_bringup reports one task per supervised node: the row must not show just one of them."""
+    r = Rollup()
+    for name in ('gps_node', 'localizer_node', 'detector_node'):
+        r.update(f'aba_bringup: {name}', OK, 'running', now_s=0.0)
+    row = r.evaluate(now_s=0.1).nodes[0]
+    assert row.level == OK and row.message == 'all 3 tasks OK'
+    assert row.values == {n: 'OK running' for n in ('detector_node', 'gps_node', 'localizer_node')}
+    r.update('aba_bringup: gps_node', WARN, 'respawned (pid 7)', now_s=0.2)
+    r.update('aba_bringup: detector_node', WARN, 'respawning in 2 s', now_s=0.2)
+    row = r.evaluate(now_s=0.3).nodes[0]
+    assert row.level == WARN
+    assert row.message == '2 of 3 WARN: detector_node: respawning in 2 s; gps_node: respawned (pid 7)'
+
+
 def test_a_task_not_repeated_goes_stale_and_so_does_the_coach():
     r = Rollup(stale_timeout_s=2.0)
     r.update('tacho_node: pulses', OK, 'ok', now_s=0.0)
