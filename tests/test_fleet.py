@@ -193,3 +193,31 @@ def test_diff_lists_what_another_version_changed(archive, tmp_path):
     assert len(lines) == 10
     proc = fleet('diff', '--db', db, '--from', 'nope', '--to', SOFTWARE_VERSION)
     assert proc.returncode == 2 and "no assessments of software version 'nope'" in proc.stderr
+
+
+def test_process_run_reports_what_it_could_not_assess(archive, tmp_path):
+    """In-process (the Dask task itself): a run without GPS fixes and passages is a per-run error
+    that stores nothing; a truncated bag (killed recording) is processed and says what was lost."""
+    from aba_acquisition.bag import BagWriter, read_messages
+    from crossing_detector.cli_batch import load_settings
+    from crossing_detector.fleet import make_job, process_run
+    from crossing_detector.health_db import HealthDB
+    from crossing_detector.register import load_register
+    tmp, bags = archive
+    st = load_settings(None, str(tmp / 'reg.csv'), str(CALIBRATION))
+    job = make_job(st, load_register(st.register_path), str(tmp_path / 'h.sqlite'))
+    nofix = tmp_path / 'nofix.mcap'
+    with BagWriter(nofix) as w:
+        for m in read_messages(bags[1]):
+            if not m.topic.endswith('/fix'):
+                w.write_cdr(m.topic, m.msgtype, m.cdr, m.log_time_ns)
+    r = process_run(nofix, job)
+    assert r.status == 'failed' and r.error.startswith('no passage and no valid GPS fix in the run')
+    cut = tmp_path / 'cut.mcap'
+    data = bags[1].read_bytes()
+    cut.write_bytes(data[:int(len(data) * 0.6)])
+    r = process_run(cut, job)
+    assert r.status == 'done' and 'cut.mcap: truncated at byte' in r.damage and 0 < r.passages < 6
+    with HealthDB(job.db_url) as db:
+        (run,) = db.runs()
+        assert run['bag'] == str(cut) and run['damage'] == r.damage and run['passages'] == r.passages
