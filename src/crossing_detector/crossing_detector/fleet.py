@@ -25,7 +25,7 @@ import time
 import traceback
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Iterable, Sequence
+from typing import TYPE_CHECKING, Iterable, Sequence
 
 from . import SOFTWARE_VERSION
 from .cli_batch import BatchSettings
@@ -169,27 +169,28 @@ def store_run(db: HealthDB, job: FleetJob, key: RunKey, records: Sequence[Health
 
 
 def nearest_crossing_m(bag: Path, register: Register) -> float:
-    """Closest approach [m] of the bag's GPS fixes to any register crossing (inf without fixes)."""
+    """Closest approach [m] of the bag's GPS fixes to any register crossing (inf without a valid
+    fix). Reads the fix messages with the bag's own decoder, independent of the batch path."""
     import numpy as np
+    from aba_acquisition.bag import decode, normalize_topic, read_messages
+    from scipy.spatial import cKDTree
 
-    from .batch import iter_bag_inputs
     from .geodesy import LocalPlane
+    from .localizer_input import NAVSAT_NO_FIX, TOPICS
     lat, lon = [], []
-    item: Any     # core call arguments (a tuple) or a rosbags message
-    for kind, item in iter_bag_inputs(bag):
-        if kind == 'fix':
-            la, lo = item[1:3] if type(item) is tuple else (item.latitude, item.longitude)
-            if math.isfinite(la) and math.isfinite(lo):
-                lat.append(float(la))
-                lon.append(float(lo))
+    for m in read_messages(bag, topics=[normalize_topic(TOPICS['fix'][0])]):
+        fix = decode(m.msgtype, m.cdr)
+        if fix.status.status > NAVSAT_NO_FIX and math.isfinite(fix.latitude) and math.isfinite(fix.longitude):
+            lat.append(float(fix.latitude))
+            lon.append(float(fix.longitude))
     if not lat:
         return math.inf
     plane = LocalPlane(float(np.mean(lat)), float(np.mean(lon)))
     e, n = plane.to_en(np.array(lat), np.array(lon))
     ce, cn = plane.to_en(np.array([c.lat_deg for c in register.crossings]),
                          np.array([c.lon_deg for c in register.crossings]))
-    d = np.hypot(np.asarray(e)[:, None] - np.asarray(ce)[None, :], np.asarray(n)[:, None] - np.asarray(cn)[None, :])
-    return float(d.min())
+    distance_m, _ = cKDTree(np.column_stack([ce, cn])).query(np.column_stack([e, n]))   # fixes x crossings
+    return float(np.min(distance_m))
 
 
 def register_mismatch(bag: Path, register: Register) -> str:
