@@ -122,6 +122,31 @@ def write_rates(url_sqlite: str, url_pg: str, job, records, verdicts, n_runs: in
     return out
 
 
+def state_update_s(n_runs: int) -> tuple[float, float]:
+    """CPU s of one crossing's state over `n_runs` runs (`crossing_db.crossing_state`, running
+    sums) and of recombining the rows of every prefix (`crossing_db._combined`), which is what
+    the change detection did per run before."""
+    import math
+
+    import numpy as np
+    from crossing_detector.assess import DetectorConfig
+    from crossing_detector.crossing_db import _combined, crossing_state
+    rng = np.random.default_rng(3)
+    x = np.column_stack([np.log(0.5) + rng.normal(0, 0.05, n_runs), np.full(n_runs, math.log(0.2)),
+                         np.full(n_runs, math.log(0.05))])
+    rows = [{'run_id': f'r{k}', 'crossing_id': 'X', 'stamp_ns': k * 86400 * 10**9, 'verdict': 'nominal',
+             'latitude_deg': 52.0, 'longitude_deg': 5.0,
+             **{f'log_mean_{q + 1}': float(x[k, q]) for q in range(3)},
+             **{f'log_stderr_{q + 1}': 0.1 for q in range(3)}} for k in range(n_runs)]
+    c0 = time.process_time()
+    crossing_state(rows, DetectorConfig())
+    fast = time.process_time() - c0
+    c0 = time.process_time()
+    for k in range(1, n_runs):
+        _combined(rows[:k])
+    return fast, time.process_time() - c0
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     ap.add_argument('--runs', type=int, default=20)
@@ -163,6 +188,7 @@ def main() -> int:
         rates = write_rates(str(args.work / 'rates.sqlite'), pg.create_database('rates'), job, records, verdicts,
                             50)
     span, fast, slow = batch_speed(bags[0], register)
+    states = {n: state_update_s(n) for n in (100, 1000, 3000)}
 
     print(f'\nfleet: {len(bags)} runs, {recorded_s:.0f} s of 8-channel recording, {n_rows} passages, '
           f'{n_verdicts} crossing verdicts and {n_states} crossing states stored; '
@@ -182,6 +208,10 @@ def main() -> int:
     print('|---|---|---|---|')
     for name, (single, batched, runs) in rates.items():
         print(f'| {name} | {single:.0f} | {batched:.0f} | {runs:.1f} |')
+    print('\n| runs of one crossing | its state over runs, CPU [s] | recombining every prefix (before) [s] |')
+    print('|---|---|---|')
+    for n, (state_s, prefix_s) in states.items():
+        print(f'| {n} | {state_s:.3f} | {prefix_s:.3f} |')
     return 0 if same_workers and same_stores else 1
 
 

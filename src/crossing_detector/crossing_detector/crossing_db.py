@@ -28,7 +28,7 @@ import numpy as np
 
 from . import SOFTWARE_VERSION
 from .assess import DetectorConfig
-from .crossing_verdict import Combined, CrossingVerdict, combine, probabilities, verdict_of
+from .crossing_verdict import Combined, CrossingVerdict, RunningCombination, combine, probabilities, verdict_of
 from .health_db import HealthDB, check_versions, pair_in_order
 from .health_schema import CROSSING_VERDICT_COLUMNS
 from .health_sql import upsert_sql
@@ -174,9 +174,13 @@ class CrossingState:
     latest_run: str
 
 
+def _logs(r: dict) -> tuple[list[float], list[float]]:
+    """The combined log levels of a verdict row and their standard errors."""
+    return [r[f'log_mean_{k}'] for k in (1, 2, 3)], [r[f'log_stderr_{k}'] for k in (1, 2, 3)]
+
+
 def _combined(rows: list[dict]) -> Combined:
-    return combine([[r[f'log_mean_{k}'] for k in (1, 2, 3)] for r in rows],
-                   [[r[f'log_stderr_{k}'] for k in (1, 2, 3)] for r in rows])
+    return combine([_logs(r)[0] for r in rows], [_logs(r)[1] for r in rows])
 
 
 def crossing_state(rows: list[dict], config: DetectorConfig) -> CrossingState:
@@ -190,16 +194,20 @@ def crossing_state(rows: list[dict], config: DetectorConfig) -> CrossingState:
         return CrossingState(**base, verdict='not_assessed', confidence=0.0, runs_in_state=0, since_ns=None,
                              change_ns=None, change='', trend_pct_per_30d=None)
     segment, change_ns, change = [assessed[0]], None, ''
+    running = RunningCombination()
+    running.add(*_logs(assessed[0]))
     for r in assessed[1:]:
-        acc = _combined(segment)
-        z = [abs(r[f'log_mean_{k + 1}'] - acc.mean[k]) / math.hypot(r[f'log_stderr_{k + 1}'], acc.stderr[k])
-             for k in range(3)]
+        acc = running.combined()
+        x, sigma = _logs(r)
+        z = [abs(x[k] - acc.mean[k]) / math.hypot(sigma[k], acc.stderr[k]) for k in range(3)]
         if max(z) > CHANGE_SIGMAS:
             before = verdict_of(*probabilities(acc, config))[0]
             now = verdict_of(*probabilities(_combined([r]), config))[0]
             change_ns, change, segment = r['stamp_ns'], f'{before} -> {now}', [r]
+            running = RunningCombination()
         else:
             segment.append(r)
+        running.add(x, sigma)
     name, conf = verdict_of(*probabilities(_combined(segment), config))
     trend = None
     if len(assessed) >= 2:

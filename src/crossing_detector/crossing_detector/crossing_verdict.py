@@ -106,6 +106,31 @@ def combine(xs: Sequence[Sequence[float]], sigmas: Sequence[Sequence[float]]) ->
     return Combined(cast(Vec3, tuple(float(v) for v in mean)), cast(Vec3, tuple(float(v) for v in se)), n)
 
 
+class RunningCombination:
+    """`combine` one item at a time from running sums (constant cost per item, so a crossing's
+    state over thousands of runs stays linear): the same inverse-variance mean and standard error,
+    the Birge widening from chi2 = sum(w x^2) - (sum(w x))^2 / sum(w)."""
+
+    def __init__(self) -> None:
+        self.n = 0
+        self._w, self._wx, self._wxx = np.zeros(3), np.zeros(3), np.zeros(3)
+
+    def add(self, x: Sequence[float], sigma: Sequence[float]) -> None:
+        xa, w = np.asarray(x, dtype=float), 1.0 / np.asarray(sigma, dtype=float) ** 2
+        self.n += 1
+        self._w += w
+        self._wx += w * xa
+        self._wxx += w * xa * xa
+
+    def combined(self) -> Combined:
+        mean = self._wx / self._w
+        se = 1.0 / np.sqrt(self._w)
+        if self.n > 1:
+            chi2 = np.maximum(self._wxx - self._wx * mean, 0.0)
+            se = se * np.sqrt(np.maximum(chi2 / (self.n - 1), 1.0))
+        return Combined(cast(Vec3, tuple(float(v) for v in mean)), cast(Vec3, tuple(float(v) for v in se)), self.n)
+
+
 def probabilities(c: Combined, config: DetectorConfig) -> tuple[float, float]:
     """P(type 1), P(type 2) from the combined evidence (module doc)."""
     z = [(c.mean[k] - math.log(t)) / c.stderr[k] for k, t in enumerate(

@@ -169,3 +169,18 @@ def test_diff_crossing_versions(store_url):
         assert [c.crossing_id for c in passes] == ['X2', 'X3']
         with pytest.raises(ValueError, match="no crossing verdicts of software version 'C'"):
             diff_crossing_versions(CrossingStore(db), 'A', 'C')
+
+
+def test_running_combination_is_combine():
+    import numpy as np
+
+    from crossing_detector.crossing_verdict import RunningCombination, combine
+    rng = np.random.default_rng(5)
+    xs, sigmas = rng.normal(-0.7, 0.3, (40, 3)), rng.uniform(0.05, 0.3, (40, 3))
+    running = RunningCombination()
+    for n, (x, s) in enumerate(zip(xs, sigmas), start=1):
+        running.add(x, s)
+        got, want = running.combined(), combine(xs[:n], sigmas[:n])
+        assert got.n == want.n == n
+        np.testing.assert_allclose(got.mean, want.mean, rtol=1e-12)
+        np.testing.assert_allclose(got.stderr, want.stderr, rtol=1e-9)    # Birge widening included
