@@ -135,7 +135,8 @@ def live_run(out: Path, profile: Path) -> list:
     import rclpy
     from aba_msgs.msg import CrossingAssessment, CrossingHealth
 
-    from aba_acquisition.qos import EVENT_QOS
+    from aba_acquisition import topics
+    from aba_acquisition.qos import qos_of
     from crossing_detector.evaluation import LEVEL_NAMES
     from crossing_detector.passage import DIRECTIONS, WHEELS
 
@@ -157,8 +158,8 @@ def live_run(out: Path, profile: Path) -> list:
         say(f'   crossing {m.crossing_id}: {m.verdict} (confidence {m.confidence:.3f}, '
             f'{m.passages}/{m.wheels} wheels)')
 
-    node.create_subscription(CrossingAssessment, 'crossings/assessment', on_assessment, EVENT_QOS)
-    node.create_subscription(CrossingHealth, 'crossings/health', on_health, EVENT_QOS)
+    node.create_subscription(CrossingAssessment, topics.ASSESSMENT.name, on_assessment, qos_of(topics.ASSESSMENT))
+    node.create_subscription(CrossingHealth, topics.CROSSING_HEALTH.name, on_health, qos_of(topics.CROSSING_HEALTH))
     bringup = subprocess.Popen(['aba-bringup', str(profile), '--log-dir', str(out / 'logs')])
     port = yaml.safe_load(profile.read_text())['aba_status']['ros__parameters']['port']
     say(f'   status page: http://127.0.0.1:{port}/ (live while the run goes on; JSON at /api/status)')
@@ -195,17 +196,18 @@ def same(a: dict, b: dict) -> bool:
 def check_live_inputs(bag_dir: Path) -> bool:
     """The live localizer's last input counts (its /diagnostics, recorded) against the bag's
     message counts: a stream message the live localizer never got makes the replay differ."""
-    from aba_acquisition.bag import bag_info, decode, normalize_topic, read_messages
-    from crossing_detector.localizer_input import TOPICS
+    from aba_acquisition import topics
+    from aba_acquisition.bag import bag_info, decode, read_messages
+    from crossing_detector.localizer_input import INPUT_TOPICS
     counts = {t: i.count for t, i in bag_info(bag_dir).topics.items()}
     last = {}
-    for m in read_messages(bag_dir, topics=['/diagnostics']):
+    for m in read_messages(bag_dir, topics=[topics.DIAGNOSTICS.bag_name]):
         for st in decode(m.msgtype, m.cdr).status:
             if st.name.endswith('localizer_node: passages'):
                 last = {kv.key: kv.value for kv in st.values}
     ok = True
-    for kind, (default_topic, _) in TOPICS.items():
-        topic = normalize_topic(default_topic)
+    for kind, input_topic in INPUT_TOPICS.items():
+        topic = input_topic.bag_name
         got, recorded = int(last.get(f'inputs_{kind}', -1)), counts.get(topic, 0)
         if got != recorded:
             ok = False

@@ -27,10 +27,11 @@ import numpy as np
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 
-from aba_acquisition import bag
+from aba_acquisition import bag, topics
 from aba_acquisition.channels import Block, ChannelInfo
-from aba_acquisition.msg_conv import block_to_msg, ns_to_stamp
-from aba_acquisition.qos import STREAM_QOS
+from aba_acquisition.msg_conv import block_to_msg, fix_to_msg, tacho_to_msg
+from aba_acquisition.qos import qos_of
+from aba_acquisition.tacho import DIRECTION_FORWARD, TachoReading
 
 RATE_HZ, BLOCK = 25600.0, 1280
 SPEED_MPS, WHEEL_D_M, PPR = 30.0, 0.92, 100
@@ -62,17 +63,17 @@ def main() -> int:
     if out.exists():
         shutil.rmtree(out)
     from aba_msgs.msg import AbaBlock, Tacho
-    from sensor_msgs.msg import NavSatFix, NavSatStatus
+    from sensor_msgs.msg import NavSatFix
 
     ctx = rclpy.Context()
     rclpy.init(context=ctx)
     node = rclpy.create_node('make_sample_bag', context=ctx)
     executor = SingleThreadedExecutor(context=ctx)
     executor.add_node(node)
-    pubs = {'aba': node.create_publisher(AbaBlock, 'aba/raw', STREAM_QOS),
-            'tacho': node.create_publisher(Tacho, 'tacho', STREAM_QOS),
-            'fix': node.create_publisher(NavSatFix, 'gps/fix', STREAM_QOS)}
-    proc = subprocess.Popen(['aba-record', '-o', str(out), '--topics', 'aba/raw', 'tacho', 'gps/fix', '/diagnostics',
+    recorded = (topics.ABA_RAW, topics.TACHO, topics.GPS_FIX)
+    pubs = {t.name: node.create_publisher(cls, t.name, qos_of(t))
+            for cls, t in zip((AbaBlock, Tacho, NavSatFix), recorded)}
+    proc = subprocess.Popen(['aba-record', '-o', str(out), '--topics', *pubs, topics.DIAGNOSTICS.name,
                              '--coach', 'synthetic', '--run-id', 'sample_synthetic'])
     deadline = time.monotonic() + 30
     while not all(p.get_subscription_count() for p in pubs.values()):
@@ -85,26 +86,20 @@ def main() -> int:
     metres_per_pulse = math.pi * WHEEL_D_M / PPR
     for k in range(n_ticks):
         t_s = k / 100
-        stamp = ns_to_stamp(t0_ns + k * 10_000_000)
+        stamp_ns = t0_ns + k * 10_000_000
         if k % 5 == 0:
             i = k // 5
             block = Block(i, i * BLOCK, RATE_HZ, t0_ns + k * 10_000_000, CHANNELS, aba_samples(rng, i * BLOCK))
-            pubs['aba'].publish(block_to_msg(block))
+            pubs[topics.ABA_RAW.name].publish(block_to_msg(block))
         if k % 2 == 0:
             pulses = int(SPEED_MPS * t_s / metres_per_pulse)
-            msg = Tacho(pulses=pulses, distance_m=pulses * metres_per_pulse, speed_mps=SPEED_MPS,
-                        direction=Tacho.DIRECTION_FORWARD, pulses_per_revolution=PPR, wheel_diameter_m=WHEEL_D_M)
-            msg.header.stamp, msg.header.frame_id = stamp, 'tacho'
-            pubs['tacho'].publish(msg)
+            reading = TachoReading(stamp_ns, pulses, pulses * metres_per_pulse, SPEED_MPS, DIRECTION_FORWARD)
+            pubs[topics.TACHO.name].publish(tacho_to_msg(reading, PPR, WHEEL_D_M))
         if k % 10 == 0:
             d_m = SPEED_MPS * t_s / math.sqrt(2)
-            fix = NavSatFix(latitude=LAT0 + d_m / 111_320.0,
-                            longitude=LON0 + d_m / (111_320.0 * math.cos(math.radians(LAT0))), altitude=5.0,
-                            position_covariance=[4.0, 0, 0, 0, 4.0, 0, 0, 0, 9.0],
-                            position_covariance_type=NavSatFix.COVARIANCE_TYPE_DIAGONAL_KNOWN)
-            fix.status.status, fix.status.service = NavSatStatus.STATUS_FIX, NavSatStatus.SERVICE_GPS
-            fix.header.stamp, fix.header.frame_id = stamp, 'gps'
-            pubs['fix'].publish(fix)
+            fix = fix_to_msg(stamp_ns, LAT0 + d_m / 111_320.0, LON0 + d_m / (111_320.0 * math.cos(math.radians(LAT0))),
+                             5.0, (4.0, 4.0, 9.0), NavSatFix.COVARIANCE_TYPE_DIAGONAL_KNOWN)
+            pubs[topics.GPS_FIX.name].publish(fix)
         while (left := wall0 + (k + 1) / 100 - time.monotonic()) > 0:
             executor.spin_once(timeout_sec=left)
     for _ in range(30):   # let the recorder take the last messages (its writer is asynchronous)
@@ -116,7 +111,8 @@ def main() -> int:
     rclpy.shutdown(context=ctx)
     info = bag.bag_info(out)
     print(info.summary())
-    expected = {'/aba/raw': n_ticks // 5, '/tacho': n_ticks // 2, '/gps/fix': n_ticks // 10}
+    expected = {topics.ABA_RAW.bag_name: n_ticks // 5, topics.TACHO.bag_name: n_ticks // 2,
+                topics.GPS_FIX.bag_name: n_ticks // 10}
     got = {t: info.topics[t].count if t in info.topics else 0 for t in expected}
     if got != expected or info.truncated_files:
         print(f'incomplete sample bag: {got} != {expected}', file=sys.stderr)

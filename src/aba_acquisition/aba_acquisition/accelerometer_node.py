@@ -20,13 +20,14 @@ from rclpy.node import Node
 
 from aba_msgs.msg import AbaBlock
 
+from . import topics
 from .accel_sources import FileSource, NidaqmxSource, SampleClock, SampleSource, SimulatedSource
 from .channels import Block, channels_from_lists, sample_stamp_ns
 from .diagnostics import ERROR, OK, WARN, Diagnostics, RateCounter
 from .msg_conv import block_to_msg
 from .node_runner import run_node
 from .params import Param, declare_all, non_negative, one_of, positive
-from .qos import STREAM_QOS
+from .qos import qos_of
 from .tacho import SpeedProfile
 
 _NAMES = ['a1_left_z', 'a1_right_z', 'a2_left_z', 'a2_right_z',
@@ -40,7 +41,7 @@ PARAMS = [
     Param('block_samples', 1280, 'samples per channel per published block (1280 = 50 ms)',
           positive, '> 0'),
     Param('frame_id', 'aba', 'header.frame_id of the blocks'),
-    Param('topic', 'aba/raw', 'output topic'),
+    Param('topic', topics.ABA_RAW.name, 'output topic'),
     Param('channel_names', _NAMES, 'unique channel names'),
     Param('channel_axles', [1, 1, 2, 2, 1, 1, 2, 2], 'axle of each channel, 1 = front axle'),
     Param('channel_sides', ['left', 'right'] * 4, 'left | right, seen in the forward direction'),
@@ -98,7 +99,7 @@ class AccelerometerNode(Node):
         self.n = self.p['block_samples']
         self.source = build_source(self.p, len(self.channels))
         self.fs = self.source.sample_rate_hz      # a DAQ reports the rate it really runs at
-        self.pub = self.create_publisher(AbaBlock, self.p['topic'], STREAM_QOS)
+        self.pub = self.create_publisher(AbaBlock, self.p['topic'], qos_of(topics.ABA_RAW))
 
         self.published = 0
         self.late_blocks = 0

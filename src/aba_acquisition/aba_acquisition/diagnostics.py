@@ -11,6 +11,9 @@ from typing import Callable, Mapping
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
+from . import topics
+from .qos import qos_of
+
 OK = DiagnosticStatus.OK
 WARN = DiagnosticStatus.WARN
 ERROR = DiagnosticStatus.ERROR
@@ -65,7 +68,7 @@ class Diagnostics:
         self._node = node
         self.hardware_id = hardware_id
         self._tasks: list[tuple[str, Task]] = []
-        self._pub = node.create_publisher(DiagnosticArray, '/diagnostics', 100)
+        self._pub = node.create_publisher(DiagnosticArray, topics.DIAGNOSTICS.name, qos_of(topics.DIAGNOSTICS))
         self._timer = node.create_timer(period_s, self.update)
 
     def add_task(self, task_name: str, task: Task) -> None:

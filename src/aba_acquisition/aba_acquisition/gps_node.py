@@ -20,15 +20,15 @@ import time
 import serial
 from geometry_msgs.msg import TwistStamped
 from rclpy.node import Node
-from sensor_msgs.msg import NavSatFix, NavSatStatus, TimeReference
+from sensor_msgs.msg import NavSatFix, TimeReference
 
-from . import nmea
+from . import nmea, topics
 from .clock_check import ClockCheck
 from .diagnostics import ERROR, OK, STALE, WARN, Diagnostics, RateCounter
-from .msg_conv import ns_to_stamp
+from .msg_conv import fix_to_msg, ns_to_stamp, velocity_to_msg
 from .node_runner import run_node
 from .params import Param, declare_all, one_of, positive
-from .qos import STREAM_QOS
+from .qos import qos_of
 
 #: below this speed an empty course is read as "standing still", velocity (0, 0) [m/s]
 STANDSTILL_SPEED_MPS = 0.2
@@ -59,9 +59,10 @@ class GpsNode(Node):
         super().__init__('gps_node')
         self.p = declare_all(self, PARAMS)
         self.decoder = nmea.NmeaDecoder(uere_m=self.p['uere_m'])
-        self.fix_pub = self.create_publisher(NavSatFix, 'gps/fix', STREAM_QOS)
-        self.vel_pub = self.create_publisher(TwistStamped, 'gps/vel', STREAM_QOS)
-        self.time_pub = self.create_publisher(TimeReference, 'gps/time_reference', STREAM_QOS)
+        self.fix_pub = self.create_publisher(NavSatFix, topics.GPS_FIX.name, qos_of(topics.GPS_FIX))
+        self.vel_pub = self.create_publisher(TwistStamped, topics.GPS_VEL.name, qos_of(topics.GPS_VEL))
+        self.time_pub = self.create_publisher(TimeReference, topics.GPS_TIME_REFERENCE.name,
+                                              qos_of(topics.GPS_TIME_REFERENCE))
         self.serial: serial.Serial | None = None
         self._backoff_s = self.p['reopen_backoff_initial_s']
         self._next_open = 0.0
@@ -129,10 +130,10 @@ class GpsNode(Node):
             self._publish(event, receive_ns)
 
     # -- messages -------------------------------------------------------------------------------
-    def _stamp(self, utc, receive_ns: int):
+    def _stamp_ns(self, utc, receive_ns: int) -> int:
         if self.p['stamp_source'] == 'gps' and utc is not None:
-            return ns_to_stamp(_utc_ns(utc))
-        return ns_to_stamp(receive_ns)
+            return _utc_ns(utc)
+        return receive_ns
 
     def _publish(self, event, receive_ns: int) -> None:
         if isinstance(event, nmea.GpsFix):
@@ -153,28 +154,18 @@ class GpsNode(Node):
             self.time_pub.publish(msg)
 
     def fix_msg(self, fix: nmea.GpsFix, receive_ns: int) -> NavSatFix:
-        msg = NavSatFix()
-        msg.header.stamp = self._stamp(fix.utc, receive_ns)
-        msg.header.frame_id = self.p['frame_id']
-        msg.status = NavSatStatus(status=fix.status, service=fix.service)
-        msg.latitude, msg.longitude, msg.altitude = fix.latitude_deg, fix.longitude_deg, fix.altitude_m
-        e, n, u = fix.covariance_enu_m2
-        msg.position_covariance = [e, 0.0, 0.0, 0.0, n, 0.0, 0.0, 0.0, u]
-        msg.position_covariance_type = fix.covariance_type
-        return msg
+        return fix_to_msg(self._stamp_ns(fix.utc, receive_ns), fix.latitude_deg, fix.longitude_deg, fix.altitude_m,
+                          fix.covariance_enu_m2, fix.covariance_type, fix.status, fix.service, self.p['frame_id'])
 
     def vel_msg(self, vel: nmea.GpsVelocity, receive_ns: int) -> TwistStamped:
-        msg = TwistStamped()
-        msg.header.stamp = ns_to_stamp(receive_ns)
-        msg.header.frame_id = self.p['frame_id']
+        east = north = 0.0
         if math.isfinite(vel.course_deg):
             course = math.radians(vel.course_deg)
-            msg.twist.linear.x = vel.speed_mps * math.sin(course)
-            msg.twist.linear.y = vel.speed_mps * math.cos(course)
+            east, north = vel.speed_mps * math.sin(course), vel.speed_mps * math.cos(course)
         elif vel.speed_mps >= STANDSTILL_SPEED_MPS:
             self.vel_without_course += 1
-            msg.twist.linear.x = msg.twist.linear.y = math.nan
-        return msg
+            east = north = math.nan
+        return velocity_to_msg(receive_ns, east, north, self.p['frame_id'])
 
     # -- diagnostics ----------------------------------------------------------------------------
     def _serial_status(self):

@@ -1,5 +1,5 @@
-"""QoS profiles shared by every node of the suite (docs/design.md, "Data flow and topics"),
-reliable for raw streams, passages and assessments alike.
+"""rclpy QoS profiles of the suite's topics (the plain-data profiles are in `topics`; docs/design.md,
+"Data flow and topics"), reliable for raw streams, passages and assessments alike.
 
 Raw-stream *publishers* are reliable so that both best-effort monitors and the subscribers
 that must not lose a block (localizer, recorder) can match: a best-effort publisher cannot
@@ -8,15 +8,31 @@ serve a reliable subscriber (docs/ros2-from-pypi.md).
 import os
 import tempfile
 
-from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy,
-                       qos_profile_sensor_data)
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-#: best effort, keep last 5: for monitors that tolerate loss
-SENSOR_QOS = qos_profile_sensor_data
+from . import topics
+from .topics import QosSpec
+
+
+def profile(spec: QosSpec) -> QoSProfile:
+    """The rclpy profile of a `topics.QosSpec`."""
+    kwargs = {'depth': spec.depth} if spec.history == 'keep_last' else {}
+    return QoSProfile(history=HistoryPolicy[spec.history.upper()],
+                      reliability=ReliabilityPolicy[spec.reliability.upper()],
+                      durability=DurabilityPolicy[spec.durability.upper()], **kwargs)
+
+
+def spec_of(qos: QoSProfile) -> QosSpec:
+    """The plain-data form of an rclpy profile (for a bag's offered-profile metadata)."""
+    return QosSpec(reliability=qos.reliability.name.lower(), history=qos.history.name.lower(),  # type: ignore[arg-type]
+                   depth=int(qos.depth), durability=qos.durability.name.lower())  # type: ignore[arg-type]
+
+
+#: best effort, keep last 5 (the sensor-data profile): for monitors that tolerate loss
+SENSOR_QOS = profile(topics.SENSOR)
 
 #: raw 25.6 kHz blocks, GPS, tacho: reliable, a few seconds of 50 ms blocks kept
-STREAM_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=200,
-                        reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+STREAM_QOS = profile(topics.STREAM)
 
 #: subscriptions that must not lose a stream message (the localizer's tacho, GPS fix/vel and ABA):
 #: reliable KEEP_ALL. A keep-last reader acknowledges a sample when it arrives and overwrites it
@@ -28,12 +44,21 @@ STREAM_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=200,
 #: suite, through `node_runner.run_node`, and aba-play), else the Fast DDS default of 5,000
 #: (measured). A live sensor's keep-last
 #: writer is not held up.
-LOSSLESS_QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
-                          durability=DurabilityPolicy.VOLATILE)
+LOSSLESS_QOS = profile(topics.LOSSLESS)
 
 #: crossing passages and assessments: reliable, nothing dropped under bursts
-EVENT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=500,
-                       reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+EVENT_QOS = profile(topics.EVENT)
+
+
+def qos_of(topic: topics.Topic) -> QoSProfile:
+    """Publisher (and keep-last subscriber) profile of a suite topic."""
+    return profile(topic.qos)
+
+
+def lossless_qos_of(topic: topics.Topic) -> QoSProfile:
+    """Profile of a subscriber that must not lose a message of `topic` (localizer, recorder)."""
+    return profile(topic.lossless_qos)
+
 
 #: unread samples a keep-all reader holds before it stops acknowledging (per topic): small, so a
 #: fast replay is paced by the slowest consumer within 5 s of ABA blocks (20/s) and 2 s of tacho

@@ -37,27 +37,18 @@ from .clock_check import ClockCheck
 from .msg_conv import stamp_to_ns
 from .node_runner import run_node
 from .params import Param, declare_all, non_negative, one_of, positive
-from .qos import EVENT_QOS, LOSSLESS_QOS, STREAM_QOS
+from . import topics
+from .qos import lossless_qos_of, qos_of, spec_of
 from .retention import Retention
 
 RETENTION_PERIOD_S = 60.0   # how often the retention limits are enforced while recording
 RETENTION_JOIN_S = 30.0     # on close, how long a deletion in progress may still take
 
-#: subscription QoS per suite topic (recording must not lose a block: reliable everywhere, keep-all
-#: for the streams so that a recorder lagging behind a fast replay holds the writer back instead
-#: of having its unread samples overwritten)
-TOPIC_QOS: dict[str, QoSProfile] = {
-    '/aba/raw': LOSSLESS_QOS, '/gps/fix': LOSSLESS_QOS, '/gps/vel': LOSSLESS_QOS,
-    '/gps/time_reference': LOSSLESS_QOS, '/tacho': LOSSLESS_QOS,
-    '/crossings/passage': EVENT_QOS, '/crossings/assessment': EVENT_QOS,
-    '/crossings/health': EVENT_QOS, '/diagnostics': QoSProfile(depth=100),
-}
-
 RESERVE_BYTES = 256 << 10   # kept free next to the bag for cutting it back and metadata.yaml on a full disk
 
 PARAMS = (
     Param('output', '', 'bag directory to create (a path ending in .mcap: one file); "" = aba_<UTC time>'),
-    Param('topics', list(bag.SUITE_TOPICS), 'topics to record (default: all the suite\'s topics)',
+    Param('topics', list(topics.RECORDED), 'topics to record (default: all the suite\'s topics)',
           lambda v: len(v) > 0, 'at least one topic'),
     Param('compression', 'zstd', 'MCAP chunk compression', one_of(*bag.COMPRESSIONS), 'zstd, lz4 or none'),
     Param('chunk_size_kb', 1024, 'uncompressed MCAP chunk size; a SIGKILL loses at most one chunk [kB]',
@@ -87,8 +78,7 @@ def message_type_class(msgtype: str):
 
 
 def qos_to_dicts(qos: QoSProfile) -> list[dict]:
-    return [bag.qos_profile_dict(reliability=qos.reliability.name.lower(), depth=qos.depth,
-                                 history=qos.history.name.lower(), durability=qos.durability.name.lower())]
+    return bag.offered_qos(spec_of(qos))
 
 
 class RecorderNode(Node):
@@ -120,7 +110,8 @@ class RecorderNode(Node):
         self._diag.add_task('recording', self._status)
         self._watch = self.create_timer(0.5, self._check_failed)
         self.clock_check = ClockCheck()
-        self.create_subscription(TimeReference, '/gps/time_reference', self._on_time_reference, STREAM_QOS)
+        self.create_subscription(TimeReference, topics.GPS_TIME_REFERENCE.bag_name, self._on_time_reference,
+                                 qos_of(topics.GPS_TIME_REFERENCE))
         self.retention = Retention(Path(writer.path).absolute().parent, writer.path,
                                    max_bytes=int(p['retention_max_gb'] * 1e9) if p['retention_max_gb'] else None,
                                    max_age_s=p['retention_max_days'] * 86400 if p['retention_max_days'] else None,
@@ -141,10 +132,14 @@ class RecorderNode(Node):
         for topic in list(self.topics):
             if topic in self._subs:
                 continue
-            msgtype = bag.SUITE_TOPICS.get(topic) or next(iter(discovered.get(topic, ())), None)
+            known = topics.by_name(topic)
+            msgtype = known.msgtype if known else next(iter(discovered.get(topic, ())), None)
             if msgtype is None:
                 continue
-            qos = TOPIC_QOS.get(topic) or self._publisher_qos(topic)
+            # recording must not lose a message: the suite topics' lossless profile (keep-all for the
+            # streams, so a recorder lagging behind a fast replay holds the writer back instead of
+            # having its unread samples overwritten)
+            qos = lossless_qos_of(known) if known else self._publisher_qos(topic)
             try:
                 self.background.declare(topic, msgtype, qos_to_dicts(qos))
             except ValueError as exc:   # a type the bag typestore does not know: say so, record the rest

@@ -22,9 +22,9 @@ from typing import Callable
 
 import yaml
 
-from . import bag
+from . import bag, topics
 
-KEEP_TOPICS = ('/crossings/passage', '/crossings/assessment')
+KEEP_TOPICS = (topics.PASSAGE.bag_name, topics.ASSESSMENT.bag_name)
 WORK_DIR = '.aba_retention'          # inside the runs' folder: rewrites in progress
 
 

@@ -13,11 +13,12 @@ import sys
 from aba_msgs.msg import Tacho
 from rclpy.node import Node
 
+from . import topics
 from .diagnostics import ERROR, OK, WARN, Diagnostics, RateCounter
-from .msg_conv import ns_to_stamp
+from .msg_conv import tacho_to_msg
 from .node_runner import run_node
 from .params import Param, declare_all, one_of, positive
-from .qos import STREAM_QOS
+from .qos import qos_of
 from .tacho import (DIRECTION_FORWARD, DIRECTION_REVERSE, DIRECTION_UNKNOWN, Odometer, SpeedProfile,
                     distance_per_pulse_m)
 from .tacho_sources import GpiodPulseSource, NidaqmxCounterSource, PulseSource, SimulatedPulseSource
@@ -69,7 +70,7 @@ class TachoNode(Node):
                                  speed_window_s=self.p['speed_window_s'],
                                  standstill_timeout_s=self.p['standstill_timeout_s'])
         self.source = build_source(self.p)
-        self.pub = self.create_publisher(Tacho, 'tacho', STREAM_QOS)
+        self.pub = self.create_publisher(Tacho, topics.TACHO.name, qos_of(topics.TACHO))
         self.poll_errors = 0
         self._last_error = ''
         self._rate = RateCounter(self.p['publish_rate_hz'])
@@ -96,12 +97,8 @@ class TachoNode(Node):
                 self.get_logger().error(f'reading pulses failed: {exc}')
             self._last_error = str(exc)
         r = self.odometer.reading(observed_ns)
-        msg = Tacho(pulses=r.pulses, distance_m=r.distance_m, speed_mps=r.speed_mps, direction=r.direction,
-                    pulses_per_revolution=self.p['pulses_per_revolution'],
-                    wheel_diameter_m=self.p['wheel_diameter_m'])
-        msg.header.stamp = ns_to_stamp(r.stamp_ns)
-        msg.header.frame_id = self.p['frame_id']
-        self.pub.publish(msg)
+        self.pub.publish(tacho_to_msg(r, self.p['pulses_per_revolution'], self.p['wheel_diameter_m'],
+                                      self.p['frame_id']))
         self._rate.tick()
 
     def _pulse_status(self):

@@ -32,6 +32,7 @@ import rclpy  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 
 from aba_msgs.msg import AbaBlock  # noqa: E402
+from aba_acquisition import topics  # noqa: E402
 from aba_acquisition.msg_conv import stamp_to_ns  # noqa: E402
 from aba_acquisition.qos import STREAM_QOS  # noqa: E402
 
@@ -91,7 +92,7 @@ def run(channels: int, duration_s: float, sample_rate_hz: float, block_samples: 
             latencies[n_lat] = (now - end_ns) / 1e6
             n_lat += 1
 
-    node.create_subscription(AbaBlock, 'aba/raw', on_block, STREAM_QOS)
+    node.create_subscription(AbaBlock, topics.ABA_RAW.name, on_block, STREAM_QOS)
     executor = SingleThreadedExecutor(context=ctx)
     executor.add_node(node)
     cmd = ['accelerometer_node', '--ros-args', '-p', 'source:=simulated', '-p', 'wait_for_subscribers:=1',

@@ -25,7 +25,7 @@ import numpy as np
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 
-from aba_acquisition import bag
+from aba_acquisition import bag, topics
 from aba_acquisition.channels import Block, ChannelInfo
 from aba_acquisition.msg_conv import block_to_msg, stamp_to_ns
 from aba_acquisition.qos import STREAM_QOS
@@ -58,10 +58,10 @@ def record(node, executor, out: Path, duration_s: float, speedup: float) -> dict
                 values = {kv.key: kv.value for kv in s.values}
                 written['n'], written['dropped'] = int(values['written']), int(values['dropped'])
     from diagnostic_msgs.msg import DiagnosticArray
-    diag_sub = node.create_subscription(DiagnosticArray, '/diagnostics', on_diag, 100)
-    pub = node.create_publisher(AbaBlock, 'aba/raw', STREAM_QOS)
-    tacho_pub = node.create_publisher(Tacho, 'tacho', STREAM_QOS)
-    proc = subprocess.Popen(['aba-record', '-o', str(out), '--topics', 'aba/raw', 'tacho'],
+    diag_sub = node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS.name, on_diag, 100)
+    pub = node.create_publisher(AbaBlock, topics.ABA_RAW.name, STREAM_QOS)
+    tacho_pub = node.create_publisher(Tacho, topics.TACHO.name, STREAM_QOS)
+    proc = subprocess.Popen(['aba-record', '-o', str(out), '--topics', topics.ABA_RAW.name, topics.TACHO.name],
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     if not spin_until(executor, lambda: pub.get_subscription_count() and tacho_pub.get_subscription_count(), 30):
         raise RuntimeError('aba-record did not subscribe')
@@ -89,8 +89,8 @@ def record(node, executor, out: Path, duration_s: float, speedup: float) -> dict
     node.destroy_publisher(pub)
     node.destroy_publisher(tacho_pub)
     info = bag.bag_info(out)
-    in_bag = info.topics['/aba/raw'].count + info.topics['/tacho'].count
-    payload_mb = sum(len(m.cdr) for m in bag.read_messages(out, ['aba/raw'])) / 1e6
+    in_bag = info.topics[topics.ABA_RAW.bag_name].count + info.topics[topics.TACHO.bag_name].count
+    payload_mb = sum(len(m.cdr) for m in bag.read_messages(out, [topics.ABA_RAW.name])) / 1e6
     return {'speedup': speedup, 'wall_s': wall, 'payload_mb_s': payload_mb / publish_s,
             'file_mb': info.size_bytes / 1e6,
             'cpu_pct': 100 * cpu / wall, 'published': published, 'in_bag': in_bag,
@@ -101,12 +101,13 @@ def record(node, executor, out: Path, duration_s: float, speedup: float) -> dict
 def replay(node, executor, path: Path) -> dict:
     from aba_msgs.msg import AbaBlock
     got = []
-    sub = node.create_subscription(AbaBlock, 'aba/raw', lambda m: got.append(stamp_to_ns(m.header.stamp)),
+    sub = node.create_subscription(AbaBlock, topics.ABA_RAW.name, lambda m: got.append(stamp_to_ns(m.header.stamp)),
                                    STREAM_QOS)
     info = bag.bag_info(path)
-    expected = info.topics['/aba/raw'].count
-    proc = subprocess.Popen(['aba-play', str(path), '--fast', '--topics', 'aba/raw', '--wait-for-subscribers', '1',
-                             '--quiet'], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    expected = info.topics[topics.ABA_RAW.bag_name].count
+    proc = subprocess.Popen(['aba-play', str(path), '--fast', '--topics', topics.ABA_RAW.name,
+                             '--wait-for-subscribers', '1', '--quiet'],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     spin_until(executor, lambda: got, 60)
     t_first = time.monotonic()
     spin_until(executor, lambda: len(got) >= expected or proc.poll() is not None, 120)
@@ -115,10 +116,10 @@ def replay(node, executor, path: Path) -> dict:
     proc.communicate(timeout=30)
     node.destroy_subscription(sub)
     bag_span_s = (got[-1] - got[0]) / 1e9 if len(got) > 1 else 0.0
-    first = next(bag.read_messages(path, ['aba/raw']))
+    first = next(bag.read_messages(path, [topics.ABA_RAW.name]))
     bag.decode(first.msgtype, first.cdr)   # rosbags generates its decoder on first use
     t = time.monotonic()
-    for m in bag.read_messages(path, ['aba/raw']):
+    for m in bag.read_messages(path, [topics.ABA_RAW.name]):
         bag.decode(m.msgtype, m.cdr)
     offline = time.monotonic() - t
     return {'received': len(got), 'expected': expected, 'x_real_time': bag_span_s / max(wall, 1e-9),

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 from rclpy.serialization import serialize_message
 
-from aba_acquisition import bag
+from aba_acquisition import bag, topics
 from aba_acquisition.channels import Block
 from aba_acquisition.msg_conv import block_to_msg
 from aba_acquisition.retention import Retention
@@ -36,13 +36,13 @@ def write_run(path: Path, duration_s: float, passage_every_s: float, seed: int) 
         for i in range(n_blocks):
             data = rng.normal(0, 30, (N_CH, BLOCK)).astype(np.float32)
             t = t0_ns + i * block_ns
-            w.write_cdr('/aba/raw', 'aba_msgs/msg/AbaBlock',
+            w.write_cdr(topics.ABA_RAW.bag_name, topics.ABA_RAW.msgtype,
                         serialize_message(block_to_msg(Block(i, i * BLOCK, RATE_HZ, t, CHANNELS, data))), t)
             if i % every == every - 1:
                 p = CrossingPassage(run_id=path.name, channel_name=CHANNELS[0].name)
                 p.aba = data[0].tolist() * 4          # a 0.2 s window as the localizer cuts it
-                w.write_cdr('/crossings/passage', 'aba_msgs/msg/CrossingPassage', serialize_message(p), t)
-                w.write_cdr('/crossings/assessment', 'aba_msgs/msg/CrossingAssessment',
+                w.write_cdr(topics.PASSAGE.bag_name, topics.PASSAGE.msgtype, serialize_message(p), t)
+                w.write_cdr(topics.ASSESSMENT.bag_name, topics.ASSESSMENT.msgtype,
                             serialize_message(CrossingAssessment(run_id=path.name)), t)
                 passages += 1
     return passages

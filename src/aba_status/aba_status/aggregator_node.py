@@ -15,23 +15,22 @@ import time
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
 
-from aba_acquisition import bag
+from aba_acquisition import bag, topics
 from aba_acquisition.diagnostics import make_status
 from aba_acquisition.node_runner import run_node
 from aba_acquisition.params import Param, declare_all, positive
-from aba_acquisition.qos import SENSOR_QOS
+from aba_acquisition.qos import SENSOR_QOS, qos_of
 from aba_acquisition.record import message_type_class
 
 from .ros_params import declare_string_list
 from .rollup import COACH_NAME, DEFAULT_STALE_TIMEOUT_S, TOPICS_PREFIX, Item, Rollup
 
-AGG_TOPIC = '/diagnostics_agg'
-
 PARAMS = (
     Param('stale_timeout_s', DEFAULT_STALE_TIMEOUT_S,
           'a task not repeated for this long is STALE (diagnostic_aggregator timeout) [s]', positive, '> 0'),
     Param('publish_period_s', 1.0, 'period of /diagnostics_agg [s]', positive, '> 0'),
-    Param('topics', ['aba/raw', 'gps/fix', 'tacho'], 'sensor topics watched for silence'),
+    Param('topics', [t.name for t in (topics.ABA_RAW, topics.GPS_FIX, topics.TACHO)],
+          'sensor topics watched for silence'),
     Param('topic_timeouts_s', [1.0, 3.0, 1.0],
           'per topic: silent for longer than this = STALE [s] (aba/raw: 50 ms blocks, gps/fix: 1 Hz, tacho: 50 Hz)'),
 )
@@ -45,12 +44,13 @@ class AggregatorNode(Node):
         if len(p['topics']) != len(p['topic_timeouts_s']):
             raise ValueError(f"parameter 'topic_timeouts_s' has {len(p['topic_timeouts_s'])} entries, "
                              f"'topics' {len(p['topics'])}: one timeout per topic")
-        topics = [bag.normalize_topic(self.resolve_topic_name(t)) for t in p['topics']]
-        self.rollup = Rollup(p['stale_timeout_s'], dict(zip(topics, p['topic_timeouts_s'])), expected)
-        self._pub = self.create_publisher(DiagnosticArray, AGG_TOPIC, 10)
-        self.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics, 100)
+        watched = [bag.normalize_topic(self.resolve_topic_name(t)) for t in p['topics']]
+        self.rollup = Rollup(p['stale_timeout_s'], dict(zip(watched, p['topic_timeouts_s'])), expected)
+        self._pub = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS_AGG.name, qos_of(topics.DIAGNOSTICS_AGG))
+        self.create_subscription(DiagnosticArray, topics.DIAGNOSTICS.name, self._on_diagnostics,
+                                 qos_of(topics.DIAGNOSTICS))
         self._subs: dict[str, object] = {}
-        self._pending = list(topics)
+        self._pending = list(watched)
         self._subscribe_topics()
         if self._pending:
             self._discovery = self.create_timer(1.0, self._subscribe_topics)
@@ -60,7 +60,8 @@ class AggregatorNode(Node):
         """Raw (undecoded) best-effort subscriptions: only the arrival time matters here."""
         discovered = dict(self.get_topic_names_and_types())
         for topic in list(self._pending):
-            msgtype = bag.SUITE_TOPICS.get(topic) or next(iter(discovered.get(topic, ())), None)
+            known = topics.by_name(topic)
+            msgtype = known.msgtype if known else next(iter(discovered.get(topic, ())), None)
             if msgtype is None:
                 continue
             self._subs[topic] = self.create_subscription(

@@ -39,15 +39,15 @@ from datetime import datetime, UTC
 from pathlib import Path
 from typing import Any
 
-from aba_acquisition import bag
+from aba_acquisition import bag, topics
 from aba_acquisition.params import load_node_params
 from crossing_detector import SOFTWARE_VERSION
 from crossing_detector.health_db import HealthDB, parse_db_url, redact_url
 
 from . import __version__
 
-PASSAGE_TOPIC, ASSESSMENT_TOPIC = '/crossings/passage', '/crossings/assessment'
-VERDICT_TOPIC = '/crossings/health'   # crossing verdicts (every wheel of a pass combined), when recorded
+PASSAGE_TOPIC, ASSESSMENT_TOPIC = topics.PASSAGE.bag_name, topics.ASSESSMENT.bag_name
+VERDICT_TOPIC = topics.CROSSING_HEALTH.bag_name   # crossing verdicts (every wheel of a pass combined), when recorded
 BUNDLE_FORMAT = 'aba_status.run_bundle'
 BUNDLE_VERSION = 1
 

@@ -16,10 +16,10 @@ from sensor_msgs.msg import NavSatFix
 
 from aba_acquisition.node_runner import run_node
 from aba_acquisition.params import Param, declare_all, positive
-from aba_acquisition.qos import EVENT_QOS, SENSOR_QOS
+from aba_acquisition import topics
+from aba_acquisition.qos import SENSOR_QOS, qos_of
 from crossing_detector.passage import DIRECTIONS, WHEELS
 
-from .aggregator_node import AGG_TOPIC
 from .status_model import StatusModel, assessment_dict, crossing_dict, horizontal_sigma_m
 from .web import StatusServer, check_bind
 
@@ -47,10 +47,13 @@ class StatusNode(Node):
         p = declare_all(self, PARAMS)
         self.model = StatusModel(p['run_id'], p['max_assessments'], p['disk_path'], p['stale_timeout_s'],
                                  p['gps_timeout_s'])
-        self.create_subscription(DiagnosticArray, AGG_TOPIC, self._on_agg, 10)
-        self.create_subscription(NavSatFix, 'gps/fix', self._on_fix, SENSOR_QOS)
-        self.create_subscription(CrossingAssessment, 'crossings/assessment', self._on_assessment, EVENT_QOS)
-        self.create_subscription(CrossingHealth, 'crossings/health', self._on_crossing, EVENT_QOS)
+        self.create_subscription(DiagnosticArray, topics.DIAGNOSTICS_AGG.name, self._on_agg,
+                                 qos_of(topics.DIAGNOSTICS_AGG))
+        self.create_subscription(NavSatFix, topics.GPS_FIX.name, self._on_fix, SENSOR_QOS)   # a monitor: loss is fine
+        self.create_subscription(CrossingAssessment, topics.ASSESSMENT.name, self._on_assessment,
+                                 qos_of(topics.ASSESSMENT))
+        self.create_subscription(CrossingHealth, topics.CROSSING_HEALTH.name, self._on_crossing,
+                                 qos_of(topics.CROSSING_HEALTH))
         self.server = StatusServer(lambda: self.model.snapshot(time.monotonic()), p['bind'], p['port'])
         self.server.start()
         # printed, not only logged: the operator (and make demo) read the address here

@@ -29,6 +29,7 @@ import rclpy  # noqa: E402
 from aba_msgs.msg import CrossingAssessment, CrossingPassage  # noqa: E402
 
 import synthetic_passages as sp  # noqa: E402
+from aba_acquisition import topics  # noqa: E402
 from aba_acquisition.qos import EVENT_QOS  # noqa: E402
 from crossing_detector.assess import DEFAULT_CONFIG, nominal_gamma  # noqa: E402
 from crossing_detector.calibration import Calibration, ReferenceSample  # noqa: E402
@@ -60,12 +61,12 @@ def main() -> int:
     rclpy.init()
     node = rclpy.create_node('bench_detector_client')
     received: dict[str, float] = {}
-    node.create_subscription(CrossingAssessment, 'crossings/assessment',
+    node.create_subscription(CrossingAssessment, topics.ASSESSMENT.name,
                              lambda m: received.setdefault(m.crossing_id, time.perf_counter()), EVENT_QOS)
-    pub = node.create_publisher(CrossingPassage, 'crossings/passage', EVENT_QOS)
+    pub = node.create_publisher(CrossingPassage, topics.PASSAGE.name, EVENT_QOS)
     try:
         spin_until(node, lambda: pub.get_subscription_count() > 0
-                   and node.count_publishers('crossings/assessment') > 0)
+                   and node.count_publishers(topics.ASSESSMENT.name) > 0)
         print(f'load average at start: {os.getloadavg()[0]:.2f} (2 cores, shared)')
         print(f'{"window":>14} {"mode":>10} {"n":>4} {"median ms":>10} {"p95 ms":>8} {"max ms":>8} {"passages/s":>11}')
         for window_s in (0.4, 1.0):

@@ -19,6 +19,7 @@ import warnings
 from pathlib import Path
 from typing import Iterator
 
+from aba_acquisition import topics
 from aba_acquisition.bag import BagDamageWarning, FileDamage
 from aba_acquisition.params import load_node_params
 
@@ -182,8 +183,8 @@ def _write(writer, passage: Passage, ev, det_config: DetectorConfig, version: st
     from .passage_conv import passage_to_msg
     pmsg = passage_to_msg(passage)
     amsg = assessment_to_msg(passage, ev.assessment, ev.calibration_state, ev.level, ev.message, det_config, version)
-    writer.write('crossings/passage', 'aba_msgs/msg/CrossingPassage', pmsg, passage.stamp_ns)
-    writer.write('crossings/assessment', 'aba_msgs/msg/CrossingAssessment', amsg, passage.stamp_ns)
+    writer.write(topics.PASSAGE.name, topics.PASSAGE.msgtype, pmsg, passage.stamp_ns)
+    writer.write(topics.ASSESSMENT.name, topics.ASSESSMENT.msgtype, amsg, passage.stamp_ns)
 
 
 if __name__ == '__main__':

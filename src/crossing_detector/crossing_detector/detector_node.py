@@ -16,11 +16,12 @@ import time
 from aba_msgs.msg import CrossingAssessment, CrossingHealth, CrossingPassage
 from rclpy.node import Node
 
+from aba_acquisition import topics
 from aba_acquisition.held_publisher import HeldPublisher
 from aba_acquisition.node_runner import run_node
 from aba_acquisition.diagnostics import ERROR, OK, WARN, Diagnostics, make_status
 from aba_acquisition.params import Param, declare_all, non_negative, positive
-from aba_acquisition.qos import EVENT_QOS
+from aba_acquisition.qos import qos_of
 
 from . import SOFTWARE_VERSION
 from .assess import DEFAULT_CONFIG
@@ -92,10 +93,11 @@ class DetectorNode(Node):
         self._counts = collections.Counter()
         self._latency_s = collections.deque(maxlen=LATENCY_WINDOW)
         self._last_db_error = ''
-        self._pub = HeldPublisher(self, CrossingAssessment, 'crossings/assessment', EVENT_QOS,
+        self._pub = HeldPublisher(self, CrossingAssessment, topics.ASSESSMENT.name, qos_of(topics.ASSESSMENT),
                                   p['wait_for_subscribers'], p['wait_timeout_s'])
-        self._health_pub = HeldPublisher(self, CrossingHealth, 'crossings/health', EVENT_QOS,
-                                         p['wait_for_subscribers'], p['wait_timeout_s'])
+        self._health_pub = HeldPublisher(self, CrossingHealth, topics.CROSSING_HEALTH.name,
+                                         qos_of(topics.CROSSING_HEALTH), p['wait_for_subscribers'],
+                                         p['wait_timeout_s'])
         self._collector = CrossingCollector(self._calibration, self._config, self._error_severity,
                                             p['instrumented_wheels'])
         self._store = None
@@ -109,7 +111,7 @@ class DetectorNode(Node):
         self.create_timer(min(0.25, self._crossing_timeout_s / 4), self._on_timer)
         self._diag = Diagnostics(self, 'detector_node', p['diagnostics_period_s'])
         self._diag.add_task('detector', self._health)
-        self.create_subscription(CrossingPassage, 'crossings/passage', self._on_passage, EVENT_QOS)
+        self.create_subscription(CrossingPassage, topics.PASSAGE.name, self._on_passage, qos_of(topics.PASSAGE))
         keys = 0 if self._calibration is None else len(self._calibration.models)
         self.get_logger().info(f'detector ready: calibration {self._calibration_file or "none"} ({keys} keys), '
                                f'health db {self._db_path or "off"}')

@@ -6,19 +6,18 @@ import math
 
 import numpy as np
 
+from aba_acquisition import topics
 from aba_acquisition.msg_conv import block_from_msg, stamp_to_ns
 
 from .localizer import Localizer
 from .passage import Passage
 
+#: input kind -> its topic in the suite's table (`aba_acquisition.topics`)
+INPUT_TOPICS: dict[str, topics.Topic] = {'aba': topics.ABA_RAW, 'tacho': topics.TACHO, 'fix': topics.GPS_FIX,
+                                         'vel': topics.GPS_VEL}
 #: input kind -> (default topic, ROS message type)
-TOPICS = {
-    'aba': ('aba/raw', 'aba_msgs/msg/AbaBlock'),
-    'tacho': ('tacho', 'aba_msgs/msg/Tacho'),
-    'fix': ('gps/fix', 'sensor_msgs/msg/NavSatFix'),
-    'vel': ('gps/vel', 'geometry_msgs/msg/TwistStamped'),
-}
-OUTPUT_TOPIC = 'crossings/passage'
+TOPICS = {kind: (t.name, t.msgtype) for kind, t in INPUT_TOPICS.items()}
+OUTPUT_TOPIC = topics.PASSAGE.name
 #: localizer_node parameters that are not `LocalizerConfig` settings (the batch path skips them)
 NODE_ONLY_PARAMS = ('register_path', 'outage_warn_s', 'wait_for_subscribers', 'wait_timeout_s')
 NAVSAT_NO_FIX = -1

@@ -22,11 +22,12 @@ from aba_acquisition.held_publisher import HeldPublisher
 from aba_acquisition.node_runner import run_node
 from aba_acquisition.diagnostics import ERROR, OK, STALE, WARN, Diagnostics
 from aba_acquisition.params import Param, declare_all, field_comments, non_negative, positive
-from aba_acquisition.qos import EVENT_QOS, LOSSLESS_QOS
+from aba_acquisition import topics
+from aba_acquisition.qos import lossless_qos_of, qos_of
 
 from .fusion import FusionConfig
 from .localizer import INPUT_KINDS, Localizer, LocalizerConfig
-from .localizer_input import NODE_ONLY_PARAMS, OUTPUT_TOPIC, TOPICS, handle
+from .localizer_input import INPUT_TOPICS, NODE_ONLY_PARAMS, handle
 from .passage_conv import passage_to_msg
 from .register import load_register
 
@@ -69,10 +70,10 @@ class LocalizerNode(Node):
         config = LocalizerConfig.from_mapping(
             {k: v for k, v in self.p.items() if k not in NODE_ONLY_PARAMS})
         self.core = Localizer(self.register, config)
-        self.pub = HeldPublisher(self, CrossingPassage, OUTPUT_TOPIC, EVENT_QOS, self.p['wait_for_subscribers'],
-                                 self.p['wait_timeout_s'])
-        for kind, (topic, _) in TOPICS.items():
-            self.create_subscription(_MSG_TYPES[kind], topic, self._callback(kind), LOSSLESS_QOS)
+        self.pub = HeldPublisher(self, CrossingPassage, topics.PASSAGE.name, qos_of(topics.PASSAGE),
+                                 self.p['wait_for_subscribers'], self.p['wait_timeout_s'])
+        for kind, topic in INPUT_TOPICS.items():   # must not lose a message: the lossless profile
+            self.create_subscription(_MSG_TYPES[kind], topic.name, self._callback(kind), lossless_qos_of(topic))
         diag = Diagnostics(self, hardware_id='localizer')
         diag.add_task('position', self._position_status)
         diag.add_task('passages', self._passage_status)

@@ -13,7 +13,7 @@ from __future__ import annotations
 import heapq
 import math
 from dataclasses import dataclass
-from typing import Iterator, Sequence
+from typing import Any, Iterator, Sequence
 
 import numpy as np
 
@@ -342,40 +342,29 @@ def two_way_route(n_crossings: int = 12, spacing_m: float = 350.0, seed: int = 3
             s += L
     crossings = [SimCrossing(s_m=first + i * spacing_m + rng.uniform(-30, 30), facing_along_route=bool(i % 2 == 0),
                              nose_side=str(rng.choice(['left', 'right']))) for i in range(n_crossings)]
-    cfg = dict(segments=tuple(segments), crossings=tuple(crossings), end_s_m=length - 30.0, seed=seed)
+    cfg: dict[str, Any] = dict(segments=tuple(segments), crossings=tuple(crossings), end_s_m=length - 30.0, seed=seed)
     cfg.update(overrides)
     return SimConfig(**cfg)
 
 
 def to_message(event: tuple, pulses_per_rev: int = 200, wheel_diameter_m: float = 0.92):
-    """(input kind, ROS message) of one `SimulatedRun.events` item, as the acquisition nodes publish them."""
-    from aba_msgs.msg import Tacho
-    from geometry_msgs.msg import TwistStamped
-    from sensor_msgs.msg import NavSatFix, NavSatStatus
-
-    from aba_acquisition.msg_conv import block_to_msg, ns_to_stamp
+    """(input kind, ROS message) of one `SimulatedRun.events` item, as the acquisition nodes publish them
+    (built by `aba_acquisition.msg_conv`, like theirs)."""
+    from aba_acquisition.msg_conv import (COVARIANCE_TYPE_DIAGONAL_KNOWN, block_to_msg, fix_to_msg, tacho_to_msg,
+                                          velocity_to_msg)
+    from aba_acquisition.tacho import TachoReading
     kind = event[0]
     if kind == 'block':
         return 'aba', block_to_msg(event[1])
     if kind == 'tacho':
         _, stamp, dist, speed, direction = event
-        msg = Tacho(distance_m=float(dist), speed_mps=float(speed), direction=int(direction),
-                    pulses_per_revolution=pulses_per_rev, wheel_diameter_m=wheel_diameter_m,
-                    pulses=int(round(abs(dist) / (math.pi * wheel_diameter_m) * pulses_per_rev)))
-        msg.header.stamp = ns_to_stamp(stamp)
-        return 'tacho', msg
+        pulses = int(round(abs(dist) / (math.pi * wheel_diameter_m) * pulses_per_rev))
+        return 'tacho', tacho_to_msg(TachoReading(stamp, pulses, dist, speed, direction), pulses_per_rev,
+                                     wheel_diameter_m, frame_id='')
     if kind == 'fix':
         _, stamp, lat, lon, cov = event
-        msg = NavSatFix(latitude=lat, longitude=lon, altitude=0.0,
-                        position_covariance=[float(c) for c in cov],
-                        position_covariance_type=NavSatFix.COVARIANCE_TYPE_DIAGONAL_KNOWN)
-        msg.status = NavSatStatus(status=NavSatStatus.STATUS_FIX, service=NavSatStatus.SERVICE_GPS)
-        msg.header.stamp = ns_to_stamp(stamp)
-        return 'fix', msg
+        return 'fix', fix_to_msg(stamp, lat, lon, 0.0, cov, COVARIANCE_TYPE_DIAGONAL_KNOWN, frame_id='')
     if kind == 'vel':
         _, stamp, ve, vn = event
-        msg = TwistStamped()
-        msg.twist.linear.x, msg.twist.linear.y = float(ve), float(vn)
-        msg.header.stamp = ns_to_stamp(stamp)
-        return 'vel', msg
+        return 'vel', velocity_to_msg(stamp, ve, vn, frame_id='')
     raise ValueError(f'unknown event {kind!r}')

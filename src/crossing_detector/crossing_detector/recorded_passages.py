@@ -4,12 +4,13 @@ from __future__ import annotations
 
 from typing import Iterator, Sequence
 
+from aba_acquisition import topics
 from aba_acquisition.bag import decode, read_messages
 
 from .passage import Passage
 from .passage_conv import passage_from_msg
 
-PASSAGE_TOPIC = 'crossings/passage'
+PASSAGE_TOPIC = topics.PASSAGE.name
 
 
 def read_passages(bags: Sequence[str], damage: list | None = None) -> Iterator[Passage]:

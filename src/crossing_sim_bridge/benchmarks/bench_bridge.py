@@ -41,6 +41,7 @@ def bench_live(scenario: Path, n_blocks: int, cache_dir: str) -> tuple[float, bo
     import rclpy
     from rclpy.node import Node
 
+    from aba_acquisition import topics
     from aba_acquisition.qos import STREAM_QOS
     from aba_msgs.msg import AbaBlock, Tacho
     from geometry_msgs.msg import TwistStamped
@@ -56,9 +57,9 @@ def bench_live(scenario: Path, n_blocks: int, cache_dir: str) -> tuple[float, bo
     def on_block(msg) -> None:
         times.append(time.perf_counter())
         seqs.append(msg.sequence)
-    node.create_subscription(AbaBlock, 'aba/raw', on_block, STREAM_QOS)
-    for typ, topic in ((NavSatFix, 'gps/fix'), (TwistStamped, 'gps/vel'), (Tacho, 'tacho')):
-        node.create_subscription(typ, topic, lambda m: None, STREAM_QOS)
+    node.create_subscription(AbaBlock, topics.ABA_RAW.name, on_block, STREAM_QOS)
+    for typ, topic in ((NavSatFix, topics.GPS_FIX), (TwistStamped, topics.GPS_VEL), (Tacho, topics.TACHO)):
+        node.create_subscription(typ, topic.name, lambda m: None, STREAM_QOS)
     proc = subprocess.Popen(['sim_bridge_node', '--ros-args', '-p', f'scenario:={scenario}', '-p', 'rate:=0.0',
                              '-p', 'max_rate:=0.0', '-p', f'cache_dir:={cache_dir}'],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)

@@ -31,9 +31,10 @@ from sensor_msgs.msg import NavSatFix
 from aba_acquisition.diagnostics import ERROR, OK, STALE, WARN, Diagnostics
 from aba_acquisition.node_runner import run_node
 from aba_acquisition.params import Param, declare_all, non_negative, one_of
-from aba_acquisition.qos import STREAM_QOS
+from aba_acquisition import topics
+from aba_acquisition.qos import qos_of
 
-from .coach_run import TOPIC_ABA, TOPIC_FIX, TOPIC_TACHO, TOPIC_VEL, CoachRun
+from .coach_run import CoachRun
 from .scenario import load_scenario
 from .sim_msgs import event_to_msg
 
@@ -80,10 +81,9 @@ class SimBridgeNode(Node):
             f'scenario {scenario.name}: {self.run.n_samples / self.run.fs:.1f} s, {len(scenario.crossings)} '
             f'crossings, {len(self.run.impacts)} impacts; planned in {time.monotonic() - t0:.1f} s '
             f'({self.run.passages.synthesized} passages synthesized)')
-        self.pubs = {TOPIC_ABA: self.create_publisher(AbaBlock, TOPIC_ABA, STREAM_QOS),
-                     TOPIC_FIX: self.create_publisher(NavSatFix, TOPIC_FIX, STREAM_QOS),
-                     TOPIC_VEL: self.create_publisher(TwistStamped, TOPIC_VEL, STREAM_QOS),
-                     TOPIC_TACHO: self.create_publisher(Tacho, TOPIC_TACHO, STREAM_QOS)}
+        self.pubs = {t.name: self.create_publisher(cls, t.name, qos_of(t))
+                     for cls, t in ((AbaBlock, topics.ABA_RAW), (NavSatFix, topics.GPS_FIX),
+                                    (TwistStamped, topics.GPS_VEL), (Tacho, topics.TACHO))}
         self.state = 'waiting for subscribers'
         self.published = {t: 0 for t in self.pubs}
         self.sim_time_s = 0.0
@@ -174,7 +174,7 @@ class SimBridgeNode(Node):
                   'duration_s': self.run.n_samples / self.run.fs,
                   'x_real_time': self.sim_time_s / elapsed if elapsed > 0 else 0.0,
                   'ack_timeouts': self.ack_timeouts, 'ack_wait_s': self.ack_wait_s,
-                  'subscribers': self.pubs[TOPIC_ABA].get_subscription_count(),
+                  'subscribers': self.pubs[topics.ABA_RAW.name].get_subscription_count(),
                   **{f'published_{t.replace("/", "_")}': n for t, n in self.published.items()}}
         if self.state == 'failed':
             return ERROR, f'replay failed: {self.error}', values

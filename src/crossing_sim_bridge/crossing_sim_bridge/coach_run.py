@@ -43,6 +43,7 @@ from typing import Callable, Iterator
 import numpy as np
 from scipy.signal.windows import tukey
 
+from aba_acquisition import topics
 from aba_acquisition.channels import Block, sample_stamp_ns
 from aba_acquisition.tacho import (DIRECTION_FORWARD, DIRECTION_REVERSE, Odometer, TachoReading,
                                    distance_per_pulse_m)
@@ -53,7 +54,6 @@ from .route import offset_latlon
 from .scenario import CrossingSpec, Scenario
 from .welds import plan_welds, weld_response
 
-TOPIC_ABA, TOPIC_FIX, TOPIC_VEL, TOPIC_TACHO = 'aba/raw', 'gps/fix', 'gps/vel', 'tacho'
 #: sensor_msgs/NavSatStatus and NavSatFix constants
 STATUS_NO_FIX, STATUS_FIX, SERVICE_GPS = -1, 0, 1
 COVARIANCE_TYPE_UNKNOWN, COVARIANCE_TYPE_DIAGONAL_KNOWN = 0, 2
@@ -93,7 +93,7 @@ class SimTacho:
 @dataclass(frozen=True)
 class Event:
     time_ns: int                 # when the reading is available (bag log time, publish schedule)
-    topic: str
+    topic: str                   # its name in `aba_acquisition.topics`
     payload: object              # Block | SimFix | SimVelocity | SimTacho
 
 
@@ -297,6 +297,7 @@ class CoachRun:
         var = max(g.sigma_m, 0.01) ** 2
         cov_fix = (var, 0.0, 0.0, 0.0, var, 0.0, 0.0, 0.0, 4.0 * var)
         nan = float('nan')
+        fix_topic, vel_topic = topics.GPS_FIX.name, topics.GPS_VEL.name
         for k in range(int(self.duration_s * g.rate_hz) + 1):
             t = k * period
             if t > self.duration_s:
@@ -305,7 +306,7 @@ class CoachRun:
                 err = phi * err + math.sqrt(1.0 - phi * phi) * rng.normal(0.0, g.sigma_m, 2)
             stamp = self._stamp(t)
             if any(s <= t < s + d for s, d in g.outages):
-                yield Event(stamp, TOPIC_FIX, SimFix(stamp, nan, nan, nan, STATUS_NO_FIX, (0.0,) * 9,
+                yield Event(stamp, fix_topic, SimFix(stamp, nan, nan, nan, STATUS_NO_FIX, (0.0,) * 9,
                                                      COVARIANCE_TYPE_UNKNOWN))
                 continue
             p, v = sc.kinematics.state(t)
@@ -315,9 +316,9 @@ class CoachRun:
             lat_n, lon_n = offset_latlon(lat, lon, err[0] + de, err[1] + dn)
             course = math.radians(float(heading[0]) + (0.0 if sc.route_sign_at(float(p)) == 1 else 180.0))
             speed = float(v) + rng.normal(0.0, g.velocity_sigma_mps)
-            yield Event(stamp, TOPIC_FIX, SimFix(stamp, float(lat_n[0]), float(lon_n[0]), sc.altitude_m,
+            yield Event(stamp, fix_topic, SimFix(stamp, float(lat_n[0]), float(lon_n[0]), sc.altitude_m,
                                                  STATUS_FIX, cov_fix, COVARIANCE_TYPE_DIAGONAL_KNOWN))
-            yield Event(stamp, TOPIC_VEL, SimVelocity(stamp, speed * math.sin(course), speed * math.cos(course)))
+            yield Event(stamp, vel_topic, SimVelocity(stamp, speed * math.sin(course), speed * math.cos(course)))
 
     def tacho(self) -> Iterator[Event]:
         """Tachometer readings: pulses of the true wheel (diameter * (1 + wheel_diameter_error))
@@ -337,13 +338,13 @@ class CoachRun:
             for t, p in zip(times_s, p_pulse):
                 odo.add_pulse(self._stamp(t), out if p <= sc.reverse_p_m else back)
             done = n
-            yield Event(now, TOPIC_TACHO, SimTacho(odo.reading(now), ppr, d_nom))
+            yield Event(now, topics.TACHO.name, SimTacho(odo.reading(now), ppr, d_nom))
 
     def events(self) -> Iterator[Event]:
         """Every reading of the run in the order it becomes available."""
         def aba():
             for b in self.blocks():
-                yield Event(sample_stamp_ns(self.sc.start_time_ns, b.end_sample_index, self.fs), TOPIC_ABA, b)
+                yield Event(sample_stamp_ns(self.sc.start_time_ns, b.end_sample_index, self.fs), topics.ABA_RAW.name, b)
         return heapq.merge(aba(), self.gps(), self.tacho(), key=lambda e: e.time_ns)
 
     # ------------------------------------------------------------------ truth and register

@@ -47,17 +47,19 @@ def summary(run: CoachRun) -> str:
 
 def write_bag(run: CoachRun, path: str, compression: str = 'zstd') -> int:
     """Every event of `run` into a bag at `path`; returns the message count."""
-    from aba_acquisition.bag import BagWriter, qos_profile_dict, run_metadata
+    from aba_acquisition import topics
+    from aba_acquisition.bag import BagWriter, offered_qos, run_metadata
 
-    from .sim_msgs import TOPIC_TYPES, event_to_msg
+    from .sim_msgs import event_to_msg
     sc = run.sc
-    qos = {t: [qos_profile_dict('reliable', 200)] for t in TOPIC_TYPES}
+    streams = {t.name: t for t in topics.SENSOR_STREAMS}
+    qos = {name: offered_qos(t.qos) for name, t in streams.items()}
     meta = run_metadata(coach='simulation', run_id=sc.name, parameters={'scenario': sc.source, 'seed': sc.seed})
     with BagWriter(path, metadata=meta, compression=compression, qos=qos) as bag:
-        for topic, msgtype in TOPIC_TYPES.items():
-            bag.add_topic(topic, msgtype)
+        for name, t in streams.items():
+            bag.add_topic(name, t.msgtype)
         for ev in run.events():
-            bag.write(ev.topic, TOPIC_TYPES[ev.topic], event_to_msg(ev), ev.time_ns)
+            bag.write(ev.topic, streams[ev.topic].msgtype, event_to_msg(ev), ev.time_ns)
         return bag.message_count
 
 

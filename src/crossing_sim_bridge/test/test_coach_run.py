@@ -10,11 +10,13 @@ import yaml
 from pyproj import Geod
 
 from crossing_detector.register import load_register
-from crossing_sim_bridge.coach_run import (STATUS_FIX, STATUS_NO_FIX, TOPIC_ABA, TOPIC_FIX, TOPIC_TACHO,
-                                           TOPIC_VEL, CoachRun)
+from aba_acquisition import topics
+from crossing_sim_bridge.coach_run import STATUS_FIX, STATUS_NO_FIX, CoachRun
 from crossing_sim_bridge.passage_cache import PassageSource
 from crossing_sim_bridge.scenario import load_scenario, scenario_from_dict
 from crossing_sim_bridge.welds import weld_response
+
+TOPIC_ABA, TOPIC_FIX, TOPIC_VEL, TOPIC_TACHO = (t.name for t in topics.SENSOR_STREAMS)
 
 CONFIG = Path(__file__).resolve().parents[1] / 'config'
 SHORT = CONFIG / 'scenario_short.yaml'

@@ -34,7 +34,7 @@ from .reader import FileDamage, bag_files, read_messages
 from .types import (COMPRESSIONS, MCAP_MAGIC, REPAIR_METADATA_NAME, ROSBAG2_VERSION, RUN_METADATA_NAME,
                     SUITE_TOPICS, BagDamageWarning, BagMessage, BagSource, CorruptBagWarning, MissingBagFileWarning,
                     PathLike, TruncatedBagWarning, aba_msgs_dir, decode, encode, message_class, message_definition,
-                    normalize_msgtype, normalize_topic, qos_profile_dict, type_hash, typestore)
+                    normalize_msgtype, normalize_topic, offered_qos, qos_profile_dict, type_hash, typestore)
 from .writer import BagWriter
 
 __all__ = [
@@ -43,5 +43,5 @@ __all__ = [
     'read_messages', 'COMPRESSIONS', 'MCAP_MAGIC', 'REPAIR_METADATA_NAME', 'ROSBAG2_VERSION', 'RUN_METADATA_NAME',
     'SUITE_TOPICS', 'BagDamageWarning', 'BagMessage', 'BagSource', 'CorruptBagWarning', 'MissingBagFileWarning',
     'PathLike', 'TruncatedBagWarning', 'aba_msgs_dir', 'decode', 'encode', 'message_class', 'message_definition',
-    'normalize_msgtype', 'normalize_topic', 'qos_profile_dict', 'type_hash', 'typestore', 'BagWriter',
+    'normalize_msgtype', 'normalize_topic', 'offered_qos', 'qos_profile_dict', 'type_hash', 'typestore', 'BagWriter',
 ]

@@ -8,6 +8,8 @@ from typing import Any, NamedTuple, Sequence
 
 from mcap.writer import CompressionType
 
+from .. import topics
+
 PathLike = str | os.PathLike
 BagSource = PathLike | Sequence[PathLike]
 
@@ -16,18 +18,8 @@ RUN_METADATA_NAME = 'aba_run'
 REPAIR_METADATA_NAME = 'aba_repair'    # what `repair` skipped
 ROSBAG2_VERSION = 9
 
-#: the suite's topics and their types (docs/design.md, "Data flow and topics")
-SUITE_TOPICS: dict[str, str] = {
-    '/aba/raw': 'aba_msgs/msg/AbaBlock',
-    '/gps/fix': 'sensor_msgs/msg/NavSatFix',
-    '/gps/vel': 'geometry_msgs/msg/TwistStamped',
-    '/gps/time_reference': 'sensor_msgs/msg/TimeReference',
-    '/tacho': 'aba_msgs/msg/Tacho',
-    '/crossings/passage': 'aba_msgs/msg/CrossingPassage',
-    '/crossings/assessment': 'aba_msgs/msg/CrossingAssessment',
-    '/crossings/health': 'aba_msgs/msg/CrossingHealth',
-    '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
-}
+#: the recorder's default topics and their types (the table is `aba_acquisition.topics`)
+SUITE_TOPICS: dict[str, str] = topics.RECORDED
 
 COMPRESSIONS = {'zstd': CompressionType.ZSTD, 'lz4': CompressionType.LZ4, 'none': CompressionType.NONE}
 
@@ -125,6 +117,11 @@ def encode(msgtype: str, msg: Any) -> bytes:
 def message_class(msgtype: str):
     """The rosbags dataclass of `msgtype`, for building messages from plain data."""
     return typestore().types[normalize_msgtype(msgtype)]
+
+
+def offered_qos(spec: topics.QosSpec) -> list[dict]:
+    """The offered-profile list of a bag's channel (metadata.yaml) for a `topics.QosSpec`."""
+    return [qos_profile_dict(spec.reliability, spec.depth, spec.history, spec.durability)]
 
 
 def qos_profile_dict(reliability: str = 'reliable', depth: int = 10, history: str = 'keep_last',
