@@ -29,8 +29,8 @@ NODES: dict[str, tuple[str, dict, set[Topic], set[Topic]]] = {
     'tacho_node': ('tacho_node', {}, {T.TACHO, T.DIAGNOSTICS}, set()),
     'localizer_node': ('localizer_node', {'register_path': '{register}'}, {T.PASSAGE, T.DIAGNOSTICS},
                        {T.ABA_RAW, T.TACHO, T.GPS_FIX, T.GPS_VEL}),
-    'detector_node': ('detector_node', {}, {T.ASSESSMENT, T.CROSSING_HEALTH, T.DIAGNOSTICS},
-                      {T.PASSAGE}),
+    'detector_node': ('detector_node', {'db_path': '{tmp}/health.sqlite'},
+                      {T.ASSESSMENT, T.CROSSING_HEALTH, T.DIAGNOSTICS}, {T.PASSAGE}),
     'sim_bridge_node': ('sim_bridge_node', {
         'scenario': str(ROOT / 'src/crossing_sim_bridge/config/scenario_short.yaml'), 'cache_dir': CACHE,
         'wait_for_subscribers': 99, 'wait_timeout_s': 600.0},   # waits: publishes nothing during the test

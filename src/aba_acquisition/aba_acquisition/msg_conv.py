@@ -10,6 +10,7 @@ Filling `float32[]` from bytes via array.array is ~250x faster than assigning an
 from __future__ import annotations
 
 import array
+import importlib
 from typing import Sequence
 
 import numpy as np
@@ -22,6 +23,13 @@ from .channels import Block, ChannelInfo
 from .tacho import TachoReading
 
 COVARIANCE_TYPE_DIAGONAL_KNOWN = NavSatFix.COVARIANCE_TYPE_DIAGONAL_KNOWN
+
+
+def message_type_class(msgtype: str):
+    """'sensor_msgs/msg/NavSatFix' (or 'sensor_msgs/NavSatFix') -> the rclpy message class."""
+    from .bag.types import normalize_msgtype
+    package, _, name = normalize_msgtype(msgtype).split('/')
+    return getattr(importlib.import_module(f'{package}.msg'), name)
 
 
 def ns_to_stamp(ns: int) -> Time:

@@ -18,11 +18,12 @@ from typing import Callable, Iterable, Iterator
 import rclpy
 from rclpy.duration import Duration
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import QoSProfile
 
 from . import bag
-from .qos import use_fastdds_profile
-from .record import message_type_class
+from .qos import profile, use_fastdds_profile
+from .topics import QosSpec
+from .msg_conv import message_type_class
 
 
 def paced(messages: Iterable[bag.BagMessage], rate: float | None,
@@ -45,15 +46,12 @@ def qos_from_dicts(profiles: list, fast_window: int | None) -> QoSProfile:
     reliable with a history of `fast_window` so no unacknowledged message is overwritten."""
     p = profiles[0] if profiles else {}
     if fast_window is not None:
-        return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=fast_window,
-                          reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
-    reliability = (ReliabilityPolicy.BEST_EFFORT if str(p.get('reliability', '')).lower() == 'best_effort'
-                   else ReliabilityPolicy.RELIABLE)
-    durability = (DurabilityPolicy.TRANSIENT_LOCAL if str(p.get('durability', '')).lower() == 'transient_local'
-                  else DurabilityPolicy.VOLATILE)
-    depth = int(p.get('depth') or 100)
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=max(depth, 1), reliability=reliability,
-                      durability=durability)
+        return profile(QosSpec(depth=fast_window))
+    best_effort = str(p.get('reliability', '')).lower() == 'best_effort'
+    transient = str(p.get('durability', '')).lower() == 'transient_local'
+    return profile(QosSpec(reliability='best_effort' if best_effort else 'reliable',
+                           depth=max(int(p.get('depth') or 100), 1),
+                           durability='transient_local' if transient else 'volatile'))
 
 
 class Player(Node):

@@ -18,7 +18,6 @@ clock offset of the run in its metadata (`clock_check`, custom_data `clock_check
 from __future__ import annotations
 
 import argparse
-import importlib
 import json
 import os
 import sys
@@ -34,7 +33,7 @@ from sensor_msgs.msg import TimeReference
 
 from . import bag, diagnostics
 from .clock_check import ClockCheck
-from .msg_conv import stamp_to_ns
+from .msg_conv import message_type_class, stamp_to_ns
 from .node_runner import run_node
 from .params import Param, declare_all, non_negative, one_of, positive
 from . import topics
@@ -69,12 +68,6 @@ PARAMS = (
     Param('retention_max_days', 0.0, 'delete the raw data of finished runs older than this, 0 = never [days]',
           non_negative, '>= 0'),
 )
-
-
-def message_type_class(msgtype: str):
-    """'sensor_msgs/msg/NavSatFix' -> the rclpy message class."""
-    package, _, name = bag.normalize_msgtype(msgtype).split('/')
-    return getattr(importlib.import_module(f'{package}.msg'), name)
 
 
 def qos_to_dicts(qos: QoSProfile) -> list[dict]:
@@ -132,13 +125,13 @@ class RecorderNode(Node):
         for topic in list(self.topics):
             if topic in self._subs:
                 continue
-            known = topics.by_name(topic)
-            msgtype = known.msgtype if known else next(iter(discovered.get(topic, ())), None)
+            msgtype = topics.msgtype_of(topic, discovered)
             if msgtype is None:
                 continue
             # recording must not lose a message: the suite topics' lossless profile (keep-all for the
             # streams, so a recorder lagging behind a fast replay holds the writer back instead of
             # having its unread samples overwritten)
+            known = topics.by_name(topic)
             qos = lossless_qos_of(known) if known else self._publisher_qos(topic)
             try:
                 self.background.declare(topic, msgtype, qos_to_dicts(qos))

@@ -10,7 +10,7 @@ fully qualified name (`Topic.bag_name`).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import Iterable, Literal, Mapping
 
 
 @dataclass(frozen=True)
@@ -81,3 +81,12 @@ RECORDED: dict[str, str] = {t.bag_name: t.msgtype for t in ALL if t.recorded}
 def by_name(name: str) -> Topic | None:
     """The suite topic called `name` ('aba/raw' or '/aba/raw'), None for any other."""
     return BY_BAG_NAME.get(name if name.startswith('/') else '/' + name)
+
+
+def msgtype_of(name: str, discovered: Mapping[str, Iterable[str]]) -> str | None:
+    """The message type of topic `name`: the table's for a suite topic, else the first type the ROS
+    graph shows for it (`discovered`: `Node.get_topic_names_and_types()` as a dict), else None."""
+    known = by_name(name)
+    if known is not None:
+        return known.msgtype
+    return next(iter(discovered.get(name, ())), None)

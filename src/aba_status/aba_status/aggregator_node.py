@@ -17,10 +17,10 @@ from rclpy.node import Node
 
 from aba_acquisition import bag, topics
 from aba_acquisition.diagnostics import make_status
+from aba_acquisition.msg_conv import message_type_class
 from aba_acquisition.node_runner import run_node
 from aba_acquisition.params import Param, declare_all, positive
 from aba_acquisition.qos import SENSOR_QOS, qos_of
-from aba_acquisition.record import message_type_class
 
 from .ros_params import declare_string_list
 from .rollup import COACH_NAME, DEFAULT_STALE_TIMEOUT_S, TOPICS_PREFIX, Item, Rollup
@@ -60,8 +60,7 @@ class AggregatorNode(Node):
         """Raw (undecoded) best-effort subscriptions: only the arrival time matters here."""
         discovered = dict(self.get_topic_names_and_types())
         for topic in list(self._pending):
-            known = topics.by_name(topic)
-            msgtype = known.msgtype if known else next(iter(discovered.get(topic, ())), None)
+            msgtype = topics.msgtype_of(topic, discovered)
             if msgtype is None:
                 continue
             self._subs[topic] = self.create_subscription(

@@ -233,7 +233,7 @@ def route_map_png(states: list[CrossingState]) -> str:
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
-    from .report import _png
+    from .report_figures import png_base64
     pts = [s for s in states if s.latitude_deg is not None and s.longitude_deg is not None
            and math.isfinite(s.latitude_deg)]
     fig, ax = plt.subplots(figsize=(9, 6))
@@ -258,7 +258,7 @@ def route_map_png(states: list[CrossingState]) -> str:
     ax.set_ylabel('north [m]')
     ax.set_title('crossings by state (marker size = confidence), register coordinates')
     ax.grid(alpha=0.3)
-    return _png(fig)
+    return png_base64(fig)
 
 
 def trend_png(rows: list[dict], state: CrossingState) -> str:
@@ -266,7 +266,7 @@ def trend_png(rows: list[dict], state: CrossingState) -> str:
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
-    from .report import _png
+    from .report_figures import png_base64
     rows = [r for r in sorted(rows, key=lambda r: r['stamp_ns']) if r['sawp_band1'] is not None]
     fig, ax = plt.subplots(figsize=(10, 3.2))
     if rows:
@@ -286,4 +286,4 @@ def trend_png(rows: list[dict], state: CrossingState) -> str:
     ax.set_ylabel('combined normalized SAWP [-]')
     ax.set_ylim(bottom=0)
     ax.legend(fontsize=7, loc='upper left')
-    return _png(fig)
+    return png_base64(fig)

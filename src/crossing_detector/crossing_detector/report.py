@@ -16,293 +16,34 @@ Verdicts come from the database (what the detector said at the time). The curves
 from the passage windows found in the bags (`crossings/passage`) with the core of the detector and
 the gamma and bands stored with the record, so they are the curves the verdict was made on.
 Figures are matplotlib (Agg) PNGs embedded as base64: the file opens anywhere, offline.
+
+Modules: `report_history` (verdicts and changes over runs), `report_figures` (the pictures), this
+one (the HTML page and `build_report`).
 """
 from __future__ import annotations
 
-import base64
 import html
-import io
-import math
 from collections import defaultdict
 from dataclasses import dataclass, field
 from datetime import datetime, UTC
-from typing import Iterable, Sequence, cast
-
-import numpy as np
+from typing import Sequence
 
 from . import __version__
-from . import cwt as _cwt
-from .assess import Assessment, DetectorConfig, assess_window
-from .evaluation import ERROR, LEVEL_NAMES, OK, STALE, WARN
+from .evaluation import LEVEL_NAMES
 from .health_db import HealthDB, HealthRecord
 from .passage import Passage
+from .report_figures import (LEVEL_COLOURS, PLOT_COLUMNS, WPS_BAND_HZ, ZOOM_AFTER_M, ZOOM_BEFORE_M,
+                             history_figure, png_base64, record_config, window_figure)
+from .report_history import (SIGNIFICANT_CHANGE, CrossingSummary, HistoryRow, Key, change, detected_types,
+                             history_rows, passage_key, record_key, relative_change, severity_rank, summarize,
+                             utc_text, worst_severity)
 
-WPS_BAND_HZ = (150.0, 1500.0)           # thesis 5.3.2, Figure 5.10(a)
+__all__ = ['LEVEL_COLOURS', 'MAX_OVERLAY_RUNS', 'PLOT_COLUMNS', 'SIGNIFICANT_CHANGE', 'WPS_BAND_HZ', 'ZOOM_AFTER_M',
+           'ZOOM_BEFORE_M', 'CrossingSummary', 'HistoryRow', 'Key', 'ReportStats', 'build_report', 'change',
+           'detected_types', 'history_figure', 'history_rows', 'load_windows', 'passage_key', 'png_base64',
+           'record_config', 'record_key', 'relative_change', 'summarize', 'window_figure', 'worst_severity']
+
 MAX_OVERLAY_RUNS = 4                     # SAWP curves of this many latest runs in one plot
-PLOT_COLUMNS = 1200                      # time columns of the WPS picture
-ZOOM_BEFORE_M, ZOOM_AFTER_M = 1.0, 1.5    # shown around the impact and the type 2 locations
-SIGNIFICANT_CHANGE = 0.10                # relative severity change that counts as worse / improved
-LEVEL_COLOURS = {OK: '#2e7d32', WARN: '#ef6c00', ERROR: '#c62828', STALE: '#616161'}
-
-# ------------------------------------------------------------------------------ history logic
-
-Key = tuple[str, str, int]               # (crossing_id, channel_name, stamp_ns): one passage
-
-
-def record_key(r: HealthRecord) -> Key:
-    return (r.crossing_id, r.channel_name, int(r.stamp_ns))
-
-
-def passage_key(p: Passage) -> Key:
-    return (p.crossing_id, p.channel_name, int(p.stamp_ns))
-
-
-def detected_types(r: HealthRecord) -> set[int]:
-    return {t for t, d in ((1, r.type1_detected), (2, r.type2_detected)) if d}
-
-
-def worst_severity(r: HealthRecord) -> float:
-    s1 = r.type1_severity if r.type1_detected else 0.0
-    s2 = r.type2_severity if r.type2_detected else 0.0
-    assert s1 is not None and s2 is not None   # a detected type has its severity
-    return max([s1, s2])
-
-
-def change(prev: HealthRecord | None, cur: HealthRecord) -> str:
-    """Health change between two assessments of the same crossing, direction and wheel
-    (thesis 5.4.2: degraded -> repaired; a renewed crossing reads as restored to nominal)."""
-    if not cur.assessed:
-        return 'not assessed'
-    if prev is None:
-        return 'first assessment'
-    before, now = detected_types(prev), detected_types(cur)
-    new = sorted(now - before)
-    if new:
-        return 'degraded: ' + ', '.join(f'type {t}' for t in new) + ' appeared'
-    if before and not now:
-        return 'repaired / renewed: nominal again'
-    if before - now:
-        return 'partly repaired: ' + ', '.join(f'type {t}' for t in sorted(before - now)) + ' gone'
-    if not now:
-        return 'nominal'
-    s0, s1 = worst_severity(prev), worst_severity(cur)
-    rel = (s1 - s0) / s0 if s0 > 0 else 0.0
-    if rel >= SIGNIFICANT_CHANGE:
-        return f'worse (severity +{rel:.0%})'
-    if rel <= -SIGNIFICANT_CHANGE:
-        return f'improved (severity {rel:.0%})'
-    return 'unchanged (still degraded)'
-
-
-def relative_change(prev: float | None, cur: float | None) -> float | None:
-    if prev is None or cur is None or prev == 0:
-        return None
-    return (cur - prev) / prev
-
-
-@dataclass
-class HistoryRow:
-    record: HealthRecord
-    change: str
-    d_band1: float | None                # relative change of SAWP[band1] at the impact vs previous assessed
-    d_band2: float | None
-
-
-def history_rows(records: Sequence[HealthRecord]) -> list[HistoryRow]:
-    """Rows oldest first; each compared with the previous ASSESSED record of the same direction
-    and wheel (gamma, and so the SAWP scale, is per direction and wheel)."""
-    last: dict[tuple[str, str], HealthRecord] = {}
-    out = []
-    for r in sorted(records, key=lambda r: (r.stamp_ns, r.channel_name)):
-        series = (r.direction, r.wheel)
-        prev = last.get(series)
-        out.append(HistoryRow(r, change(prev, r),
-                              relative_change(None if prev is None else prev.sawp_band1_at_impact,
-                                              r.sawp_band1_at_impact),
-                              relative_change(None if prev is None else prev.sawp_band2_at_impact,
-                                              r.sawp_band2_at_impact)))
-        if r.assessed:
-            last[series] = r
-    return out
-
-
-@dataclass
-class CrossingSummary:
-    crossing_id: str
-    crossing_type: str
-    history: list[HistoryRow]
-    latest: list[HistoryRow]             # rows of the latest run (one per wheel / channel)
-    worst: HistoryRow                    # the latest row with the highest level
-
-    @property
-    def level(self) -> int:
-        return self.worst.record.level
-
-
-def _severity_rank(level: int) -> int:
-    """OK < STALE (no information) < WARN < ERROR, for picking the row to show."""
-    return {OK: 0, STALE: 1, WARN: 2, ERROR: 3}[level]
-
-
-def summarize(db: HealthDB, crossing_ids: Iterable[str] | None = None) -> list[CrossingSummary]:
-    out = []
-    for cid in (crossing_ids or db.crossing_ids()):
-        rows = history_rows(db.history(cid))
-        if not rows:
-            continue
-        latest_run = rows[-1].record.run_id
-        latest = [h for h in rows if h.record.run_id == latest_run]
-        worst = max(latest, key=lambda h: (_severity_rank(h.record.level), h.record.wheel == 'leading'))
-        out.append(CrossingSummary(cid, rows[-1].record.crossing_type, rows, latest, worst))
-    return out
-
-
-# ------------------------------------------------------------------------------ figures
-
-def record_config(r: HealthRecord) -> DetectorConfig:
-    """The detector configuration stored with a record (what its curves depend on)."""
-    return DetectorConfig(band1_hz=cast(tuple[float, float], tuple(r.band1_hz)),   # stored as a (lo, hi) pair
-                          band2_hz=cast(tuple[float, float], tuple(r.band2_hz)), dj=r.dj,
-                          type1_band1_threshold=r.type1_band1_threshold,
-                          type1_band2_threshold=r.type1_band2_threshold,
-                          type2_band2_threshold=r.type2_band2_threshold)
-
-
-def curves(p: Passage, r: HealthRecord) -> Assessment:
-    """SAWP curves of the window, normalized with the record's gamma (raw when not calibrated)."""
-    return assess_window(p.aba, p.sample_rate_hz, r.gamma if r.assessed else None, record_config(r),
-                         impact_index=p.impact_index)
-
-
-def wavelet_power_spectrum(p: Passage, dj: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(distance [m] per column, frequency [Hz] per row, power) on 150-1500 Hz, at most
-    PLOT_COLUMNS columns (max over each group of samples, so short bursts stay visible)."""
-    freqs = _cwt.band_frequencies_hz(*WPS_BAND_HZ, dj)
-    power = _cwt.wavelet_power(_cwt.cwt(p.aba, p.sample_rate_hz, _cwt.frequency_to_scale_s(freqs)))
-    step = max(1, int(math.ceil(p.aba.size / PLOT_COLUMNS)))
-    n = (p.aba.size // step) * step
-    power = power[:, :n].reshape(freqs.size, -1, step).max(axis=2)
-    dist = p.distance_m[:n].reshape(-1, step).mean(axis=1)
-    return dist, freqs, power
-
-
-def _png(fig) -> str:
-    buf = io.BytesIO()
-    fig.savefig(buf, format='png', dpi=90, bbox_inches='tight')
-    import matplotlib.pyplot as plt
-    plt.close(fig)
-    return base64.b64encode(buf.getvalue()).decode('ascii')
-
-
-def window_figure(p: Passage, r: HealthRecord, overlays: Sequence[tuple[HealthRecord, Passage]]) -> str:
-    """Thesis Figure 5.10 for one window (+ Figure 5.12(b) overlay of earlier runs); base64 PNG."""
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
-
-    a = curves(p, r)
-    dist, freqs, power = wavelet_power_spectrum(p, r.dj)
-    norm = r.gamma if r.assessed else 1.0
-    fig, (ax_t, ax_w, ax_s) = plt.subplots(3, 1, figsize=(10, 9), sharex=True,
-                                           gridspec_kw={'height_ratios': [1, 1.4, 1.2]})
-    x_imp = float(p.distance_m[a.impact_index])
-    ax_t.plot(p.distance_m, p.aba, lw=0.6, color='#1f3b73')
-    ax_t.set_ylabel('ABA [m/s²]')
-    ax_t.set_title(f'(a) ABA  {p.channel_name}, {p.wheel} wheel, {p.direction}, {p.speed_mps:.1f} m/s, '
-                   f'{r.run_id}, {_time(r.stamp_ns)} UTC')
-    mesh = ax_w.pcolormesh(dist, freqs, power / norm, shading='nearest', cmap='jet')
-    ax_w.set_yscale('log')
-    ax_w.set_ylim(*WPS_BAND_HZ)
-    ax_w.set_yticks([150, 230, 350, 460, 650, 1000, 1500])
-    ax_w.get_yaxis().set_major_formatter(matplotlib.ticker.ScalarFormatter())
-    ax_w.minorticks_off()
-    for lo, hi in (r.band1_hz, r.band2_hz):
-        for f in (lo, hi):
-            ax_w.axhline(f, color='white', lw=0.8, ls='--')
-    ax_w.set_ylabel('frequency [Hz]')
-    ax_w.set_title('(b) wavelet power spectrum ' + ('|W|²/γ' if r.assessed else '|W|² [(m/s²)²], not calibrated'))
-    fig.colorbar(mesh, cax=ax_w.inset_axes([1.01, 0.0, 0.015, 1.0]))   # keeps the panels aligned
-    b1 = f'{r.band1_hz[0]:g}-{r.band1_hz[1]:g} Hz'
-    b2 = f'{r.band2_hz[0]:g}-{r.band2_hz[1]:g} Hz'
-    for (old_r, old_p), ls in zip(overlays, (':', '-.', (0, (5, 2, 1, 2)))):
-        old = curves(old_p, old_r)
-        ax_s.plot(old_p.distance_m, old.sawp_band1, lw=1.0, ls=ls, color='#90a4ae')
-        ax_s.plot(old_p.distance_m, old.sawp_band2, lw=1.0, ls=ls, color='#e57373',
-                  label=f'{old_r.run_id} (earlier run, both bands)')
-    ax_s.plot(p.distance_m, a.sawp_band1, lw=1.4, color='#1565c0', label=f'SAWP[{b1}]')
-    ax_s.plot(p.distance_m, a.sawp_band2, lw=1.4, color='#c62828', label=f'SAWP[{b2}]')
-    if r.assessed:
-        ax_s.axhline(r.type1_band1_threshold, color='#1565c0', ls='--', lw=1,
-                     label=f'type 1: band 1 ≥ {r.type1_band1_threshold:g}')
-        ax_s.axhline(r.type1_band2_threshold, color='#c62828', ls='--', lw=1,
-                     label=f'type 1: band 2 ≥ {r.type1_band2_threshold:g}')
-        ax_s.axhline(r.type2_band2_threshold, color='#c62828', ls=':', lw=1.2,
-                     label=f'type 2: band 2 ≥ {r.type2_band2_threshold:g}')
-        ax_s.set_ylabel('normalized SAWP [-]')
-    else:
-        ax_s.set_ylabel('raw SAWP [(m/s²)²]')
-    top = float(max(a.sawp_band1.max(), a.sawp_band2.max()))
-    ax_s.annotate('A', (x_imp, top), xytext=(x_imp, top * 1.12), ha='center', fontweight='bold',
-                  arrowprops=dict(arrowstyle='->'))
-    for i in a.type2_indices:
-        xb = float(p.distance_m[i])
-        ax_s.annotate('B', (xb, float(a.sawp_band2[i])), xytext=(xb, top * 1.12), ha='center',
-                      fontweight='bold', color='#c62828', arrowprops=dict(arrowstyle='->', color='#c62828'))
-    ax_s.set_ylim(0, top * 1.3 if top > 0 else 1)
-    marks = [x_imp] + [float(p.distance_m[i]) for i in a.type2_indices]
-    lo, hi = float(p.distance_m.min()), float(p.distance_m.max())
-    ax_s.set_xlim(max(lo, min(marks) - ZOOM_BEFORE_M), min(hi, max(marks) + ZOOM_AFTER_M))
-    ax_s.set_xlabel('distance from the nose tip [m]')
-    ax_s.set_title('(c) scale-averaged wavelet power' + ('' if r.assessed else ' (not calibrated: no thresholds)'))
-    ax_s.legend(fontsize=7, loc='upper right', ncol=2)
-    for ax in (ax_t, ax_w, ax_s):
-        ax.axvline(x_imp, color='k', lw=0.6, alpha=0.5)
-    return _png(fig)
-
-
-def _or_nan(value: float | None) -> float:
-    """A value to plot: a missing one is a gap in the line."""
-    return math.nan if value is None else value
-
-
-def history_figure(rows: Sequence[HistoryRow]) -> str:
-    """SAWP at the impact per run, one line per direction / wheel, thresholds drawn; base64 PNG."""
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
-
-    runs = list(dict.fromkeys(h.record.run_id for h in rows))
-    fig, ax = plt.subplots(figsize=(10, 3.6))
-    series: dict[tuple[str, str], list[HistoryRow]] = defaultdict(list)
-    for h in rows:
-        if h.record.assessed:
-            series[(h.record.direction, h.record.wheel)].append(h)
-    for (direction, wheel), hs in sorted(series.items()):
-        x = [runs.index(h.record.run_id) for h in hs]
-        ax.plot(x, [_or_nan(h.record.sawp_band1_at_impact) for h in hs], '-o', color='#1565c0',
-                label=f'band 1, {direction} {wheel}')
-        ax.plot(x, [_or_nan(h.record.sawp_band2_at_impact) for h in hs], '-s', color='#c62828',
-                label=f'band 2, {direction} {wheel}')
-        b = [(xi, h.record.type2_severity * h.record.type2_band2_threshold)
-             for h, xi in zip(hs, x) if h.record.type2_detected and h.record.type2_severity is not None]
-        if b:
-            ax.plot(*zip(*b), 'v', color='#6a1b9a', ms=8, label=f'band 2 at B (type 2), {direction} {wheel}')
-        for h, xi in zip(hs, x):
-            ax.plot(xi, _or_nan(h.record.sawp_band1_at_impact), 'o', ms=11, mfc='none',
-                    mec=LEVEL_COLOURS[h.record.level], mew=2)
-    r0 = rows[-1].record
-    ax.axhline(r0.type1_band1_threshold, color='#1565c0', ls='--', lw=1)
-    ax.axhline(r0.type1_band2_threshold, color='#c62828', ls='--', lw=1)
-    ax.axhline(r0.type2_band2_threshold, color='#c62828', ls=':', lw=1)
-    ax.set_ylim(bottom=0)
-    ax.set_xticks(range(len(runs)))
-    ax.set_xticklabels(runs, rotation=20, fontsize=8)
-    ax.set_ylabel('normalized SAWP at impact [-]')
-    ax.set_title('history over runs (ring colour = level; dashed: type 1 thresholds, dotted: type 2)')
-    if series:
-        ax.legend(fontsize=7, loc='upper left')
-    return _png(fig)
-
 
 # ------------------------------------------------------------------------------ HTML
 
@@ -334,10 +75,6 @@ def _pct(v: float | None) -> str:
     return '' if v is None else f' ({v:+.0%})'
 
 
-def _time(stamp_ns: int) -> str:
-    return datetime.fromtimestamp(stamp_ns / 1e9, UTC).strftime('%Y-%m-%d %H:%M:%S')
-
-
 def _verdict(r: HealthRecord) -> tuple[str, str]:
     if not r.assessed:
         return '–', '–'
@@ -358,7 +95,7 @@ def _summary_table(crossings: Sequence[CrossingSummary]) -> str:
         t1, t2 = _verdict(r)
         rows.append(
             f'<tr><td><a href="#c-{_e(c.crossing_id)}">{_e(c.crossing_id)}</a></td><td>{_e(c.crossing_type)}</td>'
-            f'<td>{_level(r.level)}</td><td>{_e(r.run_id)}<br>{_time(r.stamp_ns)}</td>'
+            f'<td>{_level(r.level)}</td><td>{_e(r.run_id)}<br>{utc_text(r.stamp_ns)}</td>'
             f'<td class="num">{r.speed_mps:.1f}</td><td>{_e(r.direction)}, {_e(r.wheel)}</td>'
             f'<td class="num">{_num(r.sawp_band1_at_impact)} / {_num(r.sawp_band2_at_impact)}</td>'
             f'<td>{t1}</td><td>{_e(t2)}</td><td>{_e(r.calibration_state)}</td><td>{_e(c.worst.change)}</td>'
@@ -384,7 +121,7 @@ def _history_table(rows: Sequence[HistoryRow]) -> str:
         r = h.record
         t1, t2 = _verdict(r)
         body.append(
-            f'<tr><td>{_e(r.run_id)}</td><td>{_time(r.stamp_ns)}</td>'
+            f'<tr><td>{_e(r.run_id)}</td><td>{utc_text(r.stamp_ns)}</td>'
             f'<td>{_e(r.direction)}, {_e(r.wheel)}, {_e(r.channel_name)}</td><td class="num">{r.speed_mps:.1f}</td>'
             f'<td>{_level(r.level)}</td><td class="num">{_num(r.sawp_band1_at_impact)}{_pct(h.d_band1)}</td>'
             f'<td class="num">{_num(r.sawp_band2_at_impact)}{_pct(h.d_band2)}</td><td>{t1}</td><td>{_e(t2)}</td>'
@@ -443,8 +180,8 @@ def _state_section(db_path: str, crossings: Sequence[CrossingSummary]) -> list[s
         body.append(f'<tr><td class="num">{i}</td><td><a href="#c-{_e(s.crossing_id)}">{_e(s.crossing_id)}</a></td>'
                     f'<td>{badge}</td><td class="num">{s.confidence:.3f}</td>'
                     f'<td class="num">{s.runs} ({s.runs_in_state})</td>'
-                    f'<td>{_time(s.since_ns) if s.since_ns is not None else "–"}</td>'
-                    f'<td>{_e(s.change) or "–"}{"<br>" + _time(s.change_ns) if s.change_ns is not None else ""}</td>'
+                    f'<td>{utc_text(s.since_ns) if s.since_ns is not None else "–"}</td>'
+                    f'<td>{_e(s.change) or "–"}{"<br>" + utc_text(s.change_ns) if s.change_ns is not None else ""}</td>'
                     f'<td class="num">{trend}</td><td>{_e(s.latest_run)}</td></tr>')
     return ['<h2>Crossings by state and confidence</h2>',
             '<p>One verdict per crossing and run from every wheel that passed it, accumulated over runs '
@@ -460,7 +197,7 @@ def build_report(db_path: str, bags: Sequence[str], title: str = 'Crossing healt
     with HealthDB(db_path, read_only=True) as db:
         crossings = summarize(db, crossing_ids)
         runs = db.run_ids()
-    crossings.sort(key=lambda c: (-_severity_rank(c.level), c.crossing_id))
+    crossings.sort(key=lambda c: (-severity_rank(c.level), c.crossing_id))
     overlay_rows = {}
     wanted: set[Key] = set()
     for c in crossings:
@@ -500,7 +237,7 @@ def build_report(db_path: str, bags: Sequence[str], title: str = 'Crossing healt
             stats.missing_windows.append(c.crossing_id)
             why = 'no bag given' if not bags else 'this passage is not in the given bags'
             parts.append(f'<p class="note">No window figure: {why} (run {_e(r.run_id)}, channel '
-                         f'{_e(r.channel_name)}, {_time(r.stamp_ns)}).</p>')
+                         f'{_e(r.channel_name)}, {utc_text(r.stamp_ns)}).</p>')
         elif not r.complete:
             parts.append(f'<p class="note">Window incomplete ({_e(", ".join(r.flags))}): not analysed.</p>')
         else:

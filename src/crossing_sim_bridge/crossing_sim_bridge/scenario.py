@@ -1,5 +1,6 @@
 """Route scenario files: parsing and validation (the commented reference is
-`config/scenario_example.yaml`).
+`config/scenario_example.yaml`). The data model is in `scenario_model`, the YAML reading helpers
+in `scenario_yaml`; the model's names are importable from here as before.
 
 A scenario describes one measurement run of the ABA coach (thesis 4.2.1: axle-box
 accelerometers at 25.6 kHz, a roof GPS antenna, a tachometer) over a virtual route with
@@ -13,291 +14,21 @@ re-runs the demo route after the repair of thesis 5.4).
 """
 from __future__ import annotations
 
-import copy
-import math
-from dataclasses import dataclass, field
-from datetime import datetime, UTC
 from pathlib import Path
-from typing import Any, Callable, cast
-
-import numpy as np
-import yaml
+from typing import cast
 
 from aba_acquisition.channels import AXES, SIDES, ChannelInfo
 
 from .kinematics import ALONG, Kinematics, Motion
 from .route import Route
+from .scenario_model import (DEFAULT_CORNER_RADIUS_M, DIRECTIONS, KMH, MAX_RUN_DURATION_S, MIN_CORNER_RADIUS_M,
+                             MIN_SPEED_MPS, ORIENTATIONS, Coach, CrossingSpec, GpsSpec, Scenario, ScenarioError,
+                             SynthesisSpec, TachoSpec, WeldSpec)
+from .scenario_yaml import _non_negative, _pair_list, _positive, _read_yaml, _Section, _start_time_ns
 
-DIRECTIONS = ('forward', 'reverse')          # along the route polyline: first -> last point, or back
-ORIENTATIONS = ('facing', 'trailing')        # thesis 4.3.2
-KMH = 1.0 / 3.6
-#: slowest speed a scenario may give: a measurement run does not creep below walking pace, and
-#: the simulated work (samples, synthesis) grows as 1 / speed
-MIN_SPEED_MPS = 1.0 * KMH
-#: longest simulated run: bounds the work of `crossing-sim route` and the bridge
-MAX_RUN_DURATION_S = 24 * 3600.0
-MIN_CORNER_RADIUS_M = 150.0                  # tighter than any running line (EN 13803: ~150 m in yards)
-DEFAULT_CORNER_RADIUS_M = 500.0              # a main-line curve
-_REQUIRED = object()
-
-
-class ScenarioError(ValueError):
-    """A scenario file that cannot be run; the message names the key."""
-
-
-@dataclass(frozen=True)
-class CrossingSpec:
-    id: str
-    type: str
-    position_m: float            # nose tip, along the route from its first point [m]
-    nose_side: str               # rail of the nose looking from the closure rail to the nose tip
-    orientation: str             # facing | trailing in this run (thesis 4.3.2)
-    state: str                   # synthesis state (nominal/type1/type2/repaired), '' with fe_file
-    fe_file: str = ''            # external FE output instead of the built-in model (absolute path)
-    fe_options: dict = field(default_factory=dict)
-    track: str = ''
-
-
-@dataclass(frozen=True)
-class Coach:
-    channels: tuple[ChannelInfo, ...]
-    front_leading: bool          # the coach's front (axle 1 side) leads in the running direction
-    wheel_diameter_m: float      # nominal diameter the tachometer uses [m]
-    wheel_diameter_error: float  # relative: true diameter = nominal * (1 + error)
-    rear_wheel_gain: float       # thesis 4.3.3: leading wheel 30-35 % larger amplitude
-    longitudinal_gain: float     # thesis 4.3.4: LABA 58-76 % smaller than VABA
-
-
-@dataclass(frozen=True)
-class GpsSpec:
-    rate_hz: float
-    sigma_m: float               # 1-sigma horizontal error per axis [m]
-    correlation_s: float         # Gauss-Markov correlation time of the error, 0 = white [s]
-    velocity_sigma_mps: float
-    outages: tuple[tuple[float, float], ...]   # (start_s, duration_s) since the run start
-    jumps: tuple[tuple[float, float, float, float], ...] = ()   # (start_s, duration_s, east_m, north_m)
-
-
-@dataclass(frozen=True)
-class TachoSpec:
-    rate_hz: float
-    pulses_per_revolution: int
-
-
-@dataclass(frozen=True)
-class WeldSpec:
-    spacing_m: float             # plain-track weld spacing per rail, 0 = none [m]
-    jitter_m: float              # uniform +- jitter of each weld position [m]
-    amplitude_mps2: float        # peak ABA of an average weld at ref_speed_mps [m/s^2]
-    ref_speed_mps: float
-    beside_crossings_m: tuple[float, ...]   # welds on the nose rail at these offsets from the nose tip
-    clear_of_crossings_m: float  # no plain-track weld closer than this to a nose tip [m]
-    bands_hz: tuple[tuple[float, float], ...]   # frequency ranges the weld modes are drawn from
-
-
-@dataclass(frozen=True)
-class SynthesisSpec:
-    before_m: float              # passage window before the nose tip [m]
-    after_m: float               # and after it [m]
-    speed_step_mps: float        # passages synthesized at speeds rounded to this step [m/s]
-    gain_sigma: float            # passage-to-passage amplitude scatter (thesis 4.3.1 repeatability)
-
-
-@dataclass(frozen=True)
-class Scenario:
-    name: str
-    source: str
-    seed: int
-    start_time_ns: int
-    sample_rate_hz: float
-    block_samples: int
-    route: Route
-    direction: str               # forward | reverse along the polyline
-    start_m: float               # GPS antenna position on the route at t = 0 [m]
-    end_m: float                 # the run ends when the antenna reaches it [m] (start_m after a reversal)
-    altitude_m: float
-    kinematics: Motion           # travelled distance p(t) >= 0 (never decreasing) with its stops
-    coach: Coach
-    crossings: tuple[CrossingSpec, ...]
-    background_level: float      # factor on the plain-track vibration (0 = silent)
-    welds: WeldSpec
-    gps: GpsSpec
-    tacho: TachoSpec
-    synthesis: SynthesisSpec
-    reverse_at_m: float | None = None   # route distance where the coach reverses back to start_m
-
-    @property
-    def sign(self) -> int:
-        """+1 when the run (its first leg) goes towards increasing route distance."""
-        return 1 if self.direction == 'forward' else -1
-
-    @property
-    def reverse_p_m(self) -> float:
-        """Travelled distance at the reversal (inf without one)."""
-        return math.inf if self.reverse_at_m is None else abs(self.reverse_at_m - self.start_m)
-
-    @property
-    def run_length_m(self) -> float:
-        if self.reverse_at_m is not None:
-            return 2.0 * self.reverse_p_m
-        return abs(self.end_m - self.start_m)
-
-    @property
-    def span_m(self) -> tuple[float, float]:
-        """(lowest, highest) route distance the antenna covers."""
-        far = self.end_m if self.reverse_at_m is None else self.reverse_at_m
-        return min(self.start_m, far), max(self.start_m, far)
-
-    @property
-    def legs(self) -> tuple[tuple[float, float, float, int], ...]:
-        """(p_start, p_end, s_start, route_sign) of each leg: one, or two with a reversal."""
-        if self.reverse_at_m is None:
-            return ((0.0, self.run_length_m, self.start_m, self.sign),)
-        r = self.reverse_p_m
-        return ((0.0, r, self.start_m, self.sign), (r, 2 * r, self.reverse_at_m, -self.sign))
-
-    def route_s(self, p_m):
-        """Antenna route distance after travelling `p_m` (out to the reversal point and back)."""
-        p = np.asarray(p_m, dtype=np.float64)
-        r = self.reverse_p_m
-        return self.start_m + self.sign * np.where(p <= r, p, 2 * r - p)
-
-    def route_sign_at(self, p_m):
-        """+1 while the coach runs towards increasing route distance, -1 otherwise."""
-        p = np.asarray(p_m, dtype=np.float64)
-        return np.where(p <= self.reverse_p_m, self.sign, -self.sign)
-
-    @property
-    def duration_s(self) -> float:
-        return float(self.kinematics.time_at(self.run_length_m))
-
-
-# ----------------------------------------------------------------------------- reading helpers
-
-class _Section:
-    """One mapping of the YAML with its key path; tracks used keys to reject unknown ones."""
-
-    def __init__(self, data: Any, path: str) -> None:
-        if data is None:
-            data = {}
-        if not isinstance(data, dict):
-            raise ScenarioError(f'{path or "scenario"}: expected a mapping, got {type(data).__name__}')
-        self._used: set[str] = set()
-        self.data, self.path = data, path
-
-    def key(self, name: str) -> str:
-        return f'{self.path}.{name}' if self.path else name
-
-    def raw(self, name: str, default: Any = _REQUIRED) -> Any:
-        self._used.add(name)
-        if name not in self.data or self.data[name] is None:
-            if default is _REQUIRED:
-                raise ScenarioError(f'{self.key(name)}: required')
-            return default
-        return self.data[name]
-
-    def number(self, name: str, default: Any = _REQUIRED, check: Callable[[float], bool] | None = None,
-               check_text: str = '') -> float:
-        v = self.raw(name, default)
-        if isinstance(v, bool) or not isinstance(v, (int, float)):
-            raise ScenarioError(f'{self.key(name)}: expected a number, got {v!r}')
-        if check is not None and not check(float(v)):
-            raise ScenarioError(f'{self.key(name)}: {v!r} is invalid, must be {check_text}')
-        return float(v)
-
-    def integer(self, name: str, default: Any = _REQUIRED, minimum: int | None = None) -> int:
-        v = self.raw(name, default)
-        if isinstance(v, bool) or not isinstance(v, int):
-            raise ScenarioError(f'{self.key(name)}: expected an integer, got {v!r}')
-        if minimum is not None and v < minimum:
-            raise ScenarioError(f'{self.key(name)}: {v} is invalid, must be >= {minimum}')
-        return v
-
-    def text(self, name: str, default: Any = _REQUIRED, choices: tuple[str, ...] | None = None) -> str:
-        v = self.raw(name, default)
-        if not isinstance(v, str):
-            raise ScenarioError(f'{self.key(name)}: expected text, got {v!r}')
-        if choices is not None and v not in choices:
-            raise ScenarioError(f'{self.key(name)}: {v!r} is not one of {list(choices)}')
-        return v
-
-    def flag(self, name: str, default: Any = _REQUIRED) -> bool:
-        v = self.raw(name, default)
-        if not isinstance(v, bool):
-            raise ScenarioError(f'{self.key(name)}: expected true/false, got {v!r}')
-        return v
-
-    def items(self, name: str, default: Any = _REQUIRED) -> list:
-        v = self.raw(name, default)
-        if not isinstance(v, list):
-            raise ScenarioError(f'{self.key(name)}: expected a list, got {v!r}')
-        return v
-
-    def section(self, name: str) -> _Section:
-        return _Section(self.raw(name, {}), self.key(name))
-
-    def done(self) -> None:
-        unknown = sorted(set(self.data) - self._used)
-        if unknown:
-            raise ScenarioError(f'{self.path or "scenario"}: unknown key(s) {unknown}')
-
-
-def _positive(v: float) -> bool:
-    return v > 0
-
-
-def _non_negative(v: float) -> bool:
-    return v >= 0
-
-
-def _pair_list(values: list, key: str, n: int = 2) -> list[tuple[float, ...]]:
-    out = []
-    for i, item in enumerate(values):
-        if (not isinstance(item, (list, tuple)) or len(item) != n
-                or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in item)):
-            raise ScenarioError(f'{key}[{i}]: expected [{", ".join(["number"] * n)}], got {item!r}')
-        out.append(tuple(float(x) for x in item))
-    return out
-
-
-def _merge(base: Any, over: Any) -> Any:
-    """Deep merge: mappings key by key, `crossings` lists by id, everything else replaced."""
-    if isinstance(base, dict) and isinstance(over, dict):
-        out = dict(base)
-        for k, v in over.items():
-            if k == 'crossings' and isinstance(base.get(k), list) and isinstance(v, list):
-                merged = [copy.deepcopy(c) for c in base[k]]
-                index = {c.get('id'): i for i, c in enumerate(merged) if isinstance(c, dict)}
-                for c in v:
-                    if isinstance(c, dict) and c.get('id') in index:
-                        merged[index[c['id']]] = _merge(merged[index[c['id']]], c)
-                    else:
-                        merged.append(c)
-                out[k] = merged
-            else:
-                out[k] = _merge(base.get(k), v) if k in base else v
-        return out
-    return copy.deepcopy(over)
-
-
-def _read_yaml(path: Path, seen: tuple[Path, ...] = ()) -> dict:
-    path = path.resolve()
-    if path in seen:
-        raise ScenarioError(f'{path}: "base" chain loops back to itself')
-    try:
-        data = yaml.safe_load(path.read_text(encoding='utf-8'))
-    except OSError as exc:
-        raise FileNotFoundError(f'cannot read scenario {path}: {exc.strerror}') from None
-    except yaml.YAMLError as exc:
-        raise ScenarioError(f'{path}: not valid YAML: {exc}') from None
-    if not isinstance(data, dict):
-        raise ScenarioError(f'{path}: a scenario must be a YAML mapping')
-    base = data.pop('base', None)
-    if base is None:
-        return data
-    if not isinstance(base, str):
-        raise ScenarioError(f'{path}: base: expected a file name, got {base!r}')
-    return _merge(_read_yaml(path.parent / base, seen + (path,)), data)
+__all__ = ['DEFAULT_CORNER_RADIUS_M', 'DIRECTIONS', 'KMH', 'MAX_RUN_DURATION_S', 'MIN_CORNER_RADIUS_M',
+           'MIN_SPEED_MPS', 'ORIENTATIONS', 'Coach', 'CrossingSpec', 'GpsSpec', 'Scenario', 'ScenarioError',
+           'SynthesisSpec', 'TachoSpec', 'WeldSpec', 'load_scenario', 'scenario_from_dict']
 
 
 def load_scenario(path: str | Path) -> Scenario:
@@ -308,21 +39,6 @@ def load_scenario(path: str | Path) -> Scenario:
         return scenario_from_dict(data, base_dir=path.resolve().parent, source=str(path))
     except ScenarioError as exc:
         raise ScenarioError(f'{path}: {exc}') from None
-
-
-def _start_time_ns(value: Any, key: str) -> int:
-    if isinstance(value, datetime):
-        dt = value
-    elif isinstance(value, str):
-        try:
-            dt = datetime.fromisoformat(value.replace('Z', '+00:00'))
-        except ValueError:
-            raise ScenarioError(f'{key}: {value!r} is not an ISO 8601 time such as 2026-03-01T10:00:00Z') from None
-    else:
-        raise ScenarioError(f'{key}: expected an ISO 8601 time, got {value!r}')
-    if dt.tzinfo is None:
-        dt = dt.replace(tzinfo=UTC)
-    return int(round(dt.timestamp() * 1e6)) * 1000
 
 
 def _known_states() -> tuple[str, ...]:
