@@ -31,7 +31,7 @@ def test_ruff_is_clean():
 def test_the_ros_free_cores_are_found():
     names = {p.stem for p in ros_free_modules()}
     assert {'sawp', 'cwt', 'rules', 'fusion', 'localizer', 'nmea', 'fe_model'} <= names
-    assert not names & {'localizer_node', 'detector_node', 'gps_node', 'bridge_node'}
+    assert not names & {'localizer_node', 'detector_node', 'gps_node', 'sim_bridge_node'}
 
 
 def test_mypy_is_clean_on_the_ros_free_cores():

@@ -121,7 +121,7 @@ def test_the_table_is_consistent():
     assert all(t.name.startswith('/') == t.name.startswith('/diagnostics') for t in T.ALL)
     assert T.by_name('aba/raw') is T.ABA_RAW and T.by_name('/aba/raw') is T.ABA_RAW and T.by_name('x') is None
     from aba_acquisition import bag
-    from aba_acquisition.record import PARAMS
+    from aba_acquisition.record_node import PARAMS
     assert bag.SUITE_TOPICS == T.RECORDED
     from aba_acquisition.qos import profile
     for spec in {q for t in T.ALL for q in (t.qos, t.lossless_qos)} | {T.SENSOR}:

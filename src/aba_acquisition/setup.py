@@ -26,8 +26,8 @@ setup(
             'accelerometer_node = aba_acquisition.accelerometer_node:main',
             'gps_node = aba_acquisition.gps_node:main',
             'tacho_node = aba_acquisition.tacho_node:main',
-            'aba-record = aba_acquisition.record:main',
-            'aba-play = aba_acquisition.play:main',
+            'aba-record = aba_acquisition.record_node:main',
+            'aba-play = aba_acquisition.cli_play:main',
         ],
     },
 )

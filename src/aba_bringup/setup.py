@@ -22,8 +22,8 @@ setup(
     tests_require=['pytest'],
     entry_points={
         'console_scripts': [
-            'aba-bringup = aba_bringup.bringup:main',
-            'aba-service = aba_bringup.service:main',
+            'aba-bringup = aba_bringup.cli_bringup:main',
+            'aba-service = aba_bringup.cli_service:main',
         ],
     },
 )

@@ -24,7 +24,7 @@ setup(
         'console_scripts': [
             'aba-aggregator = aba_status.aggregator_node:main',
             'aba-status = aba_status.status_node:main',
-            'aba-export = aba_status.export:main',
+            'aba-export = aba_status.cli_export:main',
         ],
     },
 )

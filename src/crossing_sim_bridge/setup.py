@@ -23,8 +23,8 @@ setup(
     tests_require=['pytest'],
     entry_points={
         'console_scripts': [
-            'sim_bridge_node = crossing_sim_bridge.bridge_node:main',
-            'crossing-sim = crossing_sim_bridge.cli:main',
+            'sim_bridge_node = crossing_sim_bridge.sim_bridge_node:main',
+            'crossing-sim = crossing_sim_bridge.cli_sim:main',
         ],
     },
 )

@@ -7,7 +7,7 @@ import pytest
 
 from aba_acquisition import bag
 from aba_acquisition.msg_conv import stamp_to_ns
-from aba_acquisition.play import paced
+from aba_acquisition.cli_play import paced
 from aba_acquisition.qos import STREAM_QOS
 from test_bag import BLOCK_NS, T0, write_run
 from test_record import Ros

@@ -30,7 +30,7 @@ def bench_generator(run) -> float:
 
 
 def bench_bag(run) -> float:
-    from crossing_sim_bridge.route_tool import write_bag
+    from crossing_sim_bridge.cli_sim_route import write_bag
     with tempfile.TemporaryDirectory() as d:
         t0 = time.perf_counter()
         write_bag(run, str(Path(d) / 'bench.mcap'))

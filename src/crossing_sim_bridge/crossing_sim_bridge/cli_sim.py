@@ -1,5 +1,5 @@
-"""`crossing-sim`: synthesis tool. `crossing-sim passage ...` writes one passage (passage_tool);
-`crossing-sim route ...` writes a whole route scenario to an MCAP bag (route_tool)."""
+"""`crossing-sim`: synthesis tool. `crossing-sim passage ...` writes one passage (cli_sim_passage);
+`crossing-sim route ...` writes a whole route scenario to an MCAP bag (cli_sim_route)."""
 from __future__ import annotations
 
 import argparse
@@ -7,12 +7,12 @@ import sys
 
 
 def main(argv: list[str] | None = None) -> int:
-    from . import passage_tool, route_tool
+    from . import cli_sim_passage, cli_sim_route
 
     parser = argparse.ArgumentParser(prog='crossing-sim', description=__doc__)
     sub = parser.add_subparsers(dest='command', required=True)
-    passage_tool.add_parser(sub)   # each adds its sub-parser and sets func=run(args) -> int
-    route_tool.add_parser(sub)
+    cli_sim_passage.add_parser(sub)   # each adds its sub-parser and sets func=run(args) -> int
+    cli_sim_route.add_parser(sub)
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)

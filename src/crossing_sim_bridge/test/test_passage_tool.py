@@ -10,7 +10,7 @@ def test_passage_tool_writes_npy_and_truth(tmp_path):
     out = tmp_path / 'p.npy'
     params = tmp_path / 'params.yaml'
     params.write_text('vehicle:\n  unsprung_mass_kg: 800.0\n')
-    cmd = [sys.executable, '-m', 'crossing_sim_bridge.cli', 'passage', '--state', 'type1',
+    cmd = [sys.executable, '-m', 'crossing_sim_bridge.cli_sim', 'passage', '--state', 'type1',
            '--speed-kmh', '32', '--direction', 'facing', '--out', str(out), '--params', str(params),
            '--before-m', '1.0', '--after-m', '1.0']
     res = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
@@ -27,7 +27,7 @@ def test_passage_tool_writes_npy_and_truth(tmp_path):
 def test_passage_tool_rejects_bad_params(tmp_path):
     params = tmp_path / 'bad.yaml'
     params.write_text('track:\n  n_bays: 40.0\n')
-    cmd = [sys.executable, '-m', 'crossing_sim_bridge.cli', 'passage', '--state', 'nominal',
+    cmd = [sys.executable, '-m', 'crossing_sim_bridge.cli_sim', 'passage', '--state', 'nominal',
            '--speed-kmh', '30', '--direction', 'trailing', '--out', str(tmp_path / 'x.npy'),
            '--params', str(params)]
     res = subprocess.run(cmd, capture_output=True, text=True, timeout=120)

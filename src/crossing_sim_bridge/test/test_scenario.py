@@ -172,7 +172,7 @@ def test_check_gives_a_one_line_error(tmp_path, key, value, message):
     d[key].update(value)
     path = tmp_path / 'bad.yaml'
     path.write_text(yaml.safe_dump(d))
-    r = subprocess.run([sys.executable, '-m', 'crossing_sim_bridge.cli', 'route', str(path), '--check'],
+    r = subprocess.run([sys.executable, '-m', 'crossing_sim_bridge.cli_sim', 'route', str(path), '--check'],
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 2 and r.stdout == ''
     lines = r.stderr.strip().splitlines()
