@@ -22,6 +22,11 @@ STALE = DiagnosticStatus.STALE
 Task = Callable[[], tuple[int, str, Mapping[str, object]]]
 
 
+def level_of(level: bytes | bytearray | int) -> int:
+    """A DiagnosticStatus level as an int (rclpy gives bytes, b'\\x00', the rosbags decoder ints)."""
+    return level[0] if isinstance(level, (bytes, bytearray)) else int(level)
+
+
 def make_status(name: str, hardware_id: str, level: int, message: str,
                 values: Mapping[str, object] | None = None) -> DiagnosticStatus:
     """A DiagnosticStatus with every value rendered as text (floats with 6 significant digits)."""

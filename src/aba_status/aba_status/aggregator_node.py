@@ -16,7 +16,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
 
 from aba_acquisition import bag, topics
-from aba_acquisition.diagnostics import make_status
+from aba_acquisition.diagnostics import level_of, make_status
 from aba_acquisition.msg_conv import message_type_class
 from aba_acquisition.node_runner import run_node
 from aba_acquisition.params import Param, declare_all, positive
@@ -73,7 +73,7 @@ class AggregatorNode(Node):
     def _on_diagnostics(self, msg: DiagnosticArray) -> None:
         now_s = time.monotonic()
         for st in msg.status:
-            self.rollup.update(st.name, st.level[0] if isinstance(st.level, bytes) else st.level, st.message,
+            self.rollup.update(st.name, level_of(st.level), st.message,
                                {kv.key: kv.value for kv in st.values}, st.hardware_id, now_s)
 
     def _publish(self) -> None:

@@ -40,14 +40,13 @@ from pathlib import Path
 from typing import Any
 
 from aba_acquisition import bag, topics
+from aba_acquisition.msg_conv import stamp_to_ns
 from aba_acquisition.params import load_node_params
 from crossing_detector import SOFTWARE_VERSION
 from crossing_detector.health_db import HealthDB, parse_db_url, redact_url
 
 from . import __version__
 
-PASSAGE_TOPIC, ASSESSMENT_TOPIC = topics.PASSAGE.bag_name, topics.ASSESSMENT.bag_name
-VERDICT_TOPIC = topics.CROSSING_HEALTH.bag_name   # crossing verdicts (every wheel of a pass combined), when recorded
 BUNDLE_FORMAT = 'aba_status.run_bundle'
 BUNDLE_VERSION = 1
 
@@ -182,7 +181,8 @@ def _write_bundle(src: RunSources, tmp: Path) -> dict[str, Any]:
         'software_version': {'recording': src.run.get('software_version', ''), 'detector': SOFTWARE_VERSION,
                              'exporter': f'aba_status {__version__}'},
         **files,
-        'passages': n[PASSAGE_TOPIC], 'assessments': n[ASSESSMENT_TOPIC], 'crossing_verdicts': n[VERDICT_TOPIC],
+        'passages': n[topics.PASSAGE.bag_name], 'assessments': n[topics.ASSESSMENT.bag_name],
+        'crossing_verdicts': n[topics.CROSSING_HEALTH.bag_name],
         'health_rows': rows,
         'assessment_run_ids': sorted(run_ids),
         'raw_bag': {'path': str(src.bag_dir.resolve()), 'size_bytes': src.info.size_bytes,
@@ -203,7 +203,7 @@ def _copy(source: Path, target: Path) -> dict[str, Any]:
 def _copy_events(src: RunSources, target: Path) -> tuple[set[str], list[tuple], dict[str, int]]:
     """Passages and assessments into a new bag, CDR unchanged; the run ids and keys of the assessments."""
     run_ids, keys = set(), []
-    counts = {PASSAGE_TOPIC: 0, ASSESSMENT_TOPIC: 0, VERDICT_TOPIC: 0}
+    counts = {topics.PASSAGE.bag_name: 0, topics.ASSESSMENT.bag_name: 0, topics.CROSSING_HEALTH.bag_name: 0}
     with bag.BagWriter(target, {**src.run, 'exported_from': str(src.bag_dir.resolve())}) as writer:
         for topic in counts:
             if topic in src.info.topics:
@@ -214,11 +214,11 @@ def _copy_events(src: RunSources, target: Path) -> tuple[set[str], list[tuple], 
             for m in bag.read_messages(src.bag_dir, topics=list(counts)):
                 writer.write_cdr(m.topic, m.msgtype, m.cdr, m.log_time_ns)
                 counts[m.topic] += 1
-                if m.topic == ASSESSMENT_TOPIC:
+                if m.topic == topics.ASSESSMENT.bag_name:
                     a = bag.decode(m.msgtype, m.cdr)
                     run_ids.add(a.run_id)
                     keys.append((a.run_id, a.crossing_id, a.channel_name,
-                                 a.header.stamp.sec * 1_000_000_000 + a.header.stamp.nanosec))
+                                 stamp_to_ns(a.header.stamp)))
     if not run_ids and src.run.get('run_id'):
         run_ids.add(src.run['run_id'])
     return run_ids, keys, counts

@@ -14,9 +14,11 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
 from sensor_msgs.msg import NavSatFix
 
+from aba_acquisition import topics
+from aba_acquisition.diagnostics import level_of
+from aba_acquisition.msg_conv import stamp_to_ns
 from aba_acquisition.node_runner import run_node
 from aba_acquisition.params import Param, declare_all, positive
-from aba_acquisition import topics
 from aba_acquisition.qos import SENSOR_QOS, qos_of
 from crossing_detector.passage import DIRECTIONS, WHEELS
 
@@ -35,10 +37,6 @@ PARAMS = (
           positive, '> 0'),
     Param('gps_timeout_s', 3.0, 'no gps/fix for this long: GPS STALE [s]', positive, '> 0'),
 )
-
-
-def _level(value) -> int:
-    return value[0] if isinstance(value, (bytes, bytearray)) else int(value)
 
 
 class StatusNode(Node):
@@ -60,25 +58,25 @@ class StatusNode(Node):
         print(f'aba-status: serving {self.server.url}', flush=True)
 
     def _on_agg(self, msg: DiagnosticArray) -> None:
-        self.model.set_rollup([{'name': s.name, 'level': _level(s.level), 'message': s.message,
+        self.model.set_rollup([{'name': s.name, 'level': level_of(s.level), 'message': s.message,
                                 'values': {kv.key: kv.value for kv in s.values}} for s in msg.status],
                               time.monotonic())
 
     def _on_fix(self, msg: NavSatFix) -> None:
-        stamp_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        stamp_ns = stamp_to_ns(msg.header.stamp)
         self.model.set_fix(msg.status.status, msg.latitude, msg.longitude, msg.altitude,
                            horizontal_sigma_m(msg.position_covariance, msg.position_covariance_type), stamp_ns,
                            time.monotonic())
 
     def _on_assessment(self, m: CrossingAssessment) -> None:
-        stamp_ns = m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
+        stamp_ns = stamp_to_ns(m.header.stamp)
         self.model.add_assessment(assessment_dict(
             m.run_id, m.crossing_id, stamp_ns, DIRECTIONS[m.direction] if m.direction < len(DIRECTIONS) else '?',
             WHEELS[m.wheel] if m.wheel < len(WHEELS) else '?', m.channel_name, m.speed_mps, m.assessed,
             m.level, m.message))
 
     def _on_crossing(self, m: CrossingHealth) -> None:
-        stamp_ns = m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
+        stamp_ns = stamp_to_ns(m.header.stamp)
         self.model.add_crossing(crossing_dict(
             m.run_id, m.crossing_id, stamp_ns, DIRECTIONS[m.direction] if m.direction < len(DIRECTIONS) else '?',
             m.verdict, m.confidence, m.passages, m.wheels, m.level, m.message))

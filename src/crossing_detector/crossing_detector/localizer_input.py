@@ -17,7 +17,6 @@ INPUT_TOPICS: dict[str, topics.Topic] = {'aba': topics.ABA_RAW, 'tacho': topics.
                                          'vel': topics.GPS_VEL}
 #: input kind -> (default topic, ROS message type)
 TOPICS = {kind: (t.name, t.msgtype) for kind, t in INPUT_TOPICS.items()}
-OUTPUT_TOPIC = topics.PASSAGE.name
 #: localizer_node parameters that are not `LocalizerConfig` settings (the batch path skips them)
 NODE_ONLY_PARAMS = ('register_path', 'outage_warn_s', 'wait_for_subscribers', 'wait_timeout_s')
 NAVSAT_NO_FIX = -1

@@ -10,12 +10,10 @@ from aba_acquisition.bag import decode, read_messages
 from .passage import Passage
 from .passage_conv import passage_from_msg
 
-PASSAGE_TOPIC = topics.PASSAGE.name
-
 
 def read_passages(bags: Sequence[str], damage: list | None = None) -> Iterator[Passage]:
     """Every passage of every bag (file or rosbag2 directory), in file order; what a damaged
     bag's reader skipped is appended to `damage` (`aba_acquisition.bag.FileDamage`)."""
     for bag in bags:
-        for m in read_messages(bag, topics=[PASSAGE_TOPIC], damage=damage):
+        for m in read_messages(bag, topics=[topics.PASSAGE.name], damage=damage):
             yield passage_from_msg(decode(m.msgtype, m.cdr))
