@@ -128,3 +128,17 @@ def test_the_table_is_consistent():
         back = spec_of(profile(spec))
         assert back == spec or (spec.history == 'keep_all' and back.history == 'keep_all'), (spec, back)
     assert next(p.default for p in PARAMS if p.name == 'topics') == list(T.RECORDED)
+
+
+def test_a_bag_declares_the_table_qos_of_a_suite_topic_unless_told_otherwise(tmp_path):
+    from aba_acquisition import bag
+    from aba_acquisition.msg_conv import message_type_class
+    with bag.BagWriter(tmp_path / 'b', qos={T.TACHO.name: bag.offered_qos(T.SENSOR)}) as w:
+        for i, (name, msgtype) in enumerate([(t.name, t.msgtype) for t in (T.PASSAGE, T.ABA_RAW, T.TACHO)]
+                                            + [('/other', 'std_msgs/msg/String')]):
+            w.write(name, msgtype, message_type_class(msgtype)(), 1_000_000_000 + i)
+    info = bag.bag_info(tmp_path / 'b')
+    assert info.topics[T.PASSAGE.bag_name].qos == bag.offered_qos(T.EVENT)
+    assert info.topics[T.ABA_RAW.bag_name].qos == bag.offered_qos(T.STREAM)
+    assert info.topics[T.TACHO.bag_name].qos == bag.offered_qos(T.SENSOR)      # what the writer was given
+    assert info.topics['/other'].qos == [bag.qos_profile_dict()]

@@ -48,14 +48,13 @@ def summary(run: CoachRun) -> str:
 def write_bag(run: CoachRun, path: str, compression: str = 'zstd') -> int:
     """Every event of `run` into a bag at `path`; returns the message count."""
     from aba_acquisition import topics
-    from aba_acquisition.bag import BagWriter, offered_qos, run_metadata
+    from aba_acquisition.bag import BagWriter, run_metadata
 
     from .sim_msgs import event_to_msg
     sc = run.sc
     streams = {t.name: t for t in topics.SENSOR_STREAMS}
-    qos = {name: offered_qos(t.qos) for name, t in streams.items()}
     meta = run_metadata(coach='simulation', run_id=sc.name, parameters={'scenario': sc.source, 'seed': sc.seed})
-    with BagWriter(path, metadata=meta, compression=compression, qos=qos) as bag:
+    with BagWriter(path, metadata=meta, compression=compression) as bag:   # QoS: the topic table's
         for name, t in streams.items():
             bag.add_topic(name, t.msgtype)
         for ev in run.events():

@@ -11,9 +11,10 @@ from typing import IO, Any, Mapping, Sequence, cast
 import yaml
 from mcap.writer import Writer
 
+from .. import topics
 from .metadata import FileStats, TopicStats, software_version, write_metadata_yaml
 from .types import (COMPRESSIONS, RUN_METADATA_NAME, PathLike, encode, message_definition, normalize_msgtype,
-                    normalize_topic, qos_profile_dict, type_hash)
+                    normalize_topic, offered_qos, qos_profile_dict, type_hash)
 
 
 class _UnbufferedFile:
@@ -48,7 +49,8 @@ class BagWriter:
     ``<bag>_<i>.mcap`` when the current file exceeds `split_size_bytes` or spans more than
     `split_duration_s` of log time. `metadata` (str -> str, e.g. from `run_metadata`) goes into
     every file's ``aba_run`` record and into metadata.yaml's custom_data. `qos` maps a topic to
-    its offered QoS profile dicts (`qos_profile_dict`); unknown topics get reliable, depth 10.
+    its offered QoS profile dicts (`qos_profile_dict`); a topic not in it gets the suite table's publisher
+    profile (`aba_acquisition.topics`), any other topic reliable, depth 10.
     """
 
     def __init__(self, path: PathLike, metadata: Mapping[str, Any] | None = None, compression: str = 'zstd',
@@ -104,7 +106,10 @@ class BagWriter:
             if known.msgtype != msgtype:
                 raise ValueError(f'topic {topic} already has type {known.msgtype}, not {msgtype}')
             return
-        profiles = [dict(p) for p in qos] if qos is not None else self._qos.get(topic, [qos_profile_dict()])
+        if qos is None:   # what the writer was given, else the suite's table, else reliable depth 10
+            suite = topics.by_name(topic)
+            qos = self._qos.get(topic, offered_qos(suite.qos) if suite else [qos_profile_dict()])
+        profiles = [dict(p) for p in qos]
         try:
             message_definition(msgtype)
         except Exception as exc:  # rosbags TypesysError: say which type and topic
