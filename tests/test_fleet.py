@@ -81,6 +81,7 @@ def test_sqlite_and_postgres_with_one_and_two_workers_agree(archive, tmp_path):
         assert proc.returncode == 0, proc.stderr
         assert proc.stderr.count('6 passages (') == RUNS and proc.stderr.count('3 crossing verdicts (') == RUNS
         assert f'{RUNS} done (0 from damaged bags), 0 skipped, 0 failed' in proc.stderr
+        assert proc.stderr.endswith('crossing states in the store: 3 crossings (1 nominal, 1 type1, 1 type2)\n')
         stored[name] = histories(url)
     with LocalPostgres() as pg:
         url = pg.create_database('fleet')
@@ -117,6 +118,7 @@ def test_an_existing_dask_cluster_by_address_and_reprocessing_adds_nothing(archi
     assert f'1 runs on 1 Dask workers ({cluster.scheduler_address})' in proc.stderr
     assert '1 done (0 from damaged bags), 0 skipped, 0 failed; 6 passages, 3 crossing verdicts' in proc.stderr
     assert again.returncode == 0 and '0 done (0 from damaged bags), 1 skipped' in again.stderr
+    assert 'crossing states in the store: 3 crossings (3 not_assessed)' in again.stderr   # no calibration given
     assert histories(db) == before and len(before[1]) == 3 and len(before[2]) == 3
 
 

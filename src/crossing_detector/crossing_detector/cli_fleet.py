@@ -140,7 +140,20 @@ def run_fleet(args) -> int:
           f'{s["recording_s"]:.0f} s of recording in {wall:.1f} s wall on {workers} workers '
           f'({rate:.0f}x real time, {rate / max(workers, 1):.0f}x per worker); task CPU {s["cpu_s"]:.1f} s '
           f'({s["recording_s"] / s["cpu_s"] if s["cpu_s"] > 0 else 0:.0f}x real time per core)', file=sys.stderr)
+    print(f'{PROG}: {_states_line(args.db)}', file=sys.stderr)
     return 1 if s['failed'] or s['damaged'] else 0
+
+
+def _states_line(url: str) -> str:
+    """The crossing states now in the store, counted by verdict (`crossing-report` shows them)."""
+    from collections import Counter
+
+    from .crossing_db import CrossingStore
+    with CrossingStore(url, read_only=True) as store:
+        states = store.states()
+    counts = Counter(st['verdict'] for st in states)
+    parts = ', '.join(f'{n} {v}' for v, n in sorted(counts.items(), key=lambda kv: (-kv[1], kv[0])))
+    return f'crossing states in the store: {len(states)} crossings ({parts or "none"})'
 
 
 def _fmt(v) -> str:
