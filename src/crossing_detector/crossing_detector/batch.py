@@ -8,10 +8,10 @@ passages the live run gave.
 The input path decodes no more than the passages need: tacho, GPS fix and GPS velocity messages
 of a chunk are read at once as numpy records (`cdr_layout`: one structured dtype per message
 layout, checked against the message length; a message of another layout goes through the
-rosbags decoder) and turned into the core's call arguments with array operations (`core_inputs`), and an ABA
+rosbags decoder) and turned into the core's input records (`core_inputs`), and an ABA
 block keeps its serialized bytes, its samples decoded only when the
 localizer cuts a window out of it (`LazyBlock`): blocks outside every crossing window are never
-decoded. The values handed to the core are the ones `localizer_input.handle` reads from the
+decoded. The records handed to the core are the ones `localizer_input.to_record` makes of the
 decoded messages (test_localizer_batch compares both paths on a simulated run).
 """
 from __future__ import annotations
@@ -19,7 +19,7 @@ from __future__ import annotations
 import struct
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Iterable, Iterator, Mapping
+from typing import Iterable, Iterator, Mapping
 
 import numpy as np
 
@@ -27,14 +27,15 @@ from aba_acquisition.bag import decode, normalize_topic, read_messages
 from aba_acquisition.channels import Block
 from aba_acquisition.msg_conv import block_from_msg
 
-from .localizer import Localizer, LocalizerConfig
-from .localizer_input import COVARIANCE_TYPE_UNKNOWN, NAVSAT_NO_FIX, TOPICS, handle
+from .localizer import Localizer
+from .localizer_config import DEFAULT_LOCALIZER_CONFIG, LocalizerConfig
+from .localizer_input import TOPICS, to_record
+from .localizer_records import LocalizerInput, fix_record, tacho_record, velocity_record
 from .passage import Passage
 from .register import Register
 
 CDR_HEADER = 4            # encapsulation header before the CDR body (alignment counts from its end)
 BATCH_MESSAGES = 2000     # messages decoded together
-DEFAULT_LOCALIZER_CONFIG = LocalizerConfig()   # frozen: one shared default instance
 
 # fields after std_msgs/Header, in CDR order: (name, numpy type, count)
 _FIELDS: dict[str, list[tuple[str, str, int]]] = {
@@ -81,31 +82,27 @@ def _layout_groups(kind: str, messages: list[bytes]) -> list[tuple[np.dtype | No
     return out
 
 
-def core_inputs(kind: str, messages: list[bytes]) -> list:
-    """Per message the arguments of the `Localizer` call that `localizer_input.handle` makes for
-    it (tacho: on_tacho, fix: on_fix, vel: on_velocity; None for a velocity it skips), computed
-    for all messages of a layout at once; a message of another layout stays a rosbags message."""
-    out: list = [None] * len(messages)
+def core_inputs(kind: str, messages: list[bytes]) -> list[LocalizerInput | None]:
+    """Per message its input record (`localizer_input.to_record`: tacho, fix or velocity; None for
+    a velocity the core skips), the fields of all messages of a layout read at once; a message of
+    another layout goes through the rosbags decoder."""
+    out: list[LocalizerInput | None] = [None] * len(messages)
     for dt, idx in _layout_groups(kind, messages):
         if dt is None:
             for i in idx:
-                out[i] = decode(TOPICS[kind][1], messages[i])
+                out[i] = to_record(kind, decode(TOPICS[kind][1], messages[i]))
             continue
         r = np.frombuffer(b''.join(messages[i] for i in idx), dtype=dt)
         stamps = (r['sec'].astype(np.int64) * 1_000_000_000 + r['nanosec'].astype(np.int64)).tolist()
-        rows: Iterable[tuple | None]
+        rows: Iterable[LocalizerInput | None]
         if kind == 'tacho':
-            rows = zip(stamps, r['distance_m'].tolist(), r['direction'].astype(int).tolist(),
+            rows = map(tacho_record, stamps, r['distance_m'].tolist(), r['direction'].tolist(),
                        r['speed_mps'].tolist())
         elif kind == 'fix':
-            known = (r['position_covariance_type'] != COVARIANCE_TYPE_UNKNOWN).tolist()
-            covs = [c if k else None for c, k in zip(r['position_covariance'].astype(float), known)]
-            rows = zip(stamps, r['latitude'].tolist(), r['longitude'].tolist(), covs,
-                       (r['status'].astype(int) > NAVSAT_NO_FIX).tolist())
+            rows = map(fix_record, stamps, r['latitude'].tolist(), r['longitude'].tolist(),
+                       r['position_covariance'], r['position_covariance_type'].tolist(), r['status'].tolist())
         else:
-            ve, vn = r['linear'][:, 0], r['linear'][:, 1]
-            finite = (np.isfinite(ve) & np.isfinite(vn)).tolist()
-            rows = (row if ok else None for row, ok in zip(zip(stamps, ve.tolist(), vn.tolist()), finite))
+            rows = map(velocity_record, stamps, r['linear'][:, 0].tolist(), r['linear'][:, 1].tolist())
         for i, row in zip(idx, rows):
             out[i] = row
     return out
@@ -221,36 +218,22 @@ def _channel_ranges(cdr: bytes, pos: int, n_ch: int) -> list[tuple[int, int]]:
     return out
 
 
-_CALLS: dict[str, Callable[..., list[Passage]]] = {'tacho': Localizer.on_tacho, 'fix': Localizer.on_fix,
-                                                   'vel': Localizer.on_velocity}
-
-
-def _feed(core: Localizer, kind: str, item) -> list[Passage]:
-    """One input into the core: a `Block`, the arguments of a core call, None (skipped), or a
-    rosbags message (through `localizer_input.handle`)."""
-    if kind == 'aba':
-        return core.on_block(item)
-    if type(item) is tuple:
-        return _CALLS[kind](core, *item)
-    return [] if item is None else handle(core, kind, item)
-
-
 def iter_bag_inputs(bag_path: str | Path, topics: Mapping[str, str] | None = None,
-                    damage: list | None = None) -> Iterator[tuple[str, object]]:
-    """(kind, item) of every localizer input in the bag's order: a `LazyBlock`/`Block` for 'aba',
-    the `core_inputs` item for 'tacho', 'fix', 'vel'; what the reader skipped in a damaged bag is
+                    damage: list | None = None) -> Iterator[tuple[str, LocalizerInput | None]]:
+    """(kind, record) of every localizer input in the bag's order: a `LazyBlock`/`Block` for 'aba',
+    the `core_inputs` record for 'tacho', 'fix', 'vel' (None: skipped); what the reader skipped in a damaged bag is
     appended to `damage` (`aba_acquisition.bag.FileDamage`)."""
     names = {kind: normalize_topic((topics or {}).get(kind, default)) for kind, (default, _) in TOPICS.items()}
     kind_of = {topic: kind for kind, topic in names.items()}
     aba = AbaDecoder()
     batch: list[tuple[str, bytes]] = []
 
-    def flush() -> Iterator[tuple[str, object]]:
+    def flush() -> Iterator[tuple[str, LocalizerInput | None]]:
         small: dict[str, list[int]] = {}
         for i, (kind, _) in enumerate(batch):
             if kind != 'aba':
                 small.setdefault(kind, []).append(i)
-        decoded: dict[int, object] = {}
+        decoded: dict[int, LocalizerInput | None] = {}
         for kind, idx in small.items():
             for i, rec in zip(idx, core_inputs(kind, [batch[i][1] for i in idx])):
                 decoded[i] = rec
@@ -272,8 +255,9 @@ def iter_bag_passages(bag_path: str | Path, register: Register,
     bag topics when they were recorded under other names; what the reader skipped in a damaged
     bag is appended to `damage` (`aba_acquisition.bag.FileDamage`)."""
     core = Localizer(register, config)
-    for kind, item in iter_bag_inputs(bag_path, topics, damage):
-        yield from _feed(core, kind, item)
+    for _, record in iter_bag_inputs(bag_path, topics, damage):
+        if record is not None:
+            yield from core.feed(record)
     yield from core.flush()
 
 

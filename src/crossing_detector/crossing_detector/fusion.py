@@ -57,116 +57,12 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.stats import chi2
 
+from .fusion_config import DEFAULT_FUSION_CONFIG, FusionConfig
 from .geodesy import en_heading_rad, wrap_angle
+from .odometer_history import OdometerHistory
 
 E, N, PSI, KAPPA, SCALE, BE, BN = range(7)
 NS = 7
-
-
-@dataclass(frozen=True)
-class FusionConfig:
-    """Noise model and gates of the filter; defaults suit a measurement coach at 5-40 m/s."""
-
-    odometer_noise_m_per_sqrt_m: float = 0.005     # along-track slip/quantisation noise
-    gps_odometer_noise_m_per_sqrt_m: float = 0.05  # the same for distance integrated from GPS speed
-    lateral_noise_m_per_sqrt_m: float = 0.02       # path-model error across the track
-    heading_noise_rad_per_sqrt_m: float = 0.001    # heading random walk of the path model
-    curvature_sigma_per_m: float = 5e-4             # stationary curvature spread (R ~ 2 km) [1/m]
-    curvature_length_m: float = 150.0               # its correlation length along the track
-    scale_noise_per_sqrt_m: float = 2e-6            # wheel wear / diameter drift
-    initial_scale_sigma: float = 0.02               # prior on the wheel diameter error (2 %)
-    default_fix_sigma_m: float = 5.0                # when a fix has no covariance
-    min_fix_sigma_m: float = 0.3                    # floor on a fix's claimed accuracy (its white part)
-    fix_error_correlation_s: float = 5.0            # GPS error correlation time (0: white fixes)
-    fix_white_fraction: float = 0.25                # share of a fix's covariance that is white
-    course_sigma_mps: float = 0.2                   # GPS velocity noise; course sigma = this / speed
-    min_course_speed_mps: float = 2.0               # below this a GPS course is noise
-    use_gps_speed: bool = True                      # GPS speed updates the odometer scale
-    init_baseline_m: float = 40.0                   # displacement between fixes to initialise heading
-    gate_probability: float = 0.999                 # chi-square gate of every update
-    max_consecutive_rejects: int = 20               # creeping rejects: then re-initialise from GPS
-    step_gate_factor: float = 2.0                   # innovation change > this x gate radius: a GPS jump
-    max_gps_jump_s: float = 30.0                    # a GPS jump lasting longer re-initialises from GPS
-    course_reset_count: int = 10                    # consecutive rejected courses: heading := GPS course
-    trust_after_fixes: int = 10                     # accepted fixes that confirm a re-initialised state
-    reset_curvature_sigma_per_m: float = 1 / 150.0  # curvature prior after a heading reset (R >= 150 m)
-    history_size: int = 4096                        # odometer samples kept (tacho at 100 Hz: 40 s)
-
-    def __post_init__(self) -> None:
-        for name, value in self.__dict__.items():
-            if isinstance(value, bool):
-                continue
-            if name == 'fix_error_correlation_s' and value == 0:
-                continue
-            if not value > 0:
-                raise ValueError(f'FusionConfig.{name} must be > 0, got {value!r}')
-        if not self.fix_white_fraction <= 1:
-            raise ValueError('FusionConfig.fix_white_fraction must be in (0, 1]')
-        if not self.gate_probability < 1:
-            raise ValueError('FusionConfig.gate_probability must be < 1')
-        if not self.step_gate_factor >= 1:
-            raise ValueError('FusionConfig.step_gate_factor must be >= 1 (a step lies beyond the gate)')
-
-
-class OdometerHistory:
-    """Ring buffer of (stamp_ns, signed odometer distance) pairs: distance at any recent time."""
-
-    def __init__(self, size: int) -> None:
-        self._t = np.zeros(size, dtype=np.int64)
-        self._d = np.zeros(size, dtype=np.float64)
-        self._n = 0
-        self._head = 0            # next write position
-        self.speed_mps: float | None = None   # latest reported signed speed (extrapolation)
-
-    def __len__(self) -> int:
-        return min(self._n, self._t.size)
-
-    def append(self, t_ns: int, d_m: float) -> None:
-        self._t[self._head] = t_ns
-        self._d[self._head] = d_m
-        self._head = (self._head + 1) % self._t.size
-        self._n += 1
-
-    def arrays(self) -> tuple[np.ndarray, np.ndarray]:
-        """(stamps_ns, distances_m) in time order."""
-        n = len(self)
-        idx = (self._head - n + np.arange(n)) % self._t.size
-        return self._t[idx], self._d[idx]
-
-    @property
-    def latest(self) -> tuple[int, float]:
-        i = (self._head - 1) % self._t.size
-        return int(self._t[i]), float(self._d[i])
-
-    def rate_mps(self, t_ns: int | None = None, span_ns: int = 200_000_000) -> float:
-        """Signed odometer rate over `span_ns` centred on `t_ns` as far as the history reaches
-        (default: ending at the latest sample)."""
-        t, d = self.arrays()
-        if t.size < 2:
-            return 0.0
-        if t_ns is None:
-            t1 = int(t[-1])
-        else:
-            t1 = min(int(t_ns) + span_ns // 2, int(t[-1]))
-        t0 = max(t1 - span_ns, int(t[0]))
-        if t1 <= t0:
-            return 0.0
-        d0, d1 = np.interp([t0, t1], t, d)
-        return float((d1 - d0) / ((t1 - t0) * 1e-9))
-
-    def distance_at(self, t_ns) -> np.ndarray:
-        """Odometer at the given stamps: interpolated inside the history, extrapolated with the
-        latest rate after it, clamped before its start."""
-        t, d = self.arrays()
-        q = np.asarray(t_ns, dtype=np.int64)
-        if t.size == 0:
-            raise ValueError('no odometer data yet')
-        out = np.interp(q.astype(np.float64), t.astype(np.float64), d)
-        after = q > t[-1]
-        if np.any(after):
-            rate = self.rate_mps() if self.speed_mps is None else self.speed_mps
-            out = np.where(after, d[-1] + rate * (q - t[-1]) * 1e-9, out)
-        return out
 
 
 @dataclass
@@ -185,7 +81,7 @@ class FilterStats:
 class PositionFilter:
     """The EKF above; feed `odometer`, `fix` and `velocity` in (roughly) stamp order."""
 
-    def __init__(self, config: FusionConfig = FusionConfig()) -> None:
+    def __init__(self, config: FusionConfig = DEFAULT_FUSION_CONFIG) -> None:
         self.config = config
         self.x = np.zeros(NS)
         self.P = np.eye(NS)

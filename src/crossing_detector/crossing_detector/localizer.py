@@ -24,19 +24,19 @@ position sigma above the limit or an impact at the edge of its search range give
 """
 from __future__ import annotations
 
-import dataclasses
-import heapq
-import itertools
 import math
 from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping
+from typing import Any, Callable, Iterable, Iterator
 
 import numpy as np
 
 from aba_acquisition.channels import Block
 
-from .fusion import PSI, SCALE, FusionConfig, PositionFilter
+from .fusion import PSI, SCALE, PositionFilter
 from .geodesy import LocalPlane
+from .input_queue import InputQueue
+from .localizer_config import DEFAULT_LOCALIZER_CONFIG, LocalizerConfig
+from .localizer_records import FixInput, LocalizerInput, TachoInput, VelocityInput
 from .passage import Passage
 from .pass_trigger import RegisterPlane, PassageTrigger, Triggered, nose_channels, wheel_positions_m
 from .register import Register
@@ -46,67 +46,6 @@ GPS_AFTER_ODOMETER_NS = 150_000_000   # > half the span of `OdometerHistory.rate
 MAX_QUEUED = 20_000          # bound of the reorder queue (a stream stamped far ahead cannot grow it)
 FLAGS = ('missing_samples', 'clipped', 'truncated', 'position_uncertain', 'impact_not_found')
 INPUT_KINDS = ('tacho', 'fix', 'vel', 'aba')   # by queue rank
-
-
-@dataclass(frozen=True)
-class LocalizerConfig:
-    window_before_m: float = 1.0          # window start before the nose tip (thesis 5.3: ~1 m)
-    window_after_m: float = 2.0           # window end after the nose tip
-    impact_offset_facing_m: float = 0.25  # expected impact past the nose tip, facing (2.4.2, 3.3.2)
-    impact_offset_trailing_m: float = -0.25  # trailing: onto the wing rail, before the tip
-    search_sigmas: float = 4.0            # impact search half-width in position sigmas
-    min_search_m: float = 0.3             # ... but at least this (impact position varies 0.23-0.35 m)
-    max_search_m: float = 6.0             # ... and at most this
-    position_sigma_limit_m: float = 2.0   # above: flag position_uncertain
-    lateral_tolerance_m: float = 5.0      # antenna abeam of the nose tip within this (or 3 sigma)
-    max_heading_error_deg: float = 30.0   # running direction vs through route
-    rearm_m: float = 30.0                 # a crossing fires again only after the antenna left it
-    buffer_s: float = 10.0                # ABA ring buffer length
-    wait_for_aba_s: float = 2.0           # how long a passage waits for late ABA blocks
-    tacho_timeout_s: float = 1.0          # no tachometer for this long: GPS speed drives the odometer
-    stream_silence_s: float = 10.0        # a stream this far behind the others is not waited for
-    min_impact_contrast: float = 25.0     # SAWP[band1] peak / its median over the window (noise: < 11)
-    impact_feedback: bool = True          # a found impact corrects the fused position (landmark)
-    impact_feedback_sigma_m: float = 0.1  # its 1-sigma (impact position spread, thesis 3.3.2)
-    feedback_agreement_m: float = 0.3     # the wheels' shifts must agree this well
-    run_id: str = ''                      # copied into every passage
-    fusion: FusionConfig = field(default_factory=FusionConfig)
-
-    def __post_init__(self) -> None:
-        for f in dataclasses.fields(self):
-            v = getattr(self, f.name)
-            if f.name in ('run_id', 'fusion', 'impact_offset_facing_m', 'impact_offset_trailing_m',
-                          'impact_feedback'):
-                continue
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                raise ValueError(f'LocalizerConfig.{f.name} must be a positive number, got {v!r}')
-        for name in ('impact_offset_facing_m', 'impact_offset_trailing_m'):
-            v = getattr(self, name)
-            if not -self.window_before_m < v < self.window_after_m:
-                raise ValueError(f'LocalizerConfig.{name} = {v} must lie inside the window '
-                                 f'(-{self.window_before_m}, {self.window_after_m})')
-        if self.min_search_m > self.max_search_m:
-            raise ValueError('LocalizerConfig.min_search_m must be <= max_search_m')
-
-    @classmethod
-    def from_mapping(cls, values: Mapping[str, Any]) -> LocalizerConfig:
-        """From flat keys (``fusion.<name>`` for the filter), as ROS parameters or YAML give them."""
-        own = {f.name for f in dataclasses.fields(cls)} - {'fusion'}
-        fusion_names = {f.name for f in dataclasses.fields(FusionConfig)}
-        top, fus = {}, {}
-        for key, value in values.items():
-            if key.startswith('fusion.') and key[7:] in fusion_names:
-                fus[key[7:]] = value
-            elif key in own:
-                top[key] = value
-            else:
-                raise ValueError(f'unknown localizer setting {key!r}')
-        return cls(**top, fusion=FusionConfig(**fus))
-
-    def as_mapping(self) -> dict[str, Any]:
-        out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name != 'fusion'}
-        out.update({f'fusion.{f.name}': getattr(self.fusion, f.name) for f in dataclasses.fields(FusionConfig)})
-        return out
 
 
 @dataclass
@@ -140,9 +79,9 @@ def _impact_tools() -> tuple[Callable[..., int], Callable]:
 
 
 class Localizer:
-    """Feed `on_tacho`, `on_fix`, `on_velocity` and `on_block`; each returns finished passages."""
+    """Feed input records (`feed`); each call returns the passages it finished."""
 
-    def __init__(self, register: Register, config: LocalizerConfig = LocalizerConfig()) -> None:
+    def __init__(self, register: Register, config: LocalizerConfig = DEFAULT_LOCALIZER_CONFIG) -> None:
         self.register = register
         self.config = config
         lat0 = float(np.mean([c.lat_deg for c in register.crossings]))
@@ -161,78 +100,63 @@ class Localizer:
         self._tacho_seen_ns: int | None = None
         self._gps_odo_m = 0.0                 # distance integrated from GPS speed (no tacho)
         self._last_vel_ns: int | None = None
-        self._queue: list[tuple] = []         # inputs waiting for stamp-ordered processing
-        self._arrivals = itertools.count()
-        self._stream_key_ns: dict[int, int] = {}   # newest queue key seen per input rank
-        self._first_key_ns: int | None = None      # a stream not seen yet counts as silent since then
+        self._queue = InputQueue(len(INPUT_KINDS), int(config.stream_silence_s * 1e9), MAX_QUEUED)
 
     # ---- inputs -------------------------------------------------------------------------------
-    # Inputs wait in a queue and are processed in stamp order (ABA blocks by the time their last
-    # sample is complete; GPS fixes and velocity once the odometer has run `GPS_AFTER_ODOMETER_NS`
-    # past their stamp, so their latency correction and speed comparison see the odometer around
-    # them). An input leaves the queue once every stream (tacho, fix, velocity, ABA) has delivered
-    # a later one, as a k-way merge of time-ordered streams; a stream more than `stream_silence_s`
-    # behind the newest is not waited for (a dead sensor, the GPS velocity in an outage, a tacho at
-    # stand-still whose stamp is its last pulse; a stream not seen yet counts from the first
-    # input, so a topic that starts late is waited for too). So the result does not
-    # depend on how the topics interleave on arrival, however far one topic lags the others (a
-    # loaded executor in fast replay): a bag replayed offline gives the live run's passages.
-    def on_tacho(self, stamp_ns: int, distance_m: float, direction: int = 0,
-                 speed_mps: float | None = None) -> list[Passage]:
-        return self._queue_input(int(stamp_ns), 0, self._tacho, (int(stamp_ns), distance_m, direction, speed_mps))
+    # Inputs wait in an `InputQueue` and are processed in stamp order: ABA blocks by the time their
+    # last sample is complete, GPS fixes and velocity once the odometer has run
+    # `GPS_AFTER_ODOMETER_NS` past their stamp, so their latency correction and speed comparison
+    # see the odometer around them.
+    def feed(self, record: LocalizerInput) -> list[Passage]:
+        """One input record (`localizer_records`); returns the passages it finished."""
+        kind = type(record)
+        if kind is TachoInput:
+            key, rank = record.stamp_ns, 0
+        elif kind is FixInput:
+            key, rank = record.stamp_ns + GPS_AFTER_ODOMETER_NS, 1
+        elif kind is VelocityInput:
+            key, rank = record.stamp_ns + GPS_AFTER_ODOMETER_NS, 2
+        elif isinstance(record, Block):
+            key, rank = record.stamp_ns + int(round(record.n_samples * 1e9 / record.sample_rate_hz)), 3
+        else:
+            raise TypeError(f'not a localizer input record: {record!r}')
+        self.stats.inputs[INPUT_KINDS[rank]] += 1
+        return self._process(self._queue.push(int(key), rank, record))
 
-    def on_fix(self, stamp_ns: int, lat_deg: float, lon_deg: float,
-               covariance_enu: np.ndarray | None, has_fix: bool = True) -> list[Passage]:
-        """A GPS fix; `covariance_enu` is the 3x3 NavSatFix covariance (None if unknown)."""
-        return self._queue_input(int(stamp_ns) + GPS_AFTER_ODOMETER_NS, 1, self._fix,
-                                 (int(stamp_ns), lat_deg, lon_deg, covariance_enu, has_fix))
-
-    def on_velocity(self, stamp_ns: int, v_east_mps: float, v_north_mps: float) -> list[Passage]:
-        """GPS velocity; while the tachometer is silent its speed also drives the odometer (a
-        GPS-only position: larger noise, flagged `position_uncertain` above the sigma limit)."""
-        return self._queue_input(int(stamp_ns) + GPS_AFTER_ODOMETER_NS, 2, self._velocity,
-                                 (int(stamp_ns), v_east_mps, v_north_mps))
-
-    def on_block(self, block: Block) -> list[Passage]:
-        end = block.stamp_ns + int(round(block.n_samples * 1e9 / block.sample_rate_hz))
-        return self._queue_input(end, 3, self._block, (block,))
+    def feed_all(self, records: Iterable[LocalizerInput | None]) -> list[Passage]:
+        """`feed` for each record (None: skipped); returns the passages they finished."""
+        out: list[Passage] = []
+        for r in records:
+            if r is not None:
+                out += self.feed(r)
+        return out
 
     def flush(self) -> list[Passage]:
         """End of input: process the queue, emit what is pending (flagged truncated if its data
         never came)."""
-        out = self._release(None)
+        out = self._process(self._queue.release(None))
         out += [p for pend in self._pending for p in self._extract(pend)]
         self._pending.clear()
         return out
 
-    def _queue_input(self, key_ns: int, rank: int, fn, args: tuple) -> list[Passage]:
-        heapq.heappush(self._queue, (key_ns, rank, next(self._arrivals), fn, args))
-        self.stats.inputs[INPUT_KINDS[rank]] += 1
-        keys = self._stream_key_ns
-        keys[rank] = max(keys.get(rank, key_ns), key_ns)
-        if self._first_key_ns is None:
-            self._first_key_ns = key_ns
-        newest = max(keys.values())
-        silent_before = newest - int(self.config.stream_silence_s * 1e9)
-        progress = [keys.get(r, self._first_key_ns) for r in range(len(INPUT_KINDS))]
-        watermark = min(k for k in progress if k >= silent_before)   # the newest stream is in
-        return self._release(max(watermark - 1, silent_before))
-
-    def _release(self, up_to_ns: int | None) -> list[Passage]:
-        """Process the queued inputs with keys up to `up_to_ns` (all of them for None)."""
+    def _process(self, released: Iterator[tuple[int, Any]]) -> list[Passage]:
         out: list[Passage] = []
-        while self._queue and (up_to_ns is None or self._queue[0][0] <= up_to_ns
-                               or len(self._queue) > MAX_QUEUED):
-            _, _, _, fn, args = heapq.heappop(self._queue)
-            out += fn(*args) or []
+        for rank, record in released:
+            if rank == 0:
+                out += self._tacho(record)
+            elif rank == 1:
+                self._fix(record)
+            elif rank == 2:
+                out += self._velocity(record)
+            else:
+                out += self._block(record)
         return out
 
-    def _tacho(self, stamp_ns: int, distance_m: float, direction: int = 0,
-               speed_mps: float | None = None) -> list[Passage]:
-        self._stream_ns = max(self._stream_ns, int(stamp_ns))
+    def _tacho(self, r: TachoInput) -> list[Passage]:
+        self._stream_ns = max(self._stream_ns, r.stamp_ns)
         self._tacho_seen_ns = self._stream_ns
-        self.filter.odometer(stamp_ns, distance_m, direction, speed_mps)
-        return self._after_odometer(stamp_ns)
+        self.filter.odometer(r.stamp_ns, r.distance_m, r.direction, r.speed_mps)
+        return self._after_odometer(r.stamp_ns)
 
     def _after_odometer(self, stamp_ns: int) -> list[Passage]:
         if not self.filter.initialized:
@@ -248,17 +172,17 @@ class Localizer:
                                           f.odometer_m, f.distance_scale, f.trusted))
         return out + self._emit_ready(stamp_ns)
 
-    def _fix(self, stamp_ns: int, lat_deg: float, lon_deg: float,
-             covariance_enu: np.ndarray | None, has_fix: bool) -> None:
-        self._stream_ns = max(self._stream_ns, int(stamp_ns))
-        if not has_fix or not (math.isfinite(lat_deg) and math.isfinite(lon_deg)):
+    def _fix(self, r: FixInput) -> None:
+        self._stream_ns = max(self._stream_ns, r.stamp_ns)
+        if not r.has_fix or not (math.isfinite(r.lat_deg) and math.isfinite(r.lon_deg)):
             self.stats.fixes_no_fix += 1
             return
-        e, n = self.plane.to_en(lat_deg, lon_deg)
-        cov = None if covariance_enu is None else np.asarray(covariance_enu, float).reshape(3, 3)[:2, :2]
-        self.filter.fix(stamp_ns, float(e), float(n), cov)
+        e, n = self.plane.to_en(r.lat_deg, r.lon_deg)
+        cov = None if r.covariance_enu is None else np.asarray(r.covariance_enu, float).reshape(3, 3)[:2, :2]
+        self.filter.fix(r.stamp_ns, float(e), float(n), cov)
 
-    def _velocity(self, stamp_ns: int, v_east_mps: float, v_north_mps: float) -> list[Passage]:
+    def _velocity(self, r: VelocityInput) -> list[Passage]:
+        stamp_ns, v_east_mps, v_north_mps = r.stamp_ns, r.v_east_mps, r.v_north_mps
         self._stream_ns = max(self._stream_ns, int(stamp_ns))
         f = self.filter
         f.velocity(stamp_ns, v_east_mps, v_north_mps)

@@ -1,14 +1,12 @@
-"""Message -> `Localizer` core calls, shared by `localizer_node` (rclpy messages) and `batch`
-(rosbags-decoded messages): the same field reads, so a replayed bag gives the same passages."""
+"""Message -> `Localizer` input record (`localizer_records`), shared by `localizer_node` (rclpy
+messages) and `batch` (rosbags-decoded messages): the same field reads, so a replayed bag gives the
+same passages."""
 from __future__ import annotations
-
-import math
-
-import numpy as np
 
 from aba_acquisition.msg_conv import block_from_msg, stamp_to_ns
 
 from .localizer import Localizer
+from .localizer_records import LocalizerInput, fix_record, tacho_record, velocity_record
 from .passage import Passage
 
 #: input kind -> (default topic, ROS message type)
@@ -21,26 +19,25 @@ TOPICS = {
 OUTPUT_TOPIC = 'crossings/passage'
 #: localizer_node parameters that are not `LocalizerConfig` settings (the batch path skips them)
 NODE_ONLY_PARAMS = ('register_path', 'outage_warn_s', 'wait_for_subscribers', 'wait_timeout_s')
-NAVSAT_NO_FIX = -1
-COVARIANCE_TYPE_UNKNOWN = 0
+
+
+def to_record(kind: str, msg) -> LocalizerInput | None:
+    """The input record of one message of input `kind` ('aba', 'tacho', 'fix', 'vel'); None for a
+    message the core skips (a non-finite velocity)."""
+    if kind == 'aba':
+        return block_from_msg(msg)
+    stamp = stamp_to_ns(msg.header.stamp)
+    if kind == 'tacho':
+        return tacho_record(stamp, msg.distance_m, msg.direction, msg.speed_mps)
+    if kind == 'fix':
+        return fix_record(stamp, msg.latitude, msg.longitude, msg.position_covariance,
+                          msg.position_covariance_type, msg.status.status)
+    if kind == 'vel':
+        return velocity_record(stamp, msg.twist.linear.x, msg.twist.linear.y)
+    raise ValueError(f'unknown localizer input {kind!r}')
 
 
 def handle(localizer: Localizer, kind: str, msg) -> list[Passage]:
-    """Feed one message of input `kind` ('aba', 'tacho', 'fix', 'vel'); returns finished passages."""
-    if kind == 'aba':
-        return localizer.on_block(block_from_msg(msg))
-    stamp = stamp_to_ns(msg.header.stamp)
-    if kind == 'tacho':
-        return localizer.on_tacho(stamp, float(msg.distance_m), int(msg.direction), float(msg.speed_mps))
-    if kind == 'fix':
-        cov = None
-        if int(msg.position_covariance_type) != COVARIANCE_TYPE_UNKNOWN:
-            cov = np.asarray(msg.position_covariance, dtype=float)
-        return localizer.on_fix(stamp, float(msg.latitude), float(msg.longitude), cov,
-                                has_fix=int(msg.status.status) > NAVSAT_NO_FIX)
-    if kind == 'vel':
-        ve, vn = float(msg.twist.linear.x), float(msg.twist.linear.y)
-        if math.isfinite(ve) and math.isfinite(vn):
-            return localizer.on_velocity(stamp, ve, vn)
-        return []
-    raise ValueError(f'unknown localizer input {kind!r}')
+    """Feed one message of input `kind`; returns finished passages."""
+    record = to_record(kind, msg)
+    return [] if record is None else localizer.feed(record)

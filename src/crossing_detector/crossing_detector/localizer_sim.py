@@ -20,6 +20,7 @@ import numpy as np
 from aba_acquisition.channels import Block, ChannelInfo
 
 from .geodesy import LocalPlane
+from .localizer_records import FixInput, LocalizerInput, TachoInput, VelocityInput
 from .register import Crossing
 
 T0_NS = 1_700_000_000_000_000_000
@@ -306,24 +307,27 @@ class SimulatedRun:
             yield ev
 
 
-def feed_one(localizer, ev) -> list:
-    """One event of `SimulatedRun.events` into a `Localizer` core; returns the passages it released."""
+def to_record(ev) -> LocalizerInput:
+    """One event of `SimulatedRun.events` as a localizer input record (the simulator's fixes carry
+    a known covariance)."""
     kind = ev[0]
     if kind == 'tacho':
-        return localizer.on_tacho(ev[1], ev[2], ev[4], ev[3])
+        return TachoInput(int(ev[1]), float(ev[2]), int(ev[4]), float(ev[3]))
     if kind == 'fix':
-        return localizer.on_fix(ev[1], ev[2], ev[3], np.array(ev[4]))
+        return FixInput(int(ev[1]), float(ev[2]), float(ev[3]), np.array(ev[4], dtype=float))
     if kind == 'vel':
-        return localizer.on_velocity(ev[1], ev[2], ev[3])
-    return localizer.on_block(ev[1])
+        return VelocityInput(int(ev[1]), float(ev[2]), float(ev[3]))
+    return ev[1]
+
+
+def feed_one(localizer, ev) -> list:
+    """One event of `SimulatedRun.events` into a `Localizer` core; returns the passages it released."""
+    return localizer.feed(to_record(ev))
 
 
 def feed(localizer, events) -> list:
     """Run events through a `Localizer` core; returns every passage (with the final flush)."""
-    out = []
-    for ev in events:
-        out += feed_one(localizer, ev)
-    return out + localizer.flush()
+    return localizer.feed_all(map(to_record, events)) + localizer.flush()
 
 
 def two_way_route(n_crossings: int = 12, spacing_m: float = 350.0, seed: int = 3, **overrides) -> SimConfig:

@@ -4,7 +4,8 @@ import numpy as np
 from aba_acquisition.bag import BagWriter
 from crossing_detector.batch import localize_bag
 from crossing_detector.localizer import Localizer, LocalizerConfig
-from crossing_detector.localizer_input import TOPICS, handle
+from crossing_detector.localizer_input import TOPICS, handle, to_record
+from crossing_detector.localizer_records import TachoInput, VelocityInput
 from crossing_detector.localizer_sim import T0_NS, SimulatedRun, SimConfig, SimCrossing, to_message
 from crossing_detector.register import Register
 
@@ -53,10 +54,9 @@ def test_bag_without_a_topic_gives_no_passages(tmp_path):
 
 
 def test_batch_decoding_equals_the_rosbags_decoder(tmp_path):
-    """Every item `iter_bag_inputs` gives (core call arguments, lazy ABA blocks) carries the values
-    `localizer_input.handle` reads from the full rosbags decode, also when the layout changes mid-bag (another frame
-    id, another
-    channel set) and for unknown covariance, no fix, non-finite velocity."""
+    """Every record `iter_bag_inputs` gives (input records, lazy ABA blocks) equals the one
+    `localizer_input.to_record` makes of the full rosbags decode, also when the layout changes mid-bag (another
+    frame id, another channel set) and for unknown covariance, no fix, non-finite velocity."""
     from aba_acquisition.bag import decode, normalize_topic, read_messages
     from aba_acquisition.channels import Block, ChannelInfo
     from aba_acquisition.msg_conv import block_from_msg, block_to_msg
@@ -104,17 +104,21 @@ def test_batch_decoding_equals_the_rosbags_decoder(tmp_path):
             np.testing.assert_array_equal(rec.data, ref.data)
             continue
         stamp = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
-        if kind == 'tacho':                       # the arguments localizer_input.handle passes
-            assert rec == (stamp, float(msg.distance_m), int(msg.direction), float(msg.speed_mps))
+        ref = to_record(kind, msg)                # the record localizer_input.handle feeds
+        if kind == 'tacho':
+            assert rec == ref == TachoInput(stamp, float(msg.distance_m), int(msg.direction), float(msg.speed_mps))
         elif kind == 'fix':
-            assert rec[:3] == (stamp, msg.latitude, msg.longitude) and rec[4] == (msg.status.status > -1)
+            assert (rec.stamp_ns, rec.lat_deg, rec.lon_deg, rec.has_fix) == \
+                   (ref.stamp_ns, ref.lat_deg, ref.lon_deg, ref.has_fix) == \
+                   (stamp, msg.latitude, msg.longitude, msg.status.status > -1)
             if msg.position_covariance_type == 0:
-                assert rec[3] is None
+                assert rec.covariance_enu is None and ref.covariance_enu is None
             else:
-                np.testing.assert_array_equal(rec[3], msg.position_covariance)
+                np.testing.assert_array_equal(rec.covariance_enu, msg.position_covariance)
+                np.testing.assert_array_equal(ref.covariance_enu, msg.position_covariance)
         elif np.isfinite(msg.twist.linear.x):
-            assert rec == (stamp, msg.twist.linear.x, msg.twist.linear.y)
+            assert rec == ref == VelocityInput(stamp, msg.twist.linear.x, msg.twist.linear.y)
         else:
-            assert rec is None                    # handle() skips a non-finite velocity
+            assert rec is None and ref is None    # a non-finite velocity is skipped
     assert lazy == 60 - 3           # a full decode where the layout changed: first, new frame id, new channels
     assert bool(fast[7 * 4][1].clipped.any())                  # the clipped block

@@ -21,6 +21,7 @@ import numpy as np
 
 from crossing_detector.fusion import PSI
 from crossing_detector.localizer import Localizer, LocalizerConfig
+from crossing_detector.localizer_records import fix_record, tacho_record, velocity_record
 from crossing_detector.register import Register
 
 CONFIG = Path(__file__).resolve().parents[2] / 'crossing_sim_bridge' / 'config'
@@ -29,19 +30,25 @@ HEADING_ERROR_DEG = 25.0
 TARGET_S = 10.0
 
 
-def feed_coach_event(loc: Localizer, ev) -> list:
-    """One `crossing_sim_bridge.coach_run.Event` into a `Localizer` core (as the node would)."""
+def coach_record(ev):
+    """One `crossing_sim_bridge.coach_run` event as a localizer input record (by the same rules as
+    the node's messages: `localizer_records.fix_record`, `velocity_record`)."""
     from crossing_sim_bridge.coach_run import SimFix, SimVelocity, SimTacho
     m = ev.payload
     if isinstance(m, SimTacho):
         r = m.reading
-        return loc.on_tacho(r.stamp_ns, r.distance_m, r.direction, r.speed_mps)
+        return tacho_record(r.stamp_ns, r.distance_m, r.direction, r.speed_mps)
     if isinstance(m, SimFix):
-        cov = None if m.covariance_type == 0 else np.array(m.covariance_m2, float)
-        return loc.on_fix(m.stamp_ns, m.latitude_deg, m.longitude_deg, cov, has_fix=m.status >= 0)
+        return fix_record(m.stamp_ns, m.latitude_deg, m.longitude_deg, m.covariance_m2, m.covariance_type, m.status)
     if isinstance(m, SimVelocity):
-        return loc.on_velocity(m.stamp_ns, m.east_mps, m.north_mps)
-    return loc.on_block(m)
+        return velocity_record(m.stamp_ns, m.east_mps, m.north_mps)
+    return m
+
+
+def feed_coach_event(loc: Localizer, ev) -> list:
+    """One `crossing_sim_bridge.coach_run` event into a `Localizer` core (as the node would)."""
+    record = coach_record(ev)
+    return [] if record is None else loc.feed(record)
 
 
 def _transients(sc, heading_errors_s: tuple[float, ...]) -> list[tuple[str, float, float]]:

@@ -1,0 +1,66 @@
+"""The odometer's recent history: distance at any recent time (the latency correction of GPS
+measurements and the along-track position of every buffered ABA sample, thesis 5.2.1)."""
+from __future__ import annotations
+
+import numpy as np
+
+
+class OdometerHistory:
+    """Ring buffer of (stamp_ns, signed odometer distance) pairs: distance at any recent time."""
+
+    def __init__(self, size: int) -> None:
+        self._t = np.zeros(size, dtype=np.int64)
+        self._d = np.zeros(size, dtype=np.float64)
+        self._n = 0
+        self._head = 0            # next write position
+        self.speed_mps: float | None = None   # latest reported signed speed (extrapolation)
+
+    def __len__(self) -> int:
+        return min(self._n, self._t.size)
+
+    def append(self, t_ns: int, d_m: float) -> None:
+        self._t[self._head] = t_ns
+        self._d[self._head] = d_m
+        self._head = (self._head + 1) % self._t.size
+        self._n += 1
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        """(stamps_ns, distances_m) in time order."""
+        n = len(self)
+        idx = (self._head - n + np.arange(n)) % self._t.size
+        return self._t[idx], self._d[idx]
+
+    @property
+    def latest(self) -> tuple[int, float]:
+        i = (self._head - 1) % self._t.size
+        return int(self._t[i]), float(self._d[i])
+
+    def rate_mps(self, t_ns: int | None = None, span_ns: int = 200_000_000) -> float:
+        """Signed odometer rate over `span_ns` centred on `t_ns` as far as the history reaches
+        (default: ending at the latest sample)."""
+        t, d = self.arrays()
+        if t.size < 2:
+            return 0.0
+        if t_ns is None:
+            t1 = int(t[-1])
+        else:
+            t1 = min(int(t_ns) + span_ns // 2, int(t[-1]))
+        t0 = max(t1 - span_ns, int(t[0]))
+        if t1 <= t0:
+            return 0.0
+        d0, d1 = np.interp([t0, t1], t, d)
+        return float((d1 - d0) / ((t1 - t0) * 1e-9))
+
+    def distance_at(self, t_ns) -> np.ndarray:
+        """Odometer at the given stamps: interpolated inside the history, extrapolated with the
+        latest rate after it, clamped before its start."""
+        t, d = self.arrays()
+        q = np.asarray(t_ns, dtype=np.int64)
+        if t.size == 0:
+            raise ValueError('no odometer data yet')
+        out = np.interp(q.astype(np.float64), t.astype(np.float64), d)
+        after = q > t[-1]
+        if np.any(after):
+            rate = self.rate_mps() if self.speed_mps is None else self.speed_mps
+            out = np.where(after, d[-1] + rate * (q - t[-1]) * 1e-9, out)
+        return out
