@@ -185,7 +185,18 @@ class AbaDecoder:
                 _ABA_FIXED.unpack_from(cdr, fixed_at)[3] != n or \
                 not np.array_equal(np.frombuffer(cdr, '<f4', n_ch * n, data_at).reshape(n_ch, n), block.data):
             return None
-        return _AbaTemplate(block, len(cdr), fixed_at, tuple(ranges), data_at, cdr)
+        return _AbaTemplate(block, len(cdr), fixed_at, _merged(ranges), data_at, cdr)
+
+
+def _merged(ranges: list[tuple[int, int]]) -> tuple[tuple[int, int], ...]:
+    """Byte ranges with adjacent ones joined (fewer comparisons per message, the same bytes)."""
+    out: list[tuple[int, int]] = []
+    for a, b in sorted(ranges):
+        if out and a <= out[-1][1]:
+            out[-1] = (out[-1][0], max(out[-1][1], b))
+        else:
+            out.append((a, b))
+    return tuple(out)
 
 
 def _channel_ranges(cdr: bytes, pos: int, n_ch: int) -> list[tuple[int, int]]:

@@ -63,6 +63,8 @@ from .odometer_history import OdometerHistory
 
 E, N, PSI, KAPPA, SCALE, BE, BN = range(7)
 NS = 7
+_EYE = np.eye(NS)
+_EYE.flags.writeable = False
 
 
 @dataclass
@@ -425,12 +427,13 @@ class PositionFilter:
             return
         cfg = self.config
         scaled = self.source != 'gps'             # GPS-speed distance is not the wheel's
-        psi, kappa = self.x[PSI], self.x[KAPPA]
-        k = self.x[SCALE] if scaled else 1.0
+        x = self.x
+        psi, kappa = float(x[PSI]), float(x[KAPPA])
+        k = float(x[SCALE]) if scaled else 1.0
         s = k * dd
         mid = psi + 0.5 * kappa * s
         sm, cm = math.sin(mid), math.cos(mid)
-        F = np.eye(NS)
+        F = _EYE.copy()
         F[E, PSI], F[N, PSI] = s * cm, -s * sm
         F[E, KAPPA], F[N, KAPPA] = 0.5 * s * s * cm, -0.5 * s * s * sm
         if scaled:
@@ -441,23 +444,24 @@ class PositionFilter:
         a = abs(s)
         decay = math.exp(-a / cfg.curvature_length_m)
         F[KAPPA, KAPPA] = decay
-        self.x[E] += s * sm
-        self.x[N] += s * cm
-        self.x[PSI] = wrap_angle(psi + kappa * s)
-        self.x[KAPPA] = kappa * decay
-        inc = 0.5 * self.P[PSI, PSI] * a
+        x[E] += s * sm
+        x[N] += s * cm
+        x[PSI] = wrap_angle(psi + kappa * s)
+        x[KAPPA] = kappa * decay
+        P = self.P
+        inc = 0.5 * float(P[PSI, PSI]) * a
         coherent = (self._slack_m + inc) ** 2 - self._slack_m ** 2
         self._slack_m += inc
         noise = cfg.odometer_noise_m_per_sqrt_m if scaled else cfg.gps_odometer_noise_m_per_sqrt_m
-        q_pos = np.diag([noise ** 2 * a + coherent,
-                         cfg.lateral_noise_m_per_sqrt_m ** 2 * a])
+        q_pos = np.array([[noise ** 2 * a + coherent, 0.0], [0.0, cfg.lateral_noise_m_per_sqrt_m ** 2 * a]])
         r = np.array([[sm, -cm], [cm, sm]])          # (along, left) -> (east, north)
-        Q = np.zeros((NS, NS))
-        Q[:2, :2] = r @ q_pos @ r.T
-        Q[PSI, PSI] = cfg.heading_noise_rad_per_sqrt_m ** 2 * a
-        Q[KAPPA, KAPPA] = cfg.curvature_sigma_per_m ** 2 * (1.0 - decay ** 2)
-        Q[SCALE, SCALE] = cfg.scale_noise_per_sqrt_m ** 2 * a
-        self.P = F @ self.P @ F.T + Q
+        # P := F P F' + Q, Q adding to its non-zero entries only (the rest of Q is zero)
+        P = F @ P @ F.T
+        P[:2, :2] += r @ q_pos @ r.T
+        P[PSI, PSI] += cfg.heading_noise_rad_per_sqrt_m ** 2 * a
+        P[KAPPA, KAPPA] += cfg.curvature_sigma_per_m ** 2 * (1.0 - decay ** 2)
+        P[SCALE, SCALE] += cfg.scale_noise_per_sqrt_m ** 2 * a
+        self.P = P
 
     def _update(self, y: np.ndarray, H: np.ndarray, R: np.ndarray, gate2: float,
                 gate_R: np.ndarray | None = None) -> float | None:
@@ -471,6 +475,6 @@ class PositionFilter:
         K = self.P @ H.T @ Sinv
         self.x = self.x + K @ y
         self.x[PSI] = wrap_angle(self.x[PSI])
-        I_KH = np.eye(NS) - K @ H
+        I_KH = _EYE - K @ H
         self.P = I_KH @ self.P @ I_KH.T + K @ R @ K.T     # Joseph form: stays symmetric positive
         return None

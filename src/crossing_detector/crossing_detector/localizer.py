@@ -100,6 +100,8 @@ class Localizer:
         self._tacho_seen_ns: int | None = None
         self._gps_odo_m = 0.0                 # distance integrated from GPS speed (no tacho)
         self._last_vel_ns: int | None = None
+        self._behind_key: tuple | None = None
+        self._behind_m = 0.0
         self._queue = InputQueue(len(INPUT_KINDS), int(config.stream_silence_s * 1e9), MAX_QUEUED)
 
     # ---- inputs -------------------------------------------------------------------------------
@@ -162,15 +164,17 @@ class Localizer:
         if not self.filter.initialized:
             return []
         f = self.filter
-        sigma_lat = f.sigma_along_m(f.motion_heading_rad + math.pi / 2)
+        trigger_m = self._trigger_m()
         out: list[Passage] = []
-        for trig in self.trigger.step(f.position_en, f.motion_heading_rad, self._trigger_m(),
-                                      sigma_lat, math.sqrt(max(f.P[PSI, PSI], 0.0))):
-            if len(self._pending) >= max(8, len(self.register)):   # bounded: emit, never drop
-                out.extend(self._extract(self._pending.pop(0)))
-            self._pending.append(_Pending(trig, f.motion_sign, int(stamp_ns), f.position_en, f.P.copy(),
-                                          f.odometer_m, f.distance_scale, f.trusted))
-        return out + self._emit_ready(stamp_ns)
+        if not self.trigger.idle(f.x, trigger_m):      # a crossing within reach
+            sigma_lat = f.sigma_along_m(f.motion_heading_rad + math.pi / 2)
+            for trig in self.trigger.step(f.x, f.motion_heading_rad, trigger_m, sigma_lat,
+                                          math.sqrt(max(f.P[PSI, PSI], 0.0))):
+                if len(self._pending) >= max(8, len(self.register)):   # bounded: emit, never drop
+                    out.extend(self._extract(self._pending.pop(0)))
+                self._pending.append(_Pending(trig, f.motion_sign, int(stamp_ns), f.position_en, f.P.copy(),
+                                              f.odometer_m, f.distance_scale, f.trusted))
+        return out + self._emit_ready(stamp_ns) if self._pending else out
 
     def _fix(self, r: FixInput) -> None:
         self._stream_ns = max(self._stream_ns, r.stamp_ns)
@@ -242,9 +246,11 @@ class Localizer:
     def _trigger_m(self) -> float:
         """Antenna distance past a nose tip when the last wheel has run window + search margin."""
         f = self.filter
-        pos = wheel_positions_m([c for c in self.ring.channels if c.axis == 'vertical'], f.motion_sign)
-        behind = -min(pos.values()) if pos else 0.0
-        return self.config.window_after_m + self._half_width_m(f.sigma_along_m(f.motion_heading_rad)) + behind
+        key = (self.ring.channels, f.motion_sign)
+        if key != self._behind_key:            # the rearmost vertical channel behind the antenna
+            pos = wheel_positions_m([c for c in key[0] if c.axis == 'vertical'], f.motion_sign)
+            self._behind_key, self._behind_m = key, (-min(pos.values()) if pos else 0.0)
+        return self.config.window_after_m + self._half_width_m(f.sigma_along_m(f.motion_heading_rad)) + self._behind_m
 
     def _emit_ready(self, now_ns: int) -> list[Passage]:
         out: list[Passage] = []
@@ -274,16 +280,27 @@ class Localizer:
         sigma = math.hypot(f.sigma_along_m(heading, pend.P), math.sqrt(max(pend.P[SCALE, SCALE], 0.0)) * abs(x_now))
         hw = self._half_width_m(sigma)
         k, c, d_now = pend.distance_scale, pend.motion_sign, pend.odometer_m
-        index = np.arange(self.ring.start_index, self.ring.end_index, dtype=np.int64)
-        stamps = self.ring.stamp_of(index)
-        x_ant = x_now + c * k * (f.history.distance_at(stamps) - d_now)
         expected = cfg.impact_offset_facing_m if direction == 'facing' else cfg.impact_offset_trailing_m
         positions = wheel_positions_m([ch for ch, _ in channels], c)
+
+        def x_antenna(stamps_ns: np.ndarray) -> np.ndarray:
+            return x_now + c * k * (f.history.distance_at(stamps_ns) - d_now)
+
+        # only the samples that can fall into a window (the whole ring cut into the same windows)
+        ring = self.ring
+        lo_m, hi_m = -cfg.window_before_m - hw, cfg.window_after_m + hw
+        i0, i1 = ring.span_where(x_antenna, lo_m - max(positions.values()), hi_m - min(positions.values()),
+                                 f.history.arrays()[0])
+        index = np.arange(i0, i1, dtype=np.int64)
+        stamps = ring.stamp_of(index)
+        x_ant = x_antenna(stamps)
+        last_ns = int(ring.stamp_of(np.array([ring.end_index - 1]))[0]) if ring.end_index > ring.start_index else 0
+        ends = (ring.start_index, ring.end_index, last_ns)
         out, shifts = [], []
         for ch, wheel in channels:
             x = x_ant + positions[ch.name]
             p, found = self._window(crossing, direction, ch, wheel, index, stamps, x, expected, hw, sigma, fs, k,
-                                     pend.trusted)
+                                     pend.trusted, ends)
             self.stats.passages += 1
             self.stats.incomplete += not p.complete
             out.append(p)
@@ -316,8 +333,10 @@ class Localizer:
         return sample_index
 
     def _window(self, crossing, direction, ch, wheel, index, stamps, x, expected, hw, sigma,
-                fs, k, trusted: bool) -> tuple[Passage, bool]:
-        """One channel's window; also whether its impact was found clearly (for the feedback)."""
+                fs, k, trusted: bool, ends: tuple[int, int, int]) -> tuple[Passage, bool]:
+        """One channel's window; also whether its impact was found clearly (for the feedback).
+        `index`, `stamps`, `x`: the samples that can fall into it; `ends`: the ring's first and
+        end sample index and its last sample's stamp."""
         cfg, f = self.config, self.filter
         flags: list[str] = []
         lo_m, hi_m = -cfg.window_before_m - hw, cfg.window_after_m + hw
@@ -354,8 +373,7 @@ class Localizer:
             a = b = 0
             data = np.zeros(0, np.float32)
             dist = np.zeros(0, np.float32)
-            stamp = int(stamps[-1]) if stamps.size else 0
-            first = int(index[0]) if index.size else 0
+            first, _, stamp = ends
             flags.append('truncated')
             impact_index = 0
             speed = abs(k * f.history.rate_mps())
@@ -363,7 +381,7 @@ class Localizer:
             a, b = int(win[0]), int(win[-1]) + 1
             cut = self.ring.cut(ch.name, int(index[a]), int(index[b - 1]) + 1)
             data, dist = cut.data, corrected[a:b].astype(np.float32)
-            if a == 0 or b == corrected.size:        # the window runs into the ring's ends
+            if index[a] == ends[0] or index[b - 1] + 1 == ends[1]:     # the window runs into the ring's ends
                 flags.append('truncated')
             if cut.missing:
                 flags.append('missing_samples')

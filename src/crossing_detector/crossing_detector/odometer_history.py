@@ -6,34 +6,44 @@ import numpy as np
 
 
 class OdometerHistory:
-    """Ring buffer of (stamp_ns, signed odometer distance) pairs: distance at any recent time."""
+    """The latest `size` (stamp_ns, signed odometer distance) pairs: distance at any recent time.
+
+    Kept contiguous in a buffer of twice the size (compacted when it fills), so reading the
+    history in time order is a view, not a gather."""
 
     def __init__(self, size: int) -> None:
-        self._t = np.zeros(size, dtype=np.int64)
-        self._d = np.zeros(size, dtype=np.float64)
-        self._n = 0
-        self._head = 0            # next write position
+        self.size = size
+        self._t = np.zeros(2 * size, dtype=np.int64)
+        self._d = np.zeros(2 * size, dtype=np.float64)
+        self._lo = 0              # first valid entry
+        self._hi = 0              # next write position
+        self._latest: tuple[int, float] = (0, 0.0)
         self.speed_mps: float | None = None   # latest reported signed speed (extrapolation)
 
     def __len__(self) -> int:
-        return min(self._n, self._t.size)
+        return self._hi - self._lo
 
     def append(self, t_ns: int, d_m: float) -> None:
-        self._t[self._head] = t_ns
-        self._d[self._head] = d_m
-        self._head = (self._head + 1) % self._t.size
-        self._n += 1
+        if self._hi == self._t.size:                 # full: keep the newest size - 1 at the front
+            keep = self.size - 1
+            self._t[:keep] = self._t[self._hi - keep:self._hi]
+            self._d[:keep] = self._d[self._hi - keep:self._hi]
+            self._lo, self._hi = 0, keep
+        self._t[self._hi] = t_ns
+        self._d[self._hi] = d_m
+        self._hi += 1
+        self._lo = max(self._lo, self._hi - self.size)
+        self._latest = (int(t_ns), float(d_m))
 
     def arrays(self) -> tuple[np.ndarray, np.ndarray]:
-        """(stamps_ns, distances_m) in time order."""
-        n = len(self)
-        idx = (self._head - n + np.arange(n)) % self._t.size
-        return self._t[idx], self._d[idx]
+        """(stamps_ns, distances_m) in time order (read-only views, valid until the next append)."""
+        t, d = self._t[self._lo:self._hi], self._d[self._lo:self._hi]
+        t.flags.writeable = d.flags.writeable = False
+        return t, d
 
     @property
     def latest(self) -> tuple[int, float]:
-        i = (self._head - 1) % self._t.size
-        return int(self._t[i]), float(self._d[i])
+        return self._latest
 
     def rate_mps(self, t_ns: int | None = None, span_ns: int = 200_000_000) -> float:
         """Signed odometer rate over `span_ns` centred on `t_ns` as far as the history reaches

@@ -64,7 +64,7 @@ class Triggered:
 
 
 class RegisterPlane:
-    """The register in the local plane, with a vectorised passage test."""
+    """The register in the local plane (nose tips, through-route headings and unit vectors)."""
 
     def __init__(self, register: Register, plane: LocalPlane) -> None:
         self.crossings = register.crossings
@@ -74,19 +74,6 @@ class RegisterPlane:
         self.en = np.stack([np.asarray(e, float), np.asarray(n, float)], axis=-1)
         self.heading_rad = np.radians([c.heading_deg for c in self.crossings])
         self.unit = heading_unit(self.heading_rad)
-
-    def frame(self, point_en: np.ndarray, motion_heading_rad: float):
-        """Per crossing: (facing mask, along-track x of the point, lateral offset, |cos| between
-        running direction and through route)."""
-        m = np.array([math.sin(motion_heading_rad), math.cos(motion_heading_rad)])
-        cos_dir = self.unit @ m
-        facing = cos_dir >= 0
-        sign = np.where(facing, 1.0, -1.0)
-        d = np.asarray(point_en, float)[None, :] - self.en
-        along = sign * np.einsum('ij,ij->i', d, self.unit)
-        # left of the running direction (sign * u rotated +90 deg)
-        lateral = sign * (-d[:, 0] * self.unit[:, 1] + d[:, 1] * self.unit[:, 0])
-        return facing, along, lateral, np.abs(cos_dir)
 
     def along_of(self, index: int, point_en: np.ndarray, direction: str) -> float:
         """Along-track x of a point past crossing `index`'s nose tip, for a passage direction."""
@@ -108,6 +95,8 @@ class PassageTrigger:
     the line does not invent a second passage.
     """
 
+    CANDIDATE_MARGIN_M = 50.0     # the candidate set is rebuilt after the antenna moved this far
+
     def __init__(self, geometry: RegisterPlane, lateral_tolerance_m: float,
                  max_heading_error_deg: float, rearm_m: float) -> None:
         self.geometry = geometry
@@ -116,29 +105,64 @@ class PassageTrigger:
         self.rearm_m = rearm_m
         self._armed: dict[int, str] = {}      # crossing index -> direction it is approached in
         self._quiet: dict[int, str] = {}      # crossing index -> direction it fired for
+        self._en = geometry.en.tolist()
+        self._unit = geometry.unit.tolist()
+        self._centre: tuple[float, float] | None = None   # where the candidate set was built
+        self._radius_m = 0.0
+        self._candidates: list[int] = []
 
-    def step(self, antenna_en: np.ndarray, motion_heading_rad: float, trigger_m: float,
+    def _near_candidates(self, east_m: float, north_m: float, reach_m: float) -> list[int]:
+        """Crossings that can be within `reach_m` of the antenna: those within a radius of where
+        the set was built; every other crossing is farther than `reach_m` (triangle inequality)."""
+        c = self._centre
+        if c is None or math.hypot(east_m - c[0], north_m - c[1]) + reach_m > self._radius_m:
+            self._centre = (east_m, north_m)
+            self._radius_m = reach_m + self.CANDIDATE_MARGIN_M
+            d = np.hypot(self.geometry.en[:, 0] - east_m, self.geometry.en[:, 1] - north_m)
+            self._candidates = [int(i) for i in np.flatnonzero(d <= self._radius_m)]
+        return self._candidates
+
+    def idle(self, antenna_en, trigger_m: float) -> bool:
+        """True when a `step` at this antenna position would neither fire nor change any state
+        (no crossing within reach, nothing armed or quiet): the caller may skip it."""
+        return not (self._armed or self._quiet or
+                    self._near_candidates(float(antenna_en[0]), float(antenna_en[1]), self.rearm_m + trigger_m))
+
+    def step(self, antenna_en, motion_heading_rad: float, trigger_m: float,
              lateral_sigma_m: float = 0.0, heading_sigma_rad: float = 0.0) -> list[Triggered]:
-        facing, along, lateral, cos_dir = self.geometry.frame(antenna_en, motion_heading_rad)
-        direction = np.where(facing, 'facing', 'trailing')
-        near = np.abs(along) <= self.rearm_m + trigger_m
-        for i in list(self._quiet):
-            if not near[i] or direction[i] != self._quiet[i]:
-                del self._quiet[i]
+        """The along-track, lateral and heading test (`RegisterPlane.frame`) for the crossings
+        within reach only, in scalar arithmetic."""
+        east, north = float(antenna_en[0]), float(antenna_en[1])
+        reach = self.rearm_m + trigger_m
+        mx, my = math.sin(motion_heading_rad), math.cos(motion_heading_rad)
         tol = max(self.lateral_tolerance_m, 3.0 * lateral_sigma_m)
         min_cos = math.cos(min(max(self.max_heading_error_rad, 3.0 * heading_sigma_rad), math.radians(80.0)))
-        abeam = near & (np.abs(lateral) <= tol) & (cos_dir >= min_cos)
+        near: dict[int, tuple[str, float, bool]] = {}      # index -> (direction, along, abeam)
+        for i in self._near_candidates(east, north, reach):
+            ux, uy = self._unit[i]
+            cos_dir = ux * mx + uy * my
+            sign = 1.0 if cos_dir >= 0 else -1.0
+            dx, dy = east - self._en[i][0], north - self._en[i][1]
+            along = sign * (dx * ux + dy * uy)
+            if abs(along) <= reach:
+                lateral = sign * (-dx * uy + dy * ux)
+                near[i] = ('facing' if cos_dir >= 0 else 'trailing', along,
+                           abs(lateral) <= tol and abs(cos_dir) >= min_cos)
+        for i in list(self._quiet):
+            if i not in near or near[i][0] != self._quiet[i]:
+                del self._quiet[i]
         out: list[Triggered] = []
-        for i in map(int, np.flatnonzero(near)):
+        for i in sorted(near):
+            direction, along, abeam = near[i]
             if i in self._quiet:
                 continue
-            if along[i] < trigger_m:
-                self._armed[i] = str(direction[i])
-            elif self._armed.get(i) == direction[i] and abeam[i]:
+            if along < trigger_m:
+                self._armed[i] = direction
+            elif self._armed.get(i) == direction and abeam:
                 del self._armed[i]
-                self._quiet[i] = str(direction[i])
-                out.append(Triggered(i, str(direction[i])))
+                self._quiet[i] = direction
+                out.append(Triggered(i, direction))
         for i in list(self._armed):
-            if not near[i] or direction[i] != self._armed[i]:
+            if i not in near or near[i][0] != self._armed[i]:
                 del self._armed[i]
         return out

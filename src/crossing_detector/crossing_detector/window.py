@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections import deque
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 
@@ -107,3 +108,36 @@ class AbaRing:
             have[lo - start_index:hi - start_index] = True
             clipped = clipped or bool(b.clipped[ch])
         return Cut(data=data, missing=int(n - have.sum()), clipped=clipped)
+
+    def span_where(self, x_of_stamp: Callable[[np.ndarray], np.ndarray], lo: float, hi: float,
+                   knots_ns: np.ndarray, margin: float = 1e-6) -> tuple[int, int]:
+        """Sample index range ``[i0, i1)`` that holds every buffered sample whose ``x_of_stamp(stamp)``
+        lies in ``[lo, hi]``, for an `x` that is affine in time between `knots_ns` (the odometer
+        history: `x` is its linear interpolation): `x` is evaluated on a grid of block edges and the
+        samples around each knot only, and between two grid points it is monotone, so the range
+        is exact (to `margin`). An empty range is ``(start_index, start_index)``."""
+        if not self._blocks:
+            return 0, 0
+        first, t = self.stamps()
+        if np.any(np.diff(t) < 0):                                 # stamps went back: no shortcut
+            return self.start_index, self.end_index
+        last = np.append(first[1:] - 1, self.end_index - 1)       # segment b: [first[b], last[b]]
+        fs = self.sample_rate_hz
+        knots = np.asarray(knots_ns, dtype=np.int64)
+        knots = knots[(knots >= t[0]) & (knots <= t[-1] + (last[-1] - first[-1] + 1) * 1e9 / fs)]
+        parts = [first, last]
+        seg = np.searchsorted(t, knots, side='right') - 1
+        for s_ in (seg, np.maximum(seg - 1, 0)):                  # and the previous block (stamp jitter)
+            near = first[s_] + np.floor((knots - t[s_]) * fs / 1e9).astype(np.int64)
+            parts += [np.clip(near + d, first[s_], last[s_]) for d in (-1, 0, 1, 2)]
+        grid = np.concatenate(parts)
+        grid = np.unique(grid)
+        xg = x_of_stamp(self.stamp_of(grid))
+        if grid.size == 1:
+            hit = np.array([xg[0] >= lo - margin and xg[0] <= hi + margin])
+            return (int(grid[0]), int(grid[0]) + 1) if hit[0] else (self.start_index, self.start_index)
+        a, b = xg[:-1], xg[1:]
+        hit = np.flatnonzero((np.minimum(a, b) - margin <= hi) & (np.maximum(a, b) + margin >= lo))
+        if hit.size == 0:
+            return self.start_index, self.start_index
+        return int(grid[hit[0]]), int(grid[hit[-1] + 1]) + 1
