@@ -1,0 +1,58 @@
+"""`AbaRing.span_where` (the samples a passage window can take) against the brute-force scan of
+every buffered sample, for odometer histories with a reversal, stand-still, extrapolation after the
+latest reading and ABA gaps."""
+import numpy as np
+import pytest
+
+from aba_acquisition.channels import Block, ChannelInfo
+from crossing_detector.odometer_history import OdometerHistory
+from crossing_detector.window import AbaRing
+
+CH = (ChannelInfo(name='a1_left_z', axle=1, side='left', axis='vertical', offset_from_gps_m=1.0),)
+FS = 2560.0
+
+
+def ring_and_history(seed: int):
+    rng = np.random.default_rng(seed)
+    ring = AbaRing(30.0)
+    t0, first = 1_000_000_000, 0
+    for i in range(16):
+        n = 2560                                          # 1 s blocks: a reversal inside a block
+        if i in (5, 11):
+            first += 300                                  # a gap in the sample index
+        jitter = int(rng.integers(-20_000, 20_000))       # stamp jitter of the block [ns]
+        ring.push(Block(sequence=i, first_sample_index=first, sample_rate_hz=FS,
+                        stamp_ns=t0 + int(first * 1e9 / FS) + jitter, channels=CH,
+                        data=np.zeros((1, n), np.float32)))
+        first += n
+    h = OdometerHistory(4096)
+    end_ns = t0 + int(first * 1e9 / FS)
+    stamps = np.sort(rng.integers(t0 - 200_000_000, end_ns - 300_000_000, 400))
+    # forward, back (sharp reversals), stand-still, forward again
+    speed = np.select([stamps < t0 + 3.3e9, stamps < t0 + 6.7e9, stamps < t0 + 8.2e9], [12.0, -8.0, 0.0], 10.0)
+    d = np.concatenate([[0.0], np.cumsum(speed[1:] * np.diff(stamps) * 1e-9)])
+    for t, v in zip(stamps, d):
+        h.append(int(t), float(v))
+    h.speed_mps = 9.0
+    return ring, h
+
+
+@pytest.mark.parametrize('seed', range(6))
+def test_span_holds_every_sample_in_the_interval(seed):
+    ring, h = ring_and_history(seed)
+    x_of = lambda s: 3.0 + 1.01 * (h.distance_at(s) - 20.0)   # noqa: E731
+    index = np.arange(ring.start_index, ring.end_index, dtype=np.int64)
+    x = x_of(ring.stamp_of(index))
+    rng = np.random.default_rng(100 + seed)
+    turns = np.flatnonzero(np.diff(np.sign(np.diff(x))) != 0) + 1     # where the coach turned
+    assert turns.size >= 2
+    intervals = [(float(x[i]) - 0.05, float(x[i]) + 0.05) for i in turns]   # just around a turning point
+    intervals += [(lo, lo + float(rng.uniform(0.0, 6.0))) for lo in rng.uniform(x.min() - 2, x.max(), 40)]
+    for lo, hi in intervals:
+        i0, i1 = ring.span_where(x_of, lo, hi, h.arrays()[0])
+        hit = index[(x >= lo) & (x <= hi)]
+        if hit.size == 0:
+            assert i0 == i1 or not np.any((x[i0 - index[0]:i1 - index[0]] >= lo) & (x[i0 - index[0]:i1 - index[0]] <= hi))
+        else:
+            assert i0 <= hit[0] and hit[-1] < i1, (lo, hi, i0, i1, hit[0], hit[-1])
+        assert ring.start_index <= i0 <= i1 <= ring.end_index
