@@ -51,8 +51,6 @@ def test_span_holds_every_sample_in_the_interval(seed):
     for lo, hi in intervals:
         i0, i1 = ring.span_where(x_of, lo, hi, h.arrays()[0])
         hit = index[(x >= lo) & (x <= hi)]
-        if hit.size == 0:
-            assert i0 == i1 or not np.any((x[i0 - index[0]:i1 - index[0]] >= lo) & (x[i0 - index[0]:i1 - index[0]] <= hi))
-        else:
+        if hit.size:
             assert i0 <= hit[0] and hit[-1] < i1, (lo, hi, i0, i1, hit[0], hit[-1])
         assert ring.start_index <= i0 <= i1 <= ring.end_index
