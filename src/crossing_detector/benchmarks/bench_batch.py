@@ -16,6 +16,7 @@ import argparse
 import cProfile
 import importlib
 import io
+import os
 import pstats
 import subprocess
 import sys
@@ -112,7 +113,8 @@ def main() -> int:
             diff = differences(old, new, args.tolerance)
             ok = ok and not diff
             rows.append((bag.name, n_ch, info.duration_s, len(new), t_old, t_new, diff))
-        print(f'\nbaseline: git {args.baseline}; CPU time, best of {args.repeat}')
+        print(f'\nbaseline: git {args.baseline}; CPU time, best of {args.repeat}; load average '
+              f'{os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs')
         print('| run | channels | recorded [s] | passages | baseline [s] | x real time | now [s] | x real time '
               '| speed-up | same passages |')
         print('|---|---|---|---|---|---|---|---|---|---|')

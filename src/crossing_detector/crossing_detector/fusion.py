@@ -416,7 +416,7 @@ class PositionFilter:
         if tau == 0:
             return
         a = math.exp(-dt / tau)
-        F = np.eye(NS)
+        F = _EYE.copy()
         F[BE, BE] = F[BN, BN] = a
         self.x[BE:BN + 1] *= a
         self.P = F @ self.P @ F.T

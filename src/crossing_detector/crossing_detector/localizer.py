@@ -164,11 +164,12 @@ class Localizer:
         if not self.filter.initialized:
             return []
         f = self.filter
-        trigger_m = self._trigger_m()
+        heading = f.motion_heading_rad
+        trigger_m = self._trigger_m(heading)
         out: list[Passage] = []
         if not self.trigger.idle(f.x, trigger_m):      # a crossing within reach
-            sigma_lat = f.sigma_along_m(f.motion_heading_rad + math.pi / 2)
-            for trig in self.trigger.step(f.x, f.motion_heading_rad, trigger_m, sigma_lat,
+            sigma_lat = f.sigma_along_m(heading + math.pi / 2)
+            for trig in self.trigger.step(f.x, heading, trigger_m, sigma_lat,
                                           math.sqrt(max(f.P[PSI, PSI], 0.0))):
                 if len(self._pending) >= max(8, len(self.register)):   # bounded: emit, never drop
                     out.extend(self._extract(self._pending.pop(0)))
@@ -243,14 +244,14 @@ class Localizer:
         c = self.config
         return float(min(max(c.search_sigmas * sigma_m, c.min_search_m), c.max_search_m))
 
-    def _trigger_m(self) -> float:
+    def _trigger_m(self, motion_heading_rad: float) -> float:
         """Antenna distance past a nose tip when the last wheel has run window + search margin."""
         f = self.filter
         key = (self.ring.channels, f.motion_sign)
         if key != self._behind_key:            # the rearmost vertical channel behind the antenna
             pos = wheel_positions_m([c for c in key[0] if c.axis == 'vertical'], f.motion_sign)
             self._behind_key, self._behind_m = key, (-min(pos.values()) if pos else 0.0)
-        return self.config.window_after_m + self._half_width_m(f.sigma_along_m(f.motion_heading_rad)) + self._behind_m
+        return self.config.window_after_m + self._half_width_m(f.sigma_along_m(motion_heading_rad)) + self._behind_m
 
     def _emit_ready(self, now_ns: int) -> list[Passage]:
         out: list[Passage] = []
