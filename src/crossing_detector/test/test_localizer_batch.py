@@ -8,6 +8,7 @@ from crossing_detector.localizer_input import TOPICS, handle, to_record
 from crossing_detector.localizer_records import TachoInput, VelocityInput
 from crossing_detector.localizer_sim import T0_NS, SimulatedRun, SimConfig, SimCrossing, to_message
 from crossing_detector.register import Register
+from sim_bag import write_run_bag
 
 ROUTE = SimConfig(segments=((600.0, 0.0),), speed_mps=15.0, accel_mps2=1.5, out_and_back=False,
                   crossings=(SimCrossing(200.0, True, 'right'), SimCrossing(380.0, False, 'left')),
@@ -42,14 +43,7 @@ def test_bag_replay_gives_the_live_passages(tmp_path):
 
 def test_bag_without_a_topic_gives_no_passages(tmp_path):
     sc = SimulatedRun(ROUTE)
-    bag = tmp_path / 'no_tacho.mcap'
-    with BagWriter(bag, compression='none') as w:
-        for ev in sc.events():
-            kind, msg = to_message(ev)
-            if kind in ('tacho', 'aba'):
-                continue
-            topic, msgtype = TOPICS[kind]
-            w.write(topic, msgtype, msg, log_time_ns=int(ev[1]))
+    bag = write_run_bag(sc, tmp_path / 'no_tacho.mcap', 'none', kinds=('fix', 'vel'))
     assert localize_bag(bag, Register(sc.crossings)) == []
 
 

@@ -17,6 +17,7 @@ from crossing_detector.batch import localize_bag
 from crossing_detector.localizer import Localizer, LocalizerConfig
 from crossing_detector.localizer_sim import T0_NS, SimulatedRun, feed, two_way_route
 from crossing_detector.register import Register
+from sim_bag import write_run_bag
 
 GOLDEN = Path(__file__).parent / 'data' / 'golden_passages.json'
 # out and back (a reversal), curves of R 1500/2000 m, a 25 s GPS outage, a 30 m GPS jump, and the
@@ -61,16 +62,8 @@ def test_passages_equal_the_recorded_ones():
 
 def test_the_batch_path_gives_the_recorded_passages(tmp_path):
     """The same run written to a bag and read back by `batch.localize_bag`."""
-    from aba_acquisition.bag import BagWriter
-    from crossing_detector.localizer_input import TOPICS
-    from crossing_detector.localizer_sim import to_message
     sc = SimulatedRun(ROUTE)
-    bag = tmp_path / 'golden.mcap'
-    with BagWriter(bag, compression='zstd') as w:
-        for ev in sc.events():
-            kind, msg = to_message(ev)
-            stamp = ev[1].stamp_ns if kind == 'aba' else ev[1]
-            w.write(*TOPICS[kind], msg, log_time_ns=max(int(stamp), T0_NS))
+    bag = write_run_bag(sc, tmp_path / 'golden.mcap')
     got = fingerprint(localize_bag(bag, Register(sc.crossings), LocalizerConfig(run_id='golden')))
     want = json.loads(GOLDEN.read_text())
     assert len(got) == len(want)
