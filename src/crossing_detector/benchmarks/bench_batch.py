@@ -2,9 +2,10 @@
 """Batch localizer speed (issue 19): `batch.localize_bag` on recorded runs, CPU time per core as a
 multiple of real time, against a named baseline: the same package at another git revision
 (default `BASELINE_REV`, the implementation before the issue-19 speed work), loaded in this
-process under another name. Also checks that both give the same passages (every field; floats
-bit for bit unless `--tolerance` is given) and prints where the time goes (cProfile, top
-functions by own time).
+process under another name. Also checks that both give the same passages: every field, strings
+and integers (sample indices, flags) equal, floats and arrays within `--tolerance` (default 1e-9:
+the filter inverts its 1x1/2x2 innovation covariances in closed form, which rounds the last bits
+differently from LAPACK), and prints where the time goes (cProfile, top functions by own time).
 
     source tools/env.sh
     crossing-sim route SCENARIO.yaml --bag RUN --register REG.csv      # e.g. scenario_benchmark.yaml
@@ -90,7 +91,7 @@ def main() -> int:
                     help='register CSV, once for all bags or once per bag')
     ap.add_argument('--baseline', default=BASELINE_REV, help=f'git revision of the baseline (default {BASELINE_REV})')
     ap.add_argument('--repeat', type=int, default=2)
-    ap.add_argument('--tolerance', type=float, default=0.0)
+    ap.add_argument('--tolerance', type=float, default=1e-9, help='on floats and arrays (default 1e-9)')
     ap.add_argument('--profile', type=int, default=25, help='top functions to print (0: no profile)')
     args = ap.parse_args()
     if len(args.register) not in (1, len(args.bags)):

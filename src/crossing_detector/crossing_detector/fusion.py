@@ -466,9 +466,9 @@ class PositionFilter:
     def _update(self, y: np.ndarray, H: np.ndarray, R: np.ndarray, gate2: float,
                 gate_R: np.ndarray | None = None) -> float | None:
         """Gated Kalman update: None when applied, else the rejected Mahalanobis distance^2."""
-        S = H @ self.P @ H.T + R
-        Sinv = np.linalg.inv(S)
-        G = Sinv if gate_R is None else np.linalg.inv(H @ self.P @ H.T + gate_R)
+        HPH = H @ self.P @ H.T
+        Sinv = _inv_small(HPH + R)
+        G = Sinv if gate_R is None else _inv_small(HPH + gate_R)
         d2 = float(y @ G @ y)
         if d2 > gate2:
             return d2
@@ -478,3 +478,17 @@ class PositionFilter:
         I_KH = _EYE - K @ H
         self.P = I_KH @ self.P @ I_KH.T + K @ R @ K.T     # Joseph form: stays symmetric positive
         return None
+
+
+def _inv_small(S: np.ndarray) -> np.ndarray:
+    """Inverse of a 1x1 or 2x2 innovation covariance in closed form (LAPACK's call overhead is
+    most of the cost at this size); larger ones by `np.linalg.inv`."""
+    if S.shape == (1, 1):
+        return np.array([[1.0 / S[0, 0]]])
+    if S.shape == (2, 2):
+        a, b, c, d = S.ravel().tolist()
+        det = a * d - b * c
+        if det == 0.0:
+            raise np.linalg.LinAlgError('singular innovation covariance')
+        return np.array([[d / det, -b / det], [-c / det, a / det]])
+    return np.linalg.inv(S)
