@@ -433,17 +433,19 @@ class PositionFilter:
         s = k * dd
         mid = psi + 0.5 * kappa * s
         sm, cm = math.sin(mid), math.cos(mid)
-        F = _EYE.copy()
-        F[E, PSI], F[N, PSI] = s * cm, -s * sm
-        F[E, KAPPA], F[N, KAPPA] = 0.5 * s * s * cm, -0.5 * s * s * sm
-        if scaled:
-            F[E, SCALE] = dd * sm + 0.5 * s * cm * kappa * dd
-            F[N, SCALE] = dd * cm - 0.5 * s * sm * kappa * dd
-            F[PSI, SCALE] = kappa * dd
-        F[PSI, KAPPA] = s
         a = abs(s)
         decay = math.exp(-a / cfg.curvature_length_m)
-        F[KAPPA, KAPPA] = decay
+        half_ss = 0.5 * s * s
+        kd = kappa * dd if scaled else 0.0
+        f_es = dd * sm + 0.5 * s * cm * kd if scaled else 0.0
+        f_ns = dd * cm - 0.5 * s * sm * kd if scaled else 0.0
+        F = np.array([[1.0, 0.0, s * cm, half_ss * cm, f_es, 0.0, 0.0],
+                      [0.0, 1.0, -s * sm, -half_ss * sm, f_ns, 0.0, 0.0],
+                      [0.0, 0.0, 1.0, s, kd, 0.0, 0.0],
+                      [0.0, 0.0, 0.0, decay, 0.0, 0.0, 0.0],
+                      [0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0],
+                      [0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0],
+                      [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]])
         x[E] += s * sm
         x[N] += s * cm
         x[PSI] = wrap_angle(psi + kappa * s)
@@ -453,11 +455,16 @@ class PositionFilter:
         coherent = (self._slack_m + inc) ** 2 - self._slack_m ** 2
         self._slack_m += inc
         noise = cfg.odometer_noise_m_per_sqrt_m if scaled else cfg.gps_odometer_noise_m_per_sqrt_m
-        q_pos = np.array([[noise ** 2 * a + coherent, 0.0], [0.0, cfg.lateral_noise_m_per_sqrt_m ** 2 * a]])
-        r = np.array([[sm, -cm], [cm, sm]])          # (along, left) -> (east, north)
-        # P := F P F' + Q, Q adding to its non-zero entries only (the rest of Q is zero)
+        q_along = noise ** 2 * a + coherent
+        q_left = cfg.lateral_noise_m_per_sqrt_m ** 2 * a
+        # P := F P F' + Q; Q: the (along, left) position noise turned to (east, north), heading,
+        # curvature (Gauss-Markov) and scale noise
         P = F @ P @ F.T
-        P[:2, :2] += r @ q_pos @ r.T
+        q_en = (q_along - q_left) * sm * cm
+        P[E, E] += q_along * sm * sm + q_left * cm * cm
+        P[N, N] += q_along * cm * cm + q_left * sm * sm
+        P[E, N] += q_en
+        P[N, E] += q_en
         P[PSI, PSI] += cfg.heading_noise_rad_per_sqrt_m ** 2 * a
         P[KAPPA, KAPPA] += cfg.curvature_sigma_per_m ** 2 * (1.0 - decay ** 2)
         P[SCALE, SCALE] += cfg.scale_noise_per_sqrt_m ** 2 * a
