@@ -11,12 +11,20 @@ from typing import Callable, Mapping
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
+from . import topics
+from .qos import qos_of
+
 OK = DiagnosticStatus.OK
 WARN = DiagnosticStatus.WARN
 ERROR = DiagnosticStatus.ERROR
 STALE = DiagnosticStatus.STALE
 
 Task = Callable[[], tuple[int, str, Mapping[str, object]]]
+
+
+def level_of(level: bytes | bytearray | int) -> int:
+    """A DiagnosticStatus level as an int (rclpy gives bytes, b'\\x00', the rosbags decoder ints)."""
+    return level[0] if isinstance(level, (bytes, bytearray)) else int(level)
 
 
 def make_status(name: str, hardware_id: str, level: int, message: str,
@@ -65,7 +73,7 @@ class Diagnostics:
         self._node = node
         self.hardware_id = hardware_id
         self._tasks: list[tuple[str, Task]] = []
-        self._pub = node.create_publisher(DiagnosticArray, '/diagnostics', 100)
+        self._pub = node.create_publisher(DiagnosticArray, topics.DIAGNOSTICS.name, qos_of(topics.DIAGNOSTICS))
         self._timer = node.create_timer(period_s, self.update)
 
     def add_task(self, task_name: str, task: Task) -> None:
