@@ -20,7 +20,7 @@ import time
 import traceback
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterable, Sequence
+from typing import Iterable, Sequence
 
 from . import SOFTWARE_VERSION
 from .cli_batch import BatchSettings
@@ -148,11 +148,11 @@ def nearest_crossing_m(bag: Path, register: Register) -> float:
 
     from .batch import iter_bag_inputs
     from .geodesy import LocalPlane
+    from .localizer_records import FixInput
     lat, lon = [], []
-    item: Any     # core call arguments (a tuple) or a rosbags message
-    for kind, item in iter_bag_inputs(bag):
-        if kind == 'fix':
-            la, lo = item[1:3] if type(item) is tuple else (item.latitude, item.longitude)
+    for _, item in iter_bag_inputs(bag):
+        if isinstance(item, FixInput):
+            la, lo = item.lat_deg, item.lon_deg
             if math.isfinite(la) and math.isfinite(lo):
                 lat.append(float(la))
                 lon.append(float(lo))
