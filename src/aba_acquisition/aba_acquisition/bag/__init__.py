@@ -24,15 +24,18 @@ from the installed ``.msg`` files (ament index) or from the source tree.
 
 Modules: `types` (names, message types, CDR), `metadata` (run metadata, metadata.yaml),
 `writer` (`BagWriter`), `background` (`BackgroundWriter`), `reader` (`read_messages`, chunk-level
-recovery), `info` (`bag_info`, `repair`), `cli` (``python -m aba_acquisition.bag``).
+recovery), `schema` (messages of an older definition upgraded to the installed one), `info`
+(`bag_info`, `repair`), `cli` (``python -m aba_acquisition.bag``).
 """
 from .background import BackgroundWriter, free_disk_bytes, low_disk_error
 from .cli import main
 from .info import BagInfo, TopicInfo, bag_info, repair
 from .metadata import read_metadata_yaml, run_metadata, software_version, write_metadata_yaml
 from .reader import FileDamage, bag_files, read_messages
+from .schema import BagSchemaError, SchemaUpgrade, TopicSchemaError
 from .types import (COMPRESSIONS, MCAP_MAGIC, REPAIR_METADATA_NAME, ROSBAG2_VERSION, RUN_METADATA_NAME,
-                    SUITE_TOPICS, BagDamageWarning, BagMessage, BagSource, CorruptBagWarning, MissingBagFileWarning,
+                    SUITE_TOPICS, BagDamageWarning, BagMessage, BagSchemaWarning, BagSource, CorruptBagWarning,
+                    MissingBagFileWarning,
                     PathLike, TruncatedBagWarning, aba_msgs_dir, decode, encode, message_class, message_definition,
                     normalize_msgtype, normalize_topic, qos_profile_dict, type_hash, typestore)
 from .writer import BagWriter
@@ -40,7 +43,8 @@ from .writer import BagWriter
 __all__ = [
     'BackgroundWriter', 'free_disk_bytes', 'low_disk_error', 'main', 'BagInfo', 'TopicInfo', 'bag_info', 'repair',
     'read_metadata_yaml', 'run_metadata', 'software_version', 'write_metadata_yaml', 'FileDamage', 'bag_files',
-    'read_messages', 'COMPRESSIONS', 'MCAP_MAGIC', 'REPAIR_METADATA_NAME', 'ROSBAG2_VERSION', 'RUN_METADATA_NAME',
+    'read_messages', 'BagSchemaError', 'SchemaUpgrade', 'TopicSchemaError', 'BagSchemaWarning', 'COMPRESSIONS',
+    'MCAP_MAGIC', 'REPAIR_METADATA_NAME', 'ROSBAG2_VERSION', 'RUN_METADATA_NAME',
     'SUITE_TOPICS', 'BagDamageWarning', 'BagMessage', 'BagSource', 'CorruptBagWarning', 'MissingBagFileWarning',
     'PathLike', 'TruncatedBagWarning', 'aba_msgs_dir', 'decode', 'encode', 'message_class', 'message_definition',
     'normalize_msgtype', 'normalize_topic', 'qos_profile_dict', 'type_hash', 'typestore', 'BagWriter',

@@ -10,6 +10,7 @@ record (killed recording, cut copy) is read up to its last complete chunk (`Trun
 from __future__ import annotations
 
 import bisect
+import dataclasses
 import io
 import mmap
 import os
@@ -26,7 +27,8 @@ from mcap.records import Channel, Chunk, ChunkIndex, Message, MessageIndex, Meta
 from mcap.stream_reader import breakup_chunk
 
 from .metadata import read_metadata_yaml
-from .types import (MCAP_MAGIC, BagMessage, BagSource, CorruptBagWarning, MissingBagFileWarning,
+from .schema import BagSchemaError, SchemaUpgrade, TopicSchemaError, schema_upgrade
+from .types import (MCAP_MAGIC, BagMessage, BagSchemaWarning, BagSource, CorruptBagWarning, MissingBagFileWarning,
                     TruncatedBagWarning, normalize_topic)
 
 
@@ -350,32 +352,78 @@ def _warn_damage(state: ScanState, count: int) -> None:
 
 
 def read_messages(source: BagSource, topics: Iterable[str] | None = None, start_ns: int | None = None,
-                  end_ns: int | None = None, damage: list[FileDamage] | None = None) -> Iterator[BagMessage]:
+                  end_ns: int | None = None, damage: list[FileDamage] | None = None,
+                  schema_errors: list[TopicSchemaError] | None = None) -> Iterator[BagMessage]:
     """Every message of a bag (file, directory or list of one run's files), in file order.
 
     `topics` selects topics ('aba/raw' or '/aba/raw'); `start_ns`/`end_ns` bound log time
     (inclusive). A damaged file is read chunk by chunk: damaged chunks are skipped, a truncated
     file is read up to its last complete chunk; each such file gets a `CorruptBagWarning` or
     `TruncatedBagWarning` and a `FileDamage` appended to `damage`, and reading goes on.
+
+    Messages come in the installed definition of their type: a channel whose stored schema
+    differs (an older bag) is decoded with the stored one and upgraded (`schema.SchemaUpgrade`).
+    A topic whose stored schema is unusable is skipped with one `BagSchemaWarning` and a
+    `TopicSchemaError` appended to `schema_errors`; the other topics are read.
     """
     wanted = None if topics is None else {normalize_topic(t) for t in topics}
     for path in bag_files(source):
         state = ScanState(path)
         assert state.damage is not None   # ScanState.__post_init__ sets it
         count = 0
+        upgrades: dict[int, SchemaUpgrade | None] = {}       # by channel id
+        failed: dict[int, TopicSchemaError] = {}              # unusable schema: the topic is skipped
+        undecodable: dict[int, TopicSchemaError] = {}         # single messages skipped
         for message in scan_file(path, state, start_ns, end_ns):
-            channel = state.channels.get(message.channel_id)
+            cid = message.channel_id
+            channel = state.channels.get(cid)
             if channel is None:     # its channel record was in a damaged chunk
                 state.damage.messages += 1
                 continue
             if wanted is not None and channel.topic not in wanted:
                 continue
             schema = state.schemas.get(channel.schema_id)
+            if cid not in upgrades and cid not in failed:
+                up = _upgrade(path, channel, schema)
+                if isinstance(up, TopicSchemaError):
+                    failed[cid] = up
+                else:
+                    upgrades[cid] = up
+            if cid in failed:
+                failed[cid] = dataclasses.replace(failed[cid], messages=failed[cid].messages + 1)
+                continue
+            up = upgrades[cid]
+            try:
+                data = message.data if up is None else up(message.data)
+            except Exception as exc:    # bytes that do not fit the stored definition either
+                bad = undecodable.setdefault(cid, TopicSchemaError(
+                    str(path), channel.topic, schema.name if schema else '',
+                    f'messages that do not decode with the stored definition ({type(exc).__name__})'))
+                undecodable[cid] = dataclasses.replace(bad, messages=bad.messages + 1)
+                continue
             count += 1
-            yield BagMessage(channel.topic, schema.name if schema else '', message.log_time, message.data)
+            yield BagMessage(channel.topic, schema.name if schema else '', message.log_time, data)
+        for error in [*failed.values(), *undecodable.values()]:
+            if schema_errors is not None:
+                schema_errors.append(error)
+            warnings.warn(f'{error.describe()} ({error.messages})', BagSchemaWarning, stacklevel=2)
         if state.damage.damaged or not state.data_complete:
             if state.damage.truncated_at is None and not state.data_complete:
                 state.damage.truncated_at = state.end_offset
             if damage is not None:
                 damage.append(state.damage)
             _warn_damage(state, count)
+
+
+def _upgrade(path: Path, channel: Channel, schema: Schema | None) -> SchemaUpgrade | TopicSchemaError | None:
+    """How a channel's messages are brought to the installed definition (None: as they are)."""
+    if schema is None or not schema.data:       # no definition stored: the installed one is all there is
+        return None
+    try:
+        definition = schema.data.decode()
+    except UnicodeDecodeError:
+        return TopicSchemaError(str(path), channel.topic, schema.name, 'the stored definition is not UTF-8 text')
+    up = schema_upgrade(schema.name, schema.encoding, definition)
+    if isinstance(up, BagSchemaError):
+        return TopicSchemaError(str(path), channel.topic, schema.name, str(up))
+    return up if up is not None and up.needed else None

@@ -48,11 +48,16 @@ class CorruptBagWarning(BagDamageWarning):
     """A bag file holds damaged chunks (bad CRC, undecodable, lost record framing): skipped."""
 
 
+class BagSchemaWarning(UserWarning):
+    """A topic's stored message definition is unusable: its messages were skipped, the rest read."""
+
+
 class BagMessage(NamedTuple):
     topic: str          # fully qualified, e.g. "/aba/raw"
     msgtype: str        # e.g. "aba_msgs/msg/AbaBlock"
     log_time_ns: int    # reception time at the recorder [ns since epoch]
-    cdr: bytes          # the serialized message as published
+    cdr: bytes          # the serialized message, in the installed definition of `msgtype` (a message
+                        # of an older definition is upgraded by the reader, `schema.SchemaUpgrade`)
 
 
 
