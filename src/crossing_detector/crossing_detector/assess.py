@@ -4,6 +4,8 @@ offline tool call this."""
 from __future__ import annotations
 
 import dataclasses
+import functools
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -86,7 +88,8 @@ DEFAULT_CONFIG = DetectorConfig()
 class Assessment:
     """Result for one window. When `calibrated` is False (gamma unknown) the curves are the RAW
     SAWP [(m/s^2)^2], both verdicts False, severities 0: callers report "not calibrated"."""
-    impact_index: int
+    impact_index: int                 # the impact (window origin)
+    crest_index: int                  # SAWP[band1] crest of its response: the values "at the impact" are read here
     sawp_band1: np.ndarray            # SAWP[band1] / gamma (eq. 5.3), float32, one value per sample
     sawp_band2: np.ndarray            # SAWP[band2] / gamma (thesis 5.3.2: same gamma as band 1)
     sawp_band1_at_impact: float
@@ -115,6 +118,7 @@ class Assessment:
         cal = self.calibrated
         return {
             'impact_index': int(self.impact_index),
+            'crest_index': int(self.crest_index),
             'sawp_230_350_at_impact': float(self.sawp_band1_at_impact) if cal else None,
             'sawp_460_650_at_impact': float(self.sawp_band2_at_impact) if cal else None,
             'raw_sawp_230_350_at_impact': float(self.raw_band1_at_impact),
@@ -136,14 +140,20 @@ def sawp_curves(aba: np.ndarray, fs_hz: float, config: DetectorConfig = DEFAULT_
 
     Raises ValueError on empty, non-1-D, non-finite or too short windows and too low sample rates.
     """
-    x = _sawp.validate_signal(aba, fs_hz, config.bands_hz, config.dj)
-    out = _sawp.sawp_blocked(x, float(fs_hz), config.bands_hz, config.dj, dtype='float32')
-    if not np.isfinite(out).all():
-        raise ValueError('SAWP is not finite (the window overflows the wavelet transform)')
+    out = _sawp_of(aba, fs_hz, config, config.bands_hz)
     return out[0], out[1]
 
 
+def _sawp_of(aba: np.ndarray, fs_hz: float, config: DetectorConfig, bands: tuple) -> np.ndarray:
+    x = _sawp.validate_signal(aba, fs_hz, config.bands_hz, config.dj)
+    out = _sawp.sawp_blocked(x, float(fs_hz), bands, config.dj, dtype='float32')
+    if not np.isfinite(out).all():
+        raise ValueError('SAWP is not finite (the window overflows the wavelet transform)')
+    return out
+
+
 def _impact_in(b1: np.ndarray, search: tuple[int, int] | None) -> int:
+    """The SAWP[band1] crest within [lo, hi): the band's response to the impact (thesis 5.2.1)."""
     lo, hi = (0, b1.size) if search is None else (int(search[0]), int(search[1]))
     lo, hi = max(lo, 0), min(hi, b1.size)
     if hi <= lo:
@@ -151,18 +161,93 @@ def _impact_in(b1: np.ndarray, search: tuple[int, int] | None) -> int:
     return lo + int(np.argmax(b1[lo:hi]))
 
 
+#: band of the impact's transient: a contact-force pulse of 1-2 ms (the hammer's 2 ms, thesis 4.4)
+#: exciting the rail and its superstructure at 150-3000 Hz (thesis 4.2.2); below it the quasi-static
+#: load and the substructure's slow response. Zero-phase boxcars (no delay): minus the running mean
+#: over 1/100 Hz, then the running mean over 1/2000 Hz.
+IMPACT_BAND_HZ = (100.0, 2000.0)
+#: a peak is "major" from this fraction of the largest |ABA| of the impact's response on (arrow A)
+IMPACT_PEAK_FRACTION = 0.5
+
+
+@functools.lru_cache(maxsize=16)
+def crest_lag_bound_samples(fs_hz: float, config: DetectorConfig = DEFAULT_CONFIG) -> int:
+    """How far the SAWP[band1] crest can lag the impact: the e-folding half-width sqrt(2) s of the
+    longest band-1 wavelet's power envelope (a ringing decaying within it moves the crest less)."""
+    s_max = float(_sawp.band_scales_s(config.band1_hz, config.dj).max())
+    return max(1, int(math.ceil(math.sqrt(2.0) * s_max * fs_hz)))
+
+
+def _odd(n: float) -> int:
+    return max(1, int(round(n)) | 1)
+
+
+def _running_mean(v: np.ndarray, n: int) -> np.ndarray:
+    """Centred running mean over an odd `n` samples (zero phase), the ends continued flat."""
+    p = n // 2
+    c = np.cumsum(np.concatenate(([0.0], np.repeat(v[0], p), v, np.repeat(v[-1], p))))
+    return (c[n:] - c[:-n]) / n
+
+
+def _first_major_peak(y: np.ndarray, fraction: float) -> int:
+    """Index of the first local maximum of y reaching `fraction` of its largest value."""
+    top = y.max()
+    inner = y[1:-1]
+    major = np.flatnonzero((inner >= fraction * top) & (inner > y[:-2]) & (inner >= y[2:]))
+    return int(major[0]) + 1 if major.size else int(np.argmax(y))
+
+
+def impact_onset(aba: np.ndarray, fs_hz: float, crest: int, config: DetectorConfig = DEFAULT_CONFIG) -> int:
+    """The impact whose SAWP[band1] crest is at `crest`: the first major peak of |ABA| in
+    IMPACT_BAND_HZ within the crest's lag bound before it (thesis 4.3.1 Fig. 4.7, 5.3.1 Fig. 5.9:
+    measured windows are aligned on "the crest of the first major peak", arrow A).
+
+    Why not the crest itself: SAWP[band1] is the band's energy smoothed by the wavelets' power
+    envelopes (eq. 5.2, several ms long at 230 Hz). They are symmetric, but the ringing the impact
+    excites decays after it, so the crest lags the impact by a time set by the band's damping and
+    the wavelet width (1-3 ms, i.e. 0.03-0.07 m at 25 m/s), not by where the wheel landed. The
+    broadband ABA follows the contact-force pulse without that lag; its first peak reaching
+    IMPACT_PEAK_FRACTION of the largest before the crest is the impact.
+    """
+    lag = crest_lag_bound_samples(fs_hz, config)
+    n_hp, n_lp = _odd(fs_hz / IMPACT_BAND_HZ[0]), _odd(fs_hz / IMPACT_BAND_HZ[1])
+    x = np.asarray(aba)
+    lo, hi = max(0, crest - lag), min(x.size, crest + 1)
+    margin = n_hp // 2 + n_lp // 2 + 1            # the filtered values in [lo, hi) do not feel the cut
+    a, b = max(0, lo - margin), min(x.size, hi + margin)
+    if hi - lo < 3:
+        return crest
+    seg = x[a:b].astype(np.float64)
+    y = np.abs(_running_mean(seg - _running_mean(seg, n_hp), n_lp))[lo - a:hi - a]
+    return lo + _first_major_peak(y, IMPACT_PEAK_FRACTION) if y.max() > 0 else crest
+
+
 def find_impact(aba: np.ndarray, fs_hz: float, config: DetectorConfig = DEFAULT_CONFIG,
-                search: tuple[int, int] | None = None) -> int:
-    """Index of the wheel-crossing impact: argmax of SAWP[band1] within [lo, hi) (issue 3, thesis 5.2.1)."""
-    return _impact_in(sawp_curves(aba, fs_hz, config)[0], search)
+                search: tuple[int, int] | None = None, band1: np.ndarray | None = None) -> int:
+    """Index of the wheel-crossing impact: the SAWP[band1] crest within [lo, hi) finds the impact's
+    response (issue 3, thesis 5.2.1), `impact_onset` places the impact in it (issue 16).
+    `band1`: the window's SAWP[band1] if the caller has it already (`sawp_curves(aba)[0]`)."""
+    if band1 is None:       # band 1 alone: the same values as `sawp_curves`, at half the cost
+        band1 = _sawp_of(aba, fs_hz, config, (config.band1_hz,))[0]
+    elif band1.shape != np.shape(aba):
+        raise ValueError(f'band1 has {band1.size} values for a window of {np.size(aba)} samples')
+    return impact_onset(aba, fs_hz, _impact_in(band1, search), config)
+
+
+def sawp_crest(b1: np.ndarray, impact_index: int, fs_hz: float, config: DetectorConfig = DEFAULT_CONFIG) -> int:
+    """The SAWP[band1] crest of the response an impact starts: the largest value within the lag
+    bound after it. The SAWP values "at the impact" of eq. 5.3 and the rules of 5.3.3 are read
+    there (a crest given as the impact, as before issue 16, is its own crest)."""
+    hi = min(b1.size, impact_index + crest_lag_bound_samples(fs_hz, config) + 1)
+    return impact_index + int(np.argmax(b1[impact_index:hi]))
 
 
 def nominal_reference(aba: np.ndarray, fs_hz: float, config: DetectorConfig = DEFAULT_CONFIG,
                       impact_index: int | None = None) -> tuple[float, float]:
     """Raw SAWP[band1] (gamma of eq. 5.3, thesis 5.3.2) and SAWP[band2] of a nominal window at
-    its impact [(m/s^2)^2]."""
+    its impact [(m/s^2)^2] (read at the crest of the impact's response, `sawp_crest`)."""
     b1, b2 = sawp_curves(aba, fs_hz, config)
-    i = _impact_in(b1, None) if impact_index is None else _check_index(impact_index, b1.size)
+    i = _crest_of(aba, b1, fs_hz, config, impact_index)[1]
     g = float(b1[i])
     if not g > 0:
         raise ValueError(f'nominal window has no band-1 energy at its impact (SAWP = {g})')
@@ -175,6 +260,16 @@ def nominal_gamma(aba: np.ndarray, fs_hz: float, config: DetectorConfig = DEFAUL
     return nominal_reference(aba, fs_hz, config, impact_index)[0]
 
 
+def _crest_of(aba: np.ndarray, b1: np.ndarray, fs_hz: float, config: DetectorConfig,
+              impact_index: int | None) -> tuple[int, int]:
+    """(impact, SAWP[band1] crest of its response): found in the window, or from a given impact."""
+    if impact_index is None:
+        crest = _impact_in(b1, None)
+        return impact_onset(aba, fs_hz, crest, config), crest
+    i = _check_index(impact_index, b1.size)
+    return i, sawp_crest(b1, i, fs_hz, config)
+
+
 def _check_index(i, n: int) -> int:
     if isinstance(i, bool) or not isinstance(i, (int, np.integer)) or not 0 <= i < n:
         raise ValueError(f'impact index {i!r} outside the window of {n} samples')
@@ -185,12 +280,15 @@ def assess_window(aba: np.ndarray, fs_hz: float, gamma: float | None,
                   config: DetectorConfig = DEFAULT_CONFIG, impact_index: int | None = None) -> Assessment:
     """SAWP curves, impact, normalization by gamma (eq. 5.3) and the rules of thesis 5.3.3.
 
+    The SAWP values at the impact and the rules are read at the crest of the impact's response
+    (`sawp_crest`); without `impact_index` the impact is found in the window (`find_impact`).
+
     gamma None means "not calibrated": the raw curves are returned and nothing is detected.
     """
     if gamma is not None:
         gamma = require_gamma('gamma', gamma)
     b1, b2 = sawp_curves(aba, fs_hz, config)
-    i = _impact_in(b1, None) if impact_index is None else _check_index(impact_index, b1.size)
+    impact, i = _crest_of(aba, b1, fs_hz, config, impact_index)
     calibrated = gamma is not None
     scale = 1.0 / gamma if gamma is not None else 1.0   # i.e. calibrated
     n1 = (b1 * scale).astype(np.float32)
@@ -203,7 +301,7 @@ def assess_window(aba: np.ndarray, fs_hz: float, gamma: float | None,
                                 config.type2_min_prominence_ratio)
     else:
         t1, t2, extra = rules.Verdict(False, 0.0), rules.Verdict(False, 0.0), []
-    return Assessment(impact_index=i, sawp_band1=n1, sawp_band2=n2, sawp_band1_at_impact=v1,
+    return Assessment(impact_index=impact, crest_index=i, sawp_band1=n1, sawp_band2=n2, sawp_band1_at_impact=v1,
                       sawp_band2_at_impact=v2, type1_detected=t1.detected, type1_severity=t1.severity,
                       type2_detected=t2.detected, type2_severity=t2.severity, type2_indices=extra,
                       calibrated=calibrated, gamma=gamma,

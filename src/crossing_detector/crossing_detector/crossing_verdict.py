@@ -77,7 +77,7 @@ def wheel_evidence(passage: Passage, evaluation: Evaluation, calibration: Calibr
     a = evaluation.assessment
     assert a is not None   # evaluation.assessed
     sep = int(round(config.type2_min_separation_s * a.fs_hz))
-    cand = rules.type2_candidate(a.sawp_band2.astype(np.float64), a.impact_index, sep,
+    cand = rules.type2_candidate(a.sawp_band2.astype(np.float64), a.crest_index, sep,
                                  config.type2_min_prominence_ratio)
     x = cast(Vec3, tuple(math.log(max(v, NO_CANDIDATE))
                          for v in (a.sawp_band1_at_impact, a.sawp_band2_at_impact, cand)))

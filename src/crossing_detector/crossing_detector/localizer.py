@@ -12,8 +12,8 @@ nose rail (`passages.nose_channels`):
    the odometer, plus the axle box's offset from the antenna;
 2. the impact is expected ``impact_offset_*_m`` past the nose tip (facing: the wheel lands on the
    nose about 0.23-0.26 m after its tip, thesis 2.4.2 / 3.3.2 / 5.2.2; trailing: it drops onto the
-   wing rail about as far *before* the tip); `assess.find_impact` (argmax of SAWP[230,350]) looks
-   for it within +-``search_sigmas`` x the along-track position sigma;
+   wing rail about as far *before* the tip); `assess.find_impact` (the SAWP[230,350] crest, then
+   the first major ABA peak of its response) looks for it within +-``search_sigmas`` x the along-track position sigma;
 3. every distance is shifted so the found impact sits at the expected offset
    (``alignment_shift_m``) and the window ``[-window_before_m, window_after_m]`` around the nose tip
    is cut; ``impact_index`` points at the impact.
@@ -134,9 +134,9 @@ class LocalizerStats:
     inputs: dict[str, int] = field(default_factory=lambda: dict.fromkeys(INPUT_KINDS, 0))   # received
 
 
-def _impact_tools() -> tuple[Callable[..., int], Callable]:
-    from .assess import find_impact, sawp_curves   # imported here: the detector core is heavier
-    return find_impact, sawp_curves
+def _impact_tools() -> tuple[Callable[..., int], Callable, Callable[..., int]]:
+    from .assess import find_impact, sawp_crest, sawp_curves   # imported here: the detector core is heavier
+    return find_impact, sawp_curves, sawp_crest
 
 
 class Localizer:
@@ -154,7 +154,7 @@ class Localizer:
                                       config.max_heading_error_deg, config.rearm_m)
         self.ring = AbaRing(config.buffer_s)
         self.stats = LocalizerStats()
-        self._find_impact, self._sawp_curves = _impact_tools()
+        self._find_impact, self._sawp_curves, self._sawp_crest = _impact_tools()
         self._pending: list[_Pending] = []
         self.last_passage: Passage | None = None
         self._stream_ns = 0                   # latest stamp seen on any input
@@ -408,15 +408,16 @@ class Localizer:
             if search.size >= 2:
                 s_lo, s_hi = int(search[0]), int(search[-1]) + 1
                 try:
-                    j = int(self._find_impact(cut.data, fs, search=(s_lo, s_hi)))
                     band1 = self._sawp_curves(cut.data, fs)[0]
+                    j = int(self._find_impact(cut.data, fs, search=(s_lo, s_hi), band1=band1))
                 except ValueError:          # window too short for the CWT
                     j, band1 = None, None
                 if j is not None:
                     edge = max(1, int(0.01 * (s_hi - s_lo)))
                     median = float(np.median(band1))
-                    contrast = float(band1[j]) / median if median > 0 else math.inf
-                    if j < s_lo + edge or j >= s_hi - edge or contrast < cfg.min_impact_contrast:
+                    crest = self._sawp_crest(band1, j, fs)      # the impact's response, found in the search range
+                    contrast = float(band1[crest]) / median if median > 0 else math.inf
+                    if crest < s_lo + edge or crest >= s_hi - edge or contrast < cfg.min_impact_contrast:
                         flags.append('impact_not_found')
                     else:
                         j = int(np.clip(self._settle(ch.name, int(index[a]) + j, fs) - int(index[a]), 0, b - a - 1))

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from crossing_detector import rules
-from crossing_detector.assess import (Assessment, DetectorConfig, assess_window, find_impact,
-                                      nominal_gamma, sawp_curves)
+from crossing_detector.assess import (Assessment, DetectorConfig, assess_window, crest_lag_bound_samples,
+                                      find_impact, nominal_gamma, sawp_crest, sawp_curves)
 from test_cwt_synth import FS_HZ, window
 
 N = 25600
@@ -39,11 +39,56 @@ def test_impact_is_found_at_the_burst():
     x = window(**NOMINAL, seed=2)
     i = find_impact(x, FS_HZ)
     assert abs(i / FS_HZ - IMPACT_S) < 0.005
-    # restricted search gives the maximum inside the range only
+    # restricted search: the response whose SAWP[band1] crest is the maximum inside the range
     j = find_impact(x, FS_HZ, search=(0, N // 4))
-    assert 0 <= j < N // 4 and sawp_curves(x, FS_HZ)[0][j] == sawp_curves(x, FS_HZ)[0][:N // 4].max()
+    crest = int(np.argmax(sawp_curves(x, FS_HZ)[0][:N // 4]))
+    assert crest - crest_lag_bound_samples(FS_HZ) <= j <= crest < N // 4
     with pytest.raises(ValueError):
         find_impact(x, FS_HZ, search=(100, 100))
+
+
+def impact_response(tau_s: float, pulse_s: float = 0.001, f_hz: float = 290.0, n: int = 12800,
+                    t0_s: float = 0.25, seed: int = 0) -> tuple[np.ndarray, int]:
+    """An axle box hit by a contact-force pulse (half sine of `pulse_s`, peaking at the returned
+    index): it follows the pulse as a rigid mass and rings at `f_hz` with amplitude decay time
+    `tau_s` afterwards (the track resonance of band 1); plain-track noise before and after."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(n) / FS_HZ - t0_s
+    pulse = np.where(np.abs(t) <= pulse_s / 2, np.cos(np.pi * t / pulse_s), 0.0)
+    after = t >= -pulse_s / 2
+    ring = np.where(after, np.exp(-np.clip(t + pulse_s / 2, 0, None) / tau_s)
+                    * np.sin(2 * np.pi * f_hz * (t + pulse_s / 2)), 0.0)
+    return (100.0 * pulse + 60.0 * ring + rng.normal(0.0, 3.0, n)).astype(np.float32), int(round(t0_s * FS_HZ))
+
+
+@pytest.mark.parametrize('tau_s', [0.003, 0.008, 0.02])
+def test_impact_is_the_force_peak_whatever_the_ringing(tau_s):
+    """The SAWP[band1] crest lags the impact by more the longer the band rings; the impact found
+    stays within 0.3 ms of the force peak (0.008 m at 25 m/s) for any damping."""
+    x, truth = impact_response(tau_s)
+    b1 = sawp_curves(x, FS_HZ)[0]
+    crest = int(np.argmax(b1))
+    i = find_impact(x, FS_HZ)
+    assert abs(i - truth) <= 0.0003 * FS_HZ, (i - truth, crest - truth)
+    assert crest > i and sawp_crest(b1, i, FS_HZ) == crest       # the values are read at the crest
+
+
+def test_crest_lag_grows_with_the_ringing():
+    lags = [int(np.argmax(sawp_curves(x, FS_HZ)[0])) - t for x, t in (impact_response(tau) for tau in (0.003, 0.02))]
+    assert lags[1] > lags[0] + 0.0005 * FS_HZ      # why the crest is not the impact
+
+
+def test_verdicts_read_at_the_crest_whether_given_the_impact_or_the_crest(gamma):
+    x = window(n=N, impact_s=IMPACT_S, a1=90.0, a2=60.0, extra_delay_s=0.012, extra_amplitude=50.0, seed=2)
+    found = assess_window(x, FS_HZ, gamma)
+    at_crest = assess_window(x, FS_HZ, gamma, impact_index=found.crest_index)
+    at_impact = assess_window(x, FS_HZ, gamma, impact_index=found.impact_index)
+    assert found.impact_index <= found.crest_index
+    for a in (at_crest, at_impact):
+        assert a.crest_index == found.crest_index
+        assert (a.sawp_band1_at_impact, a.sawp_band2_at_impact, a.type1_detected, a.type2_detected,
+                a.type2_indices) == (found.sawp_band1_at_impact, found.sawp_band2_at_impact, found.type1_detected,
+                                     found.type2_detected, found.type2_indices)
 
 
 def test_type1_needs_both_bands_and_severity_grows(gamma):
@@ -94,7 +139,7 @@ def test_not_calibrated_gives_raw_curves_and_no_verdict():
     assert a.type1_severity == 0 and a.type2_severity == 0 and a.type2_indices == []
     d = a.to_dict()
     assert d['calibrated'] is False and d['sawp_230_350_at_impact'] is None
-    assert d['raw_sawp_230_350_at_impact'] == pytest.approx(float(b1[a.impact_index]), rel=1e-6)
+    assert d['raw_sawp_230_350_at_impact'] == pytest.approx(float(b1[a.crest_index]), rel=1e-6)
 
 
 def test_normalized_result_is_invariant_to_scaling_window_and_gamma(gamma):

@@ -4,7 +4,9 @@
 three GPS jumps of 20-50 m) run through the localizer core, plus a heading error of 25 deg put
 into the filter shortly after the start and in mid-run. Prints per route and in total: passages
 expected / found / invented / flagged ``position_uncertain`` / lost (not found and not flagged),
-the impact origin error (max, by speed) and the recovery time after each transient (from the end
+the impact origin error (max, by speed), the passages whose flag disagrees with the position's
+consistency at their impact (flagged although consistent; inconsistent but not flagged: silently
+misplaced), and the recovery time after each transient (from the end
 of the transient, i.e. the first good GPS, until the fused position is consistent again: along-track
 error within 3 sigma + 0.1 m, lateral within 3 m, `PositionFilter.trusted`, for 5 s).
 
@@ -115,12 +117,17 @@ def run_route(path: Path, heading_errors: bool = True) -> dict:
     vertical = {c.name for c in coach.channels if c.axis == 'vertical'}
     truth = {(i.crossing_id, i.direction, ch): i for i in coach.impacts for ch in i.channels if ch in vertical}
     found, flagged, invented, errors, details = set(), set(), 0, [], []
+    over, under = [], []         # flagged while the position was consistent / inconsistent and not flagged
     for p in passages:
         key = (p.crossing_id, p.direction, p.channel_name)
         t = truth.get(key)
         if t is None:
             invented += 1
             continue
+        t_s = (t.time_ns - sc.start_time_ns) * 1e-9
+        consistent = bool(ok[min(int(np.searchsorted(s[:, 0], t_s)), len(ok) - 1)])
+        if consistent == ('position_uncertain' in p.flags):
+            (over if consistent else under).append((key, round(t_s, 1)))
         details.append((key, round(t.speed_mps, 1), round((p.first_sample_index + p.impact_index - t.sample_index)
                                                            / coach.fs * t.speed_mps, 4),
                         round(p.position_sigma_m, 2), round(p.alignment_shift_m, 2), p.flags))
@@ -137,6 +144,7 @@ def run_route(path: Path, heading_errors: bool = True) -> dict:
     return dict(name=sc.name, expected=len(truth), found=len(found), invented=invented, flagged=len(flagged),
                 lost=sorted(lost), errors=np.array(errors, dtype=float).reshape(-1, 3), recoveries=recoveries,
                 duration_s=sc.duration_s, elapsed_s=elapsed, details=details, status=loc.status(),
+                over_flagged=over, under_flagged=under,
                 flagged_found=len(flagged & found))
 
 
@@ -150,12 +158,17 @@ def report(results: list[dict]) -> bool:
               f"   ({r['duration_s']:.0f} s simulated, localized in {r['elapsed_s']:.1f} s)")
         if r['lost']:
             print('    lost:', ', '.join(f'{c} {d} {ch}' for c, d, ch in r['lost']))
+        for name, rows in (('flagged while the position was consistent', r['over_flagged']),
+                           ('NOT flagged while the position was inconsistent', r['under_flagged'])):
+            if rows:
+                print(f'    {name}:', ', '.join(f'{c} {d} {ch} at {t:.1f} s' for (c, d, ch), t in rows))
     e = np.concatenate([r['errors'] for r in results])
     tot = {k: sum(r[k] for r in results) for k in ('expected', 'found', 'invented', 'flagged', 'flagged_found')}
     lost = sum(len(r['lost']) for r in results)
     print(f"{'all':24s} {tot['expected']:8d} {tot['found']:6d} {tot['invented']:8d} {tot['flagged']:7d} {lost:5d} "
           f"{np.abs(e[:, 1]).max():17.4f}   (flagged and still found: {tot['flagged_found']})")
-    print('\nimpact origin error by speed (found windows; the origin is the SAWP[230,350] crest, thesis 5.2.1):')
+    print('\nimpact origin error by speed (found windows; the origin is `assess.find_impact`: the first major ABA '
+          'peak of the SAWP[230,350] crest\'s response, thesis 4.3.1, 5.2.1):')
     print(f"{'speed m/s':>12s} {'direction':>9s} {'windows':>8s} {'mean m':>8s} {'max|e| m':>9s}")
     for v in sorted({round(x) for x in e[:, 0]}):
         for name, facing in (('facing', 1.0), ('trailing', 0.0)):
