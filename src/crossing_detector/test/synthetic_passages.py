@@ -18,9 +18,12 @@ IMPACT_S = 0.1
 TYPE2_DELAY_S = 0.03
 
 #: (280 Hz amplitude, 550 Hz amplitude, second 550 Hz burst) per kind, at 30 m/s [m/s^2];
-#: 'degraded' and 'repaired' follow thesis 5.4.2 (repair lowered band 2 at A and B, not band 1)
-KINDS = {'nominal': (60.0, 30.0, 0.0), 'type1': (95.0, 75.0, 0.0), 'type2': (60.0, 30.0, 45.0),
-         'degraded': (95.0, 75.0, 60.0), 'repaired': (95.0, 62.0, 55.0)}
+#: 'degraded' and 'repaired' follow thesis 5.4.2 (repair lowered band 2 at A and B, not band 1).
+#: The detector reads both bands at the SAWP[230,350] crest, 1.8 ms after the bursts' peak here
+#: (`assess.sawp_crest`), where band 1 is 1/0.895 of its value at that peak: the 550 Hz
+#: amplitudes are sqrt(1/0.895) of what they were when it was read at the peak.
+KINDS = {'nominal': (60.0, 31.7, 0.0), 'type1': (95.0, 79.3, 0.0), 'type2': (60.0, 31.7, 47.6),
+         'degraded': (95.0, 79.3, 63.4), 'repaired': (95.0, 65.5, 58.1)}
 
 
 def _burst(t_s: np.ndarray, t0_s: float, f_hz: float, amp: float, tau_s: float) -> np.ndarray:

@@ -4,9 +4,9 @@
 three GPS jumps of 20-50 m) run through the localizer core, plus a heading error of 25 deg put
 into the filter shortly after the start and in mid-run. Prints per route and in total: passages
 expected / found / invented / flagged ``position_uncertain`` / lost (not found and not flagged),
-the impact origin error (max, by speed), the passages whose flag disagrees with the position's
-consistency at their impact (flagged although consistent; inconsistent but not flagged: silently
-misplaced), and the recovery time after each transient (from the end
+the impact origin error (max, by speed), the passages whose flag disagrees with the fused
+position's error at their impact (flagged although within 3 sigma + 0.1 m; beyond it and not
+flagged: silently misplaced), and the recovery time after each transient (from the end
 of the transient, i.e. the first good GPS, until the fused position is consistent again: along-track
 error within 3 sigma + 0.1 m, lateral within 3 m, `PositionFilter.trusted`, for 5 s).
 
@@ -97,7 +97,8 @@ def run_route(path: Path, heading_errors: bool = True) -> dict:
     passages += loc.flush()
     elapsed = time.perf_counter() - t0
     s = np.array(samples, dtype=float)
-    ok = (np.abs(s[:, 1]) <= 3 * s[:, 3] + 0.1) & (np.abs(s[:, 2]) <= 3.0) & (s[:, 4] > 0)
+    placed = (np.abs(s[:, 1]) <= 3 * s[:, 3] + 0.1) & (np.abs(s[:, 2]) <= 3.0)   # error within its sigma
+    ok = placed & (s[:, 4] > 0)
     transients = _transients(sc, tuple(inject))
     recoveries = []
     for i, (name, _a, b) in enumerate(transients):
@@ -117,7 +118,7 @@ def run_route(path: Path, heading_errors: bool = True) -> dict:
     vertical = {c.name for c in coach.channels if c.axis == 'vertical'}
     truth = {(i.crossing_id, i.direction, ch): i for i in coach.impacts for ch in i.channels if ch in vertical}
     found, flagged, invented, errors, details = set(), set(), 0, [], []
-    over, under = [], []         # flagged while the position was consistent / inconsistent and not flagged
+    over, under = [], []         # at the impact: flagged, error within 3 sigma / error beyond it, not flagged
     for p in passages:
         key = (p.crossing_id, p.direction, p.channel_name)
         t = truth.get(key)
@@ -125,7 +126,7 @@ def run_route(path: Path, heading_errors: bool = True) -> dict:
             invented += 1
             continue
         t_s = (t.time_ns - sc.start_time_ns) * 1e-9
-        consistent = bool(ok[min(int(np.searchsorted(s[:, 0], t_s)), len(ok) - 1)])
+        consistent = bool(placed[min(int(np.searchsorted(s[:, 0], t_s)), len(ok) - 1)])
         if consistent == ('position_uncertain' in p.flags):
             (over if consistent else under).append((key, round(t_s, 1)))
         details.append((key, round(t.speed_mps, 1), round((p.first_sample_index + p.impact_index - t.sample_index)
@@ -158,8 +159,8 @@ def report(results: list[dict]) -> bool:
               f"   ({r['duration_s']:.0f} s simulated, localized in {r['elapsed_s']:.1f} s)")
         if r['lost']:
             print('    lost:', ', '.join(f'{c} {d} {ch}' for c, d, ch in r['lost']))
-        for name, rows in (('flagged while the position was consistent', r['over_flagged']),
-                           ('NOT flagged while the position was inconsistent', r['under_flagged'])):
+        for name, rows in (('flagged, position error within 3 sigma at the impact', r['over_flagged']),
+                           ('NOT flagged, position error beyond 3 sigma at the impact', r['under_flagged'])):
             if rows:
                 print(f'    {name}:', ', '.join(f'{c} {d} {ch} at {t:.1f} s' for (c, d, ch), t in rows))
     e = np.concatenate([r['errors'] for r in results])
