@@ -8,7 +8,7 @@ run's failure: below the free-space limit it does not start (one line, exit code
 error (full disk) or the guard stopping it later ends the process with one line
 ``aba-record: error: ...`` and exit code 1, the bag kept as far as it is on disk.
 Disk retention of the earlier runs
-(`retention_max_gb`, `retention_max_days`; `retention`, "aba_record: retention") and the PC/GPS
+(`retention_max_gb`, `retention_max_days`, `retention_min_free_mb`; `retention`, "aba_record: retention") and the PC/GPS
 clock offset of the run in its metadata (`clock_check`, custom_data `clock_check`).
 
     aba-record -o run_0612 --coach coach-7 --split-duration-s 600
@@ -18,7 +18,6 @@ clock offset of the run in its metadata (`clock_check`, custom_data `clock_check
 from __future__ import annotations
 
 import argparse
-import importlib
 import json
 import os
 import sys
@@ -34,30 +33,21 @@ from sensor_msgs.msg import TimeReference
 
 from . import bag, diagnostics
 from .clock_check import ClockCheck
-from .msg_conv import stamp_to_ns
+from .msg_conv import message_type_class, stamp_to_ns
 from .node_runner import run_node
 from .params import Param, declare_all, non_negative, one_of, positive
-from .qos import EVENT_QOS, LOSSLESS_QOS, STREAM_QOS
+from . import topics
+from .qos import lossless_qos_of, qos_of, spec_of
 from .retention import Retention
 
 RETENTION_PERIOD_S = 60.0   # how often the retention limits are enforced while recording
 RETENTION_JOIN_S = 30.0     # on close, how long a deletion in progress may still take
 
-#: subscription QoS per suite topic (recording must not lose a block: reliable everywhere, keep-all
-#: for the streams so that a recorder lagging behind a fast replay holds the writer back instead
-#: of having its unread samples overwritten)
-TOPIC_QOS: dict[str, QoSProfile] = {
-    '/aba/raw': LOSSLESS_QOS, '/gps/fix': LOSSLESS_QOS, '/gps/vel': LOSSLESS_QOS,
-    '/gps/time_reference': LOSSLESS_QOS, '/tacho': LOSSLESS_QOS,
-    '/crossings/passage': EVENT_QOS, '/crossings/assessment': EVENT_QOS,
-    '/crossings/health': EVENT_QOS, '/diagnostics': QoSProfile(depth=100),
-}
-
 RESERVE_BYTES = 256 << 10   # kept free next to the bag for cutting it back and metadata.yaml on a full disk
 
 PARAMS = (
     Param('output', '', 'bag directory to create (a path ending in .mcap: one file); "" = aba_<UTC time>'),
-    Param('topics', list(bag.SUITE_TOPICS), 'topics to record (default: all the suite\'s topics)',
+    Param('topics', list(topics.RECORDED), 'topics to record (default: all the suite\'s topics)',
           lambda v: len(v) > 0, 'at least one topic'),
     Param('compression', 'zstd', 'MCAP chunk compression', one_of(*bag.COMPRESSIONS), 'zstd, lz4 or none'),
     Param('chunk_size_kb', 1024, 'uncompressed MCAP chunk size; a SIGKILL loses at most one chunk [kB]',
@@ -77,18 +67,14 @@ PARAMS = (
           non_negative, '>= 0'),
     Param('retention_max_days', 0.0, 'delete the raw data of finished runs older than this, 0 = never [days]',
           non_negative, '>= 0'),
+    Param('retention_min_free_mb', 0.0, 'delete the raw data of the oldest finished runs while the disk has less '
+          'free space than this (checked at start and every minute); 0 = off, else >= min_free_disk_mb [MB]',
+          non_negative, '>= 0'),
 )
 
 
-def message_type_class(msgtype: str):
-    """'sensor_msgs/msg/NavSatFix' -> the rclpy message class."""
-    package, _, name = bag.normalize_msgtype(msgtype).split('/')
-    return getattr(importlib.import_module(f'{package}.msg'), name)
-
-
 def qos_to_dicts(qos: QoSProfile) -> list[dict]:
-    return [bag.qos_profile_dict(reliability=qos.reliability.name.lower(), depth=qos.depth,
-                                 history=qos.history.name.lower(), durability=qos.durability.name.lower())]
+    return bag.offered_qos(spec_of(qos))
 
 
 class RecorderNode(Node):
@@ -100,6 +86,18 @@ class RecorderNode(Node):
         p = declare_all(self, PARAMS)
         now = datetime.now(UTC).strftime('%Y%m%dT%H%M%SZ')
         output = p['output'] or f'aba_{now}'
+        if p['retention_min_free_mb'] and p['retention_min_free_mb'] < p['min_free_disk_mb']:
+            raise ValueError(f"retention_min_free_mb {p['retention_min_free_mb']} must be 0 or >= min_free_disk_mb "
+                             f"{p['min_free_disk_mb']}: retention must make room before the guard stops a run")
+        # retention first, so that the free-space guard below sees the room it made
+        self.retention = Retention(Path(output).absolute().parent, Path(output),
+                                   max_bytes=int(p['retention_max_gb'] * 1e9) if p['retention_max_gb'] else None,
+                                   max_age_s=p['retention_max_days'] * 86400 if p['retention_max_days'] else None,
+                                   min_free_bytes=(int(p['retention_min_free_mb'] * 1e6)
+                                                   if p['retention_min_free_mb'] else None),
+                                   log=self.get_logger().info)
+        if self.retention.enabled:
+            self.retention.enforce()
         low_disk = bag.low_disk_error(output, int(p['min_free_disk_mb'] * 1e6))
         if low_disk:    # say so and exit non-zero (run_node), rather than "recording" nothing
             raise RuntimeError(f'not recording into {output}: {low_disk} (min_free_disk_mb)')
@@ -120,11 +118,8 @@ class RecorderNode(Node):
         self._diag.add_task('recording', self._status)
         self._watch = self.create_timer(0.5, self._check_failed)
         self.clock_check = ClockCheck()
-        self.create_subscription(TimeReference, '/gps/time_reference', self._on_time_reference, STREAM_QOS)
-        self.retention = Retention(Path(writer.path).absolute().parent, writer.path,
-                                   max_bytes=int(p['retention_max_gb'] * 1e9) if p['retention_max_gb'] else None,
-                                   max_age_s=p['retention_max_days'] * 86400 if p['retention_max_days'] else None,
-                                   log=self.get_logger().info)
+        self.create_subscription(TimeReference, topics.GPS_TIME_REFERENCE.bag_name, self._on_time_reference,
+                                 qos_of(topics.GPS_TIME_REFERENCE))
         self._retention_stop = threading.Event()
         self._retention_thread = threading.Thread(target=self._retention_loop, name='retention', daemon=True)
         if self.retention.enabled:
@@ -141,10 +136,14 @@ class RecorderNode(Node):
         for topic in list(self.topics):
             if topic in self._subs:
                 continue
-            msgtype = bag.SUITE_TOPICS.get(topic) or next(iter(discovered.get(topic, ())), None)
+            msgtype = topics.msgtype_of(topic, discovered)
             if msgtype is None:
                 continue
-            qos = TOPIC_QOS.get(topic) or self._publisher_qos(topic)
+            # recording must not lose a message: the suite topics' lossless profile (keep-all for the
+            # streams, so a recorder lagging behind a fast replay holds the writer back instead of
+            # having its unread samples overwritten)
+            known = topics.by_name(topic)
+            qos = lossless_qos_of(known) if known else self._publisher_qos(topic)
             try:
                 self.background.declare(topic, msgtype, qos_to_dicts(qos))
             except ValueError as exc:   # a type the bag typestore does not know: say so, record the rest
@@ -234,6 +233,7 @@ def parse_args(argv: list[str]) -> tuple[dict[str, Any], list[str]]:
     ap.add_argument('--run-id')
     ap.add_argument('--retention-max-gb', type=float)
     ap.add_argument('--retention-max-days', type=float)
+    ap.add_argument('--retention-min-free-mb', type=float)
     ap.add_argument('--params-file', help='YAML with parameters of node "aba_record"')
     ros_args: list[str] = []
     if '--ros-args' in argv:
