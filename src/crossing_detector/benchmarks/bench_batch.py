@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[3]
-BASELINE_REV = '976ae78'          # main before the issue-19 speed work (87x real time, 8 channels)
+BASELINE_REV = 'd6b2d70'          # main before the issue-19 speed work (with issue 16's impact estimator)
 
 
 def load_baseline(rev: str, work: Path):

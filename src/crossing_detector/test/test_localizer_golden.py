@@ -1,5 +1,5 @@
 """The localizer's passages on a fixed simulated run equal the ones recorded before the issue-19
-speed work (git 976ae78, `benchmarks/bench_batch.py` checks the same bit for bit against that
+speed work (git d6b2d70, `benchmarks/bench_batch.py` checks the same against that
 revision on recorded bags). Integers, strings and flags must be equal; floats and the ABA/distance
 arrays agree to 1e-6 (relative 1e-6 for the ABA): the file was written on another machine, and
 BLAS kernels may round the last bit of a 7x7 product differently on another CPU.
