@@ -176,7 +176,8 @@ def nearest_crossing_m(bag: Path, register: Register) -> float:
     from scipy.spatial import cKDTree
 
     from .geodesy import LocalPlane
-    from .localizer_input import NAVSAT_NO_FIX, TOPICS
+    from .localizer_input import TOPICS
+    from .localizer_records import NAVSAT_NO_FIX
     lat, lon = [], []
     for m in read_messages(bag, topics=[normalize_topic(TOPICS['fix'][0])]):
         fix = decode(m.msgtype, m.cdr)
