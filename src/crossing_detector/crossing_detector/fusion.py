@@ -286,9 +286,9 @@ class PositionFilter:
 
     def sigma_along_m(self, heading_rad: float, P: np.ndarray | None = None) -> float:
         """1-sigma position uncertainty along a heading (of this state, or of a saved `P`)."""
-        u = np.array([math.sin(heading_rad), math.cos(heading_rad)])
+        e, n = math.sin(heading_rad), math.cos(heading_rad)
         P = self.P if P is None else P
-        return float(math.sqrt(max(u @ P[:2, :2] @ u, 0.0)))
+        return math.sqrt(max(float(P[0, 0] * e * e + 2.0 * P[0, 1] * e * n + P[1, 1] * n * n), 0.0))
 
     def outage_s(self, now_ns: int | None = None) -> float:
         """Time since the latest accepted fix (stream time), inf before the first."""

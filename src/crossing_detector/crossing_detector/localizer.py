@@ -167,8 +167,8 @@ class Localizer:
         heading = f.motion_heading_rad
         trigger_m = self._trigger_m(heading)
         out: list[Passage] = []
-        if not self.trigger.idle(f.x, trigger_m):      # a crossing within reach
-            sigma_lat = f.sigma_along_m(heading + math.pi / 2)
+        sigma_lat = f.sigma_along_m(heading + math.pi / 2)
+        if not self.trigger.idle(f.x, trigger_m, sigma_lat):      # a crossing within reach
             for trig in self.trigger.step(f.x, heading, trigger_m, sigma_lat,
                                           math.sqrt(max(f.P[PSI, PSI], 0.0))):
                 if len(self._pending) >= max(8, len(self.register)):   # bounded: emit, never drop

@@ -122,11 +122,19 @@ class PassageTrigger:
             self._candidates = [int(i) for i in np.flatnonzero(d <= self._radius_m)]
         return self._candidates
 
-    def idle(self, antenna_en, trigger_m: float) -> bool:
+    def _reach_m(self, trigger_m: float, lateral_sigma_m: float) -> float:
+        """Farthest a crossing can be from the antenna and still be armed or fire: `rearm_m` +
+        `trigger_m` along its route and the (sigma-widened) lateral tolerance abeam. Dead reckoning
+        through a long tunnel on a curve can put the estimate tens of metres to the side; those
+        crossings must stay candidates, to be fired and flagged rather than silently lost."""
+        return math.hypot(self.rearm_m + trigger_m, max(self.lateral_tolerance_m, 3.0 * lateral_sigma_m))
+
+    def idle(self, antenna_en, trigger_m: float, lateral_sigma_m: float = 0.0) -> bool:
         """True when a `step` at this antenna position would neither fire nor change any state
         (no crossing within reach, nothing armed or quiet): the caller may skip it."""
         return not (self._armed or self._quiet or
-                    self._near_candidates(float(antenna_en[0]), float(antenna_en[1]), self.rearm_m + trigger_m))
+                    self._near_candidates(float(antenna_en[0]), float(antenna_en[1]),
+                                          self._reach_m(trigger_m, lateral_sigma_m)))
 
     def step(self, antenna_en, motion_heading_rad: float, trigger_m: float,
              lateral_sigma_m: float = 0.0, heading_sigma_rad: float = 0.0) -> list[Triggered]:
@@ -138,7 +146,7 @@ class PassageTrigger:
         tol = max(self.lateral_tolerance_m, 3.0 * lateral_sigma_m)
         min_cos = math.cos(min(max(self.max_heading_error_rad, 3.0 * heading_sigma_rad), math.radians(80.0)))
         near: dict[int, tuple[str, float, bool]] = {}      # index -> (direction, along, abeam)
-        for i in self._near_candidates(east, north, reach):
+        for i in self._near_candidates(east, north, self._reach_m(trigger_m, lateral_sigma_m)):
             ux, uy = self._unit[i]
             cos_dir = ux * mx + uy * my
             sign = 1.0 if cos_dir >= 0 else -1.0

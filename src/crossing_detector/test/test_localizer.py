@@ -223,6 +223,27 @@ def test_trigger_fires_once_despite_a_moving_line_and_position_jumps():
         assert [(f.index, f.direction) for f in fired] == expect
 
 
+@pytest.mark.parametrize('offset_m', [40.0, 120.0, 400.0])
+def test_a_dead_reckoned_position_far_to_the_side_still_fires_within_its_sigma(offset_m):
+    """Dead reckoning through a tunnel on a curve: the estimate runs `offset_m` to the side of
+    the crossing with a lateral sigma that covers it. The passage must fire (and be flagged by its
+    sigma downstream), like the skipped and the stepped trigger: a candidate set limited to the
+    along-track reach lost such crossings. With a small sigma it must stay quiet."""
+    from crossing_detector.geodesy import LocalPlane
+    from crossing_detector.pass_trigger import RegisterPlane, PassageTrigger
+    from crossing_detector.register import Crossing
+    reg = Register((Crossing('N', 't', 52.0, 4.0, 0.0, 'left'),))   # through route heading north
+    plane = LocalPlane(52.0, 4.0)
+    for sigma_m, expect in ((offset_m / 2.9, [(0, 'facing')]), (1.0, [])):
+        trig = PassageTrigger(RegisterPlane(reg, plane), 5.0, 30.0, 30.0)
+        fired = []
+        for k in range(400):
+            antenna = np.array([offset_m, -200.0 + 1.0 * k])
+            if not trig.idle(antenna, 0.0, sigma_m):
+                fired += trig.step(antenna, 0.0, 0.0, sigma_m)
+        assert [(f.index, f.direction) for f in fired] == expect
+
+
 def test_gps_only_without_tachometer_still_localizes():
     sc = scenario(out_and_back=False)
     loc = Localizer(Register(sc.crossings), LocalizerConfig())
