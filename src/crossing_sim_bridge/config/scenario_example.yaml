@@ -41,7 +41,7 @@ speed:                      # piecewise-linear speed profile, constant after the
   decel_mps2: 0.5           # braking into and accelerating out of stops and the reversal [m/s^2]
   stops: []                 # stand-stills on the way out, e.g. [{at_m: 250.0, dwell_s: 30.0}]: brake
                             # to 0 at route position at_m (inside the run), no tacho pulse for
-                            # dwell_s, accelerate back to the profile; a stop with no room to brake
+                            # dwell_s (> 0), accelerate back to the profile; a stop with no room to brake
                             # (after the start or the previous stop) is an error
 
 coach:

@@ -142,7 +142,7 @@ def scenario_from_dict(data: dict, base_dir: Path | str = '.', source: str = '<d
     for i, item in enumerate(ssec.items('stops', [])):
         st = _Section(item, f'{ssec.key("stops")}[{i}]')
         at = st.number('at_m')
-        dwell = st.number('dwell_s', check=_non_negative, check_text='>= 0')
+        dwell = st.number('dwell_s', check=_positive, check_text='> 0 (a stop stands still)')
         st.done()
         if not lo < at < hi:
             raise ScenarioError(f'{st.key("at_m")}: {at:g} m is not inside the run ({lo:g}-{hi:g} m along the '
@@ -205,13 +205,14 @@ def scenario_from_dict(data: dict, base_dir: Path | str = '.', source: str = '<d
 
     gsec = top.section('gps')
     outages = _pair_list(gsec.items('outages', []), gsec.key('outages'))
-    for i, (s, d) in enumerate(outages):
-        if s < 0 or d <= 0:
-            raise ScenarioError(f'{gsec.key("outages")}[{i}]: need start_s >= 0 and duration_s > 0')
     jumps = _pair_list(gsec.items('jumps', []), gsec.key('jumps'), n=4)
-    for i, (s, d, _, _) in enumerate(jumps):
-        if s < 0 or d <= 0:
-            raise ScenarioError(f'{gsec.key("jumps")}[{i}]: need start_s >= 0 and duration_s > 0')
+    for gkey, spans in (('outages', outages), ('jumps', jumps)):
+        for i, (s, d, *_) in enumerate(spans):
+            if s < 0 or d <= 0:
+                raise ScenarioError(f'{gsec.key(gkey)}[{i}]: need start_s >= 0 and duration_s > 0')
+            if s >= run_s:
+                raise ScenarioError(f'{gsec.key(gkey)}[{i}]: start_s {s:g} s is after the end of the run '
+                                    f'({run_s:.1f} s)')
     gps = GpsSpec(rate_hz=gsec.number('rate_hz', 10.0, lambda v: 0 < v <= 50, 'in (0, 50]'),
                   sigma_m=gsec.number('sigma_m', 1.5, _non_negative, '>= 0'),
                   correlation_s=gsec.number('correlation_s', 5.0, _non_negative, '>= 0'),
@@ -286,4 +287,10 @@ def _read_crossings(top: _Section, route: Route, base_dir: Path, start_m: float,
                                 track=sec.text('track', '')))
         sec.done()
     out.sort(key=lambda c: c.position_m)
+    margin = synthesis.before_m + synthesis.after_m
+    for a, b in zip(out, out[1:]):
+        if b.position_m - a.position_m < margin:
+            raise ScenarioError(f'crossings: {a.id!r} at {a.position_m:g} m and {b.id!r} at {b.position_m:g} m '
+                                f'are closer than their passage windows (synthesis before_m + after_m = '
+                                f'{margin:g} m)')
     return tuple(out)

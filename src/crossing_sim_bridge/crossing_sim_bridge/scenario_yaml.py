@@ -4,6 +4,7 @@ Every error is a `ScenarioError` naming the offending key path."""
 from __future__ import annotations
 
 import copy
+import math
 from datetime import datetime, UTC
 from pathlib import Path
 from typing import Any, Callable
@@ -42,6 +43,8 @@ class _Section:
         v = self.raw(name, default)
         if isinstance(v, bool) or not isinstance(v, (int, float)):
             raise ScenarioError(f'{self.key(name)}: expected a number, got {v!r}')
+        if not math.isfinite(v):
+            raise ScenarioError(f'{self.key(name)}: {v!r} is invalid, must be a finite number')
         if check is not None and not check(float(v)):
             raise ScenarioError(f'{self.key(name)}: {v!r} is invalid, must be {check_text}')
         return float(v)
@@ -95,8 +98,9 @@ def _pair_list(values: list, key: str, n: int = 2) -> list[tuple[float, ...]]:
     out = []
     for i, item in enumerate(values):
         if (not isinstance(item, (list, tuple)) or len(item) != n
-                or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in item)):
-            raise ScenarioError(f'{key}[{i}]: expected [{", ".join(["number"] * n)}], got {item!r}')
+                or not all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+                           for x in item)):
+            raise ScenarioError(f'{key}[{i}]: expected [{", ".join(["number"] * n)}] (finite), got {item!r}')
         out.append(tuple(float(x) for x in item))
     return out
 

@@ -9,6 +9,7 @@ import yaml
 from crossing_sim_bridge.scenario import ScenarioError, load_scenario, scenario_from_dict
 
 CONFIG = Path(__file__).resolve().parents[1] / 'config'
+NAN, INF = float('nan'), float('inf')
 SHIPPED = ['scenario_example.yaml', 'scenario_short.yaml', 'scenario_demo.yaml',
            'scenario_demo_repaired.yaml', 'scenario_calibration.yaml', 'scenario_benchmark.yaml',
            'bench_curves_r190.yaml', 'bench_tunnel_r600.yaml', 'bench_reversal_r2000.yaml']
@@ -113,6 +114,24 @@ def _error(mutate) -> str:
     (lambda d: d['route'].update(reverse_at_m=5000.0), 'route.reverse_at_m: 5000 m is off the route'),
     (lambda d: d['gps'].update(jumps=[[5.0, 0.0, 20.0, 0.0]]), 'gps.jumps[0]: need start_s >= 0 and duration_s > 0'),
     (lambda d: d['gps'].update(jumps=[[5.0, 2.0, 20.0]]), 'gps.jumps[0]: expected [number, number, number, number]'),
+    # probe of issue 16: non-finite numbers, zero dwell, spans after the run, coinciding crossings
+    (lambda d: d['gps'].update(jumps=[[5.0, 2.0, NAN, 0.0]]),
+     'gps.jumps[0]: expected [number, number, number, number]'),
+    (lambda d: d['gps'].update(jumps=[[5.0, 2.0, 0.0, INF]]), 'gps.jumps[0]: expected'),
+    (lambda d: d['gps'].update(jumps=[[NAN, 2.0, 20.0, 0.0]]), 'gps.jumps[0]: expected'),
+    (lambda d: d['gps'].update(outages=[[NAN, 2.0]]), 'gps.outages[0]: expected [number, number]'),
+    (lambda d: d['gps'].update(outages=[[2.0, INF]]), 'gps.outages[0]: expected [number, number]'),
+    (lambda d: d['gps'].update(jumps=[[5000.0, 2.0, 20.0, 0.0]]), 'gps.jumps[0]: start_s 5000 s is after the end'),
+    (lambda d: d['gps'].update(outages=[[5000.0, 2.0]]), 'gps.outages[0]: start_s 5000 s is after the end'),
+    (lambda d: d['speed'].update(stops=[{'at_m': 100.0, 'dwell_s': 0.0}]), 'speed.stops[0].dwell_s: 0.0 is invalid'),
+    (lambda d: d['speed'].update(stops=[{'at_m': 100.0, 'dwell_s': NAN}]), 'speed.stops[0].dwell_s: nan is invalid'),
+    (lambda d: d['gps'].update(sigma_m=INF), 'gps.sigma_m: inf is invalid, must be a finite number'),
+    (lambda d: d['route'].update(altitude_m=NAN), 'route.altitude_m: nan is invalid, must be a finite number'),
+    (lambda d: d['coach'].update(wheel_diameter_m=INF), 'coach.wheel_diameter_m: inf is invalid'),
+    (lambda d: d.update(sample_rate_hz=INF), 'sample_rate_hz: inf is invalid'),
+    (lambda d: d['welds'].update(spacing_m=INF), 'welds.spacing_m: inf is invalid'),
+    (lambda d: d['route'].update(corner_radius_m=INF), 'route.corner_radius_m: inf is invalid'),
+    (lambda d: d['crossings'][1].update(position_m=81.0), "'S1' at 80 m and 'S2' at 81 m are closer than their"),
 ])
 def test_validation_errors_name_the_problem(mutate, expected):
     assert expected in _error(mutate)
@@ -164,6 +183,8 @@ def test_stops_and_reversal_shape_the_run():
     ('route', {'corner_radius_m': 60000.0}, 'corner arcs of radius'),
     ('speed', {'stops': [{'at_m': 900.0, 'dwell_s': 10.0}]}, 'is not inside the run'),
     ('route', {'start_m': 100.0, 'reverse_at_m': 50.0}, 'does not lie forward of start_m'),
+    ('gps', {'jumps': [[5.0, 2.0, NAN, 0.0]]}, 'gps.jumps[0]: expected'),     # YAML .nan
+    ('speed', {'stops': [{'at_m': 100.0, 'dwell_s': 0.0}]}, 'speed.stops[0].dwell_s'),
 ])
 def test_check_gives_a_one_line_error(tmp_path, key, value, message):
     import subprocess
@@ -177,3 +198,15 @@ def test_check_gives_a_one_line_error(tmp_path, key, value, message):
     assert r.returncode == 2 and r.stdout == ''
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and message in lines[0] and lines[0].startswith('crossing-sim: error:')
+
+
+PROBES = Path(__file__).resolve().parents[1] / 'benchmarks' / 'routes'
+
+
+@pytest.mark.parametrize('path', sorted(PROBES.glob('*.yaml')), ids=lambda p: p.stem)
+def test_probe_routes_load(path):
+    """The probe routes of the real-lines benchmark (benchmarks/routes/) stay valid scenarios."""
+    sc = load_scenario(path)
+    assert sc.name == path.stem and len(sc.crossings) >= 6
+    assert {c.state for c in sc.crossings} >= {'nominal', 'type1', 'type2'}
+    assert {c.orientation for c in sc.crossings} == {'facing', 'trailing'}
