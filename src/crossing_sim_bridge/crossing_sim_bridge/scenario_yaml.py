@@ -133,8 +133,11 @@ def _read_yaml(path: Path, seen: tuple[Path, ...] = ()) -> dict:
         data = yaml.safe_load(path.read_text(encoding='utf-8'))
     except OSError as exc:
         raise FileNotFoundError(f'cannot read scenario {path}: {exc.strerror}') from None
-    except yaml.YAMLError as exc:
-        raise ScenarioError(f'{path}: not valid YAML: {exc}') from None
+    except yaml.YAMLError as exc:              # one line: where and what, not the multi-line excerpt
+        mark = getattr(exc, 'problem_mark', None)
+        where = f' at line {mark.line + 1}, column {mark.column + 1}' if mark is not None else ''
+        problem = getattr(exc, 'problem', None) or ' '.join(str(exc).split())
+        raise ScenarioError(f'{path}: not valid YAML{where}: {problem}') from None
     if not isinstance(data, dict):
         raise ScenarioError(f'{path}: a scenario must be a YAML mapping')
     base = data.pop('base', None)
@@ -142,7 +145,11 @@ def _read_yaml(path: Path, seen: tuple[Path, ...] = ()) -> dict:
         return data
     if not isinstance(base, str):
         raise ScenarioError(f'{path}: base: expected a file name, got {base!r}')
-    return _merge(_read_yaml(path.parent / base, seen + (path,)), data)
+    try:
+        parent = _read_yaml(path.parent / base, seen + (path,))
+    except FileNotFoundError as exc:
+        raise ScenarioError(f'{path}: base: {exc}') from None
+    return _merge(parent, data)
 
 
 def _start_time_ns(value: Any, key: str) -> int:

@@ -210,3 +210,19 @@ def test_probe_routes_load(path):
     assert sc.name == path.stem and len(sc.crossings) >= 6
     assert {c.state for c in sc.crossings} >= {'nominal', 'type1', 'type2'}
     assert {c.orientation for c in sc.crossings} == {'facing', 'trailing'}
+
+
+@pytest.mark.parametrize('text, message', [
+    ('name: x\nroute:\n  points: [[52.0, 5.0], [52.01, 5.0]\n',
+     "not valid YAML at line 4, column 1: expected ',' or ']'"),
+    ('base: nothere.yaml\nname: x\n', 'base: cannot read scenario'),
+])
+def test_unreadable_yaml_gives_a_one_line_error(tmp_path, text, message):
+    import subprocess
+    import sys
+    path = tmp_path / 'bad.yaml'
+    path.write_text(text)
+    r = subprocess.run([sys.executable, '-m', 'crossing_sim_bridge.cli_sim', 'route', str(path), '--check'],
+                       capture_output=True, text=True, timeout=120)
+    lines = r.stderr.strip().splitlines()
+    assert r.returncode == 2 and len(lines) == 1 and message in lines[0], r.stderr
