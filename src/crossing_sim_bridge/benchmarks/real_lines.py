@@ -10,7 +10,9 @@ flagged: silently misplaced), and the recovery time after each transient (from t
 of the transient, i.e. the first good GPS, until the fused position is consistent again: along-track
 error within 3 sigma + 0.1 m, lateral within 3 m, `PositionFilter.trusted`, for 5 s).
 
-    python benchmarks/real_lines.py [--routes A.yaml B.yaml ...] [--no-heading-errors]
+    python benchmarks/real_lines.py [--routes A.yaml B.yaml ...] [--no-heading-errors] [--heading-error-deg 35]
+
+Probe routes unlike the shipped set (and any that showed a failure) are in benchmarks/routes/.
 """
 from __future__ import annotations
 
@@ -26,7 +28,14 @@ from crossing_detector.localizer import Localizer, LocalizerConfig
 from crossing_detector.register import Register
 
 CONFIG = Path(__file__).resolve().parents[2] / 'crossing_sim_bridge' / 'config'
-ROUTES = ('bench_curves_r190.yaml', 'bench_tunnel_r600.yaml', 'bench_reversal_r2000.yaml')
+PROBES = Path(__file__).resolve().parent / 'routes'
+#: the shipped set, then probe routes unlike it that pass (R 150 m hairpins at 8 m/s with a stand-still
+#: 2 m before a nose; a reversal 70 m after a crossing with a jump during a stop and an outage over
+#: the reversal; running against the polyline, rear first, with a jump during a stop). Probes that
+#: fail are in routes/ and listed in docs/localizer.md.
+ROUTES = (CONFIG / 'bench_curves_r190.yaml', CONFIG / 'bench_tunnel_r600.yaml', CONFIG / 'bench_reversal_r2000.yaml',
+          PROBES / 'probe_hairpins_r150.yaml', PROBES / 'probe_reversal_jump_r3000.yaml',
+          PROBES / 'probe_reverse_dir_r1500.yaml')
 HEADING_ERROR_DEG = 25.0
 TARGET_S = 10.0
 
@@ -46,7 +55,8 @@ def feed_coach_event(loc: Localizer, ev) -> list:
     return loc.on_block(m)
 
 
-def _transients(sc, heading_errors_s: tuple[float, ...]) -> list[tuple[str, float, float]]:
+def _transients(sc, heading_errors_s: tuple[float, ...],
+                heading_error_deg: float = HEADING_ERROR_DEG) -> list[tuple[str, float, float]]:
     """(name, start_s, end_s) of every transient of the run: outages, jumps, stops, the reversal,
     injected heading errors (instantaneous)."""
     out = [(f'outage {d:.0f} s', s, s + d) for s, d in sc.gps.outages]
@@ -55,11 +65,11 @@ def _transients(sc, heading_errors_s: tuple[float, ...]) -> list[tuple[str, floa
     for a, b in sc.kinematics.stop_windows_s:
         name = 'reversal' if r_t is not None and a - 1e-3 <= r_t <= b + 1e-3 else f'stop {b - a:.0f} s'
         out.append((name, a, b))
-    out += [(f'heading error {HEADING_ERROR_DEG:.0f} deg', t, t) for t in heading_errors_s]
+    out += [(f'heading error {heading_error_deg:.0f} deg', t, t) for t in heading_errors_s]
     return sorted(out, key=lambda x: x[1])
 
 
-def run_route(path: Path, heading_errors: bool = True) -> dict:
+def run_route(path: Path, heading_errors: bool = True, heading_error_deg: float = HEADING_ERROR_DEG) -> dict:
     from crossing_sim_bridge.coach_run import CoachRun
     from crossing_sim_bridge.scenario import load_scenario
     sc = load_scenario(path)
@@ -76,17 +86,21 @@ def run_route(path: Path, heading_errors: bool = True) -> dict:
         inject = [8.0, mid]
     todo = list(inject)
     passages, samples = [], []         # samples: (t, along error, lateral error, sigma, trusted)
-    last_ns, t0 = None, time.perf_counter()
+    stops = sc.kinematics.stop_windows_s
+    last_t, t0 = -math.inf, time.perf_counter()
     for ev in coach.events():
         passages += feed_coach_event(loc, ev)
         if not f.initialized or f.state_ns is None:
             continue
         t = (f.state_ns - sc.start_time_ns) * 1e-9
+        t_ev = (ev.time_ns - sc.start_time_ns) * 1e-9
+        if t_ev > t and any(a <= t_ev <= b for a, b in stops):
+            t = t_ev      # standing: no tacho edge moves the state, but it is still scored (drift, trust)
         if todo and t >= todo[0]:
             todo.pop(0)
-            f.x[PSI] += math.radians(HEADING_ERROR_DEG)
-        if last_ns is None or f.state_ns - last_ns >= 100_000_000:
-            last_ns = f.state_ns
+            f.x[PSI] += math.radians(heading_error_deg)
+        if t - last_t >= 0.1:
+            last_t = t
             p = float(sc.kinematics.state(t)[0])
             lat, lon, h = sc.route.position(sc.route_s(p))
             e, n = loc.plane.to_en(float(lat[0]), float(lon[0]))
@@ -99,7 +113,7 @@ def run_route(path: Path, heading_errors: bool = True) -> dict:
     s = np.array(samples, dtype=float)
     placed = (np.abs(s[:, 1]) <= 3 * s[:, 3] + 0.1) & (np.abs(s[:, 2]) <= 3.0)   # error within its sigma
     ok = placed & (s[:, 4] > 0)
-    transients = _transients(sc, tuple(inject))
+    transients = _transients(sc, tuple(inject), heading_error_deg)
     recoveries = []
     for i, (name, _a, b) in enumerate(transients):
         nxt = transients[i + 1][1] if i + 1 < len(transients) else s[-1, 0]
@@ -145,7 +159,7 @@ def run_route(path: Path, heading_errors: bool = True) -> dict:
     return dict(name=sc.name, expected=len(truth), found=len(found), invented=invented, flagged=len(flagged),
                 lost=sorted(lost), errors=np.array(errors, dtype=float).reshape(-1, 3), recoveries=recoveries,
                 duration_s=sc.duration_s, elapsed_s=elapsed, details=details, status=loc.status(),
-                over_flagged=over, under_flagged=under,
+                over_flagged=over, under_flagged=under, samples=s,
                 flagged_found=len(flagged & found))
 
 
@@ -191,10 +205,12 @@ def report(results: list[dict]) -> bool:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument('--routes', nargs='+', default=[str(CONFIG / r) for r in ROUTES])
+    ap.add_argument('--routes', nargs='+', default=[str(r) for r in ROUTES])
     ap.add_argument('--no-heading-errors', action='store_true', help='do not put heading errors into the filter')
+    ap.add_argument('--heading-error-deg', type=float, default=HEADING_ERROR_DEG,
+                    help='size of the injected heading errors [deg]')
     args = ap.parse_args()
-    results = [run_route(Path(p), not args.no_heading_errors) for p in args.routes]
+    results = [run_route(Path(p), not args.no_heading_errors, args.heading_error_deg) for p in args.routes]
     report(results)
 
 
