@@ -1,0 +1,10 @@
+# Probe route I: route A (R 190 m, 12 m/s, 30 s stop) with another seed and a 21 m multipath offset
+# lasting 50 s, longer than the filter's max_gps_jump_s (30 s), over crossings A4-A6.
+base: ../../config/bench_curves_r190.yaml
+name: probe_long_jump_r190
+seed: 55
+gps:
+  jumps: [[55.0, 50.0, 15.0, -15.0]]
+crossings:
+  - {id: A3, state: type1}
+  - {id: A8, state: type2}
