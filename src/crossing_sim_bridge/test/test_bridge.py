@@ -176,6 +176,8 @@ def test_real_time_pacing_and_idle_at_the_end(ros, tmp_path):
     d = yaml.safe_load(SHORT.read_text())
     d['route']['end_m'] = 40.0
     d['crossings'] = []
+    for span in ('outages', 'jumps'):     # the short route's GPS events lie beyond a 40 m run
+        d.get('gps', {}).pop(span, None)
     scenario = tmp_path / 'mini.yaml'
     scenario.write_text(yaml.safe_dump(d))
     rate = 2.0
