@@ -89,16 +89,17 @@ class RecorderNode(Node):
         if p['retention_min_free_mb'] and p['retention_min_free_mb'] < p['min_free_disk_mb']:
             raise ValueError(f"retention_min_free_mb {p['retention_min_free_mb']} must be 0 or >= min_free_disk_mb "
                              f"{p['min_free_disk_mb']}: retention must make room before the guard stops a run")
-        # retention first, so that the free-space guard below sees the room it made
         self.retention = Retention(Path(output).absolute().parent, Path(output),
                                    max_bytes=int(p['retention_max_gb'] * 1e9) if p['retention_max_gb'] else None,
                                    max_age_s=p['retention_max_days'] * 86400 if p['retention_max_days'] else None,
                                    min_free_bytes=(int(p['retention_min_free_mb'] * 1e6)
                                                    if p['retention_min_free_mb'] else None),
                                    log=self.get_logger().info)
-        if self.retention.enabled:
+        min_free_bytes = int(p['min_free_disk_mb'] * 1e6)
+        low_disk = bag.low_disk_error(output, min_free_bytes)
+        if low_disk and self.retention.enabled:   # make room now, before refusing; else the thread does it
             self.retention.enforce()
-        low_disk = bag.low_disk_error(output, int(p['min_free_disk_mb'] * 1e6))
+            low_disk = bag.low_disk_error(output, min_free_bytes)
         if low_disk:    # say so and exit non-zero (run_node), rather than "recording" nothing
             raise RuntimeError(f'not recording into {output}: {low_disk} (min_free_disk_mb)')
         self.exit_code = 0
@@ -112,7 +113,7 @@ class RecorderNode(Node):
                                split_size_bytes=int(p['split_size_mb'] * 1e6) or None,
                                split_duration_s=p['split_duration_s'] or None)
         self.background = bag.BackgroundWriter(writer, max_queue_bytes=int(p['max_queue_mb'] * 1e6),
-                                               min_free_bytes=int(p['min_free_disk_mb'] * 1e6))
+                                               min_free_bytes=min_free_bytes)
         self._subs: dict[str, Any] = {}
         self._diag = diagnostics.Diagnostics(self, hardware_id='aba-record')
         self._diag.add_task('recording', self._status)
