@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from scipy.ndimage import uniform_filter1d
 
 from . import rules
 from . import sawp as _sawp
@@ -182,13 +183,6 @@ def _odd(n: float) -> int:
     return max(1, int(round(n)) | 1)
 
 
-def _running_mean(v: np.ndarray, n: int) -> np.ndarray:
-    """Centred running mean over an odd `n` samples (zero phase), the ends continued flat."""
-    p = n // 2
-    c = np.cumsum(np.concatenate(([0.0], np.repeat(v[0], p), v, np.repeat(v[-1], p))))
-    return (c[n:] - c[:-n]) / n
-
-
 def _first_major_peak(y: np.ndarray, fraction: float) -> int:
     """Index of the first local maximum of y reaching `fraction` of its largest value."""
     top = y.max()
@@ -218,7 +212,9 @@ def impact_onset(aba: np.ndarray, fs_hz: float, crest: int, config: DetectorConf
     if hi - lo < 3:
         return crest
     seg = x[a:b].astype(np.float64)
-    y = np.abs(_running_mean(seg - _running_mean(seg, n_hp), n_lp))[lo - a:hi - a]
+    # centred running means over odd lengths (zero phase), the ends continued flat
+    high = seg - uniform_filter1d(seg, n_hp, mode='nearest')
+    y = np.abs(uniform_filter1d(high, n_lp, mode='nearest'))[lo - a:hi - a]
     return lo + _first_major_peak(y, IMPACT_PEAK_FRACTION) if y.max() > 0 else crest
 
 
