@@ -22,6 +22,7 @@ from dataclasses import dataclass
 from typing import Any, Callable
 
 import numpy as np
+from rosbags.interfaces import Nodetype
 
 from .types import normalize_msgtype, typestore
 
@@ -31,7 +32,7 @@ _NUMBERS = _FLOATS | frozenset({'bool', 'byte', 'char', 'int8', 'uint8', 'int16'
 _NUMPY = {'float32': np.float32, 'float64': np.float64, 'int8': np.int8, 'uint8': np.uint8, 'byte': np.uint8,
           'char': np.uint8, 'int16': np.int16, 'uint16': np.uint16, 'int32': np.int32, 'uint32': np.uint32,
           'int64': np.int64, 'uint64': np.uint64, 'bool': np.bool_}
-BASE, NAME, ARRAY, SEQUENCE = 1, 2, 3, 4          # rosbags.typesys.base.Nodetype values
+BASE, NAME, ARRAY, SEQUENCE = Nodetype.BASE, Nodetype.NAME, Nodetype.ARRAY, Nodetype.SEQUENCE
 
 
 class BagSchemaError(ValueError):
