@@ -21,10 +21,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterable, Iterator
 
+import lz4.frame
+import zstandard
+from isal.isal_zlib import crc32     # zlib's CRC-32 with ISA-L's carry-less multiply: ~6x faster
 from mcap.data_stream import ReadDataStream
 from mcap.opcode import Opcode
-from mcap.records import Channel, Chunk, ChunkIndex, Message, MessageIndex, Metadata, Schema
-from mcap.stream_reader import breakup_chunk
+from mcap.records import Channel, ChunkIndex, Message, MessageIndex, Metadata, Schema
 
 from .metadata import read_metadata_yaml
 from .schema import BagSchemaError, SchemaUpgrade, TopicSchemaError, schema_upgrade
@@ -70,6 +72,10 @@ def _split_index(path: Path) -> tuple[int, str]:
 
 _RECORD_OPCODES = frozenset(int(op) for op in Opcode)
 _CHUNK_HEADER = struct.Struct('<BQQQQI')     # opcode, length, start, end, uncompressed size, crc
+_CHUNK_FIXED = struct.Struct('<QQQII')       # chunk body: start, end, uncompressed size, crc, compression length
+_U64 = struct.Struct('<Q')
+_RECORD_HEAD = struct.Struct('<BQ')          # opcode, length
+_MESSAGE_HEAD = struct.Struct('<HIQQ')       # channel id, sequence, log time, publish time (22 bytes)
 _READ_RECORDS: dict[int, Any] = {Opcode.SCHEMA: Schema, Opcode.CHANNEL: Channel, Opcode.MESSAGE: Message,
                                  Opcode.METADATA: Metadata}
 
@@ -244,14 +250,55 @@ def _skip(damage: FileDamage, offset: int, nbytes: int, messages: int | None, ch
 
 
 def _chunk_records(body: bytes) -> list | None:
-    """The records of one chunk record body; None when it is damaged (CRC, compression, framing)."""
+    """The records of one chunk record body; None when it is damaged (CRC, compression, framing).
+
+    The chunk is decompressed once and its records are walked with `struct` over the buffer
+    (the mcap library's `breakup_chunk` reads each field through a stream object, most of the
+    cost of reading a bag); a message's data is a slice of the decompressed chunk."""
     try:
-        chunk = Chunk.read(ReadDataStream(io.BytesIO(body)))
-        if chunk.uncompressed_crc == 0:     # written without a CRC: decoding must do
-            return breakup_chunk(chunk, validate_crc=False)
-        return breakup_chunk(chunk, validate_crc=True)
+        _, _, size, crc, name_len = _CHUNK_FIXED.unpack_from(body, 0)
+        at = _CHUNK_FIXED.size + name_len
+        compression = bytes(body[_CHUNK_FIXED.size:at]).decode()
+        (records_len,) = _U64.unpack_from(body, at)
+        packed = body[at + 8:at + 8 + records_len]
+        if len(packed) != records_len:
+            return None
+        data = _DECOMPRESS[compression](packed, size)
+        if crc and crc32(data) != crc:  # crc 0: written without one, decoding must do
+            return None
+        return _walk_records(data)
     except Exception:
         return None
+
+
+def _walk_records(data: bytes) -> list | None:
+    """Schema, channel and message records of a decompressed chunk (None: broken framing)."""
+    out: list = []
+    pos, n = 0, len(data)
+    head, msg = _RECORD_HEAD.unpack_from, _MESSAGE_HEAD.unpack_from
+    while pos < n:
+        opcode, length = head(data, pos)
+        start, pos = pos + 9, pos + 9 + length
+        if pos > n:
+            return None
+        if opcode == Opcode.MESSAGE:
+            channel_id, sequence, log_time, publish_time = msg(data, start)
+            out.append(Message(channel_id=channel_id, sequence=sequence, log_time=log_time,
+                               publish_time=publish_time, data=data[start + 22:pos]))
+        elif opcode in (Opcode.SCHEMA, Opcode.CHANNEL):
+            out.append(_READ_RECORDS[opcode].read(ReadDataStream(io.BytesIO(data[start:pos]))))
+    return out
+
+
+def _zstd(packed: bytes, size: int) -> bytes:
+    return zstandard.ZstdDecompressor().decompress(packed, max_output_size=size)
+
+
+def _lz4(packed: bytes, size: int) -> bytes:
+    return lz4.frame.decompress(packed)
+
+
+_DECOMPRESS = {'zstd': _zstd, 'lz4': _lz4, '': lambda packed, size: packed}
 
 
 def _resume_offset(buf: mmap.mmap, pos: int, size: int, state: ScanState) -> int | None:
