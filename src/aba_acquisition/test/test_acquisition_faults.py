@@ -3,6 +3,7 @@
 Each test reproduces one fault of issue 20 and asserts the outcome: the intact part kept, a
 counted or one-line report, a non-zero exit code where the run failed.
 """
+import io
 import math
 import subprocess
 import sys
@@ -53,11 +54,11 @@ def corrupt(path, out, offset, nbytes=GARBAGE_BYTES, keep_summary=True, seed=0):
     return out
 
 
-def read_all(path):
+def read_all(path, views=False):
     damage = []
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter('always')
-        got = [(m.log_time_ns, m.cdr) for m in bag.read_messages(path, damage=damage)]
+        got = [(m.log_time_ns, bytes(m.cdr)) for m in bag.read_messages(path, damage=damage, views=views)]
     return got, damage, caught
 
 
@@ -89,6 +90,41 @@ def test_corrupt_chunks_are_skipped_and_counted(clean_bag, tmp_path, fraction, k
     messages = [str(w.message) for w in caught if issubclass(w.category, bag.CorruptBagWarning)]
     assert len(messages) == 1 and 'damaged chunk' in messages[0]
     assert ('truncated' in messages[0]) != keep_summary
+
+
+def test_chunk_parser_gives_the_mcap_librarys_records(tmp_path):
+    """`_chunk_records` (own struct walk over the decompressed chunk) against mcap's
+    `breakup_chunk`, on zstd, lz4 and uncompressed chunks: the same records, field by field."""
+    from mcap.data_stream import ReadDataStream
+    from mcap.records import Chunk
+    from mcap.stream_reader import breakup_chunk
+    for compression in ('zstd', 'lz4', 'none'):
+        path = tmp_path / f'{compression}.mcap'
+        write_run(path, n_blocks=6, chunk_size=20_000, compression=compression)
+        data = path.read_bytes()
+        with open(path, 'rb') as f:
+            indexes = make_reader(f).get_summary().chunk_indexes
+        assert len(indexes) >= 3
+        for c in indexes:
+            body = data[c.chunk_start_offset + 9:c.chunk_start_offset + c.chunk_length]
+            want = breakup_chunk(Chunk.read(ReadDataStream(io.BytesIO(body))), validate_crc=True)
+            for views in (False, True):
+                got = _chunk_records(body, views)
+                assert [type(r) for r in got] == [type(r) for r in want]
+                assert [{k: bytes(v) if isinstance(v, memoryview) else v for k, v in vars(r).items()}
+                        for r in got] == [vars(r) for r in want]
+            bad = bytearray(body)
+            bad[-100] ^= 0xFF                   # one flipped bit pattern in the records: CRC (or zstd) fails
+            assert _chunk_records(bytes(bad)) is None
+
+
+def test_views_read_the_same_bytes_from_a_damaged_bag(clean_bag, tmp_path):
+    """read_messages(views=True) (memoryviews into the chunks) = the copies, damage reported alike."""
+    bad = corrupt(clean_bag, tmp_path / 'bad.mcap', clean_bag.stat().st_size // 3)
+    copies, damage, _ = read_all(bad)
+    views, damage_v, _ = read_all(bad, views=True)
+    assert views == copies and len(copies) > 0
+    assert [d.describe() for d in damage_v] == [d.describe() for d in damage] and damage[0].corrupt
 
 
 def test_one_corrupt_chunk_in_a_bag_of_big_chunks(tmp_path):

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import struct
 from dataclasses import dataclass
+from operator import itemgetter
 from pathlib import Path
 from typing import Iterable, Iterator, Mapping
 
@@ -63,7 +64,7 @@ def cdr_layout(kind: str, frame_id_bytes: int) -> np.dtype:
     return np.dtype({'names': names, 'formats': formats, 'offsets': offsets, 'itemsize': CDR_HEADER + pos})
 
 
-def _layout_groups(kind: str, messages: list[bytes]) -> list[tuple[np.dtype | None, list[int]]]:
+def _layout_groups(kind: str, messages: list[bytes | memoryview]) -> list[tuple[np.dtype | None, list[int]]]:
     """Message indices grouped by CDR layout (None: not a plain little-endian layout)."""
     by_frame: dict[int, list[int]] = {}
     for i, cdr in enumerate(messages):
@@ -82,7 +83,7 @@ def _layout_groups(kind: str, messages: list[bytes]) -> list[tuple[np.dtype | No
     return out
 
 
-def core_inputs(kind: str, messages: list[bytes]) -> list[LocalizerInput | None]:
+def core_inputs(kind: str, messages: list[bytes | memoryview]) -> list[LocalizerInput | None]:
     """Per message its input record (`localizer_input.to_record`: tacho, fix or velocity; None for
     a velocity the core skips), the fields of all messages of a layout read at once; a message of
     another layout goes through the rosbags decoder."""
@@ -90,7 +91,7 @@ def core_inputs(kind: str, messages: list[bytes]) -> list[LocalizerInput | None]
     for dt, idx in _layout_groups(kind, messages):
         if dt is None:
             for i in idx:
-                out[i] = to_record(kind, decode(TOPICS[kind][1], messages[i]))
+                out[i] = to_record(kind, decode(TOPICS[kind][1], bytes(messages[i])))
             continue
         r = np.frombuffer(b''.join(messages[i] for i in idx), dtype=dt)
         stamps = (r['sec'].astype(np.int64) * 1_000_000_000 + r['nanosec'].astype(np.int64)).tolist()
@@ -142,6 +143,12 @@ class _AbaTemplate:
     data_at: int
     cdr: bytes
 
+    def __post_init__(self) -> None:
+        # one C call cuts every range out of a message: those bytes joined equal `key`
+        slices = [slice(a, b) for a, b in self.same] + [slice(0, 0)]    # >= 2: itemgetter gives a tuple
+        self.cut = itemgetter(*slices)
+        self.key = b''.join(self.cut(self.cdr))
+
 
 _ABA_FIXED = struct.Struct('<QQdI')
 
@@ -155,12 +162,12 @@ class AbaDecoder:
 
     def __call__(self, cdr: bytes) -> Block:
         t = self._t
-        if t is not None and len(cdr) == t.length and all(cdr[a:b] == t.cdr[a:b] for a, b in t.same):
+        if t is not None and len(cdr) == t.length and b''.join(t.cut(cdr)) == t.key:
             seq, first, fs, n = _ABA_FIXED.unpack_from(cdr, t.fixed_at)
             if n == t.block.n_samples:
                 sec, nsec = struct.unpack_from('<iI', cdr, CDR_HEADER)
                 return LazyBlock(t.block, cdr, t.data_at, (seq, first, fs, sec * 1_000_000_000 + nsec))
-        block = block_from_msg(decode(TOPICS['aba'][1], cdr))
+        block = block_from_msg(decode(TOPICS['aba'][1], bytes(cdr)))
         self._t = self._template(block, cdr)
         return block
 
@@ -252,7 +259,7 @@ def iter_bag_inputs(bag_path: str | Path, topics: Mapping[str, str] | None = Non
             yield kind, (aba(cdr) if kind == 'aba' else decoded[i])
         batch.clear()
 
-    for m in read_messages(bag_path, topics=list(kind_of), damage=damage):
+    for m in read_messages(bag_path, topics=list(kind_of), damage=damage, views=True):
         batch.append((kind_of[m.topic], m.cdr))
         if len(batch) >= BATCH_MESSAGES:
             yield from flush()

@@ -138,12 +138,13 @@ class ScanState:
 
 
 def scan_file(path: Path, state: ScanState, start_ns: int | None = None,
-              end_ns: int | None = None) -> Iterator[Message]:
+              end_ns: int | None = None, views: bool = False) -> Iterator[Message]:
     """Messages of one MCAP file in file order, skipping damaged chunks (see the module docstring).
 
     A record is used only when all its bytes are in the file; a chunk only when it decompresses
     and its CRC matches. Chunks entirely outside [start_ns, end_ns] are not decompressed when
     the file's summary lists every schema and channel (they may live in a skipped chunk).
+    `views`: the messages' data are read-only memoryviews into their decompressed chunk (no copy).
     """
     size = path.stat().st_size
     has_summary = _load_summary(path, state)
@@ -170,7 +171,7 @@ def scan_file(path: Path, state: ScanState, start_ns: int | None = None,
                     if can_skip and outside:
                         state.end_offset = pos = end
                         continue
-                    records = _chunk_records(buf[pos + 9:end])
+                    records = _chunk_records(buf[pos + 9:end], views)
                     # a damaged chunk's length is trusted only if a record (or the end) follows it
                     framed = records is not None or _record_starts(buf, end, size, state)
                 elif framed and opcode in _READ_RECORDS:
@@ -203,7 +204,13 @@ def scan_file(path: Path, state: ScanState, start_ns: int | None = None,
                 else:
                     counting = False
                 for record in records or ():
-                    yield from _handle(record, state, start_ns, end_ns)
+                    if type(record) is Message:
+                        state.decoded += 1
+                        t = record.log_time
+                        if (start_ns is None or t >= start_ns) and (end_ns is None or t <= end_ns):
+                            yield record
+                    else:
+                        _keep(record, state)
                 state.end_offset = pos = end
                 if opcode in (Opcode.DATA_END, Opcode.FOOTER):
                     state.data_complete = True
@@ -249,12 +256,13 @@ def _skip(damage: FileDamage, offset: int, nbytes: int, messages: int | None, ch
         damage.messages += messages
 
 
-def _chunk_records(body: bytes) -> list | None:
+def _chunk_records(body: bytes, views: bool = False) -> list | None:
     """The records of one chunk record body; None when it is damaged (CRC, compression, framing).
 
     The chunk is decompressed once and its records are walked with `struct` over the buffer
     (the mcap library's `breakup_chunk` reads each field through a stream object, most of the
-    cost of reading a bag); a message's data is a slice of the decompressed chunk."""
+    cost of reading a bag); a message's data is a slice of the decompressed chunk (`views`: a
+    memoryview slice, no copy)."""
     try:
         _, _, size, crc, name_len = _CHUNK_FIXED.unpack_from(body, 0)
         at = _CHUNK_FIXED.size + name_len
@@ -266,12 +274,12 @@ def _chunk_records(body: bytes) -> list | None:
         data = _DECOMPRESS[compression](packed, size)
         if crc and crc32(data) != crc:  # crc 0: written without one, decoding must do
             return None
-        return _walk_records(data)
+        return _walk_records(memoryview(data).toreadonly() if views else data)
     except Exception:
         return None
 
 
-def _walk_records(data: bytes) -> list | None:
+def _walk_records(data: bytes | memoryview) -> list | None:
     """Schema, channel and message records of a decompressed chunk (None: broken framing)."""
     out: list = []
     pos, n = 0, len(data)
@@ -284,9 +292,9 @@ def _walk_records(data: bytes) -> list | None:
         if opcode == Opcode.MESSAGE:
             channel_id, sequence, log_time, publish_time = msg(data, start)
             out.append(Message(channel_id=channel_id, sequence=sequence, log_time=log_time,
-                               publish_time=publish_time, data=data[start + 22:pos]))
+                               publish_time=publish_time, data=data[start + 22:pos]))  # type: ignore[arg-type]  # a memoryview with views
         elif opcode in (Opcode.SCHEMA, Opcode.CHANNEL):
-            out.append(_READ_RECORDS[opcode].read(ReadDataStream(io.BytesIO(data[start:pos]))))
+            out.append(_READ_RECORDS[opcode].read(ReadDataStream(io.BytesIO(bytes(data[start:pos])))))
     return out
 
 
@@ -378,12 +386,9 @@ def _data_end_offset(path: Path) -> int | None:
         return offset if f.read(1) == bytes([Opcode.DATA_END]) else None
 
 
-def _handle(record, state: ScanState, start_ns: int | None, end_ns: int | None) -> Iterator[Message]:
-    if isinstance(record, Message):
-        state.decoded += 1
-        if (start_ns is None or record.log_time >= start_ns) and (end_ns is None or record.log_time <= end_ns):
-            yield record
-    elif isinstance(record, Schema):
+def _keep(record, state: ScanState) -> None:
+    """A schema, channel or metadata record into `state`."""
+    if isinstance(record, Schema):
         state.schemas[record.id] = record
     elif isinstance(record, Channel):
         state.channels[record.id] = record
@@ -400,7 +405,7 @@ def _warn_damage(state: ScanState, count: int) -> None:
 
 def read_messages(source: BagSource, topics: Iterable[str] | None = None, start_ns: int | None = None,
                   end_ns: int | None = None, damage: list[FileDamage] | None = None,
-                  schema_errors: list[TopicSchemaError] | None = None) -> Iterator[BagMessage]:
+                  schema_errors: list[TopicSchemaError] | None = None, views: bool = False) -> Iterator[BagMessage]:
     """Every message of a bag (file, directory or list of one run's files), in file order.
 
     `topics` selects topics ('aba/raw' or '/aba/raw'); `start_ns`/`end_ns` bound log time
@@ -412,6 +417,9 @@ def read_messages(source: BagSource, topics: Iterable[str] | None = None, start_
     differs (an older bag) is decoded with the stored one and upgraded (`schema.SchemaUpgrade`).
     A topic whose stored schema is unusable is skipped with one `BagSchemaWarning` and a
     `TopicSchemaError` appended to `schema_errors`; the other topics are read.
+
+    `views`: a message's `cdr` is a read-only memoryview into its decompressed chunk instead of
+    a copy (for a reader that keeps few of the bytes, e.g. the batch localizer).
     """
     wanted = None if topics is None else {normalize_topic(t) for t in topics}
     for path in bag_files(source):
@@ -421,7 +429,7 @@ def read_messages(source: BagSource, topics: Iterable[str] | None = None, start_
         upgrades: dict[int, SchemaUpgrade | None] = {}       # by channel id
         failed: dict[int, TopicSchemaError] = {}              # unusable schema: the topic is skipped
         undecodable: dict[int, TopicSchemaError] = {}         # single messages skipped
-        for message in scan_file(path, state, start_ns, end_ns):
+        for message in scan_file(path, state, start_ns, end_ns, views):
             cid = message.channel_id
             channel = state.channels.get(cid)
             if channel is None:     # its channel record was in a damaged chunk
@@ -441,7 +449,7 @@ def read_messages(source: BagSource, topics: Iterable[str] | None = None, start_
                 continue
             up = upgrades[cid]
             try:
-                data = message.data if up is None else up(message.data)
+                data = message.data if up is None else up(bytes(message.data))
             except Exception as exc:    # bytes that do not fit the stored definition either
                 bad = undecodable.setdefault(cid, TopicSchemaError(
                     str(path), channel.topic, schema.name if schema else '',

@@ -49,7 +49,8 @@ class BagMessage(NamedTuple):
     msgtype: str        # e.g. "aba_msgs/msg/AbaBlock"
     log_time_ns: int    # reception time at the recorder [ns since epoch]
     cdr: bytes          # the serialized message, in the installed definition of `msgtype` (a message
-                        # of an older definition is upgraded by the reader, `schema.SchemaUpgrade`)
+                        # of an older definition is upgraded by the reader, `schema.SchemaUpgrade`);
+                        # a read-only memoryview into its chunk from `read_messages(views=True)`
 
 
 
