@@ -299,11 +299,16 @@ class PositionFilter:
 
     # ---- internals ----------------------------------------------------------------------------
     def _fix_covariance(self, cov_en: np.ndarray | None) -> np.ndarray:
+        """The fix covariance symmetrised, its smaller eigenvalue raised to `min_fix_sigma_m`^2
+        (the 2x2 eigenvalue in closed form: LAPACK's call overhead is most of its cost here)."""
         cfg = self.config
-        if cov_en is None or not np.all(np.isfinite(cov_en)) or np.trace(cov_en) <= 0:
+        a, b, c, d = np.asarray(cov_en, dtype=float).ravel().tolist() if cov_en is not None else (math.nan,) * 4
+        if not math.isfinite(a + b + c + d) or a + d <= 0:
             return np.eye(2) * cfg.default_fix_sigma_m ** 2
-        R = 0.5 * (np.asarray(cov_en, dtype=float) + np.asarray(cov_en, dtype=float).T)
-        return R + np.eye(2) * max(0.0, cfg.min_fix_sigma_m ** 2 - min(np.linalg.eigvalsh(R)))
+        off = 0.5 * (b + c)
+        smallest = 0.5 * (a + d) - math.hypot(0.5 * (a - d), off)
+        raise_by = max(0.0, cfg.min_fix_sigma_m ** 2 - smallest)
+        return np.array([[a + raise_by, off], [off, d + raise_by]])
 
     def _lag_m(self, t_ns: int) -> float:
         """Odometer distance run from `t_ns` to the state's reading (latency of a measurement)."""
@@ -416,10 +421,10 @@ class PositionFilter:
         if tau == 0:
             return
         a = math.exp(-dt / tau)
-        F = _EYE.copy()
-        F[BE, BE] = F[BN, BN] = a
         self.x[BE:BN + 1] *= a
-        self.P = F @ self.P @ F.T
+        # P := F P F' with F the identity but a on the bias states: their rows and columns scaled
+        self.P[BE:BN + 1, :] *= a
+        self.P[:, BE:BN + 1] *= a
         self.P[BE:BN + 1, BE:BN + 1] += (1.0 - a * a) * R_bias
 
     def _predict(self, dd: float) -> None:

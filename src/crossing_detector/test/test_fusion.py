@@ -186,3 +186,24 @@ def test_odometer_history_is_a_bounded_ring():
 def test_recovery_settings_are_validated(bad):
     with pytest.raises(ValueError, match=next(iter(bad))):
         FusionConfig(**bad)
+
+
+def test_fix_covariance_raises_the_smaller_eigenvalue_like_lapack():
+    """The closed-form 2x2 eigenvalue of `_fix_covariance` against numpy's eigvalsh: symmetrised,
+    the smaller eigenvalue raised to min_fix_sigma_m^2, the rest unchanged; bad input: default."""
+    f = PositionFilter(FusionConfig())
+    floor = f.config.min_fix_sigma_m ** 2
+    rng = np.random.default_rng(3)
+    for scale in (1e-4, 0.01, 1.0, 25.0, 1e4):
+        for _ in range(50):
+            A = rng.normal(size=(2, 2)) * scale
+            cov = A @ A.T + rng.normal(size=(2, 2)) * 0.1 * scale ** 2     # not quite symmetric, maybe not PSD
+            sym = 0.5 * (cov + cov.T)
+            want = sym + np.eye(2) * max(0.0, floor - min(np.linalg.eigvalsh(sym))) if np.trace(cov) > 0 else \
+                np.eye(2) * f.config.default_fix_sigma_m ** 2
+            got = f._fix_covariance(cov)
+            assert np.allclose(got, want, rtol=1e-12, atol=1e-12 * max(scale ** 2, floor))
+            assert min(np.linalg.eigvalsh(got)) >= floor * (1 - 1e-9) - 1e-12 * scale ** 2
+    default = np.eye(2) * f.config.default_fix_sigma_m ** 2
+    for bad in (None, np.full((2, 2), np.nan), np.array([[np.inf, 0], [0, 1.0]]), -np.eye(2), np.zeros((2, 2))):
+        assert np.array_equal(f._fix_covariance(bad), default)
