@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import heapq
 import itertools
-from typing import Any, Iterator
+from typing import Any
 
 
 class InputQueue:
@@ -32,29 +32,33 @@ class InputQueue:
     def __len__(self) -> int:
         return len(self._heap)
 
-    def push(self, key_ns: int, rank: int, item: Any) -> Iterator[tuple[int, Any]]:
-        """Queue one input; yields the (rank, item) pairs that may be processed now, in order."""
+    def push(self, key_ns: int, rank: int, item: Any) -> list[tuple[int, Any]]:
+        """Queue one input; returns the (rank, item) pairs that may be processed now, in order."""
         heapq.heappush(self._heap, (key_ns, rank, next(self._arrivals), item))
         keys = self._stream_key_ns
         old = keys[rank]
         if old is None or key_ns > old:
             keys[rank] = key_ns
-        if self._first_key_ns is None:
-            self._first_key_ns = key_ns
-        if self._newest_ns is None or key_ns > self._newest_ns:
-            self._newest_ns = key_ns
-        silent_before = self._newest_ns - self.silence_ns
-        watermark = None
+        first = self._first_key_ns
+        if first is None:
+            self._first_key_ns = first = key_ns
+        newest = self._newest_ns
+        if newest is None or key_ns > newest:
+            self._newest_ns = newest = key_ns
+        silent_before = newest - self.silence_ns
+        watermark = newest                # the newest stream is never silent
         for k in keys:
-            k = self._first_key_ns if k is None else k
-            if k >= silent_before and (watermark is None or k < watermark):
+            if k is None:
+                k = first
+            if silent_before <= k < watermark:
                 watermark = k
-        assert watermark is not None      # the newest stream is never silent
         return self.release(max(watermark - 1, silent_before))
 
-    def release(self, up_to_ns: int | None) -> Iterator[tuple[int, Any]]:
-        """Yield the queued inputs with keys up to `up_to_ns` (all of them for None)."""
+    def release(self, up_to_ns: int | None) -> list[tuple[int, Any]]:
+        """The queued inputs with keys up to `up_to_ns` (all of them for None), taken off the queue."""
         heap = self._heap
+        out: list[tuple[int, Any]] = []
         while heap and (up_to_ns is None or heap[0][0] <= up_to_ns or len(heap) > self.max_queued):
             _, rank, _, item = heapq.heappop(heap)
-            yield rank, item
+            out.append((rank, item))
+        return out

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, Callable, Iterable, Iterator
+from typing import Any, Callable, Iterable
 
 import numpy as np
 
@@ -141,7 +141,7 @@ class Localizer:
         self._pending.clear()
         return out
 
-    def _process(self, released: Iterator[tuple[int, Any]]) -> list[Passage]:
+    def _process(self, released: Iterable[tuple[int, Any]]) -> list[Passage]:
         out: list[Passage] = []
         for rank, record in released:
             if rank == 0:
