@@ -57,14 +57,11 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.stats import chi2
 
+from . import fusion_kernel
 from .fusion_config import DEFAULT_FUSION_CONFIG, FusionConfig
+from .fusion_kernel import BE, BN, E, KAPPA, N, NS, PSI, SCALE
 from .geodesy import en_heading_rad, wrap_angle
 from .odometer_history import OdometerHistory
-
-E, N, PSI, KAPPA, SCALE, BE, BN = range(7)
-NS = 7
-_EYE = np.eye(NS)
-_EYE.flags.writeable = False
 
 
 @dataclass
@@ -428,77 +425,22 @@ class PositionFilter:
         self.P[BE:BN + 1, BE:BN + 1] += (1.0 - a * a) * R_bias
 
     def _predict(self, dd: float) -> None:
+        """The odometer step (`fusion_kernel.predict`: midpoint arc, its noise, the slack)."""
         if dd == 0.0:
             return
         cfg = self.config
         scaled = self.source != 'gps'             # GPS-speed distance is not the wheel's
-        x = self.x
-        psi, kappa = float(x[PSI]), float(x[KAPPA])
-        k = float(x[SCALE]) if scaled else 1.0
-        s = k * dd
-        mid = psi + 0.5 * kappa * s
-        sm, cm = math.sin(mid), math.cos(mid)
-        a = abs(s)
-        decay = math.exp(-a / cfg.curvature_length_m)
-        half_ss = 0.5 * s * s
-        kd = kappa * dd if scaled else 0.0
-        f_es = dd * sm + 0.5 * s * cm * kd if scaled else 0.0
-        f_ns = dd * cm - 0.5 * s * sm * kd if scaled else 0.0
-        F = np.array([[1.0, 0.0, s * cm, half_ss * cm, f_es, 0.0, 0.0],
-                      [0.0, 1.0, -s * sm, -half_ss * sm, f_ns, 0.0, 0.0],
-                      [0.0, 0.0, 1.0, s, kd, 0.0, 0.0],
-                      [0.0, 0.0, 0.0, decay, 0.0, 0.0, 0.0],
-                      [0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0],
-                      [0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0],
-                      [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]])
-        x[E] += s * sm
-        x[N] += s * cm
-        x[PSI] = wrap_angle(psi + kappa * s)
-        x[KAPPA] = kappa * decay
-        P = self.P
-        inc = 0.5 * float(P[PSI, PSI]) * a
-        coherent = (self._slack_m + inc) ** 2 - self._slack_m ** 2
-        self._slack_m += inc
         noise = cfg.odometer_noise_m_per_sqrt_m if scaled else cfg.gps_odometer_noise_m_per_sqrt_m
-        q_along = noise ** 2 * a + coherent
-        q_left = cfg.lateral_noise_m_per_sqrt_m ** 2 * a
-        # P := F P F' + Q; Q: the (along, left) position noise turned to (east, north), heading,
-        # curvature (Gauss-Markov) and scale noise
-        P = F @ P @ F.T
-        q_en = (q_along - q_left) * sm * cm
-        P[E, E] += q_along * sm * sm + q_left * cm * cm
-        P[N, N] += q_along * cm * cm + q_left * sm * sm
-        P[E, N] += q_en
-        P[N, E] += q_en
-        P[PSI, PSI] += cfg.heading_noise_rad_per_sqrt_m ** 2 * a
-        P[KAPPA, KAPPA] += cfg.curvature_sigma_per_m ** 2 * (1.0 - decay ** 2)
-        P[SCALE, SCALE] += cfg.scale_noise_per_sqrt_m ** 2 * a
-        self.P = P
+        self._slack_m = fusion_kernel.predict(
+            self.x, self.P, float(dd), scaled, self._slack_m, cfg.curvature_length_m, noise,
+            cfg.lateral_noise_m_per_sqrt_m, cfg.heading_noise_rad_per_sqrt_m, cfg.curvature_sigma_per_m,
+            cfg.scale_noise_per_sqrt_m)
 
     def _update(self, y: np.ndarray, H: np.ndarray, R: np.ndarray, gate2: float,
                 gate_R: np.ndarray | None = None) -> float | None:
-        """Gated Kalman update: None when applied, else the rejected Mahalanobis distance^2."""
-        HPH = H @ self.P @ H.T
-        Sinv = _inv_small(HPH + R)
-        G = Sinv if gate_R is None else _inv_small(HPH + gate_R)
-        d2 = float(y @ G @ y)
-        if d2 > gate2:
-            return d2
-        K = self.P @ H.T @ Sinv
-        self.x = self.x + K @ y
-        self.x[PSI] = wrap_angle(self.x[PSI])
-        I_KH = _EYE - K @ H
-        self.P = I_KH @ self.P @ I_KH.T + K @ R @ K.T     # Joseph form: stays symmetric positive
-        return None
-
-
-def _inv_small(S: np.ndarray) -> np.ndarray:
-    """Inverse of a 1x1 or 2x2 innovation covariance in closed form (LAPACK's call overhead is
-    most of the cost at this size)."""
-    if S.shape == (1, 1) and S[0, 0] != 0.0:
-        return 1.0 / S
-    a, b, c, d = S.ravel().tolist() if S.shape == (2, 2) else (0.0,) * 4
-    det = a * d - b * c
-    if det == 0.0:                            # another size, or singular: LAPACK (and its error)
-        return np.linalg.inv(S)
-    return np.array([[d / det, -b / det], [-c / det, a / det]])
+        """Gated Kalman update (`fusion_kernel.update`, Joseph form): None when applied, else the
+        rejected Mahalanobis distance^2."""
+        d2 = fusion_kernel.update(self.x, self.P, np.asarray(y, dtype=float), np.asarray(H, dtype=float),
+                                  np.asarray(R, dtype=float), np.asarray(R if gate_R is None else gate_R, dtype=float),
+                                  float(gate2))
+        return None if d2 < 0 else d2

@@ -207,3 +207,35 @@ def test_fix_covariance_raises_the_smaller_eigenvalue_like_lapack():
     default = np.eye(2) * f.config.default_fix_sigma_m ** 2
     for bad in (None, np.full((2, 2), np.nan), np.array([[np.inf, 0], [0, 1.0]]), -np.eye(2), np.zeros((2, 2))):
         assert np.array_equal(f._fix_covariance(bad), default)
+
+
+def test_compiled_update_is_the_joseph_form_kalman_update():
+    """`fusion_kernel.update` against the textbook NumPy expressions (gate on H P H' + gate_R,
+    K = P H' (H P H' + R)^-1, Joseph-form covariance), 1- and 2-row measurements; a gated-out
+    measurement changes nothing."""
+    from crossing_detector import fusion_kernel
+    rng = np.random.default_rng(5)
+    for m in (1, 2):
+        for _ in range(20):
+            A = rng.normal(size=(7, 7))
+            P = A @ A.T + 0.1 * np.eye(7)
+            x = rng.normal(size=7)
+            H = rng.normal(size=(m, 7))
+            B = rng.normal(size=(m, m))
+            R = B @ B.T + 0.5 * np.eye(m)
+            y = rng.normal(size=m)
+            S = H @ P @ H.T + R
+            K = P @ H.T @ np.linalg.inv(S)
+            d2 = float(y @ np.linalg.inv(S + R) @ y)            # gate_R = 2 R
+            want_x = x + K @ y
+            want_x[2] = math.atan2(math.sin(want_x[2]), math.cos(want_x[2]))
+            IKH = np.eye(7) - K @ H
+            want_P = IKH @ P @ IKH.T + K @ R @ K.T
+            gx, gP = x.copy(), P.copy()
+            assert fusion_kernel.update(gx, gP, y, H, R, 2 * R, d2 + 1e-9) == -1.0
+            assert np.allclose(gx, want_x, rtol=1e-10, atol=1e-12) and np.allclose(gP, want_P, rtol=1e-10, atol=1e-12)
+            gx, gP = x.copy(), P.copy()
+            assert math.isclose(fusion_kernel.update(gx, gP, y, H, R, 2 * R, d2 * 0.999), d2, rel_tol=1e-10)
+            assert np.array_equal(gx, x) and np.array_equal(gP, P)
+        F = rng.normal(size=(7, 7))
+        assert np.allclose(fusion_kernel._fpft(F, P), F @ P @ F.T, rtol=1e-12, atol=1e-12)

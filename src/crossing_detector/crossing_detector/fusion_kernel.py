@@ -1,0 +1,159 @@
+"""The position filter's per-message numerics, compiled (numba): the odometer prediction and the
+gated Kalman update of `fusion.PositionFilter`, the equations of its docstring (thesis 5.2.1).
+
+At 7 states NumPy's per-call overhead is most of the cost of a step (about 20 us for a
+prediction, 30 us for an update, 21,000 and 12,000 of them in a 7-minute run); here a step is
+1-2 us. The products are explicit loops (no BLAS), so results agree with NumPy's to the last
+bits only. Compiled once per machine (``cache=True``: the first import after an install takes a
+few seconds, later ones load the cache).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .geodesy import wrap_angle
+
+E, N, PSI, KAPPA, SCALE, BE, BN = range(7)
+NS = 7
+
+_wrap = njit(cache=True)(wrap_angle)
+
+
+@njit(cache=True)
+def _fpft(F: np.ndarray, P: np.ndarray) -> np.ndarray:
+    """F P F' of square matrices."""
+    n = P.shape[0]
+    FP = np.zeros((n, n))
+    for i in range(n):
+        for k in range(n):
+            f = F[i, k]
+            if f != 0.0:
+                for j in range(n):
+                    FP[i, j] += f * P[k, j]
+    out = np.zeros((n, n))
+    for i in range(n):
+        for j in range(n):
+            acc = 0.0
+            for k in range(n):
+                acc += FP[i, k] * F[j, k]
+            out[i, j] = acc
+    return out
+
+
+@njit(cache=True)
+def predict(x: np.ndarray, P: np.ndarray, dd: float, scaled: bool, slack_m: float, curvature_length_m: float,
+            noise_m_per_sqrt_m: float, lateral_noise_m_per_sqrt_m: float, heading_noise_rad_per_sqrt_m: float,
+            curvature_sigma_per_m: float, scale_noise_per_sqrt_m: float) -> float:
+    """The odometer step `dd` [m] (a midpoint arc) on `x` and `P` in place; returns the coherent
+    along-track slack after it. `scaled`: a tachometer distance (times the scale state), else
+    distance from GPS speed; `noise_m_per_sqrt_m`: the along-track noise of that source."""
+    psi, kappa = x[PSI], x[KAPPA]
+    k = x[SCALE] if scaled else 1.0
+    s = k * dd
+    mid = psi + 0.5 * kappa * s
+    sm, cm = math.sin(mid), math.cos(mid)
+    a = abs(s)
+    decay = math.exp(-a / curvature_length_m)
+    half_ss = 0.5 * s * s
+    kd = kappa * dd if scaled else 0.0
+    f_es = dd * sm + 0.5 * s * cm * kd if scaled else 0.0
+    f_ns = dd * cm - 0.5 * s * sm * kd if scaled else 0.0
+    F = np.eye(NS)
+    F[E, PSI], F[E, KAPPA], F[E, SCALE] = s * cm, half_ss * cm, f_es
+    F[N, PSI], F[N, KAPPA], F[N, SCALE] = -s * sm, -half_ss * sm, f_ns
+    F[PSI, KAPPA], F[PSI, SCALE] = s, kd
+    F[KAPPA, KAPPA] = decay
+    x[E] += s * sm
+    x[N] += s * cm
+    x[PSI] = _wrap(psi + kappa * s)
+    x[KAPPA] = kappa * decay
+    inc = 0.5 * P[PSI, PSI] * a
+    coherent = (slack_m + inc) ** 2 - slack_m ** 2
+    q_along = noise_m_per_sqrt_m ** 2 * a + coherent
+    q_left = lateral_noise_m_per_sqrt_m ** 2 * a
+    # P := F P F' + Q; Q: the (along, left) position noise turned to (east, north), heading,
+    # curvature (Gauss-Markov) and scale noise
+    P[:, :] = _fpft(F, P)
+    q_en = (q_along - q_left) * sm * cm
+    P[E, E] += q_along * sm * sm + q_left * cm * cm
+    P[N, N] += q_along * cm * cm + q_left * sm * sm
+    P[E, N] += q_en
+    P[N, E] += q_en
+    P[PSI, PSI] += heading_noise_rad_per_sqrt_m ** 2 * a
+    P[KAPPA, KAPPA] += curvature_sigma_per_m ** 2 * (1.0 - decay ** 2)
+    P[SCALE, SCALE] += scale_noise_per_sqrt_m ** 2 * a
+    return slack_m + inc
+
+
+@njit(cache=True)
+def _inv_small(S: np.ndarray) -> np.ndarray:
+    """Inverse of a 1x1 or 2x2 innovation covariance in closed form."""
+    if S.shape[0] == 1 and S[0, 0] != 0.0:
+        return 1.0 / S
+    if S.shape[0] == 2:
+        a, b, c, d = S[0, 0], S[0, 1], S[1, 0], S[1, 1]
+        det = a * d - b * c
+        if det != 0.0:
+            out = np.empty((2, 2))
+            out[0, 0], out[0, 1], out[1, 0], out[1, 1] = d / det, -b / det, -c / det, a / det
+            return out
+    raise ZeroDivisionError('singular innovation covariance')
+
+
+@njit(cache=True)
+def update(x: np.ndarray, P: np.ndarray, y: np.ndarray, H: np.ndarray, R: np.ndarray, gate_R: np.ndarray,
+           gate2: float) -> float:
+    """Gated Kalman update of `x`, `P` in place with innovation `y`, measurement matrix `H`, noise
+    `R` (1x1 or 2x2), judged by its Mahalanobis distance^2 against `H P H' + gate_R`: returns -1
+    when applied, else the rejected distance^2 (nothing changed). Joseph form, so `P` stays
+    symmetric positive."""
+    n, m = P.shape[0], y.shape[0]
+    PHt = np.zeros((n, m))
+    for i in range(n):
+        for j in range(m):
+            acc = 0.0
+            for k in range(n):
+                acc += P[i, k] * H[j, k]
+            PHt[i, j] = acc
+    HPH = np.zeros((m, m))
+    for i in range(m):
+        for j in range(m):
+            acc = 0.0
+            for k in range(n):
+                acc += H[i, k] * PHt[k, j]
+            HPH[i, j] = acc
+    Sinv = _inv_small(HPH + R)
+    G = _inv_small(HPH + gate_R)
+    d2 = 0.0
+    for i in range(m):
+        for j in range(m):
+            d2 += y[i] * G[i, j] * y[j]
+    if d2 > gate2:
+        return d2
+    K = np.zeros((n, m))
+    for i in range(n):
+        for j in range(m):
+            for k in range(m):
+                K[i, j] += PHt[i, k] * Sinv[k, j]
+    for i in range(n):
+        for j in range(m):
+            x[i] += K[i, j] * y[j]
+    x[PSI] = _wrap(x[PSI])
+    A = np.eye(n)
+    for i in range(n):
+        for j in range(n):
+            for k in range(m):
+                A[i, j] -= K[i, k] * H[k, j]
+    out = _fpft(A, P)
+    for i in range(n):
+        for j in range(n):
+            acc = 0.0
+            for k in range(m):
+                for q in range(m):
+                    acc += K[i, k] * R[k, q] * K[j, q]
+            out[i, j] += acc
+    P[:, :] = out
+    return -1.0
