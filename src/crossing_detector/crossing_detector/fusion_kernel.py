@@ -157,3 +157,18 @@ def update(x: np.ndarray, P: np.ndarray, y: np.ndarray, H: np.ndarray, R: np.nda
             out[i, j] += acc
     P[:, :] = out
     return -1.0
+
+
+def warm_up() -> None:
+    """Compile (or load from the cache) every kernel with the argument types the filter uses:
+    `tools/setup.sh` runs it, so no node or test pays the first compilation (seconds)."""
+    x, P = np.zeros(NS), np.eye(NS)
+    predict(x, P, 0.1, True, 0.0, 150.0, 0.01, 0.02, 0.001, 5e-4, 2e-6)
+    for m in (1, 2):
+        H = np.zeros((m, NS))
+        H[:, :m] = np.eye(m)
+        update(x, P, np.zeros(m), H, np.eye(m), np.eye(m), 1.0)
+
+
+if __name__ == '__main__':
+    warm_up()
