@@ -171,7 +171,8 @@ def scan_file(path: Path, state: ScanState, start_ns: int | None = None,
                     if can_skip and outside:
                         state.end_offset = pos = end
                         continue
-                    records = _chunk_records(buf[pos + 9:end], views)
+                    with memoryview(buf)[pos + 9:end] as body:     # no copy of the compressed chunk
+                        records = _chunk_records(body, views)
                     # a damaged chunk's length is trusted only if a record (or the end) follows it
                     framed = records is not None or _record_starts(buf, end, size, state)
                 elif framed and opcode in _READ_RECORDS:
@@ -256,7 +257,7 @@ def _skip(damage: FileDamage, offset: int, nbytes: int, messages: int | None, ch
         damage.messages += messages
 
 
-def _chunk_records(body: bytes, views: bool = False) -> list | None:
+def _chunk_records(body: bytes | memoryview, views: bool = False) -> list | None:
     """The records of one chunk record body; None when it is damaged (CRC, compression, framing).
 
     The chunk is decompressed once and its records are walked with `struct` over the buffer
@@ -306,7 +307,7 @@ def _lz4(packed: bytes, size: int) -> bytes:
     return lz4.frame.decompress(packed)
 
 
-_DECOMPRESS = {'zstd': _zstd, 'lz4': _lz4, '': lambda packed, size: packed}
+_DECOMPRESS = {'zstd': _zstd, 'lz4': _lz4, '': lambda packed, size: bytes(packed)}
 
 
 def _resume_offset(buf: mmap.mmap, pos: int, size: int, state: ScanState) -> int | None:
