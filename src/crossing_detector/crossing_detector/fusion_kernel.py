@@ -23,24 +23,35 @@ _wrap = njit(cache=True)(wrap_angle)
 
 
 @njit(cache=True)
-def _fpft(F: np.ndarray, P: np.ndarray) -> np.ndarray:
-    """F P F' of square matrices."""
-    n = P.shape[0]
-    FP = np.zeros((n, n))
-    for i in range(n):
-        for k in range(n):
-            f = F[i, k]
-            if f != 0.0:
-                for j in range(n):
-                    FP[i, j] += f * P[k, j]
-    out = np.zeros((n, n))
-    for i in range(n):
-        for j in range(n):
+def _mul(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """A B (zero entries of A skipped: the transition and measurement matrices are sparse)."""
+    out = np.zeros((A.shape[0], B.shape[1]))
+    for i in range(A.shape[0]):
+        for k in range(A.shape[1]):
+            a = A[i, k]
+            if a != 0.0:
+                for j in range(B.shape[1]):
+                    out[i, j] += a * B[k, j]
+    return out
+
+
+@njit(cache=True)
+def _mul_t(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """A B'."""
+    out = np.zeros((A.shape[0], B.shape[0]))
+    for i in range(A.shape[0]):
+        for j in range(B.shape[0]):
             acc = 0.0
-            for k in range(n):
-                acc += FP[i, k] * F[j, k]
+            for k in range(A.shape[1]):
+                acc += A[i, k] * B[j, k]
             out[i, j] = acc
     return out
+
+
+@njit(cache=True)
+def _fpft(F: np.ndarray, P: np.ndarray) -> np.ndarray:
+    """F P F'."""
+    return _mul_t(_mul(F, P), F)
 
 
 @njit(cache=True)
@@ -110,52 +121,21 @@ def update(x: np.ndarray, P: np.ndarray, y: np.ndarray, H: np.ndarray, R: np.nda
     `R` (1x1 or 2x2), judged by its Mahalanobis distance^2 against `H P H' + gate_R`: returns -1
     when applied, else the rejected distance^2 (nothing changed). Joseph form, so `P` stays
     symmetric positive."""
-    n, m = P.shape[0], y.shape[0]
-    PHt = np.zeros((n, m))
-    for i in range(n):
-        for j in range(m):
-            acc = 0.0
-            for k in range(n):
-                acc += P[i, k] * H[j, k]
-            PHt[i, j] = acc
-    HPH = np.zeros((m, m))
-    for i in range(m):
-        for j in range(m):
-            acc = 0.0
-            for k in range(n):
-                acc += H[i, k] * PHt[k, j]
-            HPH[i, j] = acc
+    PHt = _mul_t(P, H)
+    HPH = _mul(H, PHt)
     Sinv = _inv_small(HPH + R)
     G = _inv_small(HPH + gate_R)
     d2 = 0.0
-    for i in range(m):
-        for j in range(m):
+    for i in range(y.shape[0]):
+        for j in range(y.shape[0]):
             d2 += y[i] * G[i, j] * y[j]
     if d2 > gate2:
         return d2
-    K = np.zeros((n, m))
-    for i in range(n):
-        for j in range(m):
-            for k in range(m):
-                K[i, j] += PHt[i, k] * Sinv[k, j]
-    for i in range(n):
-        for j in range(m):
-            x[i] += K[i, j] * y[j]
+    K = _mul(PHt, Sinv)
+    x += _mul(K, y.reshape(-1, 1))[:, 0]
     x[PSI] = _wrap(x[PSI])
-    A = np.eye(n)
-    for i in range(n):
-        for j in range(n):
-            for k in range(m):
-                A[i, j] -= K[i, k] * H[k, j]
-    out = _fpft(A, P)
-    for i in range(n):
-        for j in range(n):
-            acc = 0.0
-            for k in range(m):
-                for q in range(m):
-                    acc += K[i, k] * R[k, q] * K[j, q]
-            out[i, j] += acc
-    P[:, :] = out
+    A = np.eye(P.shape[0]) - _mul(K, H)
+    P[:, :] = _fpft(A, P) + _mul_t(_mul(K, R), K)
     return -1.0
 
 
