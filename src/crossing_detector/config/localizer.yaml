@@ -31,7 +31,7 @@ localizer_node:
       gps_odometer_noise_m_per_sqrt_m: 0.05
       lateral_noise_m_per_sqrt_m: 0.02
       heading_noise_rad_per_sqrt_m: 0.001
-      curvature_sigma_per_m: 0.0005
+      min_curve_radius_m: 150.0
       curvature_length_m: 150.0
       scale_noise_per_sqrt_m: 2.0e-06
       initial_scale_sigma: 0.02
@@ -46,8 +46,8 @@ localizer_node:
       gate_probability: 0.999
       max_consecutive_rejects: 20
       step_gate_factor: 2.0
-      max_gps_jump_s: 30.0
+      max_gps_jump_s: 300.0
       course_reset_count: 10
       trust_after_fixes: 10
-      reset_curvature_sigma_per_m: 0.006666666666666667
+      max_trusted_heading_sigma_deg: 25.0
       history_size: 4096

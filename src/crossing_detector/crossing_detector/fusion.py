@@ -7,24 +7,21 @@ local plane (`geodesy`):
 - ``heading`` is the coach's *forward* orientation (clockwise from north); an odometer increment
   ``dd`` (signed, + when the coach runs forward) moves the antenna by ``scale * dd`` along it,
   so running in reverse needs no special case;
-- ``curvature`` (rad per metre of forward travel) follows the track's curves; it is a first-order
-  Gauss-Markov process along the distance run (correlation length ``curvature_length_m``), so in a
-  GPS outage the prediction keeps a curve for a while and then relaxes to straight instead of
-  spiralling on a curvature estimate that the noisy fixes only pin loosely;
+- ``curvature`` (rad per metre of forward travel): a first-order Gauss-Markov process along the
+  distance run (correlation length ``curvature_length_m``): in an outage the prediction keeps a
+  curve for a while, then relaxes to straight. Its spread covers the tightest curve of the line
+  (``min_curve_radius_m`` at 2 sigma), so in a tunnel on curves the heading and lateral sigma grow
+  as the real error can (the trigger's sigma-widened gates then fire and flag the passage);
 - ``scale`` = true distance / odometer distance: a wheel diameter that is off by 0.5 % is a
   scale of 1.005 that the GPS fixes estimate;
-- ``bias``: the slowly varying part of the GPS error (multipath, atmosphere), a Gauss-Markov
-  process in time (``fix_error_correlation_s``); a fix's covariance is split into this part and a
-  white part (``fix_white_fraction``). Treating correlated fixes as independent would average them
-  into a confident wrong position; 0 s models white fixes. The gate judges a fix against its whole
-  covariance, so white noise is not mistaken for jumps.
+- ``bias``: the slowly varying part of the GPS error, a Gauss-Markov process in time
+  (``fix_error_correlation_s``; a fix's covariance split into it and a white part,
+  ``fix_white_fraction``), so correlated fixes are not averaged into a confident wrong position.
 
-The prediction step is the odometer (a midpoint arc), its noise grows with distance run, so a
-60 s outage keeps going on the odometer with a growing covariance. A heading error ``dpsi`` makes
-the predicted displacement longer along the predicted heading than along the true path by
-``dpsi^2 / 2`` per metre, always the same way: this second-order term, which a linearised filter
-misses, is accumulated coherently (``slack``) into the along-track variance until the next fix,
-so the position sigma after a long outage on a curvy line is honest. GPS fixes update the position
+The prediction step is the odometer (a midpoint arc), its noise grows with distance run. A heading
+error ``dpsi`` makes the predicted displacement longer than the true path by ``dpsi^2 / 2`` per
+metre, always the same way: this second-order term is accumulated coherently (``slack``) into the
+along-track variance until the next fix. GPS fixes update the position
 with their own covariance (NavSatFix ENU ``position_covariance``), latency-corrected with the
 odometer history (the fix refers to its own stamp); GPS velocity updates the heading (course) and
 the scale (speed). Every update is gated by its Mahalanobis distance (chi-square).
@@ -33,21 +30,20 @@ Recovery (the gate must not lock a wrong state in): the odometer moves the state
 a run of rejected fixes means one of two things, told apart by how the run *starts*:
 
 - a **step** (the first rejected fix's innovation differs from the previous accepted one's by
-  more than ``step_gate_factor`` gate radii of the two fixes' white noise): the GPS jumped
-  (multipath) while the odometer did not; the filter keeps running on the odometer and
-  only re-initialises from GPS when the offset persists for ``max_gps_jump_s``;
-- a **creep** (the innovation grows across the gate): the state drifted off (a heading error, a
-  curve the curvature model did not follow); after ``max_consecutive_rejects`` fixes the position
-  is re-initialised from the latest fix.
+  more than ``step_gate_factor`` gate radii of the two fixes' white noise and of the
+  dead-reckoning error grown since): the GPS jumped (multipath) while the odometer did not. The
+  filter keeps running on the odometer and rejects every fix its covariance (growing with the
+  distance run) rules out; a persistent offset is taken once that covariance can no longer rule
+  it out (the gate accepts it), or re-initialised after ``max_gps_jump_s``; fixes that agree with
+  dead reckoning again are accepted at once;
+- a **creep** (the innovation grows across the gate): the state drifted off; after
+  ``max_consecutive_rejects`` fixes the position is re-initialised from the latest fix.
 
 A run of ``course_reset_count`` rejected GPS courses re-initialises the heading from the course
-(and the position from the latest fix, since a wrong heading has carried it off the track; the
-curvature prior is widened so a curve is picked up at once): a heading error of any size is
-corrected within about a second of good GPS velocity, where a chi-square gate alone would reject
-every course for ever while the correlated-bias states soak up the growing position offset.
-While a run of rejections lasts or a re-initialised state has not yet been confirmed by
-``trust_after_fixes`` accepted fixes, `trusted` is False (the localizer flags its passages
-``position_uncertain``).
+(and the position from the latest fix; curvature prior widened): a heading error of any size is
+corrected within about a second of good GPS velocity. `trusted` is False while a run of rejections
+lasts, until ``trust_after_fixes`` fixes confirm a re-initialised state, and while the heading
+sigma is above ``max_trusted_heading_sigma_deg`` (the localizer flags ``position_uncertain``).
 """
 from __future__ import annotations
 
@@ -105,7 +101,7 @@ class PositionFilter:
         self._course_rejects = 0
         self._since_reset = config.trust_after_fixes   # accepted fixes since the last re-initialisation
         self._last_fix: tuple[int, np.ndarray, np.ndarray] | None = None   # (t, z, R) of the latest fix
-        self._last_innovation: tuple[np.ndarray, np.ndarray] | None = None  # (y, R_white) of the last accepted
+        self._last_innovation: tuple[np.ndarray, ...] | None = None   # (y, R_white, P) of the last accepted
         self._slack_m = 0.0                   # coherent along-track error bound since the last fix
         self._bias_ns = 0                     # stamp the GPS bias estimate refers to
         self._gate2 = chi2.ppf(config.gate_probability, 2)
@@ -177,7 +173,7 @@ class PositionFilter:
         y = z - h
         d2 = self._update(y, H, R_white, self._gate2, gate_R=R)
         if d2 is None:
-            self._last_innovation = (y, R_white)
+            self._last_innovation = (y, R_white, self.P.copy())
             self._slack_m = 0.0
             self.stats.fixes_accepted += 1
             self._consecutive_rejects = 0
@@ -188,7 +184,7 @@ class PositionFilter:
         cfg = self.config
         if self._consecutive_rejects == 0:
             self._streak_start_ns = int(t_ns)
-            self._streak_step = self._is_step(y, R_white, d2)
+            self._streak_step = self._is_step(y, H, R_white, d2)
             self.stats.jumps += self._streak_step
         self._consecutive_rejects += 1
         if self._streak_step:
@@ -212,10 +208,11 @@ class PositionFilter:
         cfg = self.config
         sigma = cfg.course_sigma_mps / speed
         course = en_heading_rad(v_east_mps, v_north_mps)
-        motion_heading = self.x[PSI] + (0.0 if self.motion_sign > 0 else math.pi)
+        turn = self.distance_scale * self._lag_m(t_ns)     # heading at the course's stamp: back along a curve
+        motion_heading = self.x[PSI] - self.x[KAPPA] * turn + (0.0 if self.motion_sign > 0 else math.pi)
         y = np.array([wrap_angle(course - motion_heading)])
         H = np.zeros((1, NS))
-        H[0, PSI] = 1.0
+        H[0, PSI], H[0, KAPPA] = 1.0, -turn
         ok = self._update(y, H, np.array([[sigma ** 2]]), self._gate1) is None
         self._course_rejects = 0 if ok else self._course_rejects + 1
         if self._course_rejects >= cfg.course_reset_count:
@@ -265,10 +262,11 @@ class PositionFilter:
 
     @property
     def trusted(self) -> bool:
-        """Initialised, GPS not currently contradicting the state (fixes or courses), and any
-        re-initialisation confirmed by `trust_after_fixes` accepted fixes."""
+        """Initialised, GPS not contradicting the state (fixes, courses), a re-initialisation
+        confirmed, and the heading sigma within what the passage trigger resolves."""
         return (self.initialized and self._consecutive_rejects == 0 and self._course_rejects < 2
-                and self._since_reset >= self.config.trust_after_fixes)
+                and self._since_reset >= self.config.trust_after_fixes
+                and self.P[PSI, PSI] <= math.radians(self.config.max_trusted_heading_sigma_deg) ** 2)
 
     @property
     def scale(self) -> float:
@@ -368,16 +366,19 @@ class PositionFilter:
         self.P[bias, bias] = R_bias
         self.P[pos, bias] = self.P[bias, pos] = -R_bias
 
-    def _is_step(self, y: np.ndarray, R_white: np.ndarray, d2: float) -> bool:
+    def _is_step(self, y: np.ndarray, H: np.ndarray, R_white: np.ndarray, d2: float) -> bool:
         """Does this first rejected fix start a step (a GPS jump)? Its innovation moved from the
-        previous accepted fix's by more than `step_gate_factor` gate radii of two fixes' white
-        noise (a drifting state changes it smoothly), or it lies that far beyond the gate itself."""
+        previous accepted fix's by more than `step_gate_factor` gate radii of the two fixes' white
+        noise plus the dead-reckoning error grown since (after an outage a drifted state is no
+        GPS step), or it lies that far beyond the gate itself."""
         gate = self.config.step_gate_factor ** 2 * self._gate2
         if self._last_innovation is None:
             return d2 > gate
-        y0, R0 = self._last_innovation
+        y0, R0, P0 = self._last_innovation
         dy = y - y0
-        return float(dy @ np.linalg.solve(R_white + R0, dy)) > gate
+        w, v = np.linalg.eigh(H @ (self.P - P0) @ H.T)          # growth (its positive part)
+        S = R_white + R0 + (v * np.maximum(w, 0.0)) @ v.T
+        return float(dy @ np.linalg.solve(S, dy)) > gate
 
     def _reset_position(self, t_ns: int, z: np.ndarray, R: np.ndarray) -> None:
         """Position := the fix `z` taken at `t_ns`, carried to the state along the odometer."""
@@ -400,7 +401,7 @@ class PositionFilter:
             self.P[i, :] = 0.0
             self.P[:, i] = 0.0
         self.P[PSI, PSI] = sigma_rad ** 2
-        self.P[KAPPA, KAPPA] = cfg.reset_curvature_sigma_per_m ** 2
+        self.P[KAPPA, KAPPA] = 1.0 / cfg.min_curve_radius_m ** 2
         self.stats.heading_resets += 1
         self._course_rejects = 0
         if self._last_fix is not None and abs(int(t_ns) - self._last_fix[0]) < 2_000_000_000:

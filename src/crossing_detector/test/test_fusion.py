@@ -6,13 +6,15 @@ import numpy as np
 import pytest
 
 from crossing_detector.fusion import FusionConfig, OdometerHistory, PositionFilter
+from crossing_detector.geodesy import wrap_angle
 from crossing_detector.localizer_sim import T0_NS, SimulatedRun, SimConfig
 
 DEFAULT_FUSION = FusionConfig()
 
 
 def run(cfg: SimConfig, fusion: FusionConfig = DEFAULT_FUSION, every_s: float = 1.0):
-    """Feed tacho/fix/vel of a scenario to a filter; sample (t, along error, lateral error, sigma)."""
+    """Feed tacho/fix/vel of a scenario to a filter; sample (t, along error, lateral error, along
+    sigma, lateral sigma, heading error, heading sigma, trusted)."""
     sc = SimulatedRun(cfg)
     f = PositionFilter(fusion)
     fixes, vels = sc.gps()
@@ -35,7 +37,9 @@ def run(cfg: SimConfig, fusion: FusionConfig = DEFAULT_FUSION, every_s: float = 
             err = f.position_en - np.array([e, n])
             h = float(h) if sc.motion_sign(t) > 0 else float(h) + math.pi
             u = np.array([math.sin(h), math.cos(h)])
-            samples.append((a, float(err @ u), float(err @ [-u[1], u[0]]), f.sigma_along_m(h)))
+            samples.append((a, float(err @ u), float(err @ [-u[1], u[0]]), f.sigma_along_m(h),
+                            f.sigma_along_m(h + math.pi / 2), wrap_angle(f.motion_heading_rad - h),
+                            math.sqrt(f.P[2, 2]), f.trusted))
     return sc, f, np.array(samples), results
 
 
@@ -69,6 +73,38 @@ def test_outage_on_a_curve_reports_an_honest_sigma():
                                 outage=(50.0, 60.0)))
     during = s[(s[:, 0] > 51) & (s[:, 0] < 110)]
     assert np.mean(np.abs(during[:, 1]) <= 3 * during[:, 3]) > 0.9
+
+
+@pytest.mark.parametrize('radius_m, speed_mps', [(300.0, 16.0), (150.0, 8.0), (600.0, 25.0)])
+def test_a_curve_in_an_outage_is_covered_by_the_covariance(radius_m, speed_mps):
+    """Dead reckoning runs straight through an S-curve of the tightest radius in a tunnel: the
+    heading and lateral errors stay within 3 sigma (the curvature noise covers R >= 150 m), and the
+    state is not trusted once the heading sigma is beyond what the passage trigger resolves."""
+    turn = math.radians(60.0) * radius_m
+    segs = ((40.0 * speed_mps, 0.0), (turn, 1 / radius_m), (turn, -1 / radius_m), (3000.0, 0.0))
+    outage = (35.0, 2.2 * turn / speed_mps + 10.0)
+    sc, f, s, _ = run(SimConfig(segments=segs, out_and_back=False, end_s_m=40.0 * speed_mps + 2 * turn + 900.0,
+                                speed_mps=speed_mps, seed=7, outage=outage, gps_hz=10.0, gps_sigma_m=1.5))
+    during = s[(s[:, 0] > outage[0] + 1) & (s[:, 0] < sum(outage))]
+    assert np.max(np.abs(np.degrees(during[:, 5]))) > 30.0           # the straight prediction is far off
+    assert np.all(np.abs(during[:, 5]) <= 3 * during[:, 6])           # heading error within 3 sigma
+    assert np.all(np.abs(during[:, 2]) <= 3 * during[:, 4] + 1.0)     # lateral error within 3 sigma
+    assert np.all(np.abs(during[:, 1]) <= 3 * during[:, 3] + 1.0)     # along-track too
+    assert not np.all(during[:, 7])                                   # not trusted at the end of it
+    after = s[s[:, 0] > sum(outage) + 3.0]
+    assert np.all(after[:, 7]) and np.max(np.abs(after[:, 1])) < 1.5  # the first fixes pull it in
+
+
+def test_a_gps_course_is_compared_with_the_heading_at_its_own_stamp():
+    """A course is processed after the odometer ran on (latency); on a curve the heading turned
+    since its stamp, so comparing it with the current heading would bias the heading (and the
+    lateral position) by curvature x lag distance: 1.4 deg here."""
+    segs = ((300.0, 0.0), (2500.0, 1 / 200.0), (2000.0, 0.0))
+    sc, f, s, _ = run(SimConfig(segments=segs, out_and_back=False, end_s_m=2700.0, speed_mps=25.0, seed=9,
+                                gps_hz=10.0, gps_sigma_m=1.5, gps_latency_s=0.2))
+    curve = s[(s[:, 0] > 25.0) & (s[:, 0] < 95.0)]
+    assert abs(np.degrees(np.mean(curve[:, 5]))) < 0.3
+    assert np.sqrt(np.mean(curve[:, 2] ** 2)) < 1.0
 
 
 def test_multipath_jumps_are_rejected():
@@ -125,6 +161,55 @@ def test_a_gps_jump_of_a_few_sigma_is_a_step_too(jump_m):
     t, k, results = _run_north(f, 3.0, lambda k: jump_m, t, k)     # longer than max_consecutive_rejects
     assert 'reset' not in results and f.stats.jumps == 1 and not f.trusted
     assert abs(f.position_en[0]) < 1.0
+
+
+@pytest.mark.parametrize('offset_s', [50.0, 80.0])
+def test_a_long_gps_offset_is_never_trusted_and_good_fixes_are_taken_at_once(offset_s):
+    """A 25 m offset for longer than the old 30 s adoption: dead reckoning (its covariance grown
+    over 500-800 m, courses still good) rules it out all the time, so it is rejected and the state
+    not trusted throughout; when it ends the fixes agree with dead reckoning and are accepted."""
+    f = PositionFilter()
+    t, k, _ = _run_north(f, 4.0)
+    t, k, results = _run_north(f, 0.1, lambda k: 25.0, t, k)
+    trusted = []
+    for _ in range(int(offset_s)):
+        t, k, r = _run_north(f, 1.0, lambda k: 25.0, t, k)
+        results += r
+        trusted.append(f.trusted)
+    assert set(results) == {'rejected'} and not any(trusted)
+    assert f.stats.jumps == 1 and f.stats.resets == 0
+    assert abs(f.position_en[0]) < 1.0                   # the odometer kept it on the track
+    t, k, results = _run_north(f, 1.0, t=t, k0=k)
+    assert results[0] == 'accepted' and set(results) == {'accepted'} and f.trusted
+
+
+def test_a_gps_step_dead_reckoning_cannot_rule_out_is_adopted():
+    """A GPS step is held only while dead reckoning rules it out: the covariance grows without
+    fixes (here no courses: heading random walk), and the offset is taken once it falls inside it."""
+    f = PositionFilter(FusionConfig(max_gps_jump_s=1e6))
+    t, k, _ = _run_north(f, 4.0)
+    cov, results = np.eye(2), []
+    for j in range(1, 3000):                              # 300 s, 3 km of fixes 6 m east, no course
+        t += 100_000_000
+        f.odometer(t, (k + j) * 1.0, 1, 10.0)
+        results.append(f.fix(t, 6.0, (k + j) * 1.0, cov))
+    assert results[0] == 'rejected' and 'accepted' in results and 'reset' not in results
+    assert f.position_en[0] == pytest.approx(6.0, abs=1.5)
+
+
+def test_fixes_off_after_an_outage_are_a_drift_not_a_gps_step():
+    """After a long outage the dead-reckoned state may be off: a rejected fix then is no GPS step
+    (its innovation may move by the error grown in the outage), so it re-initialises after
+    `max_consecutive_rejects` fixes instead of being held as a jump."""
+    f = PositionFilter(FusionConfig(min_curve_radius_m=20000.0, max_consecutive_rejects=5))
+    t, k, _ = _run_north(f, 4.0)
+    for j in range(1, 1201):                              # 120 s tunnel: odometer only
+        t += 100_000_000
+        f.odometer(t, (k + j) * 1.0, 1, 10.0)
+    k += 1200
+    t, k, results = _run_north(f, 2.0, lambda k: 150.0, t, k)    # the track curved 150 m east
+    assert f.stats.jumps == 0 and 'reset' in results
+    assert f.position_en[0] == pytest.approx(150.0, abs=2.0)
 
 
 def test_a_creeping_offset_resets_the_filter_to_gps():
