@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
 """Batch localizer speed (issue 19): `batch.localize_bag` on recorded runs, CPU time per core as a
 multiple of real time, against a named baseline: the same package at another git revision
-(default `BASELINE_REV`, the implementation before the issue-19 speed work), loaded in this
-process under another name. Also checks that both give the same passages: every field, strings
+(default `BASELINE_REV`), with the bag reader of that revision, loaded in this process under
+other names. Also checks that both give the same passages: every field, strings
 and integers (sample indices, flags) equal, floats and arrays within `--tolerance` (default 1e-9:
 the filter inverts its 1x1/2x2 innovation covariances in closed form, which rounds the last bits
 differently from LAPACK), and prints where the time goes (cProfile, top functions by own time).
@@ -19,6 +19,7 @@ import importlib
 import io
 import os
 import pstats
+import re
 import subprocess
 import sys
 import tarfile
@@ -29,19 +30,25 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[3]
-BASELINE_REV = 'd6b2d70'          # main before the issue-19 speed work (with issue 16's impact estimator)
+BASELINE_REV = 'f2ddf97'          # main before the second round of issue-19 speed work (issue 16's filter model)
 
 
 def load_baseline(rev: str, work: Path):
-    """`crossing_detector.batch` at git revision `rev`, imported as `crossing_detector_<rev>.batch`."""
-    name = f'crossing_detector_{rev}'
-    tar = subprocess.run(['git', '-C', str(ROOT), 'archive', rev, 'src/crossing_detector/crossing_detector'],
-                         check=True, capture_output=True).stdout
-    with tarfile.open(fileobj=io.BytesIO(tar)) as t:
-        t.extractall(work, filter='data')
-    (work / 'src' / 'crossing_detector' / 'crossing_detector').rename(work / name)
+    """`crossing_detector.batch` at git revision `rev`, imported as `crossing_detector_<rev>.batch`,
+    with the bag reader of that revision too (`aba_acquisition` as `aba_acquisition_<rev>`, the
+    baseline's imports of it rewritten), so the baseline reads bags as it did then."""
+    names = {'crossing_detector': f'crossing_detector_{rev}', 'aba_acquisition': f'aba_acquisition_{rev}'}
+    for pkg, name in names.items():
+        tar = subprocess.run(['git', '-C', str(ROOT), 'archive', rev, f'src/{pkg}/{pkg}'],
+                             check=True, capture_output=True).stdout
+        with tarfile.open(fileobj=io.BytesIO(tar)) as t:
+            t.extractall(work, filter='data')
+        (work / 'src' / pkg / pkg).rename(work / name)
+    for path in (work / names['crossing_detector']).rglob('*.py'):
+        text = path.read_text()
+        path.write_text(re.sub(r'\b(from|import) aba_acquisition\b', rf'\1 {names["aba_acquisition"]}', text))
     sys.path.insert(0, str(work))
-    return importlib.import_module(f'{name}.batch')
+    return importlib.import_module(f'{names["crossing_detector"]}.batch')
 
 
 def cpu_s(fn, repeat: int) -> tuple[float, list]:
