@@ -441,7 +441,7 @@ class PositionFilter:
                 gate_R: np.ndarray | None = None) -> float | None:
         """Gated Kalman update (`fusion_kernel.update`, Joseph form): None when applied, else the
         rejected Mahalanobis distance^2."""
-        d2 = fusion_kernel.update(self.x, self.P, np.asarray(y, dtype=float), np.asarray(H, dtype=float),
-                                  np.asarray(R, dtype=float), np.asarray(R if gate_R is None else gate_R, dtype=float),
-                                  float(gate2))
+        def c(a: np.ndarray) -> np.ndarray:
+            return np.ascontiguousarray(a, dtype=np.float64)
+        d2 = fusion_kernel.update(self.x, self.P, c(y), c(H), c(R), c(R if gate_R is None else gate_R), float(gate2))
         return None if d2 < 0 else d2

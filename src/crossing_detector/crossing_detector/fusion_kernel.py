@@ -4,8 +4,10 @@ gated Kalman update of `fusion.PositionFilter`, the equations of its docstring (
 At 7 states NumPy's per-call overhead is most of the cost of a step (about 20 us for a
 prediction, 30 us for an update, 21,000 and 12,000 of them in a 7-minute run); here a step is
 1-2 us. The products are explicit loops (no BLAS), so results agree with NumPy's to the last
-bits only. Compiled once per machine (``cache=True``: the first import after an install takes a
-few seconds, later ones load the cache).
+bits only. The two entry points are compiled for their argument types when this module is
+imported (eager signatures), once per machine (``cache=True``: the first import after an install
+takes seconds, `tools/setup.sh` does it; later imports load the cache in ~0.2 s), so a node never
+stalls on its first message while its input queues fill.
 """
 from __future__ import annotations
 
@@ -54,7 +56,11 @@ def _fpft(F: np.ndarray, P: np.ndarray) -> np.ndarray:
     return _mul_t(_mul(F, P), F)
 
 
-@njit(cache=True)
+_VEC, _MAT = 'float64[::1]', 'float64[:, ::1]'
+
+
+@njit(f'float64({_VEC}, {_MAT}, float64, boolean, float64, float64, float64, float64, float64, float64, float64)',
+      cache=True)
 def predict(x: np.ndarray, P: np.ndarray, dd: float, scaled: bool, slack_m: float, curvature_length_m: float,
             noise_m_per_sqrt_m: float, lateral_noise_m_per_sqrt_m: float, heading_noise_rad_per_sqrt_m: float,
             curvature_sigma_per_m: float, scale_noise_per_sqrt_m: float) -> float:
@@ -114,7 +120,7 @@ def _inv_small(S: np.ndarray) -> np.ndarray:
     raise ZeroDivisionError('singular innovation covariance')
 
 
-@njit(cache=True)
+@njit(f'float64({_VEC}, {_MAT}, {_VEC}, {_MAT}, {_MAT}, {_MAT}, float64)', cache=True)
 def update(x: np.ndarray, P: np.ndarray, y: np.ndarray, H: np.ndarray, R: np.ndarray, gate_R: np.ndarray,
            gate2: float) -> float:
     """Gated Kalman update of `x`, `P` in place with innovation `y`, measurement matrix `H`, noise
@@ -140,8 +146,8 @@ def update(x: np.ndarray, P: np.ndarray, y: np.ndarray, H: np.ndarray, R: np.nda
 
 
 def warm_up() -> None:
-    """Compile (or load from the cache) every kernel with the argument types the filter uses:
-    `tools/setup.sh` runs it, so no node or test pays the first compilation (seconds)."""
+    """Run every kernel once (they are compiled, or loaded from the cache, on import):
+    `tools/setup.sh` runs this module, so no node or test pays the first compilation (seconds)."""
     x, P = np.zeros(NS), np.eye(NS)
     predict(x, P, 0.1, True, 0.0, 150.0, 0.01, 0.02, 0.001, 5e-4, 2e-6)
     for m in (1, 2):
