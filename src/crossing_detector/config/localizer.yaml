@@ -18,6 +18,7 @@ localizer_node:
     max_heading_error_deg: 30.0
     rearm_m: 30.0
     buffer_s: 10.0
+    standstill_keep_s: 0.5         # at a stand-still the ABA ring keeps this much at each end [s]
     wait_for_aba_s: 2.0
     tacho_timeout_s: 1.0
     stream_silence_s: 10.0

@@ -32,7 +32,7 @@ import numpy as np
 
 from aba_acquisition.channels import Block
 
-from .fusion import PSI, SCALE, PositionFilter
+from .fusion import KAPPA, PSI, SCALE, PositionFilter
 from .geodesy import LocalPlane
 from .input_queue import InputQueue
 from .localizer_config import DEFAULT_LOCALIZER_CONFIG, LocalizerConfig
@@ -44,7 +44,10 @@ from .window import AbaRing
 
 GPS_AFTER_ODOMETER_NS = 150_000_000   # > half the span of `OdometerHistory.rate_mps`
 MAX_QUEUED = 20_000          # bound of the reorder queue (a stream stamped far ahead cannot grow it)
-FLAGS = ('missing_samples', 'clipped', 'truncated', 'position_uncertain', 'impact_not_found')
+FLAGS = ('missing_samples', 'clipped', 'truncated', 'position_uncertain', 'impact_not_found', 'passed_before_fix')
+#: informational: the window is still complete (`standstill_cut`: the samples of a stand-still
+#: inside it were left out, keeping `standstill_keep_s` at either end)
+INFO_FLAGS = ('standstill_cut',)
 INPUT_KINDS = ('tacho', 'fix', 'vel', 'aba')   # by queue rank
 
 
@@ -60,6 +63,8 @@ class _Pending:
     odometer_m: float
     distance_scale: float
     trusted: bool                 # `PositionFilter.trusted` when it fired
+    before_fix: bool = False      # passed before the first fix, placed back along the odometer
+    passed_ns: int | None = None  # ... then: when the antenna passed the nose tip (odometer history)
 
 
 @dataclass
@@ -69,6 +74,7 @@ class LocalizerStats:
     without_aba: int = 0           # crossings passed while no ABA channel was known
     no_nose_channel: int = 0       # crossings whose nose rail has no instrumented vertical channel
     feedback: int = 0              # impacts used to correct the position
+    before_fix: int = 0            # crossings passed before the first fix (placed back when it came)
     fixes_no_fix: int = 0          # NavSatFix with status NO_FIX
     inputs: dict[str, int] = field(default_factory=lambda: dict.fromkeys(INPUT_KINDS, 0))   # received
 
@@ -98,6 +104,9 @@ class Localizer:
         self.last_passage: Passage | None = None
         self._stream_ns = 0                   # latest stamp seen on any input
         self._tacho_seen_ns: int | None = None
+        self._placed_back = False             # the crossings passed before the first fix were placed
+        self._tacho_key_ns = 0                # newest tacho stamp fed (it may still wait in the queue)
+        self._tacho_still = False             # the latest tacho reading processed said stand-still
         self._gps_odo_m = 0.0                 # distance integrated from GPS speed (no tacho)
         self._last_vel_ns: int | None = None
         self._behind_key: tuple | None = None
@@ -114,6 +123,7 @@ class Localizer:
         kind = type(record)
         if kind is TachoInput:
             key, rank = record.stamp_ns, 0
+            self._tacho_key_ns = max(self._tacho_key_ns, record.stamp_ns)
         elif kind is FixInput:
             key, rank = record.stamp_ns + GPS_AFTER_ODOMETER_NS, 1
         elif kind is VelocityInput:
@@ -157,6 +167,7 @@ class Localizer:
     def _tacho(self, r: TachoInput) -> list[Passage]:
         self._stream_ns = max(self._stream_ns, r.stamp_ns)
         self._tacho_seen_ns = self._stream_ns
+        self._tacho_still = r.speed_mps == 0.0
         self.filter.odometer(r.stamp_ns, r.distance_m, r.direction, r.speed_mps)
         return self._after_odometer(r.stamp_ns)
 
@@ -184,7 +195,30 @@ class Localizer:
             return
         e, n = self.plane.to_en(r.lat_deg, r.lon_deg)
         cov = None if r.covariance_enu is None else np.asarray(r.covariance_enu, float).reshape(3, 3)[:2, :2]
+        was = self.filter.initialized
         self.filter.fix(r.stamp_ns, float(e), float(n), cov)
+        if not was and self.filter.initialized and not self._placed_back:
+            self._placed_back = True
+            self._passed_before_fix()
+
+    def _passed_before_fix(self) -> None:
+        """The first fix initialised the filter: the crossings passed before it (a run starting
+        in a tunnel) are placed back along the odometer and reported, flagged `passed_before_fix`
+        and `position_uncertain` (their ABA is usually out of the ring: no window, not assessed)."""
+        f = self.filter
+        heading = f.motion_heading_rad
+        travelled = abs(f.odometer_m)                  # the odometer counts from the first reading
+        found = self.trigger.passed_behind(
+            f.position_en, heading, travelled, self._trigger_m(heading), f.sigma_along_m(heading + math.pi / 2),
+            math.sqrt(max(f.P[PSI, PSI], 0.0)), math.sqrt(max(f.P[KAPPA, KAPPA], 0.0)),
+            math.sqrt(max(f.P[SCALE, SCALE], 0.0)) * travelled)
+        stamp_ns = f.state_ns if f.state_ns is not None else self._stream_ns
+        for trig, behind_m in found:
+            self.stats.before_fix += 1
+            passed_ns = f.history.time_at(f.odometer_m - f.motion_sign * behind_m / f.distance_scale)
+            self._pending.append(_Pending(trig, f.motion_sign, int(stamp_ns), f.position_en, f.P.copy(),
+                                          f.odometer_m, f.distance_scale, False, before_fix=True,
+                                          passed_ns=passed_ns))
 
     def _velocity(self, r: VelocityInput) -> list[Passage]:
         stamp_ns, v_east_mps, v_north_mps = r.stamp_ns, r.v_east_mps, r.v_north_mps
@@ -192,11 +226,16 @@ class Localizer:
         f = self.filter
         f.velocity(stamp_ns, v_east_mps, v_north_mps)
         last, self._last_vel_ns = self._last_vel_ns, int(stamp_ns)
-        silent = self._tacho_seen_ns is None or \
-            self._stream_ns - self._tacho_seen_ns > self.config.tacho_timeout_s * 1e9
+        # a tacho at stand-still stamps its readings with its last edge: they wait in the queue, and
+        # the input of the stand-still is released in a burst, when the tacho moves again (a reading
+        # stamped later has been fed) or after `stream_silence_s` (its readings said speed 0, and
+        # the GPS agrees): it is not silent then
+        speed = math.hypot(v_east_mps, v_north_mps)
+        silent = self._tacho_seen_ns is None or (
+            self._stream_ns - max(self._tacho_seen_ns, self._tacho_key_ns) > self.config.tacho_timeout_s * 1e9
+            and not (self._tacho_still and speed < f.config.min_course_speed_mps))
         if not silent or last is None or stamp_ns <= last:
             return []
-        speed = math.hypot(v_east_mps, v_north_mps)
         sign = 1
         if f.initialized and speed > 0:
             course = math.atan2(v_east_mps, v_north_mps)
@@ -207,7 +246,15 @@ class Localizer:
 
     def _block(self, block: Block) -> list[Passage]:
         self.ring.push(block)
-        if not self._pending or not len(self.filter.history):
+        f = self.filter
+        if len(f.history) and f.source == 'tacho':
+            # stand-still: no tacho edge since the latest, so the blocks after it (less a stretch at
+            # either end) hold no travel and need not use up the ring
+            keep_ns = int(self.config.standstill_keep_s * 1e9)
+            end = self.ring.end_ns
+            if end is not None and end - f.history.latest[0] > 2 * keep_ns:
+                self.ring.drop_between(f.history.latest[0] + keep_ns, end - keep_ns)
+        if not self._pending or not len(f.history):
             return []
         return self._emit_ready(self.filter.history.latest[0])
 
@@ -231,6 +278,7 @@ class Localizer:
             'incomplete_passages': self.stats.incomplete,
             'passed_without_aba': self.stats.without_aba,
             'passed_without_nose_channel': self.stats.no_nose_channel,
+            'passed_before_fix': self.stats.before_fix,
             'impact_feedback_updates': self.stats.feedback,
             'pending': len(self._pending),
             'aba_gaps': self.ring.gaps,
@@ -293,6 +341,8 @@ class Localizer:
         i0, i1 = ring.span_where(x_antenna, lo_m - max(positions.values()), hi_m - min(positions.values()),
                                  f.history.arrays()[0])
         index = np.arange(i0, i1, dtype=np.int64)
+        if ring.cuts_in(i0, i1):
+            index = index[ring.held(index)]
         stamps = ring.stamp_of(index)
         x_ant = x_antenna(stamps)
         last_ns = int(ring.stamp_of(np.array([ring.end_index - 1]))[0]) if ring.end_index > ring.start_index else 0
@@ -301,14 +351,14 @@ class Localizer:
         for ch, wheel in channels:
             x = x_ant + positions[ch.name]
             p, found = self._window(crossing, direction, ch, wheel, index, stamps, x, expected, hw, sigma, fs, k,
-                                     pend.trusted, ends)
+                                     pend, ends)
             self.stats.passages += 1
             self.stats.incomplete += not p.complete
             out.append(p)
             self.last_passage = p
             if found:
                 shifts.append(p.alignment_shift_m)
-        if cfg.impact_feedback and shifts and max(shifts) - min(shifts) <= cfg.feedback_agreement_m:
+        if cfg.impact_feedback and pend.trusted and shifts and max(shifts) - min(shifts) <= cfg.feedback_agreement_m:
             # the antenna was x_now + shift past the nose tip at the snapshot: a surveyed landmark,
             # carried to the current state along the odometer
             along = x_now + float(np.mean(shifts)) + c * k * (f.odometer_m - d_now)
@@ -321,6 +371,8 @@ class Localizer:
         (+-50 ms, search +-25 ms): the result then depends on the signal around the impact only, not
         on the window the position estimate happened to cut, so live and replayed runs agree."""
         half = int(0.05 * fs)
+        if self.ring.cuts_in(sample_index - 2 * half, sample_index + 2 * half):
+            return sample_index           # next to a stand-still cut: the samples are not contiguous
         for _ in range(max_steps):
             cut = self.ring.cut(channel_name, sample_index - half, sample_index + half)
             try:
@@ -334,7 +386,7 @@ class Localizer:
         return sample_index
 
     def _window(self, crossing, direction, ch, wheel, index, stamps, x, expected, hw, sigma,
-                fs, k, trusted: bool, ends: tuple[int, int, int]) -> tuple[Passage, bool]:
+                fs, k, pend: _Pending, ends: tuple[int, int, int]) -> tuple[Passage, bool]:
         """One channel's window; also whether its impact was found clearly (for the feedback).
         `index`, `stamps`, `x`: the samples that can fall into it; `ends`: the ring's first and
         end sample index and its last sample's stamp."""
@@ -376,6 +428,8 @@ class Localizer:
             data = np.zeros(0, np.float32)
             dist = np.zeros(0, np.float32)
             first, _, stamp = ends
+            if pend.passed_ns is not None:
+                first, stamp = 0, pend.passed_ns         # no sample of it buffered: when it was passed
             flags.append('truncated')
             impact_index = 0
             speed = abs(k * f.history.rate_mps())
@@ -394,11 +448,18 @@ class Localizer:
                 flags.append('truncated')
             stamp = int(stamps[impact])
             first = int(index[a])
-            span_s = (stamps[b - 1] - stamps[a]) * 1e-9
-            d0, d1 = f.history.distance_at(np.array([stamps[a], stamps[b - 1]]))
-            speed = abs(k * (d1 - d0) / span_s) if span_s > 0 else 0.0
-        if sigma > cfg.position_sigma_limit_m or not trusted:
+            if self.ring.cuts_in(first, int(index[b - 1]) + 1):
+                flags.append('standstill_cut')        # the window's time span is mostly the stop:
+                speed = abs(k * f.history.rate_mps(stamp))   # the speed at the impact instead
+            else:
+                span_s = (stamps[b - 1] - stamps[a]) * 1e-9
+                d0, d1 = f.history.distance_at(np.array([stamps[a], stamps[b - 1]]))
+                speed = abs(k * (d1 - d0) / span_s) if span_s > 0 else 0.0
+        if sigma > cfg.position_sigma_limit_m or not pend.trusted:
             flags.append('position_uncertain')
+        if pend.before_fix:
+            flags.append('passed_before_fix')
+        info = [fl for fl in INFO_FLAGS if fl in flags]
         flags = [fl for fl in FLAGS if fl in flags]
         found = impact is not None and 'impact_not_found' not in flags and 'missing_samples' not in flags
         where_expected = found and abs(shift) <= max(3.0 * sigma, cfg.min_search_m)
@@ -410,4 +471,4 @@ class Localizer:
             latitude_deg=crossing.lat_deg, longitude_deg=crossing.lon_deg,
             impact_distance_m=float(expected), position_sigma_m=float(sigma),
             alignment_shift_m=shift, impact_where_expected=bool(where_expected), complete=not flags,
-            flags=flags), found
+            flags=flags + info), found

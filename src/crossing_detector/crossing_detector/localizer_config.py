@@ -25,6 +25,7 @@ class LocalizerConfig:
     max_heading_error_deg: float = 30.0   # running direction vs through route
     rearm_m: float = 30.0                 # a crossing fires again only after the antenna left it
     buffer_s: float = 10.0                # ABA ring buffer length
+    standstill_keep_s: float = 0.5        # at a stand-still the ring keeps this much at each end
     wait_for_aba_s: float = 2.0           # how long a passage waits for late ABA blocks
     tacho_timeout_s: float = 1.0          # no tachometer for this long: GPS speed drives the odometer
     stream_silence_s: float = 10.0        # a stream this far behind the others is not waited for

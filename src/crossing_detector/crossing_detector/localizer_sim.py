@@ -44,6 +44,7 @@ class SimConfig:
     start_s_m: float = 20.0
     end_s_m: float | None = None     # turn-around (default: route end - 20 m)
     stop_s: float = 5.0              # dwell at the turn-around
+    stops: Sequence[tuple[float, float]] = ()   # (antenna route distance, dwell_s) on the way out
     lat0_deg: float = 52.0
     lon0_deg: float = 4.4
     route_heading_deg: float = 60.0
@@ -125,11 +126,14 @@ class SimulatedRun:
     def _motion(self) -> None:
         cfg = self.config
         end = cfg.end_s_m if cfg.end_s_m is not None else self.path.length_m - 20.0
-        legs = [(cfg.start_s_m, end)] + ([(end, cfg.start_s_m)] if cfg.out_and_back else [])
+        at = [cfg.start_s_m] + [s for s, _ in sorted(cfg.stops) if cfg.start_s_m < s < end] + [end]
+        dwells = [0.0] + [d for s, d in sorted(cfg.stops) if cfg.start_s_m < s < end]
+        legs = [(a, b, d) for a, b, d in zip(at[:-1], at[1:], dwells)]   # (from, to, dwell before)
+        legs += [(end, cfg.start_s_m, cfg.stop_s)] if cfg.out_and_back else []
         dt = 1e-3
         t_all, p_all = [], []
         t_off = 0.0
-        for k, (a, b) in enumerate(legs):
+        for a, b, dwell_s in legs:
             L = abs(b - a)
             v, acc = cfg.speed_mps, cfg.accel_mps2
             t_acc = v / acc
@@ -144,11 +148,11 @@ class SimulatedRun:
                          np.where(t < t_acc + t_cruise, d_acc + v * (t - t_acc),
                                   L - 0.5 * acc * np.maximum(T - t, 0.0) ** 2))
             p = a + np.sign(b - a) * x
-            if k:
-                dwell = np.arange(0.0, cfg.stop_s, dt)
+            if dwell_s:
+                dwell = np.arange(0.0, dwell_s, dt)
                 t_all.append(t_off + dwell)
                 p_all.append(np.full(dwell.size, a))
-                t_off += cfg.stop_s
+                t_off += dwell_s
             t_all.append(t_off + t)
             p_all.append(p)
             t_off += T

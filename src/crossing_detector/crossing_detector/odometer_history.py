@@ -74,3 +74,15 @@ class OdometerHistory:
             rate = self.rate_mps() if self.speed_mps is None else self.speed_mps
             out = np.where(after, d[-1] + rate * (q - t[-1]) * 1e-9, out)
         return out
+
+    def time_at(self, distance_m: float) -> int:
+        """Stamp at which the odometer read `distance_m` (a run in one direction: the history is
+        monotone); before the history's start: its first stamp, after its end: its last."""
+        t, d = self.arrays()
+        if t.size == 0:
+            raise ValueError('no odometer data yet')
+        if d[-1] < d[0]:
+            t, d = t[::-1], d[::-1]
+        if np.any(np.diff(d) < 0):                # reversed within the history: no unique answer
+            return int(t[0] if t[0] < t[-1] else t[-1])
+        return int(np.interp(distance_m, d, t.astype(np.float64)))

@@ -129,6 +129,43 @@ class PassageTrigger:
         crossings must stay candidates, to be fired and flagged rather than silently lost."""
         return math.hypot(self.rearm_m + trigger_m, max(self.lateral_tolerance_m, 3.0 * lateral_sigma_m))
 
+    def passed_behind(self, antenna_en, motion_heading_rad: float, travelled_m: float, trigger_m: float,
+                      lateral_sigma_m: float, heading_sigma_rad: float, curvature_sigma_per_m: float,
+                      travelled_sigma_m: float) -> list[tuple[Triggered, float]]:
+        """Crossings the antenna passed before the position was known (issue 16: a run that starts
+        in a tunnel), each with its distance behind the antenna along the running direction.
+
+        The way back is taken as straight from the first position, with the state's uncertainty
+        growing along it: lateral sigma(s) = hypot(sigma_lat, s sigma_psi, s^2/2 sigma_kappa), heading
+        sigma(s) = hypot(sigma_psi, s sigma_kappa). A crossing counts when it lies behind the
+        trigger line within the distance run (`travelled_m` + 3 `travelled_sigma_m`; a chord is never
+        longer than its arc), abeam within max(`lateral_tolerance_m`, 3 sigma(s)) and along its
+        through route within max(`max_heading_error_deg`, 3 sigma(s)), at most 80 deg (as `step`).
+        Each one is made quiet, so `step` never fires it again. The distance returned is the chord
+        (on a curve closer to the distance run than its projection on the heading)."""
+        east, north = float(antenna_en[0]), float(antenna_en[1])
+        mx, my = math.sin(motion_heading_rad), math.cos(motion_heading_rad)
+        reach = travelled_m + 3.0 * travelled_sigma_m
+        out = []
+        for i in self._near_candidates(east, north, reach):
+            ux, uy = self._unit[i]
+            dx, dy = east - self._en[i][0], north - self._en[i][1]
+            behind = dx * mx + dy * my                     # antenna ahead of the crossing by this
+            if not trigger_m <= behind <= reach or math.hypot(dx, dy) > reach:
+                continue
+            lateral = -dx * my + dy * mx
+            sigma_lat = math.hypot(lateral_sigma_m, behind * heading_sigma_rad,
+                                   0.5 * behind * behind * curvature_sigma_per_m)
+            sigma_psi = math.hypot(heading_sigma_rad, behind * curvature_sigma_per_m)
+            cos_dir = ux * mx + uy * my
+            min_cos = math.cos(min(max(self.max_heading_error_rad, 3.0 * sigma_psi), math.radians(80.0)))
+            if abs(lateral) <= max(self.lateral_tolerance_m, 3.0 * sigma_lat) and abs(cos_dir) >= min_cos:
+                direction = 'facing' if cos_dir >= 0 else 'trailing'
+                self._quiet[i] = direction
+                self._armed.pop(i, None)
+                out.append((Triggered(i, direction), math.hypot(dx, dy)))   # chord: the arc less s^3/24R^2
+        return sorted(out, key=lambda t: -t[1])            # in the order they were passed
+
     def idle(self, antenna_en, trigger_m: float, lateral_sigma_m: float = 0.0) -> bool:
         """True when a `step` at this antenna position would neither fire nor change any state
         (no crossing within reach, nothing armed or quiet): the caller may skip it."""

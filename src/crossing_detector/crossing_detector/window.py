@@ -4,6 +4,11 @@ around the crossing whose origin is later aligned with the wheel-crossing impact
 The ring keeps whole blocks, bounded by a sample count, so memory stays flat over hours. A cut
 never interpolates: samples the ring does not hold (a gap in the source's ``first_sample_index``,
 or already evicted) are zeros in the cut and reported, with clipping, to the caller.
+
+A stand-still does not use up the ring (issue 16): the caller drops the blocks recorded while the
+odometer did not move (`drop_between`), keeping a stretch at either end, so the window of a wheel
+standing on a crossing for minutes still holds the braking and the departure. Dropped samples are
+no measurement gap: `held` leaves them out and `cuts_in` reports where the signal was cut.
 """
 from __future__ import annotations
 
@@ -32,6 +37,8 @@ class AbaRing:
         self._samples = 0
         self.gaps = 0                       # gaps seen in the incoming stream
         self.restarts = 0                   # source restarts (sample index went back)
+        self._dropped: deque[tuple[int, int]] = deque()   # [start, end) sample ranges dropped at stand-still
+        self.dropped_samples = 0            # samples dropped at stand-still, in total
 
     def __len__(self) -> int:
         return len(self._blocks)
@@ -67,6 +74,7 @@ class AbaRing:
                     block.sample_rate_hz != last.sample_rate_hz:
                 self.restarts += 1
                 self._blocks.clear()
+                self._dropped.clear()
                 self._samples = 0
             elif block.first_sample_index > last.end_sample_index:
                 self.gaps += 1
@@ -75,6 +83,59 @@ class AbaRing:
         capacity = int(self.capacity_s * block.sample_rate_hz)
         while len(self._blocks) > 1 and self._samples - self._blocks[0].n_samples >= capacity:
             self._samples -= self._blocks.popleft().n_samples
+        while self._dropped and self._dropped[0][1] <= self.start_index:
+            self._dropped.popleft()
+
+    def drop_between(self, after_ns: int, before_ns: int) -> int:
+        """Drop the buffered blocks lying entirely in the open interval (`after_ns`, `before_ns`)
+        (a stand-still, less the stretches kept at its ends), never the newest; returns the samples
+        dropped. Walks back from the newest block only as far as the interval reaches."""
+        blocks = self._blocks
+        if len(blocks) < 2 or before_ns <= after_ns:
+            return 0
+        fs = self.sample_rate_hz
+        i, hit = len(blocks) - 2, []
+        while i >= 0 and blocks[i].stamp_ns > after_ns:
+            b = blocks[i]
+            if b.stamp_ns + int(round(b.n_samples * 1e9 / fs)) < before_ns:
+                hit.append(i)
+            i -= 1
+        dropped = 0
+        for i in hit:                                   # newest first: indices stay valid
+            b = blocks[i]
+            del blocks[i]
+            dropped += b.n_samples
+            self._add_cut(b.first_sample_index, b.end_sample_index)
+        self._samples -= dropped
+        self.dropped_samples += dropped
+        return dropped
+
+    def _add_cut(self, lo: int, hi: int) -> None:
+        cuts = self._dropped
+        k = len(cuts)
+        while k and cuts[k - 1][0] > lo:              # keep the ranges sorted
+            k -= 1
+        if k and cuts[k - 1][1] == lo:                 # extends the cut before it
+            lo = cuts[k - 1][0]
+            del cuts[k - 1]
+            k -= 1
+        if k < len(cuts) and cuts[k][0] == hi:         # ... or the one after it
+            hi = cuts[k][1]
+            del cuts[k]
+        cuts.insert(k, (lo, hi))
+
+    def held(self, index: np.ndarray) -> np.ndarray:
+        """Mask of the sample indices not dropped at a stand-still (gaps and evicted samples count
+        as held: they are missing, not cut)."""
+        q = np.asarray(index, dtype=np.int64)
+        mask = np.ones(q.shape, dtype=bool)
+        for lo, hi in self._dropped:
+            mask &= (q < lo) | (q >= hi)
+        return mask
+
+    def cuts_in(self, start_index: int, stop_index: int) -> int:
+        """Samples dropped at stand-stills inside ``[start_index, stop_index)``."""
+        return sum(max(0, min(hi, stop_index) - max(lo, start_index)) for lo, hi in self._dropped)
 
     def stamps(self) -> tuple[np.ndarray, np.ndarray]:
         """(sample indices, stamps_ns) of the first sample of every buffered block."""
@@ -91,7 +152,15 @@ class AbaRing:
         return t[k] + np.round((q - idx[k]) * 1e9 / fs).astype(np.int64)
 
     def cut(self, channel_name: str, start_index: int, stop_index: int) -> Cut:
-        """Samples ``[start_index, stop_index)`` of one channel."""
+        """Samples ``[start_index, stop_index)`` of one channel, less those dropped at a stand-still
+        (the signal is joined across the cut)."""
+        if self.cuts_in(start_index, stop_index):
+            whole = self._cut(channel_name, start_index, stop_index)
+            keep = self.held(np.arange(start_index, stop_index, dtype=np.int64))
+            return Cut(data=whole.data[keep], missing=whole.missing - int((~keep).sum()), clipped=whole.clipped)
+        return self._cut(channel_name, start_index, stop_index)
+
+    def _cut(self, channel_name: str, start_index: int, stop_index: int) -> Cut:
         n = max(0, stop_index - start_index)
         data = np.zeros(n, dtype=np.float32)
         have = np.zeros(n, dtype=bool)
