@@ -29,4 +29,6 @@ float64 position_sigma_m        # 1-sigma uncertainty of the fused along-track p
 float64 alignment_shift_m       # shift of the origin by the signal-based impact refinement [m]
 bool impact_where_expected      # localization integrity: the impact was found clearly, within max(3 position_sigma_m, the minimum search half-width) of where the fused position put it
 bool complete                   # false when the window cannot be trusted; the reasons are in `flags`
-string[] flags                  # e.g. "missing_samples", "clipped", "truncated", "position_uncertain"
+string[] flags                  # reasons: "missing_samples", "clipped", "truncated", "position_uncertain", "impact_not_found",
+                                # "passed_before_fix" (passed before the first GPS fix, placed back along the odometer: not assessed);
+                                # informational, complete stays true: "standstill_cut" (a stand-still inside the window left out)

@@ -25,7 +25,6 @@ position sigma above the limit or an impact at the edge of its search range give
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 from typing import Any, Callable, Iterable, Iterator
 
 import numpy as np
@@ -37,48 +36,14 @@ from .geodesy import LocalPlane
 from .input_queue import InputQueue
 from .localizer_config import DEFAULT_LOCALIZER_CONFIG, LocalizerConfig
 from .localizer_records import FixInput, LocalizerInput, TachoInput, VelocityInput
+from .localizer_state import FLAGS, INFO_FLAGS, INPUT_KINDS, LocalizerStats, Pending
 from .passage import Passage
-from .pass_trigger import RegisterPlane, PassageTrigger, Triggered, nose_channels, wheel_positions_m
+from .pass_trigger import RegisterPlane, PassageTrigger, nose_channels, wheel_positions_m
 from .register import Register
 from .window import AbaRing
 
 GPS_AFTER_ODOMETER_NS = 150_000_000   # > half the span of `OdometerHistory.rate_mps`
 MAX_QUEUED = 20_000          # bound of the reorder queue (a stream stamped far ahead cannot grow it)
-FLAGS = ('missing_samples', 'clipped', 'truncated', 'position_uncertain', 'impact_not_found', 'passed_before_fix')
-#: informational: the window is still complete (`standstill_cut`: the samples of a stand-still
-#: inside it were left out, keeping `standstill_keep_s` at either end)
-INFO_FLAGS = ('standstill_cut',)
-INPUT_KINDS = ('tacho', 'fix', 'vel', 'aba')   # by queue rank
-
-
-@dataclass
-class _Pending:
-    """A fired passage waiting for its ABA, with the fused state when it fired: the window is
-    placed from this snapshot, so when the ABA blocks happen to arrive does not matter."""
-    trig: Triggered
-    motion_sign: int
-    trigger_ns: int
-    position_en: np.ndarray
-    P: np.ndarray
-    odometer_m: float
-    distance_scale: float
-    trusted: bool                 # `PositionFilter.trusted` when it fired
-    before_fix: bool = False      # passed before the first fix, placed back along the odometer
-    passed_ns: int | None = None  # ... then: when the antenna passed the nose tip (odometer history)
-
-
-@dataclass
-class LocalizerStats:
-    passages: int = 0
-    incomplete: int = 0
-    without_aba: int = 0           # crossings passed while no ABA channel was known
-    no_nose_channel: int = 0       # crossings whose nose rail has no instrumented vertical channel
-    feedback: int = 0              # impacts used to correct the position
-    before_fix: int = 0            # crossings passed before the first fix (placed back when it came)
-    fixes_no_fix: int = 0          # NavSatFix with status NO_FIX
-    inputs: dict[str, int] = field(default_factory=lambda: dict.fromkeys(INPUT_KINDS, 0))   # received
-
-
 def _impact_tools() -> tuple[Callable[..., int], Callable, Callable[..., int]]:
     from .assess import find_impact, sawp_crest, sawp_curves   # imported here: the detector core is heavier
     return find_impact, sawp_curves, sawp_crest
@@ -100,10 +65,14 @@ class Localizer:
         self.ring = AbaRing(config.buffer_s)
         self.stats = LocalizerStats()
         self._find_impact, self._sawp_curves, self._sawp_crest = _impact_tools()
-        self._pending: list[_Pending] = []
+        self._pending: list[Pending] = []
         self.last_passage: Passage | None = None
         self._stream_ns = 0                   # latest stamp seen on any input
         self._tacho_seen_ns: int | None = None
+        self._motion_sign = 1
+        self._odo_ns = 0                      # stamp of the latest odometer reading
+        self._turn_ns = 0                     # the latest reversal (its last edge before it)
+        self._prev_turn_ns = 0                # the one before
         self._placed_back = False             # the crossings passed before the first fix were placed
         self._tacho_key_ns = 0                # newest tacho stamp fed (it may still wait in the queue)
         self._tacho_still = False             # the latest tacho reading processed said stand-still
@@ -172,21 +141,40 @@ class Localizer:
         return self._after_odometer(r.stamp_ns)
 
     def _after_odometer(self, stamp_ns: int) -> list[Passage]:
-        if not self.filter.initialized:
-            return []
         f = self.filter
+        turned = f.motion_sign != self._motion_sign      # a reversal: at the previous odometer edge
+        if turned:
+            self._motion_sign, self._prev_turn_ns, self._turn_ns = f.motion_sign, self._turn_ns, self._odo_ns
+        self._odo_ns = int(stamp_ns)
+        if not f.initialized:
+            return []
         heading = f.motion_heading_rad
         trigger_m = self._trigger_m(heading)
         out: list[Passage] = []
         sigma_lat = f.sigma_along_m(heading + math.pi / 2)
         if not self.trigger.idle(f.x, trigger_m, sigma_lat):      # a crossing within reach
+            reversal_m = self._reversal_fire_m() if turned else math.inf
             for trig in self.trigger.step(f.x, heading, trigger_m, sigma_lat,
-                                          math.sqrt(max(f.P[PSI, PSI], 0.0))):
+                                          math.sqrt(max(f.P[PSI, PSI], 0.0)), reversal_m):
                 if len(self._pending) >= max(8, len(self.register)):   # bounded: emit, never drop
                     out.extend(self._extract(self._pending.pop(0)))
-                self._pending.append(_Pending(trig, f.motion_sign, int(stamp_ns), f.position_en, f.P.copy(),
-                                              f.odometer_m, f.distance_scale, f.trusted))
+                back = trig.on_reversal
+                self._pending.append(Pending(trig, -f.motion_sign if back else f.motion_sign, int(stamp_ns),
+                                              f.position_en, f.P.copy(), f.odometer_m, f.distance_scale, f.trusted,
+                                              since_ns=self._since_ns(back), until_ns=self._turn_ns if back else None))
         return out + self._emit_ready(stamp_ns) if self._pending else out
+
+    def _reversal_fire_m(self) -> float:
+        """A crossing armed when the coach turns back fires if the antenna was this far past its
+        nose tip: the last wheel of the old running direction past the impact and the shortest search."""
+        pos = wheel_positions_m([c for c in self.ring.channels if c.axis == 'vertical'], -self.filter.motion_sign)
+        behind = -min(pos.values()) if pos else 0.0
+        return behind + max(self.config.impact_offset_facing_m, 0.0) + self.config.min_search_m
+
+    def _since_ns(self, before_turn: bool) -> int:
+        """Where a window's samples start: the reversal before the latest (a passage of the run
+        that ended at the latest) or the latest one."""
+        return self._prev_turn_ns if before_turn else self._turn_ns
 
     def _fix(self, r: FixInput) -> None:
         self._stream_ns = max(self._stream_ns, r.stamp_ns)
@@ -216,7 +204,7 @@ class Localizer:
         for trig, behind_m in found:
             self.stats.before_fix += 1
             passed_ns = f.history.time_at(f.odometer_m - f.motion_sign * behind_m / f.distance_scale)
-            self._pending.append(_Pending(trig, f.motion_sign, int(stamp_ns), f.position_en, f.P.copy(),
+            self._pending.append(Pending(trig, f.motion_sign, int(stamp_ns), f.position_en, f.P.copy(),
                                           f.odometer_m, f.distance_scale, False, before_fix=True,
                                           passed_ns=passed_ns))
 
@@ -282,6 +270,7 @@ class Localizer:
             'impact_feedback_updates': self.stats.feedback,
             'pending': len(self._pending),
             'aba_gaps': self.ring.gaps,
+            'aba_standstill_dropped_s': self.ring.dropped_samples / self.ring.sample_rate_hz if len(self.ring) else 0.0,
             'register_crossings': len(self.register),
             'register_warnings': len(self.register.warnings),
             **{f'inputs_{kind}': n for kind, n in self.stats.inputs.items()},
@@ -312,7 +301,7 @@ class Localizer:
                 out.extend(self._extract(pend))
         return out
 
-    def _extract(self, pend: _Pending) -> list[Passage]:
+    def _extract(self, pend: Pending) -> list[Passage]:
         cfg, f = self.config, self.filter
         crossing = self.geometry.crossings[pend.trig.index]
         direction = pend.trig.direction
@@ -344,6 +333,10 @@ class Localizer:
         if ring.cuts_in(i0, i1):
             index = index[ring.held(index)]
         stamps = ring.stamp_of(index)
+        if stamps.size and (stamps[0] < pend.since_ns or pend.until_ns is not None):
+            # only this pass: after the reversal before it (the same rails are run again after it)
+            keep = (stamps >= pend.since_ns) & (stamps <= (pend.until_ns if pend.until_ns is not None else stamps[-1]))
+            index, stamps = index[keep], stamps[keep]
         x_ant = x_antenna(stamps)
         last_ns = int(ring.stamp_of(np.array([ring.end_index - 1]))[0]) if ring.end_index > ring.start_index else 0
         ends = (ring.start_index, ring.end_index, last_ns)
@@ -386,7 +379,7 @@ class Localizer:
         return sample_index
 
     def _window(self, crossing, direction, ch, wheel, index, stamps, x, expected, hw, sigma,
-                fs, k, pend: _Pending, ends: tuple[int, int, int]) -> tuple[Passage, bool]:
+                fs, k, pend: Pending, ends: tuple[int, int, int]) -> tuple[Passage, bool]:
         """One channel's window; also whether its impact was found clearly (for the feedback).
         `index`, `stamps`, `x`: the samples that can fall into it; `ends`: the ring's first and
         end sample index and its last sample's stamp."""
@@ -439,6 +432,8 @@ class Localizer:
             data, dist = cut.data, corrected[a:b].astype(np.float32)
             if index[a] == ends[0] or index[b - 1] + 1 == ends[1]:     # the window runs into the ring's ends
                 flags.append('truncated')
+            if dist[0] > 0.05 - cfg.window_before_m or dist[-1] < cfg.window_after_m - 0.05:
+                flags.append('truncated')              # the wheels never ran all of it (a reversal)
             if cut.missing:
                 flags.append('missing_samples')
             if cut.clipped:

@@ -135,7 +135,8 @@ class LocalizerNode(Node):
     def _passage_status(self):
         s = self.core.status()
         values = {k: s[k] for k in ('passages', 'incomplete_passages', 'passed_without_aba',
-                                    'passed_without_nose_channel', 'pending', 'aba_gaps',
+                                    'passed_without_nose_channel', 'passed_before_fix', 'pending', 'aba_gaps',
+                                    'aba_standstill_dropped_s',
                                     'impact_feedback_updates', *(f'inputs_{k}' for k in INPUT_KINDS))}
         last = self.core.last_passage
         if last is not None:
@@ -144,7 +145,8 @@ class LocalizerNode(Node):
             return ERROR, f"{s['passed_without_aba']} crossings passed without ABA channels", values
         if last is not None and not last.complete:
             return WARN, f"{s['passages']} passages, last incomplete ({','.join(last.flags)})", values
-        return OK, f"{s['passages']} passages ({s['incomplete_passages']} incomplete)", values
+        before = f", {s['passed_before_fix']} crossings passed before the first fix" if s['passed_before_fix'] else ''
+        return OK, f"{s['passages']} passages ({s['incomplete_passages']} incomplete{before})", values
 
     def _register_status(self):
         values = {'crossings': len(self.register), 'skipped_rows': len(self.register.warnings),

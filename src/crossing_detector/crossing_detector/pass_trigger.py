@@ -61,6 +61,7 @@ def nose_channels(channels: Sequence[ChannelInfo], nose_side: str, direction: st
 class Triggered:
     index: int            # crossing index in the register
     direction: str        # 'facing' | 'trailing'
+    on_reversal: bool = False   # fired when the coach turned back before the trigger line
 
 
 class RegisterPlane:
@@ -103,7 +104,7 @@ class PassageTrigger:
         self.lateral_tolerance_m = lateral_tolerance_m
         self.max_heading_error_rad = math.radians(max_heading_error_deg)
         self.rearm_m = rearm_m
-        self._armed: dict[int, str] = {}      # crossing index -> direction it is approached in
+        self._armed: dict[int, tuple[str, float]] = {}   # crossing index -> (direction approached in, along)
         self._quiet: dict[int, str] = {}      # crossing index -> direction it fired for
         self._en = geometry.en.tolist()
         self._unit = geometry.unit.tolist()
@@ -174,9 +175,14 @@ class PassageTrigger:
                                           self._reach_m(trigger_m, lateral_sigma_m)))
 
     def step(self, antenna_en, motion_heading_rad: float, trigger_m: float,
-             lateral_sigma_m: float = 0.0, heading_sigma_rad: float = 0.0) -> list[Triggered]:
+             lateral_sigma_m: float = 0.0, heading_sigma_rad: float = 0.0,
+             reversal_fire_m: float = math.inf) -> list[Triggered]:
         """The along-track, lateral and heading test (`RegisterPlane.frame`) for the crossings
-        within reach only, in scalar arithmetic."""
+        within reach only, in scalar arithmetic. At a reversal of the coach (the caller passes a
+        finite `reversal_fire_m` at that step only) a crossing armed for the old direction, abeam,
+        fires `on_reversal` if the antenna was at least `reversal_fire_m` past its nose tip (the
+        wheels ran over it before the trigger line); otherwise, and always when the direction of
+        a crossing flips for another reason, it is dropped."""
         east, north = float(antenna_en[0]), float(antenna_en[1])
         reach = self.rearm_m + trigger_m
         mx, my = math.sin(motion_heading_rad), math.cos(motion_heading_rad)
@@ -197,17 +203,19 @@ class PassageTrigger:
             if i not in near or near[i][0] != self._quiet[i]:
                 del self._quiet[i]
         out: list[Triggered] = []
+        for i in list(self._armed):            # out of reach, or its direction flipped
+            if i not in near or near[i][0] != self._armed[i][0]:
+                direction, along = self._armed.pop(i)
+                if i in near and near[i][2] and along >= reversal_fire_m:
+                    out.append(Triggered(i, direction, on_reversal=True))
         for i in sorted(near):
             direction, along, abeam = near[i]
             if i in self._quiet:
                 continue
             if along < trigger_m:
-                self._armed[i] = direction
-            elif self._armed.get(i) == direction and abeam:
+                self._armed[i] = (direction, along)
+            elif self._armed.get(i, ('',))[0] == direction and abeam:
                 del self._armed[i]
                 self._quiet[i] = direction
                 out.append(Triggered(i, direction))
-        for i in list(self._armed):
-            if i not in near or near[i][0] != self._armed[i]:
-                del self._armed[i]
         return out

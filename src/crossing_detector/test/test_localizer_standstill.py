@@ -6,7 +6,7 @@ import pytest
 
 from aba_acquisition.channels import Block, ChannelInfo
 from crossing_detector.localizer import Localizer, LocalizerConfig
-from crossing_detector.localizer_sim import SimConfig, SimCrossing, SimulatedRun, feed
+from crossing_detector.localizer_sim import T0_NS, SimConfig, SimCrossing, SimulatedRun, feed
 from crossing_detector.register import Register
 from crossing_detector.window import AbaRing
 
@@ -73,3 +73,23 @@ def test_a_wheel_standing_in_a_window_still_has_its_impact(front_past_nose_m, dw
         standing = got['a1_left_z'] if -1.0 < front_past_nose_m < 2.0 else got['a2_left_z']
         assert 'standstill_cut' in standing.flags
         assert standing.aba.size < 8.0 * 25600         # braking + kept stretches + departure, not 30-120 s
+
+
+def test_a_reversal_right_after_a_crossing_fires_it_and_keeps_the_two_passes_apart():
+    """The coach turns back with its rear wheel 2.3 m past a nose (before the trigger line): the
+    outward passage fires at the reversal, and neither pass's window takes the other's samples."""
+    from test_localizer import scenario
+    nose = 520.0                                  # X02 of test_localizer.ROUTE
+    sc = scenario(end_s_m=nose + 2.3 - 8.25, stop_s=20.0)
+    loc = Localizer(Register(tuple(sc.crossings)), LocalizerConfig())
+    passages = feed(loc, sc.events())
+    got = sorted((p.crossing_id, p.direction, p.channel_name) for p in passages)
+    assert got == sorted((t.crossing_id, t.direction, t.channel_name) for t in sc.truth) and len(got) == 8
+    turn_ns = T0_NS + int(sc.turn_s * 1e9)
+    for p in passages:
+        assert p.complete, (p.crossing_id, p.direction, p.flags)
+        assert abs(origin_error_m(sc, p)) < 0.05
+        assert np.all(np.diff(p.distance_m) > 0)              # one pass: never the way back
+    out = [p for p in passages if p.crossing_id == 'X02' and p.direction == 'trailing']
+    back = [p for p in passages if p.crossing_id == 'X02' and p.direction == 'facing']
+    assert max(p.stamp_ns for p in out) < turn_ns < min(p.stamp_ns for p in back)

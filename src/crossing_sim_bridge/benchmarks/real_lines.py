@@ -150,14 +150,15 @@ def run_route(path: Path, heading_errors: bool = True, heading_error_deg: float 
         consistent = bool(placed[min(int(np.searchsorted(s[:, 0], t_s)), len(ok) - 1)])
         if consistent == ('position_uncertain' in p.flags):
             (over if consistent else under).append((key, round(t_s, 1)))
-        details.append((key, round(t.speed_mps, 1), round((p.first_sample_index + p.impact_index - t.sample_index)
-                                                           / coach.fs * t.speed_mps, 4),
+        # the impact's source sample from its stamp (a window with a `standstill_cut` is not contiguous)
+        impact_sample = round((p.stamp_ns - sc.start_time_ns) * coach.fs / 1e9)
+        offset_m = (impact_sample - t.sample_index) / coach.fs * t.speed_mps
+        details.append((key, round(t.speed_mps, 1), round(offset_m, 4),
                         round(p.position_sigma_m, 2), round(p.alignment_shift_m, 2), p.flags))
         if 'position_uncertain' in p.flags:
             flagged.add(key)
         if 'impact_not_found' in p.flags or 'truncated' in p.flags:
             continue
-        offset_m = (p.first_sample_index + p.impact_index - t.sample_index) / coach.fs * t.speed_mps
         if abs(offset_m) > 0.5:
             continue                 # a window cut at the wrong place is not a found passage
         found.add(key)

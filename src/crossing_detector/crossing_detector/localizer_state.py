@@ -1,0 +1,45 @@
+"""State of the localizer core (`localizer.Localizer`): the passage flags, a fired passage waiting
+for its ABA (`Pending`, with the fused state it is placed from) and the counters of `status`."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .pass_trigger import Triggered
+
+FLAGS = ('missing_samples', 'clipped', 'truncated', 'position_uncertain', 'impact_not_found', 'passed_before_fix')
+#: informational: the window is still complete (`standstill_cut`: the samples of a stand-still
+#: inside it were left out, keeping `standstill_keep_s` at either end)
+INFO_FLAGS = ('standstill_cut',)
+INPUT_KINDS = ('tacho', 'fix', 'vel', 'aba')   # by queue rank
+
+
+@dataclass
+class Pending:
+    """A fired passage waiting for its ABA, with the fused state when it fired: the window is
+    placed from this snapshot, so when the ABA blocks happen to arrive does not matter."""
+    trig: Triggered
+    motion_sign: int
+    trigger_ns: int
+    position_en: np.ndarray
+    P: np.ndarray
+    odometer_m: float
+    distance_scale: float
+    trusted: bool                 # `PositionFilter.trusted` when it fired
+    before_fix: bool = False      # passed before the first fix, placed back along the odometer
+    passed_ns: int | None = None  # ... then: when the antenna passed the nose tip (odometer history)
+    since_ns: int = 0             # its window takes samples from here (the latest reversal) ...
+    until_ns: int | None = None   # ... to here (fired when the coach turned back: the reversal)
+
+
+@dataclass
+class LocalizerStats:
+    passages: int = 0
+    incomplete: int = 0
+    without_aba: int = 0           # crossings passed while no ABA channel was known
+    no_nose_channel: int = 0       # crossings whose nose rail has no instrumented vertical channel
+    feedback: int = 0              # impacts used to correct the position
+    before_fix: int = 0            # crossings passed before the first fix (placed back when it came)
+    fixes_no_fix: int = 0          # NavSatFix with status NO_FIX
+    inputs: dict[str, int] = field(default_factory=lambda: dict.fromkeys(INPUT_KINDS, 0))   # received
