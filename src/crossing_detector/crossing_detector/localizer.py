@@ -203,10 +203,10 @@ class Localizer:
         stamp_ns = f.state_ns if f.state_ns is not None else self._stream_ns
         for trig, behind_m in found:
             self.stats.before_fix += 1
-            passed_ns = f.history.time_at(f.odometer_m - f.motion_sign * behind_m / f.distance_scale)
+            at_nose_m = f.odometer_m - f.motion_sign * behind_m / f.distance_scale
             self._pending.append(Pending(trig, f.motion_sign, int(stamp_ns), f.position_en, f.P.copy(),
                                           f.odometer_m, f.distance_scale, False, before_fix=True,
-                                          passed_ns=passed_ns))
+                                          at_nose_m=at_nose_m))
 
     def _velocity(self, r: VelocityInput) -> list[Passage]:
         stamp_ns, v_east_mps, v_north_mps = r.stamp_ns, r.v_east_mps, r.v_north_mps
@@ -421,8 +421,9 @@ class Localizer:
             data = np.zeros(0, np.float32)
             dist = np.zeros(0, np.float32)
             first, _, stamp = ends
-            if pend.passed_ns is not None:
-                first, stamp = 0, pend.passed_ns         # no sample of it buffered: when it was passed
+            if pend.at_nose_m is not None:                # none of it buffered: when the wheel passed the impact
+                wheel_m = ch.offset_from_gps_m * pend.motion_sign
+                first, stamp = 0, f.history.time_at(pend.at_nose_m + pend.motion_sign * (expected - wheel_m) / k)
             flags.append('truncated')
             impact_index = 0
             speed = abs(k * f.history.rate_mps())

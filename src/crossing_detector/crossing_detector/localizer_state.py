@@ -28,7 +28,7 @@ class Pending:
     distance_scale: float
     trusted: bool                 # `PositionFilter.trusted` when it fired
     before_fix: bool = False      # passed before the first fix, placed back along the odometer
-    passed_ns: int | None = None  # ... then: when the antenna passed the nose tip (odometer history)
+    at_nose_m: float | None = None   # ... then: the odometer when the antenna passed the nose tip
     since_ns: int = 0             # its window takes samples from here (the latest reversal) ...
     until_ns: int | None = None   # ... to here (fired when the coach turned back: the reversal)
 

@@ -142,8 +142,10 @@ class PassageTrigger:
         trigger line within the distance run (`travelled_m` + 3 `travelled_sigma_m`; a chord is never
         longer than its arc), abeam within max(`lateral_tolerance_m`, 3 sigma(s)) and along its
         through route within max(`max_heading_error_deg`, 3 sigma(s)), at most 80 deg (as `step`).
-        Each one is made quiet, so `step` never fires it again. The distance returned is the chord
-        (on a curve closer to the distance run than its projection on the heading)."""
+        A crossing joined to the antenna by one circular curve of R >= 150 m (`_on_one_curve`: a
+        run starting on a curve) is taken too, with the arc as its distance. Each one is made
+        quiet, so `step` never fires it again. The distance returned is the chord, or the arc
+        (closer to the distance run than the projection on the heading)."""
         east, north = float(antenna_en[0]), float(antenna_en[1])
         mx, my = math.sin(motion_heading_rad), math.cos(motion_heading_rad)
         reach = travelled_m + 3.0 * travelled_sigma_m
@@ -160,12 +162,44 @@ class PassageTrigger:
             sigma_psi = math.hypot(heading_sigma_rad, behind * curvature_sigma_per_m)
             cos_dir = ux * mx + uy * my
             min_cos = math.cos(min(max(self.max_heading_error_rad, 3.0 * sigma_psi), math.radians(80.0)))
-            if abs(lateral) <= max(self.lateral_tolerance_m, 3.0 * sigma_lat) and abs(cos_dir) >= min_cos:
-                direction = 'facing' if cos_dir >= 0 else 'trailing'
-                self._quiet[i] = direction
-                self._armed.pop(i, None)
-                out.append((Triggered(i, direction), math.hypot(dx, dy)))   # chord: the arc less s^3/24R^2
+            chord = math.hypot(dx, dy)
+            direction, arc = self._on_one_curve(i, dx, dy, motion_heading_rad, reach, trigger_m,
+                                                math.hypot(heading_sigma_rad, lateral_sigma_m / max(chord, 1.0)))
+            if direction is None:
+                if abs(lateral) > max(self.lateral_tolerance_m, 3.0 * sigma_lat) or abs(cos_dir) < min_cos:
+                    continue
+                direction, arc = ('facing' if cos_dir >= 0 else 'trailing'), chord
+            self._quiet[i] = direction
+            self._armed.pop(i, None)
+            out.append((Triggered(i, direction), arc))
         return sorted(out, key=lambda t: -t[1])            # in the order they were passed
+
+    MIN_RADIUS_M = 150.0          # the tightest curve of a running line
+    CURVE_SLACK_RAD = math.radians(2.0)   # register heading, transition curves
+
+    def _on_one_curve(self, i: int, dx: float, dy: float, motion_heading_rad: float, reach_m: float,
+                      trigger_m: float, sigma_rad: float) -> tuple[str | None, float]:
+        """Whether one circular curve (R >= `MIN_RADIUS_M`) joins crossing `i` (its through route,
+        either way) to the antenna (its heading), with the antenna `dx, dy` from the nose tip: the
+        chord then points half-way between the two headings (within 3 `sigma_rad` + slack) and
+        the arc is no longer than the distance run. Returns the direction and the arc length."""
+        ux, uy = self._unit[i]
+        bearing = math.atan2(dx, dy)
+        chord = math.hypot(dx, dy)
+        for direction, h in (('facing', math.atan2(ux, uy)), ('trailing', math.atan2(-ux, -uy))):
+            turn = math.remainder(motion_heading_rad - h, math.tau)
+            if abs(math.remainder(bearing - h - 0.5 * turn, math.tau)) > 3.0 * sigma_rad + self.CURVE_SLACK_RAD:
+                continue
+            if abs(turn) < 1e-6:
+                arc = chord
+            else:
+                radius = chord / (2.0 * math.sin(0.5 * abs(turn)))
+                arc = radius * abs(turn)
+                if radius < self.MIN_RADIUS_M:
+                    continue
+            if trigger_m <= arc <= reach_m:
+                return direction, arc
+        return None, 0.0
 
     def idle(self, antenna_en, trigger_m: float, lateral_sigma_m: float = 0.0) -> bool:
         """True when a `step` at this antenna position would neither fire nor change any state

@@ -33,10 +33,11 @@ def _run(segments, seed: int):
     return sc, loc, feed(loc, sc.events())
 
 
-@pytest.fixture(scope='module', params=[((2000.0, 0.0),), ((700.0, 1 / 1000.0), (1300.0, 0.0))],
-                ids=['straight', 'R1000_curve'])
+@pytest.fixture(scope='module', params=[((2000.0, 0.0),), ((700.0, 1 / 1000.0), (1300.0, 0.0)),
+                                        ((700.0, 1 / 300.0), (1300.0, 0.0))],
+                ids=['straight', 'R1000_curve', 'R300_curve'])   # R 300 m: 134 deg before the first fix
 def tunnel_start(request):
-    return _run(request.param, seed=7 if len(request.param) == 1 else 8)
+    return _run(request.param, seed=7 + int(request.param[0][1] * 1000))
 
 
 def test_every_crossing_passed_before_the_first_fix_is_reported_flagged(tunnel_start):
