@@ -31,12 +31,14 @@ from crossing_detector.register import Register
 CONFIG = Path(__file__).resolve().parents[2] / 'crossing_sim_bridge' / 'config'
 PROBES = Path(__file__).resolve().parent / 'routes'
 #: the shipped set, then probe routes unlike it that pass (R 150 m hairpins at 8 m/s with a stand-still
-#: 2 m before a nose; a reversal 70 m after a crossing with a jump during a stop and an outage over
-#: the reversal; running against the polyline, rear first, with a jump during a stop). Probes that
-#: fail are in routes/ and listed in docs/localizer.md.
+#: 2 m before a nose, and with a wheel standing on a nose for 45 s; a reversal 70 m after a crossing
+#: with a jump during a stop and an outage over the reversal; running against the polyline, rear
+#: first, with a jump during a stop; a start in a tunnel, on a straight and on an R 500 m curve).
+#: Probes that fail are in routes/ and listed in docs/localizer.md.
 ROUTES = (CONFIG / 'bench_curves_r190.yaml', CONFIG / 'bench_tunnel_r600.yaml', CONFIG / 'bench_reversal_r2000.yaml',
           PROBES / 'probe_hairpins_r150.yaml', PROBES / 'probe_reversal_jump_r3000.yaml',
-          PROBES / 'probe_reverse_dir_r1500.yaml')
+          PROBES / 'probe_reverse_dir_r1500.yaml', PROBES / 'probe_standstill_on_nose.yaml',
+          PROBES / 'probe_start_in_tunnel.yaml', PROBES / 'probe_curve_tunnel_start.yaml')
 HEADING_ERROR_DEG = 25.0
 TARGET_S = 10.0
 
