@@ -31,7 +31,7 @@ import numpy as np
 
 from aba_acquisition.channels import Block
 
-from .fusion import KAPPA, PSI, SCALE, PositionFilter
+from .fusion import PSI, SCALE, PositionFilter
 from .geodesy import LocalPlane
 from .input_queue import InputQueue
 from .localizer_config import DEFAULT_LOCALIZER_CONFIG, LocalizerConfig
@@ -198,8 +198,7 @@ class Localizer:
         travelled = abs(f.odometer_m)                  # the odometer counts from the first reading
         found = self.trigger.passed_behind(
             f.position_en, heading, travelled, self._trigger_m(heading), f.sigma_along_m(heading + math.pi / 2),
-            math.sqrt(max(f.P[PSI, PSI], 0.0)), math.sqrt(max(f.P[KAPPA, KAPPA], 0.0)),
-            math.sqrt(max(f.P[SCALE, SCALE], 0.0)) * travelled)
+            math.sqrt(max(f.P[PSI, PSI], 0.0)), math.sqrt(max(f.P[SCALE, SCALE], 0.0)) * travelled)
         stamp_ns = f.state_ns if f.state_ns is not None else self._stream_ns
         for trig, behind_m in found:
             self.stats.before_fix += 1
