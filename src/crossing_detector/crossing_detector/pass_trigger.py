@@ -61,6 +61,7 @@ def nose_channels(channels: Sequence[ChannelInfo], nose_side: str, direction: st
 class Triggered:
     index: int            # crossing index in the register
     direction: str        # 'facing' | 'trailing'
+    on_reversal: bool = False   # fired when the coach turned back before the trigger line
 
 
 class RegisterPlane:
@@ -103,7 +104,7 @@ class PassageTrigger:
         self.lateral_tolerance_m = lateral_tolerance_m
         self.max_heading_error_rad = math.radians(max_heading_error_deg)
         self.rearm_m = rearm_m
-        self._armed: dict[int, str] = {}      # crossing index -> direction it is approached in
+        self._armed: dict[int, tuple[str, float]] = {}   # crossing index -> (direction approached in, along)
         self._quiet: dict[int, str] = {}      # crossing index -> direction it fired for
         self._en = geometry.en.tolist()
         self._unit = geometry.unit.tolist()
@@ -129,6 +130,61 @@ class PassageTrigger:
         crossings must stay candidates, to be fired and flagged rather than silently lost."""
         return math.hypot(self.rearm_m + trigger_m, max(self.lateral_tolerance_m, 3.0 * lateral_sigma_m))
 
+    def passed_behind(self, antenna_en, motion_heading_rad: float, travelled_m: float, trigger_m: float,
+                      lateral_sigma_m: float, heading_sigma_rad: float,
+                      travelled_sigma_m: float) -> list[tuple[Triggered, float]]:
+        """Crossings the antenna passed before the position was known (issue 16: a run that starts
+        in a tunnel), each with the distance run since (the arc).
+
+        A crossing counts when one circular curve of R >= `MIN_RADIUS_M` (or a straight) joins its
+        through route, either way, to the antenna and its heading (`_on_one_curve`), the arc lying
+        behind the trigger line and within the distance run (`travelled_m` + 3
+        `travelled_sigma_m`). Each one is made quiet, so `step` never fires it again. An S-curve
+        before the first position is not modelled: its crossings are not found."""
+        east, north = float(antenna_en[0]), float(antenna_en[1])
+        reach = travelled_m + 3.0 * travelled_sigma_m
+        out = []
+        for i in self._near_candidates(east, north, reach):
+            dx, dy = east - self._en[i][0], north - self._en[i][1]
+            chord = math.hypot(dx, dy)
+            if chord > reach:
+                continue
+            direction, arc = self._on_one_curve(i, dx, dy, motion_heading_rad, reach, trigger_m,
+                                                math.hypot(heading_sigma_rad, lateral_sigma_m / max(chord, 1.0)))
+            if direction is None:
+                continue
+            self._quiet[i] = direction
+            self._armed.pop(i, None)
+            out.append((Triggered(i, direction), arc))
+        return sorted(out, key=lambda t: -t[1])            # in the order they were passed
+
+    MIN_RADIUS_M = 150.0          # the tightest curve of a running line
+    CURVE_SLACK_RAD = math.radians(2.0)   # register heading, transition curves
+
+    def _on_one_curve(self, i: int, dx: float, dy: float, motion_heading_rad: float, reach_m: float,
+                      trigger_m: float, sigma_rad: float) -> tuple[str | None, float]:
+        """Whether one circular curve (R >= `MIN_RADIUS_M`) joins crossing `i` (its through route,
+        either way) to the antenna (its heading), with the antenna `dx, dy` from the nose tip: the
+        chord then points half-way between the two headings (within 3 `sigma_rad` + slack) and
+        the arc is no longer than the distance run. Returns the direction and the arc length."""
+        ux, uy = self._unit[i]
+        bearing = math.atan2(dx, dy)
+        chord = math.hypot(dx, dy)
+        for direction, h in (('facing', math.atan2(ux, uy)), ('trailing', math.atan2(-ux, -uy))):
+            turn = math.remainder(motion_heading_rad - h, math.tau)
+            if abs(math.remainder(bearing - h - 0.5 * turn, math.tau)) > 3.0 * sigma_rad + self.CURVE_SLACK_RAD:
+                continue
+            if abs(turn) < 1e-6:
+                arc = chord
+            else:
+                radius = chord / (2.0 * math.sin(0.5 * abs(turn)))
+                arc = radius * abs(turn)
+                if radius < self.MIN_RADIUS_M:
+                    continue
+            if trigger_m <= arc <= reach_m:
+                return direction, arc
+        return None, 0.0
+
     def idle(self, antenna_en, trigger_m: float, lateral_sigma_m: float = 0.0) -> bool:
         """True when a `step` at this antenna position would neither fire nor change any state
         (no crossing within reach, nothing armed or quiet): the caller may skip it."""
@@ -137,9 +193,14 @@ class PassageTrigger:
                                           self._reach_m(trigger_m, lateral_sigma_m)))
 
     def step(self, antenna_en, motion_heading_rad: float, trigger_m: float,
-             lateral_sigma_m: float = 0.0, heading_sigma_rad: float = 0.0) -> list[Triggered]:
+             lateral_sigma_m: float = 0.0, heading_sigma_rad: float = 0.0,
+             reversal_fire_m: float = math.inf) -> list[Triggered]:
         """The along-track, lateral and heading test (`RegisterPlane.frame`) for the crossings
-        within reach only, in scalar arithmetic."""
+        within reach only, in scalar arithmetic. At a reversal of the coach (the caller passes a
+        finite `reversal_fire_m` at that step only) a crossing armed for the old direction, abeam,
+        fires `on_reversal` if the antenna was at least `reversal_fire_m` past its nose tip (the
+        wheels ran over it before the trigger line); otherwise, and always when the direction of
+        a crossing flips for another reason, it is dropped."""
         east, north = float(antenna_en[0]), float(antenna_en[1])
         reach = self.rearm_m + trigger_m
         mx, my = math.sin(motion_heading_rad), math.cos(motion_heading_rad)
@@ -160,17 +221,19 @@ class PassageTrigger:
             if i not in near or near[i][0] != self._quiet[i]:
                 del self._quiet[i]
         out: list[Triggered] = []
+        for i in list(self._armed):            # out of reach, or its direction flipped
+            if i not in near or near[i][0] != self._armed[i][0]:
+                direction, along = self._armed.pop(i)
+                if i in near and near[i][2] and along >= reversal_fire_m:
+                    out.append(Triggered(i, direction, on_reversal=True))
         for i in sorted(near):
             direction, along, abeam = near[i]
             if i in self._quiet:
                 continue
             if along < trigger_m:
-                self._armed[i] = direction
-            elif self._armed.get(i) == direction and abeam:
+                self._armed[i] = (direction, along)
+            elif self._armed.get(i, ('',))[0] == direction and abeam:
                 del self._armed[i]
                 self._quiet[i] = direction
                 out.append(Triggered(i, direction))
-        for i in list(self._armed):
-            if i not in near or near[i][0] != self._armed[i]:
-                del self._armed[i]
         return out
