@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[3]
-BASELINE_REV = 'c3bc9be'          # main before the second round of issue-19 speed work (with issue 16's filter and windows)
+BASELINE_REV = 'c3bc9be'          # main before the 2nd round of issue-19 speed work (issue 16's filter, windows)
 
 
 def load_baseline(rev: str, work: Path):
