@@ -31,8 +31,9 @@ localizer_node:
       gps_odometer_noise_m_per_sqrt_m: 0.05
       lateral_noise_m_per_sqrt_m: 0.02
       heading_noise_rad_per_sqrt_m: 0.001
-      min_curve_radius_m: 150.0
+      curvature_sigma_per_m: 0.0005
       curvature_length_m: 150.0
+      min_curve_radius_m: 150.0
       scale_noise_per_sqrt_m: 2.0e-06
       initial_scale_sigma: 0.02
       default_fix_sigma_m: 5.0
@@ -49,5 +50,4 @@ localizer_node:
       max_gps_jump_s: 300.0
       course_reset_count: 10
       trust_after_fixes: 10
-      max_trusted_heading_sigma_deg: 25.0
       history_size: 4096

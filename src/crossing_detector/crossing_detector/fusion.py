@@ -8,10 +8,11 @@ local plane (`geodesy`):
   ``dd`` (signed, + when the coach runs forward) moves the antenna by ``scale * dd`` along it,
   so running in reverse needs no special case;
 - ``curvature`` (rad per metre of forward travel): a first-order Gauss-Markov process along the
-  distance run (correlation length ``curvature_length_m``): in an outage the prediction keeps a
-  curve for a while, then relaxes to straight. Its spread covers the tightest curve of the line
-  (``min_curve_radius_m`` at 2 sigma), so in a tunnel on curves the heading and lateral sigma grow
-  as the real error can (the trigger's sigma-widened gates then fire and flag the passage);
+  distance run (``curvature_length_m``): in an outage the prediction keeps a curve for a while,
+  then relaxes to straight. Track that no fix or course has seen may curve up to the tightest
+  curve of the line (``min_curve_radius_m``, 2 sigma): that heading noise is added over the
+  unobserved distance, so in a tunnel on curves the heading and lateral sigma grow as the real
+  error can (the trigger's sigma-widened gates then fire and flag the passage);
 - ``scale`` = true distance / odometer distance: a wheel diameter that is off by 0.5 % is a
   scale of 1.005 that the GPS fixes estimate;
 - ``bias``: the slowly varying part of the GPS error, a Gauss-Markov process in time
@@ -42,8 +43,8 @@ a run of rejected fixes means one of two things, told apart by how the run *star
 A run of ``course_reset_count`` rejected GPS courses re-initialises the heading from the course
 (and the position from the latest fix; curvature prior widened): a heading error of any size is
 corrected within about a second of good GPS velocity. `trusted` is False while a run of rejections
-lasts, until ``trust_after_fixes`` fixes confirm a re-initialised state, and while the heading
-sigma is above ``max_trusted_heading_sigma_deg`` (the localizer flags ``position_uncertain``).
+lasts and until ``trust_after_fixes`` fixes confirm a re-initialised state (the localizer flags
+``position_uncertain``).
 """
 from __future__ import annotations
 
@@ -56,6 +57,7 @@ from scipy.stats import chi2
 from .fusion_config import DEFAULT_FUSION_CONFIG, FusionConfig
 from .geodesy import en_heading_rad, wrap_angle
 from .odometer_history import OdometerHistory
+from .small_linalg import inv_small
 
 E, N, PSI, KAPPA, SCALE, BE, BN = range(7)
 NS = 7
@@ -103,6 +105,7 @@ class PositionFilter:
         self._last_fix: tuple[int, np.ndarray, np.ndarray] | None = None   # (t, z, R) of the latest fix
         self._last_innovation: tuple[np.ndarray, ...] | None = None   # (y, R_white, P) of the last accepted
         self._slack_m = 0.0                   # coherent along-track error bound since the last fix
+        self._unobserved_m = 0.0              # distance run since the last accepted fix or course
         self._bias_ns = 0                     # stamp the GPS bias estimate refers to
         self._gate2 = chi2.ppf(config.gate_probability, 2)
         self._gate1 = chi2.ppf(config.gate_probability, 1)
@@ -174,7 +177,7 @@ class PositionFilter:
         d2 = self._update(y, H, R_white, self._gate2, gate_R=R)
         if d2 is None:
             self._last_innovation = (y, R_white, self.P.copy())
-            self._slack_m = 0.0
+            self._slack_m = self._unobserved_m = 0.0
             self.stats.fixes_accepted += 1
             self._consecutive_rejects = 0
             self._since_reset += 1
@@ -215,6 +218,7 @@ class PositionFilter:
         H[0, PSI], H[0, KAPPA] = 1.0, -turn
         ok = self._update(y, H, np.array([[sigma ** 2]]), self._gate1) is None
         self._course_rejects = 0 if ok else self._course_rejects + 1
+        self._unobserved_m = 0.0 if ok else self._unobserved_m
         if self._course_rejects >= cfg.course_reset_count:
             self._reset_heading(t_ns, course, sigma)
             return 'reset'
@@ -262,11 +266,10 @@ class PositionFilter:
 
     @property
     def trusted(self) -> bool:
-        """Initialised, GPS not contradicting the state (fixes, courses), a re-initialisation
-        confirmed, and the heading sigma within what the passage trigger resolves."""
+        """Initialised, GPS not currently contradicting the state (fixes or courses), and any
+        re-initialisation confirmed by `trust_after_fixes` accepted fixes."""
         return (self.initialized and self._consecutive_rejects == 0 and self._course_rejects < 2
-                and self._since_reset >= self.config.trust_after_fixes
-                and self.P[PSI, PSI] <= math.radians(self.config.max_trusted_heading_sigma_deg) ** 2)
+                and self._since_reset >= self.config.trust_after_fixes)
 
     @property
     def scale(self) -> float:
@@ -388,7 +391,7 @@ class PositionFilter:
         self._consecutive_rejects = 0
         self._last_innovation = None
         self._since_reset = 0
-        self._slack_m = 0.0
+        self._slack_m = self._unobserved_m = 0.0
         self.last_fix_ns = int(t_ns)
 
     def _reset_heading(self, t_ns: int, course_rad: float, sigma_rad: float) -> None:
@@ -466,17 +469,25 @@ class PositionFilter:
         P[N, N] += q_along * cm * cm + q_left * sm * sm
         P[E, N] += q_en
         P[N, E] += q_en
-        P[PSI, PSI] += cfg.heading_noise_rad_per_sqrt_m ** 2 * a
+        P[PSI, PSI] += cfg.heading_noise_rad_per_sqrt_m ** 2 * a + self._unseen_curve_var(a)
         P[KAPPA, KAPPA] += cfg.curvature_sigma_per_m ** 2 * (1.0 - decay ** 2)
         P[SCALE, SCALE] += cfg.scale_noise_per_sqrt_m ** 2 * a
         self.P = P
+
+    def _unseen_curve_var(self, a: float) -> float:
+        """Heading variance of `a` more metres of track no fix or course has seen: a curvature of up
+        to 1/`min_curve_radius_m` (2 sigma, Gauss-Markov over `curvature_length_m`) integrated."""
+        sig2, ell = (0.5 / self.config.min_curve_radius_m) ** 2, self.config.curvature_length_m
+        L0 = self._unobserved_m
+        self._unobserved_m = L1 = L0 + a
+        return 2.0 * sig2 * ell * (L1 - L0 + ell * (math.exp(-L1 / ell) - math.exp(-L0 / ell)))
 
     def _update(self, y: np.ndarray, H: np.ndarray, R: np.ndarray, gate2: float,
                 gate_R: np.ndarray | None = None) -> float | None:
         """Gated Kalman update: None when applied, else the rejected Mahalanobis distance^2."""
         HPH = H @ self.P @ H.T
-        Sinv = _inv_small(HPH + R)
-        G = Sinv if gate_R is None else _inv_small(HPH + gate_R)
+        Sinv = inv_small(HPH + R)
+        G = Sinv if gate_R is None else inv_small(HPH + gate_R)
         d2 = float(y @ G @ y)
         if d2 > gate2:
             return d2
@@ -486,15 +497,3 @@ class PositionFilter:
         I_KH = _EYE - K @ H
         self.P = I_KH @ self.P @ I_KH.T + K @ R @ K.T     # Joseph form: stays symmetric positive
         return None
-
-
-def _inv_small(S: np.ndarray) -> np.ndarray:
-    """Inverse of a 1x1 or 2x2 innovation covariance in closed form (LAPACK's call overhead is
-    most of the cost at this size)."""
-    if S.shape == (1, 1) and S[0, 0] != 0.0:
-        return 1.0 / S
-    a, b, c, d = S.ravel().tolist() if S.shape == (2, 2) else (0.0,) * 4
-    det = a * d - b * c
-    if det == 0.0:                            # another size, or singular: LAPACK (and its error)
-        return np.linalg.inv(S)
-    return np.array([[d / det, -b / det], [-c / det, a / det]])

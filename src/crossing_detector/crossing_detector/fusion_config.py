@@ -13,8 +13,9 @@ class FusionConfig:
     gps_odometer_noise_m_per_sqrt_m: float = 0.05  # the same for distance integrated from GPS speed
     lateral_noise_m_per_sqrt_m: float = 0.02       # path-model error across the track
     heading_noise_rad_per_sqrt_m: float = 0.001    # heading random walk of the path model
-    min_curve_radius_m: float = 150.0               # tightest curve of the line (2 sigma of the curvature noise) [m]
-    curvature_length_m: float = 150.0               # correlation length of the curvature along the track
+    curvature_sigma_per_m: float = 2e-3             # stationary spread of the curvature estimate (R 500 m) [1/m]
+    curvature_length_m: float = 150.0               # its correlation length along the track
+    min_curve_radius_m: float = 150.0               # tightest curve of the line: unobserved track at 2 sigma [m]
     scale_noise_per_sqrt_m: float = 2e-6            # wheel wear / diameter drift
     initial_scale_sigma: float = 0.02               # prior on the wheel diameter error (2 %)
     default_fix_sigma_m: float = 5.0                # when a fix has no covariance
@@ -31,7 +32,6 @@ class FusionConfig:
     max_gps_jump_s: float = 300.0                   # a GPS step dead reckoning still rules out after this: adopted
     course_reset_count: int = 10                    # consecutive rejected courses: heading := GPS course
     trust_after_fixes: int = 10                     # accepted fixes that confirm a re-initialised state
-    max_trusted_heading_sigma_deg: float = 25.0     # above, not trusted (3 sigma near the trigger cap of 80 deg)
     history_size: int = 4096                        # odometer samples kept (tacho at 100 Hz: 40 s)
 
     def __post_init__(self) -> None:
@@ -48,12 +48,6 @@ class FusionConfig:
             raise ValueError('FusionConfig.gate_probability must be < 1')
         if not self.step_gate_factor >= 1:
             raise ValueError('FusionConfig.step_gate_factor must be >= 1 (a step lies beyond the gate)')
-
-    @property
-    def curvature_sigma_per_m(self) -> float:
-        """Stationary curvature spread: the tightest curve at 2 sigma (a heading reset widens the
-        prior to 1/`min_curve_radius_m` at 1 sigma)."""
-        return 1.0 / (2.0 * self.min_curve_radius_m)
 
 
 DEFAULT_FUSION_CONFIG = FusionConfig()   # frozen: one shared default instance

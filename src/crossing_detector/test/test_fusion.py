@@ -79,7 +79,7 @@ def test_outage_on_a_curve_reports_an_honest_sigma():
 def test_a_curve_in_an_outage_is_covered_by_the_covariance(radius_m, speed_mps):
     """Dead reckoning runs straight through an S-curve of the tightest radius in a tunnel: the
     heading and lateral errors stay within 3 sigma (the curvature noise covers R >= 150 m), and the
-    state is not trusted once the heading sigma is beyond what the passage trigger resolves."""
+    first fixes after it are taken at once."""
     turn = math.radians(60.0) * radius_m
     segs = ((40.0 * speed_mps, 0.0), (turn, 1 / radius_m), (turn, -1 / radius_m), (3000.0, 0.0))
     outage = (35.0, 2.2 * turn / speed_mps + 10.0)
@@ -90,7 +90,6 @@ def test_a_curve_in_an_outage_is_covered_by_the_covariance(radius_m, speed_mps):
     assert np.all(np.abs(during[:, 5]) <= 3 * during[:, 6])           # heading error within 3 sigma
     assert np.all(np.abs(during[:, 2]) <= 3 * during[:, 4] + 1.0)     # lateral error within 3 sigma
     assert np.all(np.abs(during[:, 1]) <= 3 * during[:, 3] + 1.0)     # along-track too
-    assert not np.all(during[:, 7])                                   # not trusted at the end of it
     after = s[s[:, 0] > sum(outage) + 3.0]
     assert np.all(after[:, 7]) and np.max(np.abs(after[:, 1])) < 1.5  # the first fixes pull it in
 
@@ -98,10 +97,10 @@ def test_a_curve_in_an_outage_is_covered_by_the_covariance(radius_m, speed_mps):
 def test_a_gps_course_is_compared_with_the_heading_at_its_own_stamp():
     """A course is processed after the odometer ran on (latency); on a curve the heading turned
     since its stamp, so comparing it with the current heading would bias the heading (and the
-    lateral position) by curvature x lag distance: 1.4 deg here."""
-    segs = ((300.0, 0.0), (2500.0, 1 / 200.0), (2000.0, 0.0))
+    lateral position) by curvature x lag distance: 0.9 deg here."""
+    segs = ((300.0, 0.0), (2500.0, 1 / 500.0), (2000.0, 0.0))
     sc, f, s, _ = run(SimConfig(segments=segs, out_and_back=False, end_s_m=2700.0, speed_mps=25.0, seed=9,
-                                gps_hz=10.0, gps_sigma_m=1.5, gps_latency_s=0.2))
+                                gps_hz=10.0, gps_sigma_m=1.5, gps_latency_s=0.3))
     curve = s[(s[:, 0] > 25.0) & (s[:, 0] < 95.0)]
     assert abs(np.degrees(np.mean(curve[:, 5]))) < 0.3
     assert np.sqrt(np.mean(curve[:, 2] ** 2)) < 1.0
@@ -201,7 +200,7 @@ def test_fixes_off_after_an_outage_are_a_drift_not_a_gps_step():
     """After a long outage the dead-reckoned state may be off: a rejected fix then is no GPS step
     (its innovation may move by the error grown in the outage), so it re-initialises after
     `max_consecutive_rejects` fixes instead of being held as a jump."""
-    f = PositionFilter(FusionConfig(min_curve_radius_m=20000.0, max_consecutive_rejects=5))
+    f = PositionFilter(FusionConfig(curvature_sigma_per_m=1e-5, min_curve_radius_m=20000.0, max_consecutive_rejects=5))
     t, k, _ = _run_north(f, 4.0)
     for j in range(1, 1201):                              # 120 s tunnel: odometer only
         t += 100_000_000

@@ -32,11 +32,14 @@ CONFIG = Path(__file__).resolve().parents[2] / 'crossing_sim_bridge' / 'config'
 PROBES = Path(__file__).resolve().parent / 'routes'
 #: the shipped set, then probe routes unlike it that pass (R 150 m hairpins at 8 m/s with a stand-still
 #: 2 m before a nose; a reversal 70 m after a crossing with a jump during a stop and an outage over
-#: the reversal; running against the polyline, rear first, with a jump during a stop). Probes that
-#: fail are in routes/ and listed in docs/localizer.md.
+#: the reversal; running against the polyline, rear first, with a jump during a stop; a 40 s tunnel
+#: over a 60 deg curve of R 300 m; GPS offsets of 50 s and 80 s; a 120 s tunnel on R 250 m curves).
+#: Probes that fail are in routes/ and listed in docs/localizer.md.
 ROUTES = (CONFIG / 'bench_curves_r190.yaml', CONFIG / 'bench_tunnel_r600.yaml', CONFIG / 'bench_reversal_r2000.yaml',
           PROBES / 'probe_hairpins_r150.yaml', PROBES / 'probe_reversal_jump_r3000.yaml',
-          PROBES / 'probe_reverse_dir_r1500.yaml')
+          PROBES / 'probe_reverse_dir_r1500.yaml', PROBES / 'probe_tunnel_curve_r300.yaml',
+          PROBES / 'probe_long_jump_r190.yaml', PROBES / 'probe_offset80_r800.yaml',
+          PROBES / 'probe_outage120_r250.yaml')
 HEADING_ERROR_DEG = 25.0
 TARGET_S = 10.0
 

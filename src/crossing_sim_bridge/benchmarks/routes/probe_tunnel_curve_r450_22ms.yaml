@@ -1,0 +1,24 @@
+# Probe route J: a 30 s tunnel over a whole 50 deg curve of R 450 m at 22 m/s (a crossing inside the
+# curve, one after it), then a 30 deg S-bend and a 70 deg curve with GPS jumps (35 m, 25 m) on them.
+base: ../../config/bench_base.yaml
+name: probe_tunnel_curve_r450_22ms
+seed: 61
+route:
+  points: [[52.62, 5.95], [52.625396, 5.95], [52.630599, 5.960213], [52.637359, 5.964266], [52.637359, 5.977598]]
+  corner_radius_m: 450.0
+  altitude_m: 2.0
+speed:
+  unit: m/s
+  profile: [[0, 22.0]]
+gps:
+  outages: [[15.0, 30.0]]
+  jumps: [[64.0, 6.0, 21.0, -28.0], [100.0, 4.0, -25.0, 0.0]]
+crossings:
+  - {id: J1, position_m: 200.0,  nose_side: left,  orientation: facing,   state: nominal}
+  - {id: J2, position_m: 600.0,  nose_side: right, orientation: trailing, state: type1}
+  - {id: J3, position_m: 900.0,  nose_side: left,  orientation: facing,   state: type2}
+  - {id: J4, position_m: 1450.0, nose_side: right, orientation: facing,   state: nominal}
+  - {id: J5, position_m: 1850.0, nose_side: left,  orientation: trailing, state: type2}
+  - {id: J6, position_m: 2250.0, nose_side: right, orientation: trailing, state: nominal}
+  - {id: J7, position_m: 2600.0, nose_side: left,  orientation: facing,   state: type1}
+  - {id: J8, position_m: 2900.0, nose_side: right, orientation: facing,   state: nominal}
