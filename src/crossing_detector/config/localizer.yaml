@@ -31,7 +31,7 @@ localizer_node:
       gps_odometer_noise_m_per_sqrt_m: 0.05
       lateral_noise_m_per_sqrt_m: 0.02
       heading_noise_rad_per_sqrt_m: 0.001
-      curvature_sigma_per_m: 0.0005
+      curvature_sigma_per_m: 0.002
       curvature_length_m: 150.0
       min_curve_radius_m: 150.0
       scale_noise_per_sqrt_m: 2.0e-06
