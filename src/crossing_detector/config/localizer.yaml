@@ -50,4 +50,5 @@ localizer_node:
       max_gps_jump_s: 300.0
       course_reset_count: 10
       trust_after_fixes: 10
+      landmark_lateral_sigma_m: 2.0
       history_size: 4096

@@ -236,15 +236,17 @@ class PositionFilter:
         return 'rejected'
 
     def along_track(self, heading_rad: float, along_m: float, sigma_m: float, point_en: np.ndarray) -> bool:
-        """A landmark: the antenna is `along_m` past `point_en` along `heading_rad` now (e.g. a
-        crossing whose impact was found in the ABA). Gated like every update."""
+        """A landmark (a crossing whose impact was found): the antenna is `along_m` past `point_en`
+        along `heading_rad` now, abeam within `landmark_lateral_sigma_m`. Gated like every update."""
         if not self.initialized or not self.trusted:
             return False
         u = np.array([math.sin(heading_rad), math.cos(heading_rad)])
-        H = np.zeros((1, NS))
+        H = np.zeros((2, NS))
         H[0, E], H[0, N] = u
-        y = np.array([along_m - float((self.x[:2] - np.asarray(point_en, float)) @ u)])
-        ok = self._update(y, H, np.array([[sigma_m ** 2]]), self._gate1) is None
+        H[1, E], H[1, N] = -u[1], u[0]
+        d = self.x[:2] - np.asarray(point_en, float)
+        y, R = np.array([along_m - d @ u, -d @ H[1, :2]]), np.diag([sigma_m, self.config.landmark_lateral_sigma_m])
+        ok = self._update(y, H, R ** 2, self._gate2) is None
         if ok:
             self._slack_m = 0.0
         return ok

@@ -32,6 +32,7 @@ class FusionConfig:
     max_gps_jump_s: float = 300.0                   # a GPS step dead reckoning still rules out after this: adopted
     course_reset_count: int = 10                    # consecutive rejected courses: heading := GPS course
     trust_after_fixes: int = 10                     # accepted fixes that confirm a re-initialised state
+    landmark_lateral_sigma_m: float = 2.0           # a found crossing: the antenna is abeam its nose tip within this
     history_size: int = 4096                        # odometer samples kept (tacho at 100 Hz: 40 s)
 
     def __post_init__(self) -> None:

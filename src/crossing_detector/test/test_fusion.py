@@ -106,6 +106,23 @@ def test_a_gps_course_is_compared_with_the_heading_at_its_own_stamp():
     assert np.sqrt(np.mean(curve[:, 2] ** 2)) < 1.0
 
 
+def test_a_landmark_after_a_tunnel_is_not_explained_by_a_lateral_move():
+    """After 600 m of tunnel the position sigma is hundreds of metres; a found crossing 3 m further
+    along than dead reckoning says, its track 10 deg off the estimate's heading, also says the
+    antenna is on that track: the position moves along it, not to the side, and is pinned across."""
+    f = PositionFilter()
+    t, k, _ = _run_north(f, 4.0)
+    for j in range(1, 601):                               # 60 s tunnel, straight, odometer only
+        t += 100_000_000
+        f.odometer(t, (k + j) * 1.0, 1, 10.0)
+    assert f.sigma_along_m(math.pi / 2) > 20.0
+    before = f.position_en
+    assert f.along_track(math.radians(10.0), 3.0, 0.1, before)
+    moved = f.position_en - before
+    assert abs(moved[0]) < 0.8 and moved[1] == pytest.approx(3.0, abs=0.3)
+    assert f.sigma_along_m(math.pi / 2) < 2.5                # it pins the lateral position too
+
+
 def test_multipath_jumps_are_rejected():
     cfg = SimConfig(**{**STRAIGHT, 'seed': 6}, jumps=((60.0, 50.0, 1), (90.0, 30.0, 3)))
     sc, f, s, results = run(cfg)
