@@ -1,4 +1,4 @@
-# Probe route K: a 30 m GPS offset lasting 80 s (the receiver still claims 1.5 m) over a 40 deg curve
+# Probe route O: a 30 m GPS offset lasting 80 s (the receiver still claims 1.5 m) over a 40 deg curve
 # of R 800 m at 10 m/s, a 45 m jump of 5 s on the next curve, then a 40 s stop at a signal.
 base: ../../config/bench_base.yaml
 name: probe_offset80_r800
@@ -16,12 +16,12 @@ speed:
 gps:
   jumps: [[60.0, 80.0, 18.0, -24.0], [255.0, 5.0, 0.0, 45.0]]
 crossings:
-  - {id: K1, position_m: 300.0,  nose_side: left,  orientation: facing,   state: nominal}
-  - {id: K2, position_m: 700.0,  nose_side: right, orientation: trailing, state: type1}
-  - {id: K3, position_m: 950.0,  nose_side: left,  orientation: facing,   state: nominal}
-  - {id: K4, position_m: 1200.0, nose_side: right, orientation: facing,   state: type2}
-  - {id: K5, position_m: 1500.0, nose_side: left,  orientation: trailing, state: nominal}
-  - {id: K6, position_m: 1900.0, nose_side: right, orientation: facing,   state: type1}
-  - {id: K7, position_m: 2550.0, nose_side: left,  orientation: trailing, state: type2}
-  - {id: K8, position_m: 2900.0, nose_side: right, orientation: facing,   state: nominal}
-  - {id: K9, position_m: 3300.0, nose_side: left,  orientation: trailing, state: nominal}
+  - {id: O1, position_m: 300.0,  nose_side: left,  orientation: facing,   state: nominal}
+  - {id: O2, position_m: 700.0,  nose_side: right, orientation: trailing, state: type1}
+  - {id: O3, position_m: 950.0,  nose_side: left,  orientation: facing,   state: nominal}
+  - {id: O4, position_m: 1200.0, nose_side: right, orientation: facing,   state: type2}
+  - {id: O5, position_m: 1500.0, nose_side: left,  orientation: trailing, state: nominal}
+  - {id: O6, position_m: 1900.0, nose_side: right, orientation: facing,   state: type1}
+  - {id: O7, position_m: 2550.0, nose_side: left,  orientation: trailing, state: type2}
+  - {id: O8, position_m: 2900.0, nose_side: right, orientation: facing,   state: nominal}
+  - {id: O9, position_m: 3300.0, nose_side: left,  orientation: trailing, state: nominal}
