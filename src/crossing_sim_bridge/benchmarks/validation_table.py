@@ -1,14 +1,18 @@
-"""Print the reduced FE model against the thesis, side by side (issue 8 validation table).
+"""Print the reduced FE model against the thesis, side by side (issues 8 and 21 validation table).
 
-    python benchmarks/validation_table.py [--params FILE.yaml] [--markdown]
+    python benchmarks/validation_table.py [--params FILE.yaml]
 
 SAWP and global wavelet power come from the detector core (crossing_detector.assess.sawp_curves,
-crossing_detector.cwt), so the numbers are those the onboard chain would compute.
+crossing_detector.cwt), so the numbers are those the onboard chain would compute. Every row
+carries the numbers it is checked on: `validation_rows()` returns them, and
+test/test_validation_table.py keeps each inside its thesis range widened by the row's stated
+tolerance (0 when the model is inside; otherwise the reason is the row's note and docs/fe-model.md).
 """
 from __future__ import annotations
 
 import argparse
 import sys
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -26,6 +30,41 @@ CH2_GEOMETRY = {'geometry': {'wing_slope_rad': 4.0e-3, 'nose_slope_rad': 8.5e-3,
 # thesis 3.3.2 geometry: 97 kN at 40 km/h needs ~3.4 mrad (transfer kept at ~0.24 m)
 CH3_GEOMETRY = {'geometry': {'wing_slope_rad': 1.0e-3, 'nose_slope_rad': 2.4e-3,
                              'nose_tip_depth_m': 0.72e-3}}
+
+
+@dataclass
+class Row:
+    quantity: str
+    thesis: str
+    model: str
+    note: str = ''
+    values: tuple[float, ...] = ()   # the model numbers checked
+    lo: float = float('-inf')         # thesis range for each of them
+    hi: float = float('inf')
+    tol: float = 0.0                  # allowed relative distance outside the range (its reason: note)
+
+    def inside(self) -> bool:
+        lo = self.lo - self.tol * abs(self.lo)
+        hi = self.hi + self.tol * abs(self.hi)
+        return all(lo <= v <= hi for v in self.values)
+
+
+def pct(a: float, b: float) -> float:
+    return (a / b - 1.0) * 100.0
+
+
+def peaks_in(peaks: list[float], lo: float, hi: float) -> float:
+    """The peak nearest the band [lo, hi] (a value inside it if there is one)."""
+    return min(peaks, key=lambda p: 0.0 if lo <= p <= hi else min(abs(p - lo), abs(p - hi)))
+
+
+#: rows the model misses by more than 15 % (issue 21), with the reason (docs/fe-model.md)
+GROWTH_GAPS = {
+    ('facing', 'first'): (0.35, '; tol 35 %: the load-transfer step that makes facing strong does not grow '
+                                'with speed'),
+    ('trailing', 'first'): (0.35, '; tol 35 %: the impact on the wing rail grows about like V, the '
+                                  'cancelling step not at all; the thesis implies V^1.8'),
+}
 
 
 def gwps(aba: np.ndarray, centre: int, dj: float = 1 / 24) -> tuple[np.ndarray, np.ndarray]:
@@ -55,71 +94,89 @@ def rise_time_ms(r, params: dict | None) -> float:
     return (r.impact_index - j) / FS * 1e3
 
 
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument('--params', default=None, help='YAML model overrides')
-    args = ap.parse_args(argv)
-    base = load_params_file(args.params) if args.params else None
+def validation_rows(base: dict | None = None) -> list[Row]:
+    """Every row of the table, model against thesis (about 40 passages: 20-60 s)."""
     merge_params(base)                                    # fail early on a bad file
     cfg = DetectorConfig()
-    rows: list[tuple[str, str, str, str]] = []
+    rows: list[Row] = []
 
     def run(state, kmh, direction='facing', params=base, mps=None):
         return synthesize_passage(state, mps if mps else kmh * KMH, direction, params)
 
     # contact force
     r21 = run('nominal', None, mps=21.0)
-    rows.append(('peak nose contact force, 21 m/s facing', '167.1 kN (2.0x static)',
-                 f'{r21.peak_force_n / 1e3:.1f} kN ({r21.peak_force_n / r21.static_load_n:.2f}x)',
-                 'nominal geometry (3+7 mrad dip)'))
-    rows.append(('  rise to the peak', 'within 2 ms', f'{rise_time_ms(r21, base):.2f} ms',
-                 'from the transfer point to the peak'))
+    rows.append(Row('peak nose contact force, 21 m/s facing', '167.1 kN (2.0x static)',
+                    f'{r21.peak_force_n / 1e3:.1f} kN ({r21.peak_force_n / r21.static_load_n:.2f}x)',
+                    'nominal geometry (3+7 mrad dip); 2-D contact, no lateral shift onto the nose',
+                    (r21.peak_force_n / 1e3,), 167.1, 167.1, 0.15))
+    rise = rise_time_ms(r21, base)
+    rows.append(Row('  rise to the peak', 'within 2 ms', f'{rise:.2f} ms', 'from the transfer point to the peak',
+                    (rise,), 0.0, 2.0))
     ch2 = merge_params(base)
     ch2['geometry'].update(CH2_GEOMETRY['geometry'])
     r21b = synthesize_passage('nominal', 21.0, 'facing', ch2)
-    rows.append(('  same, chapter-2 geometry (4+8.5 mrad)', '167.1 kN',
-                 f'{r21b.peak_force_n / 1e3:.1f} kN, rise {rise_time_ms(r21b, ch2):.2f} ms',
-                 'steeper transfer the thesis ch. 2 implies'))
+    rows.append(Row('  same, chapter-2 geometry (4+8.5 mrad)', '167.1 kN',
+                    f'{r21b.peak_force_n / 1e3:.1f} kN, rise {rise_time_ms(r21b, ch2):.2f} ms',
+                    'steeper transfer the thesis ch. 2 implies', (r21b.peak_force_n / 1e3,), 167.1, 167.1, 0.15))
     r40 = run('nominal', 40.0)
-    rows.append(('peak contact force, 40 km/h nominal', '97 kN (3.3.2)', f'{r40.peak_force_n / 1e3:.1f} kN', ''))
+    rows.append(Row('peak contact force, 40 km/h nominal', '97 kN (3.3.2)', f'{r40.peak_force_n / 1e3:.1f} kN',
+                    'tol 30 %: one geometry cannot give both chapters\' forces (ch.-3 geometry below)',
+                    (r40.peak_force_n / 1e3,), 97.0, 97.0, 0.30))
     ch3 = merge_params(base)
     ch3['geometry'].update(CH3_GEOMETRY['geometry'])
     r40b = synthesize_passage('nominal', 40.0 * KMH, 'facing', ch3)
-    rows.append(('  same, chapter-3 geometry (1+2.4 mrad)', '97 kN', f'{r40b.peak_force_n / 1e3:.1f} kN',
-                 'shallower transfer the thesis 3.3.2 implies'))
+    rows.append(Row('  same, chapter-3 geometry (1+2.4 mrad)', '97 kN', f'{r40b.peak_force_n / 1e3:.1f} kN',
+                    'shallower transfer the thesis 3.3.2 implies', (r40b.peak_force_n / 1e3,), 97.0, 97.0, 0.15))
     r40t1 = run('type1', 40.0)
-    rows.append(('peak contact force, 40 km/h degraded', '104 kN (3.3.2 serviced)',
-                 f'{r40t1.peak_force_n / 1e3:.1f} kN (type1)', ''))
-    rows.append(('impact position after the nose tip', '0.23-0.26 m (2.3, 3.3.2)',
-                 f'{r21.impact_position_m:.3f} m @21 m/s, {r40.impact_position_m:.3f} m @40 km/h', ''))
-    rows.append(('  type 1 (serviced) impact position', '0.261 m (3.3.2)', f'{r40t1.impact_position_m:.3f} m', ''))
+    rows.append(Row('peak contact force, 40 km/h degraded', '104 kN (3.3.2 serviced)',
+                    f'{r40t1.peak_force_n / 1e3:.1f} kN (type1)', 'tol 40 %: the nominal geometry choice, above',
+                    (r40t1.peak_force_n / 1e3,), 104.0, 104.0, 0.40))
+    rows.append(Row('impact position after the nose tip', '0.23-0.26 m (2.3, 3.3.2)',
+                    f'{r21.impact_position_m:.3f} m @21 m/s, {r40.impact_position_m:.3f} m @40 km/h',
+                    'peak force; the load reaches the nose a few mm earlier',
+                    (r21.impact_position_m, r40.impact_position_m), 0.23, 0.26, 0.05))
+    rows.append(Row('  type 1 (serviced) impact position', '0.261 m (3.3.2)', f'{r40t1.impact_position_m:.3f} m',
+                    'effective nose loss moves the transfer more than the 3-D model (docs)',
+                    (r40t1.impact_position_m,), 0.261, 0.261, 0.20))
 
-    # bands and their growth with speed, facing
+    # bands and their growth with speed, per direction (4.3.1, 4.3.2)
     res = {}
+    for direction in ('facing', 'trailing'):
+        for kmh in (28.0, 36.0):
+            r = run('nominal', kmh, direction)
+            f, g = gwps(r.aba_mps2, r.impact_index)
+            res[direction, kmh] = (r, f, g)
+    bands = {'facing': ((265, 305), (510, 600), '4.3.1'), 'trailing': ((240, 290), (505, 545), '4.3.2')}
+    for direction in ('facing', 'trailing'):
+        (l1, h1), (l2, h2), sec = bands[direction]
+        for kmh in (28.0, 36.0):
+            _, f, g = res[direction, kmh]
+            pk = top_peaks(f, g, 3)
+            p1, p2 = peaks_in(pk, l1, h1), peaks_in(pk, l2, h2)
+            rows.append(Row(f'GWPS peaks 150-800 Hz, {kmh:.0f} km/h {direction}',
+                            f'{l1}-{h1} and {l2}-{h2} Hz ({sec})', f'{p1:.0f} and {p2:.0f} Hz',
+                            'tol 5 % / 10 %: the hammer-test modes sit at 265 and 490 Hz', (p1,), l1, h1, 0.05))
+            rows.append(Row('', '', '', '', (p2,), l2, h2, 0.10))
+    growth = {('facing', 'first'): (54, 60), ('facing', 'second'): (93, 107),
+              ('trailing', 'first'): (127, 165), ('trailing', 'second'): (73, 83)}
+    for (direction, name), (lo, hi) in growth.items():
+        b = (230, 350) if name == 'first' else (460, 650)
+        _, g28 = band_peak(res[direction, 28.0][1], res[direction, 28.0][2], *b)
+        _, g36 = band_peak(res[direction, 36.0][1], res[direction, 36.0][2], *b)
+        tol, why = GROWTH_GAPS.get((direction, name), (0.15, ''))
+        rows.append(Row(f'GWPS increase 28->36 km/h, {direction}, {name} band', f'+{lo}-{hi} %',
+                        f'{pct(g36, g28):+.0f} %', f'band peak in {b[0]}-{b[1]} Hz' + why, (pct(g36, g28),),
+                        lo, hi, tol))
     for kmh in (28.0, 36.0):
-        r = run('nominal', kmh)
-        f, g = gwps(r.aba_mps2, r.impact_index)
-        res[kmh] = (r, f, g)
-        rows.append((f'GWPS peaks 150-800 Hz, {kmh:.0f} km/h facing', '265-305 and 510-600 Hz (4.3.1)',
-                     ' and '.join(f'{p:.0f}' for p in top_peaks(f, g)) + ' Hz', ''))
-    for name, lo, hi, thesis in (('first', 230, 350, '+54-60 %'), ('second', 460, 650, '+93-107 %')):
-        _, g28 = band_peak(res[28.0][1], res[28.0][2], lo, hi)
-        _, g36 = band_peak(res[36.0][1], res[36.0][2], lo, hi)
-        rows.append((f'GWPS increase 28->36 km/h, {name} band', thesis, f'{(g36 / g28 - 1) * 100:+.0f} %',
-                     f'band peak in {lo}-{hi} Hz'))
-    r36 = res[36.0][0]
+        _, g1f = band_peak(res['facing', kmh][1], res['facing', kmh][2], 230, 350)
+        _, g1t = band_peak(res['trailing', kmh][1], res['trailing', kmh][2], 230, 350)
+        rows.append(Row(f'facing / trailing, first band GWPS, {kmh:.0f} km/h', '2.29-3.27x (+129-227 %, 4.3.2)',
+                        f'{g1f / g1t:.2f}x', '', (g1f / g1t,), 2.29, 3.27, 0.15))
+    r36 = res['facing', 36.0][0]
     win = slice(r36.impact_index - int(0.028 * FS), r36.impact_index + int(0.028 * FS))
-    rows.append(('VABA peak amplitude, 36 km/h facing', '100-146 m/s^2 (4.3.3)',
-                 f'{np.abs(r36.aba_mps2[win]).max():.0f} m/s^2', ''))
-
-    # trailing (4.3.2)
-    rt = run('nominal', 36.0, 'trailing')
-    ft, gt = gwps(rt.aba_mps2, rt.impact_index)
-    rows.append(('GWPS peaks, 36 km/h trailing', '240-290 and 505-545 Hz (4.3.2)',
-                 ' and '.join(f'{p:.0f}' for p in top_peaks(ft, gt)) + ' Hz', ''))
-    _, g1f = band_peak(res[36.0][1], res[36.0][2], 230, 350)
-    _, g1t = band_peak(ft, gt, 230, 350)
-    rows.append(('  facing vs trailing, first band GWPS', '+129-227 %', f'{(g1f / g1t - 1) * 100:+.0f} %', ''))
+    amp = float(np.abs(r36.aba_mps2[win]).max())
+    rows.append(Row('VABA peak amplitude, 36 km/h facing', '100-146 m/s^2 (4.3.3)', f'{amp:.0f} m/s^2', '',
+                    (amp,), 100.0, 146.0, 0.15))
 
     # degradation states, SAWP normalized by the nominal gamma at the same speed (5.3.2, 5.4.2)
     for kmh in (28.0, 36.0):
@@ -128,25 +185,28 @@ def main(argv: list[str] | None = None) -> int:
         a = {st: assess_window(run(st, kmh).aba_mps2, FS, gamma, cfg)
              for st in ('type1', 'type2', 'repaired')}
         an = assess_window(nom.aba_mps2, FS, gamma, cfg)
-        rows.append((f'nominal SAWP at impact, {kmh:.0f} km/h', '[230,350] = 1, [460,650] > 0.3 (5.4.2)',
-                     f'{an.sawp_band1_at_impact:.2f}, {an.sawp_band2_at_impact:.2f}', ''))
+        rows.append(Row(f'nominal SAWP at impact, {kmh:.0f} km/h', '[230,350] = 1, [460,650] > 0.3 (5.4.2)',
+                        f'{an.sawp_band1_at_impact:.2f}, {an.sawp_band2_at_impact:.2f}',
+                        'band 2 below the type-1 rule 0.6', (an.sawp_band2_at_impact,), 0.3, 0.6))
         t1 = a['type1']
-        rows.append((f'type 1 SAWP change at impact, {kmh:.0f} km/h', '+121 % and +631 % (5.3.2)',
-                     f'{(t1.sawp_band1_at_impact - 1) * 100:+.0f} % and '
-                     f'{(t1.sawp_band2_at_impact / an.sawp_band2_at_impact - 1) * 100:+.0f} %',
-                     f'detected: {t1.type1_detected}'))
+        d1, d2 = pct(t1.sawp_band1_at_impact, 1.0), pct(t1.sawp_band2_at_impact, an.sawp_band2_at_impact)
+        rows.append(Row(f'type 1 SAWP change at impact, {kmh:.0f} km/h', '+121 % and +631 % (5.3.2)',
+                        f'{d1:+.0f} % and {d2:+.0f} %', f'detected: {t1.type1_detected}; same direction and order',
+                        (d1 / 121.0, d2 / 631.0), 1.0, 1.0, 0.6))
         t2 = a['type2']
         peaks = [float(t2.sawp_band2[i]) for i in t2.type2_indices]
-        rows.append((f'type 2 second [460,650] peak, {kmh:.0f} km/h', '1.8 (5.3.2)',
-                     ', '.join(f'{p:.2f}' for p in peaks) or 'none', f'detected: {t2.type2_detected}'))
+        rows.append(Row(f'type 2 second [460,650] peak, {kmh:.0f} km/h', '1.8 (5.3.2)',
+                        ', '.join(f'{p:.2f}' for p in peaks) or 'none',
+                        f'detected: {t2.type2_detected}; kept below the impact (docs)',
+                        (max(peaks, default=0.0),), 1.8, 1.8, 0.7))
         rp = a['repaired']
         rp_peaks = [float(rp.sawp_band2[i]) for i in rp.type2_indices]
-        d_b2 = (rp.sawp_band2_at_impact / t1.sawp_band2_at_impact - 1) * 100
-        d_b1 = (rp.sawp_band1_at_impact / t1.sawp_band1_at_impact - 1) * 100
-        d_p = (max(rp_peaks) / max(peaks) - 1) * 100 if rp_peaks and peaks else float('nan')
-        rows.append((f'repaired vs degraded, {kmh:.0f} km/h', 'impact [230,350] similar, [460,650] -31 %, '
-                     'type-2 peak -15 % (5.4.2)', f'{d_b1:+.0f} %, {d_b2:+.0f} %, {d_p:+.0f} %',
-                     f'type1 {rp.type1_detected}, type2 {rp.type2_detected}'))
+        d_b2 = pct(rp.sawp_band2_at_impact, t1.sawp_band2_at_impact)
+        d_b1 = pct(rp.sawp_band1_at_impact, t1.sawp_band1_at_impact)
+        d_p = pct(max(rp_peaks), max(peaks)) if rp_peaks and peaks else float('nan')
+        rows.append(Row(f'repaired vs degraded, {kmh:.0f} km/h', 'impact [230,350] similar, [460,650] -31 %, '
+                        'type-2 peak -15 % (5.4.2)', f'{d_b1:+.0f} %, {d_b2:+.0f} %, {d_p:+.0f} %',
+                        f'type1 {rp.type1_detected}, type2 {rp.type2_detected}', (d_b2,), -31.0, -31.0, 0.5))
 
     # the thesis's degraded crossing carries both types (5.2.2): type 1 geometry + the irregularity
     both = merge_params(base)
@@ -159,34 +219,51 @@ def main(argv: list[str] | None = None) -> int:
         rep = assess_window(run('repaired', kmh).aba_mps2, FS, gamma, cfg)
         pk_d = max((float(deg.sawp_band2[i]) for i in deg.type2_indices), default=float('nan'))
         pk_r = max((float(rep.sawp_band2[i]) for i in rep.type2_indices), default=float('nan'))
-        rows.append((f'degraded (type 1 + type 2), {kmh:.0f} km/h', '+121 %, +631 %, arrow B 1.8 (5.3.2)',
-                     f'{(deg.sawp_band1_at_impact - 1) * 100:+.0f} %, '
-                     f'{(deg.sawp_band2_at_impact / nom_b2 - 1) * 100:+.0f} %, B {pk_d:.2f}',
-                     f'type1 {deg.type1_detected}, type2 {deg.type2_detected}'))
-        rows.append((f'  repaired vs that degraded, {kmh:.0f} km/h', '[230,350] similar, [460,650] -31 %, '
-                     'B -15 % (5.4.2)',
-                     f'{(rep.sawp_band1_at_impact / deg.sawp_band1_at_impact - 1) * 100:+.0f} %, '
-                     f'{(rep.sawp_band2_at_impact / deg.sawp_band2_at_impact - 1) * 100:+.0f} %, '
-                     f'B {(pk_r / pk_d - 1) * 100:+.0f} %', ''))
+        rows.append(Row(f'degraded (type 1 + type 2), {kmh:.0f} km/h', '+121 %, +631 %, arrow B 1.8 (5.3.2)',
+                        f'{pct(deg.sawp_band1_at_impact, 1.0):+.0f} %, {pct(deg.sawp_band2_at_impact, nom_b2):+.0f} %, '
+                        f'B {pk_d:.2f}', f'type1 {deg.type1_detected}, type2 {deg.type2_detected}'))
+        rows.append(Row(f'  repaired vs that degraded, {kmh:.0f} km/h', '[230,350] similar, [460,650] -31 %, '
+                        'B -15 % (5.4.2)',
+                        f'{pct(rep.sawp_band1_at_impact, deg.sawp_band1_at_impact):+.0f} %, '
+                        f'{pct(rep.sawp_band2_at_impact, deg.sawp_band2_at_impact):+.0f} %, '
+                        f'B {pct(pk_r, pk_d):+.0f} %'))
 
     # flat track: no spurious band energy from the moving load on the mesh
     flat = merge_params(base)
     flat['geometry'].update({'wing_slope_rad': 1e-9, 'nose_tip_depth_m': 1e-12, 'nose_slope_rad': 1e-9})
+    flat['crossing_modes']['wing_shape_ratio'] = [1.0] * len(flat['crossing_modes']['frequencies_hz'])  # one body
+    flat['contact'].update({k.replace('wing', 'nose'): v for k, v in flat['contact'].items() if k.startswith('wing')})
     worst = 0.0
     for kmh in (28.0, 32.0, 36.0, 40.0):
         gamma = nominal_gamma(run('nominal', kmh).aba_mps2, FS, cfg)
         b1, b2 = sawp_curves(synthesize_passage('nominal', kmh * KMH, 'facing', flat).aba_mps2, FS, cfg)
         inner = slice(2000, -2000)
         worst = max(worst, b1[inner].max() / gamma, b2[inner].max() / gamma)
-    rows.append(('flat track, max SAWP / nominal gamma, 28-40 km/h', '0 (no crossing)', f'{worst:.4f}',
-                 'V/L_e mesh line check'))
+    rows.append(Row('flat track, max SAWP / nominal gamma, 28-40 km/h', '0 (no crossing)', f'{worst:.4f}',
+                    'V/L_e mesh line check', (worst,), 0.0, 0.01))
+    return rows
 
-    widths = [max(len(r[i]) for r in rows + [('quantity', 'thesis', 'model', 'note')]) for i in range(4)]
-    line = ' | '.join(h.ljust(w) for h, w in zip(('quantity', 'thesis', 'model', 'note'), widths))
-    print('| ' + line + ' |')
-    print('|' + '|'.join('-' * (w + 2) for w in widths) + '|')
-    for r in rows:
-        print('| ' + ' | '.join(c.ljust(w) for c, w in zip(r, widths)) + ' |')
+
+def format_table(rows: list[Row]) -> list[str]:
+    """Markdown lines; a row without a quantity continues the one before it (a second band)."""
+    cells = [('quantity', 'thesis', 'model', 'note')] + [(r.quantity, r.thesis, r.model, r.note)
+                                                         for r in rows if r.quantity]
+    widths = [max(len(c[i]) for c in cells) for i in range(4)]
+    out = ['| ' + ' | '.join(h.ljust(w) for h, w in zip(cells[0], widths)) + ' |',
+           '|' + '|'.join('-' * (w + 2) for w in widths) + '|']
+    out += ['| ' + ' | '.join(c.ljust(w) for c, w in zip(cell, widths)) + ' |' for cell in cells[1:]]
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument('--params', default=None, help='YAML model overrides')
+    args = ap.parse_args(argv)
+    rows = validation_rows(load_params_file(args.params) if args.params else None)
+    print('\n'.join(format_table(rows)))
+    outside = [r.quantity or '(second band of the row above)' for r in rows if not r.inside()]
+    print(f'\n{len(rows) - len(outside)} of {len(rows)} checks inside the thesis range (+ stated tolerance)'
+          + (f'; outside: {", ".join(outside)}' if outside else ''))
     return 0
 
 

@@ -10,21 +10,32 @@ peak: a rigid 750 kg wheel on a 1.1 GN/m contact spring low-passes everything ab
 wheel-track resonance (about 300 Hz here), whatever the crossing does. The axle box of the real
 wheelset is not that rigid mass (thesis 5.3.2: the high-frequency response is "relevant to the
 local vibration of contact bodies"), so the model adds the crossing's modal response to the
-axle-box acceleration as a one-way path: each mode j is driven by the dynamic contact force where
-the wheel is on the crossing panel and contributes its accelerance to the ABA,
+axle-box acceleration as a one-way path: each mode j is driven by the contact forces where the
+wheel is on the crossing panel and contributes its accelerance to the ABA,
 
-    eta_j'' + 2 zeta_j Omega_j eta_j' + Omega_j^2 eta_j = win(s) (F - F_static) / m_j,
+    eta_j'' + 2 zeta_j Omega_j eta_j' + Omega_j^2 eta_j = win(s) (F_N + r_j F_W) / m_j,
     ABA_crossing = - sum_j eta_j'' ,
 
 the limit of modes with small participation at the contact (no feedback on F) and large
 participation at the axle box. It is discretized with the bilinear transform, which is the
-Newmark average-acceleration rule, at the simulation rate. The effective masses m_j were fitted
-(docs/fe-model.md) so that the nominal VABA at 28-36 km/h holds its largest global wavelet power in
-the thesis's bands (4.3.1) with the thesis's ratio of band 2 to band 1 at the impact (5.4.2).
+Newmark average-acceleration rule, at the simulation rate.
 
-Trailing direction (thesis 4.3.2): the impact lies on the wing rail, the bands shift slightly
-down (240-290, 505-545 Hz) and carry less energy; `trailing_frequency_scale` and
-`trailing_participation` express that.
+Where the wheel lands (thesis 4.3.2, 4.4). The contact force acts on two bodies: the wing rail
+and the nose. A mode's participation at the contact point is its shape there, which differs
+between them (thesis Figures 4.14-4.15: the nose, where the hammer test was taken, vibrates
+with larger amplitude at the higher modes; the two wing rails do not even move in phase with
+each other: bending and torsion), so each mode j has its effective mass m_j seen from the nose
+and the ratio r_j of its shape at the wing-rail contact to that at the nose (signed), and is
+driven by the total forces F_N on the nose and F_W on the wing rail, static load included: a quasi-static moving load only shifts eta_j slowly, but
+the load moving from one body to the other within the transfer (1-2 ms) is a step of
+F_static (1 - r_j) / m_j in the modal force. Facing, the wheel lands on the nose: that step and
+the impact force on the nose act the same way. Trailing, it leaves the nose for the wing rail:
+the step is reversed and the impact acts through the wing rail's smaller participation, so the
+two partly cancel, the more so the slower the wheel (the impact grows with speed, the step does
+not). This is the physics behind the thesis's weaker and more speed-dependent trailing response;
+nothing in this module knows the running direction. The effective masses and shape ratios
+are fitted (docs/fe-model.md: to the thesis's facing and trailing bands, their growth with speed
+and the facing/trailing ratio); the frequencies are the hammer test's.
 """
 from __future__ import annotations
 
@@ -38,19 +49,22 @@ import scipy.signal as ss
 @dataclass(frozen=True)
 class CrossingModes:
     frequencies_hz: tuple[float, ...] = (265.0, 490.0, 548.0, 621.0)
-    modal_masses_kg: tuple[float, ...] = (600.0, 5000.0, 1500.0, 1000.0)
-    damping_ratios: tuple[float, ...] = (0.08, 0.04, 0.04, 0.04)
+    # fitted (docs/fe-model.md); the frequencies are the hammer test's (thesis 4.4)
+    modal_masses_kg: tuple[float, ...] = (780.0, 2230.0, 20800.0, 2910.0)    # seen from the nose
+    wing_shape_ratio: tuple[float, ...] = (0.88, 0.89, -0.27, 1.53)   # shape at wing rail / at nose
+    damping_ratios: tuple[float, ...] = (0.079, 0.02, 0.02, 0.143)
     panel_start_m: float = -1.5       # participation window in facing coordinates (nose tip = 0)
     panel_end_m: float = 2.5
     taper_m: float = 0.6
-    trailing_frequency_scale: float = 0.95
-    trailing_participation: tuple[float, ...] = (0.9, 0.75, 0.75, 0.75)   # per mode
 
     def validate(self) -> None:
         n = len(self.frequencies_hz)
-        if n == 0 or len(self.modal_masses_kg) != n or len(self.damping_ratios) != n:
-            raise ValueError('crossing_modes: frequencies_hz, modal_masses_kg and damping_ratios '
-                             'must be non-empty lists of equal length')
+        if n == 0 or any(len(getattr(self, k)) != n for k in
+                         ('modal_masses_kg', 'wing_shape_ratio', 'damping_ratios')):
+            raise ValueError('crossing_modes: frequencies_hz, modal_masses_kg, wing_shape_ratio '
+                             'and damping_ratios must be non-empty lists of equal length')
+        if any(not -2.0 <= r <= 2.0 for r in self.wing_shape_ratio):
+            raise ValueError(f'crossing_modes.wing_shape_ratio must lie in [-2, 2], got {self.wing_shape_ratio!r}')
         for name in ('frequencies_hz', 'modal_masses_kg'):
             vals = getattr(self, name)
             if any(isinstance(v, bool) or not isinstance(v, (int, float)) or not v > 0 for v in vals):
@@ -59,10 +73,6 @@ class CrossingModes:
             raise ValueError(f'crossing_modes.damping_ratios must lie in (0, 1), got {self.damping_ratios!r}')
         if not self.panel_start_m < self.panel_end_m or self.taper_m <= 0:
             raise ValueError('crossing_modes: need panel_start_m < panel_end_m and taper_m > 0')
-        if not 0.5 < self.trailing_frequency_scale < 1.5 or len(self.trailing_participation) != n \
-                or any(not 0 <= v <= 2 for v in self.trailing_participation):
-            raise ValueError('crossing_modes: trailing_frequency_scale in (0.5, 1.5) and one '
-                             'trailing_participation in [0, 2] per mode expected')
 
     def window(self, s_m: np.ndarray) -> np.ndarray:
         """Spatial participation, cosine-tapered, in facing coordinates."""
@@ -71,19 +81,21 @@ class CrossingModes:
         down = np.clip((self.panel_end_m - s) / self.taper_m, 0, 1)
         return 0.5 * (1 - np.cos(math.pi * np.minimum(up, down)))
 
-    def axle_box_accel(self, force_dyn_n: np.ndarray, s_m: np.ndarray, fs_hz: float,
-                       direction: str) -> np.ndarray:
-        """ABA contribution (upward positive) of the crossing modes for a contact-force history."""
-        f = np.asarray(self.frequencies_hz, dtype=float)
-        part = np.ones(f.size)
-        if direction == 'trailing':
-            f = f * self.trailing_frequency_scale
-            part = np.asarray(self.trailing_participation, dtype=float)
-        drive = self.window(s_m) * np.asarray(force_dyn_n, dtype=float)
-        out = np.zeros_like(drive)
-        for fj, mj, zj, pj in zip(f, self.modal_masses_kg, self.damping_ratios, part):
+    def axle_box_accel(self, wing_force_n: np.ndarray, nose_force_n: np.ndarray, s_m: np.ndarray,
+                       fs_hz: float) -> np.ndarray:
+        """ABA contribution (upward positive) of the crossing modes for the contact-force histories
+        on the wing rail and on the nose (total forces; the filters start in equilibrium with the
+        first sample)."""
+        win = self.window(s_m)
+        fw = win * np.asarray(wing_force_n, dtype=float)
+        fn = win * np.asarray(nose_force_n, dtype=float)
+        out = np.zeros_like(fw)
+        for fj, mj, rj, zj in zip(self.frequencies_hz, self.modal_masses_kg,
+                                  self.wing_shape_ratio, self.damping_ratios):
             wj = 2 * math.pi * fj
-            # modal accelerance (s^2 / m) / (s^2 + 2 zeta Omega s + Omega^2), bilinear = Newmark
-            b, a = ss.bilinear([1.0 / mj, 0.0, 0.0], [1.0, 2 * zj * wj, wj ** 2], fs=fs_hz)
-            out -= pj * ss.lfilter(b, a, drive)
+            drive = (fn + rj * fw) / mj
+            # modal accelerance s^2 / (s^2 + 2 zeta Omega s + Omega^2), bilinear = Newmark
+            b, a = ss.bilinear([1.0, 0.0, 0.0], [1.0, 2 * zj * wj, wj ** 2], fs=fs_hz)
+            y, _ = ss.lfilter(b, a, drive, zi=ss.lfilter_zi(b, a) * drive[0])
+            out -= y
         return out

@@ -4,10 +4,14 @@ Degrees of freedom (all vertical, downward positive):
   wheel:  unsprung mass m_u under the primary suspension (k_p, c_p) carrying the sprung share m_s,
           with (m_u + m_s) g = the static wheel load (84.3 kN, thesis 2.4.1);
   track:  the modal coordinates of `track.TrackModes` (mass-normalised, modal damping);
-  crossing: the modal crossing subsystem of `crossing_modes`, driven by the contact force at the
-          contact point and seen at the axle box (one-way coupling, see that module).
-Contact: penetration delta = z_u - w_contact + h(s), F = C_H max(delta, 0)^1.5 (loss of contact),
-where h is the wheel trajectory over the crossing (`geometry.wheel_trajectory`).
+  crossing: the modal crossing subsystem of `crossing_modes`, driven by the contact forces on the
+          wing rail and on the nose and seen at the axle box (one-way coupling, see that module).
+Contact: penetration delta = z_u - w_contact + h(s), F = C_H(s) max(delta, 0)^1.5 (loss of
+contact), where h = max(h_W, h_N) is the rigid wheel's trajectory over the wing rail W and the
+nose N (`geometry.wheel_trajectories`): the load is on the body the wheel rolls on, the wing rail
+before the transfer and the nose after it when facing, the other way round trailing (thesis
+4.3.2). C_H is that body's Hertz constant, blended over the two-point zone where the two
+trajectories are within `TWO_POINT_M` of each other (thesis 2.4.2), so it never jumps.
 
 Integration: Newmark average acceleration (beta = 1/4, gamma = 1/2: unconditionally stable, no
 numerical damping) at a multiple of 25.6 kHz. Every linear DOF is uncoupled except the 2x2 wheel
@@ -29,6 +33,10 @@ from .track import TrackModes
 
 GRAVITY_MPS2 = 9.81
 CHUNK = 4096
+NO_BODY_M = -1.0        # trajectory height standing for "this body is not under the wheel"
+#: half-width of the two-point zone in trajectory height: about the static Hertz approach (0.1 mm),
+#: i.e. about 20 mm of travel at the nominal 10 mrad dip (thesis 2.4.2: contacts 8 mm apart at t3)
+TWO_POINT_M = 1.0e-4
 
 
 @dataclass(frozen=True)
@@ -54,7 +62,8 @@ class VehicleParams:
 class SimResult:
     fs_hz: float
     running_m: np.ndarray         # wheel position in the running direction from the nose tip
-    contact_force_n: np.ndarray
+    contact_force_n: np.ndarray   # normal contact force
+    nose_force_n: np.ndarray      # the same where the wheel is on the nose, 0 on the wing rail
     wheel_accel_mps2: np.ndarray  # vertical axle-box acceleration, upward positive
     crossing_part_mps2: np.ndarray  # the part of it carried by the crossing modes
 
@@ -65,8 +74,8 @@ NOSE_TIP_FROM_TRACK_MIDDLE_M = 0.6
 
 
 def simulate(track: TrackModes, vehicle: VehicleParams, crossing: CrossingModes,
-             c_hertz: float, trajectory_s_m: np.ndarray, trajectory_h_m: np.ndarray,
-             speed_mps: float, direction: str, start_m: float, end_m: float,
+             c_wing: float, c_nose: float, trajectory_s_m: np.ndarray,
+             wing_h_m: np.ndarray, nose_h_m: np.ndarray, speed_mps: float, direction: str, start_m: float, end_m: float,
              lead_in_m: float, fs_hz: float) -> SimResult:
     """Wheel running from start_m - lead_in_m to end_m (running coordinate, nose tip = 0)."""
     tp = track.params
@@ -89,7 +98,12 @@ def simulate(track: TrackModes, vehicle: VehicleParams, crossing: CrossingModes,
                          f'{tp.length_m:.1f} m track (usable {lo_x - x0:.1f} to {hi_x - x0:.1f} m): '
                          f'shorten before_m/after_m or add track.n_bays')
     s = p if direction == 'facing' else -p
-    h = np.interp(s, trajectory_s_m, trajectory_h_m)
+    hw = np.interp(s, trajectory_s_m, np.maximum(wing_h_m, NO_BODY_M))
+    hn = np.interp(s, trajectory_s_m, np.maximum(nose_h_m, NO_BODY_M))
+    h = np.maximum(hw, hn)
+    on_nose = hn > hw
+    blend = np.clip((hn - hw) / (2 * TWO_POINT_M) + 0.5, 0.0, 1.0)
+    c_h = c_wing + (c_nose - c_wing) * blend * blend * (3.0 - 2.0 * blend)
 
     # linear DOFs: the track modes (unit modal mass). Newmark average acceleration on a linear
     # mode is the trapezoidal rule, i.e. the bilinear transform of 1/(s^2 + 2 zeta w s + w^2):
@@ -128,7 +142,7 @@ def simulate(track: TrackModes, vehicle: VehicleParams, crossing: CrossingModes,
     q_prev = q.copy()                  # ... and n-1
     y = q / omega ** 2
     y_prev = y.copy()
-    delta = (f0 / c_hertz) ** (2.0 / 3.0)
+    delta = (f0 / c_h[0]) ** (2.0 / 3.0)
     zu = g_first @ y + c_res * f0 - h[0] + delta
     zs = zu + g_s / kp
     vu = vs = au_w = as_w = 0.0
@@ -150,8 +164,9 @@ def simulate(track: TrackModes, vehicle: VehicleParams, crossing: CrossingModes,
             r1 = rs_zs * zs + rs_zu * zu + rs_vs * vs + rs_vu * vu + ms * as_w + g_s
             zu_hat = i00 * r0 + i01 * r1
             zs_hat = i10 * r0 + i11 * r1
-            delta = solve_penetration(zu_hat - g @ y_hat + h[k], sg_chunk[i], c_hertz, delta)
-            f = c_hertz * delta * math.sqrt(delta)
+            ck = c_h[k]
+            delta = solve_penetration(zu_hat - g @ y_hat + h[k], sg_chunk[i], ck, delta)
+            f = ck * delta * math.sqrt(delta)
             y_prev, y = y, y_hat + f * gi_chunk[i]
             q_prev, q = q, f * g
             zu_new = zu_hat - f * i00
@@ -163,6 +178,8 @@ def simulate(track: TrackModes, vehicle: VehicleParams, crossing: CrossingModes,
             zu, zs, au_w, as_w = zu_new, zs_new, au_new, as_new
             force[k] = f
             accel[k] = -au_new
-    crossing_aba = crossing.axle_box_accel(force - f0, s, fs_hz, direction)
-    return SimResult(fs_hz, p[n_lead:], force[n_lead:], accel[n_lead:] + crossing_aba[n_lead:],
-                     crossing_aba[n_lead:])
+    nose = np.where(on_nose, force, 0.0)
+    crossing_aba = crossing.axle_box_accel(force - nose, nose, s, fs_hz)
+    return SimResult(fs_hz, p[n_lead:], force[n_lead:], nose[n_lead:],
+                     accel[n_lead:] + crossing_aba[n_lead:], crossing_aba[n_lead:])
+

@@ -160,14 +160,46 @@ def load_profile_csv(path: str | Path) -> MeasuredProfile:
     return MeasuredProfile(data[:, 0], data[:, 1], data[:, 2], str(path))
 
 
-def running_surface(geom: CrossingProfile, s_m: np.ndarray,
-                    measured: MeasuredProfile | None = None) -> np.ndarray:
-    """Upper envelope of W1 and N1 (the surface the wheel can touch)."""
+def body_surfaces(geom: CrossingProfile, s_m: np.ndarray,
+                  measured: MeasuredProfile | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Running surfaces of the wing rail W1 and the nose N1 (-inf before the tip) at s."""
     wing, nose = geom.profiles(s_m)
     if measured is not None:
         dw, dn = measured.losses_at(s_m)
         wing, nose = wing + dw, np.where(np.isfinite(nose), nose + dn, nose)
+    return wing, nose
+
+
+def running_surface(geom: CrossingProfile, s_m: np.ndarray,
+                    measured: MeasuredProfile | None = None) -> np.ndarray:
+    """Upper envelope of W1 and N1 (the surface the wheel can touch)."""
+    wing, nose = body_surfaces(geom, s_m, measured)
     return np.maximum(wing, nose)
+
+
+def _rolling_envelope(surf: np.ndarray, ds: float, r: float) -> np.ndarray:
+    """Lowest point of a circle of radius r rolling on the surface sampled every ds."""
+    reach = int(math.ceil(0.06 / ds))      # 60 mm either side covers any dip below ~4 mm
+    off = np.arange(-reach, reach + 1) * ds
+    sag = r - np.sqrt(r ** 2 - off ** 2)   # circle height above its lowest point
+    padded = np.pad(surf, reach, mode='edge')
+    best = np.full(surf.size, -np.inf)
+    for k, sg in enumerate(sag):
+        np.maximum(best, padded[k:k + surf.size] - sg, out=best)
+    return best
+
+
+def wheel_trajectories(geom: CrossingProfile, s_m: np.ndarray,
+                       measured: MeasuredProfile | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The wheel's contact trajectory over each body alone: (wing rail, nose), the height of the
+    wheel's lowest point where it just touches that body (-inf where the body is not under it).
+
+    Their maximum is `wheel_trajectory`; where both are close (within the Hertz approach) the
+    wheel is in two-point contact (thesis 2.4.2)."""
+    s = np.asarray(s_m, dtype=float)
+    wing, nose = body_surfaces(geom, s, measured)
+    r, ds = geom.wheel_radius_m, s[1] - s[0]
+    return _rolling_envelope(wing, ds, r), _rolling_envelope(nose, ds, r)
 
 
 def wheel_trajectory(geom: CrossingProfile, s_m: np.ndarray,
@@ -175,26 +207,13 @@ def wheel_trajectory(geom: CrossingProfile, s_m: np.ndarray,
     """Lowest point of the rolling wheel (its centre height minus R) above each s: the envelope of
     a circle of radius R rolling on the running surface, sampled on the grid s_m (evenly spaced)."""
     s = np.asarray(s_m, dtype=float)
-    ds = s[1] - s[0]
-    surf = running_surface(geom, s, measured)
-    r = geom.wheel_radius_m
-    reach = int(math.ceil(0.06 / ds))      # 60 mm either side covers any dip below ~4 mm
-    off = np.arange(-reach, reach + 1) * ds
-    sag = r - np.sqrt(r ** 2 - off ** 2)   # circle height above its lowest point
-    padded = np.pad(surf, reach, mode='edge')
-    best = np.full(s.size, -np.inf)
-    for k, sg in enumerate(sag):
-        np.maximum(best, padded[k:k + s.size] - sg, out=best)
-    return best
+    return _rolling_envelope(running_surface(geom, s, measured), s[1] - s[0], geom.wheel_radius_m)
 
 
 def transfer_position_m(geom: CrossingProfile, measured: MeasuredProfile | None = None) -> float:
     """Position where the nose profile first rises above the wing rail (facing coordinates)."""
     s = np.arange(0.0, 1.5, GRID_M)
-    wing, nose = geom.profiles(s)
-    if measured is not None:
-        dw, dn = measured.losses_at(s)
-        wing, nose = wing + dw, nose + dn
+    wing, nose = body_surfaces(geom, s, measured)
     above = np.nonzero(nose >= wing)[0]
     if above.size == 0:
         raise ValueError('the nose never rises above the wing rail: no wheel transfer in 0..1.5 m')

@@ -21,11 +21,11 @@ import numpy as np
 import scipy.signal as ss
 import yaml
 
-from .contact import hertz_constant
+from .contact import hertz_constant_from_patch
 from .crossing_modes import CrossingModes
 from .fe_model import SimResult, VehicleParams, simulate
 from .geometry import (DIRECTIONS, GRID_M, STATES, CrossingProfile, load_profile_csv,
-                       state_geometry, transfer_position_m, wheel_trajectory)
+                       state_geometry, transfer_position_m, wheel_trajectories)
 from .track import TrackParams, track_modes
 
 __all__ = ['STATES', 'DIRECTIONS', 'FS_HZ', 'DEFAULT_PARAMS', 'PassageResult', 'synthesize_passage',
@@ -47,8 +47,10 @@ def _dataclass_defaults(cls, skip=()) -> dict:
 DEFAULT_PARAMS: dict = {
     'track': _dataclass_defaults(TrackParams),
     'vehicle': _dataclass_defaults(VehicleParams),
-    'contact': {'wheel_radius_m': 0.46, 'rail_transverse_radius_m': 0.1,
-                'wheel_transverse_radius_m': 0.5},
+    # each body's Hertz constant from its contact patch in the thesis's 3-D model (Table 2.1):
+    # wing rail at t2 (74.9 kN, semi-axes 9.0 x 3.3 mm), nose at t4 (167.1 kN, 12.6 x 3.0 mm)
+    'contact': {'wing_patch_force_n': 74.9e3, 'wing_patch_semi_axes_m': [9.0e-3, 3.3e-3],
+                'nose_patch_force_n': 167.1e3, 'nose_patch_semi_axes_m': [12.6e-3, 3.0e-3]},
     'geometry': _dataclass_defaults(CrossingProfile, skip=('degradation',)),
     # degradations per state (thesis 5.2.2 Figure 5.7, 5.4.3 Figure 5.13); see geometry.py
     'states': {
@@ -174,11 +176,23 @@ def load_params_file(path: str | Path) -> dict:
 
 
 @functools.lru_cache(maxsize=8)
-def _trajectory(geom: CrossingProfile, profile_csv: str) -> tuple[np.ndarray, np.ndarray, float]:
+def _trajectory(geom: CrossingProfile, profile_csv: str
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
     measured = load_profile_csv(profile_csv) if profile_csv else None
     s = np.arange(-30.0, 30.0 + GRID_M / 2, GRID_M)
-    h = wheel_trajectory(geom, s, measured)
-    return s, h, transfer_position_m(geom, measured)
+    h_wing, h_nose = wheel_trajectories(geom, s, measured)
+    return s, h_wing, h_nose, transfer_position_m(geom, measured)
+
+
+def contact_constants(contact: dict) -> tuple[float, float]:
+    """Hertz constants (wing rail, nose) [N/m^1.5] from the `contact` parameter section."""
+    out = []
+    for body in ('wing', 'nose'):
+        axes = contact[f'{body}_patch_semi_axes_m']
+        if len(axes) != 2:
+            raise ValueError(f'contact.{body}_patch_semi_axes_m must be [rolling, lateral] in metres')
+        out.append(hertz_constant_from_patch(contact[f'{body}_patch_force_n'], axes[0], axes[1]))
+    return out[0], out[1]
 
 
 def synthesize_passage(state: str, speed_mps: float, direction: str, params: dict | None = None,
@@ -211,16 +225,16 @@ def synthesize_passage(state: str, speed_mps: float, direction: str, params: dic
     base = CrossingProfile(**prm['geometry'])
     geom = state_geometry(state, base, prm['states'])
     geom.validate()
-    c_h = hertz_constant(**prm['contact'])
+    c_wing, c_nose = contact_constants(prm['contact'])
     num = prm['numerics']
     if not 1 <= num['oversample'] <= 8:
         raise ValueError('numerics.oversample must be an integer in 1..8')
     if num['lead_in_m'] < 0.3:
         raise ValueError('numerics.lead_in_m must be >= 0.3 m (start-up transient)')
-    s_grid, h_grid, transfer_m = _trajectory(geom, prm['profile_csv'])
+    s_grid, h_wing, h_nose, transfer_m = _trajectory(geom, prm['profile_csv'])
     modes = track_modes(tp)
     fs_sim = FS_HZ * num['oversample']
-    sim = simulate(modes, vehicle, cm, c_h, s_grid, h_grid, float(speed_mps), direction,
+    sim = simulate(modes, vehicle, cm, c_wing, c_nose, s_grid, h_wing, h_nose, float(speed_mps), direction,
                    -float(before_m), float(after_m), float(num['lead_in_m']), fs_sim)
     return _to_output(sim, num['oversample'], state, float(speed_mps), direction, vehicle, transfer_m)
 

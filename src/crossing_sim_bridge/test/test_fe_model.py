@@ -11,7 +11,10 @@ from crossing_sim_bridge.synthesis import DEFAULT_PARAMS, STATES, merge_params, 
 from crossing_sim_bridge.track import TrackParams, timoshenko_element, track_modes
 
 SPEED_MPS = 9.0           # 32.4 km/h, inside the 28-40 km/h the detector is calibrated for
-FLAT = {'geometry': {'wing_slope_rad': 1e-9, 'nose_tip_depth_m': 1e-12, 'nose_slope_rad': 1e-9}}
+# a flat rail: no dip, and the wing rail and nose one body for the crossing modes (no load transfer)
+FLAT = {'geometry': {'wing_slope_rad': 1e-9, 'nose_tip_depth_m': 1e-12, 'nose_slope_rad': 1e-9},
+        'crossing_modes': {'wing_shape_ratio': [1.0, 1.0, 1.0, 1.0]},
+        'contact': {'nose_patch_force_n': 74.9e3, 'nose_patch_semi_axes_m': [9.0e-3, 3.3e-3]}}
 
 
 @pytest.fixture(scope='module')

@@ -1,0 +1,34 @@
+"""The validation table (benchmarks/validation_table.py, docs/fe-model.md): every row inside its
+thesis range, or within the tolerance the row states (its reason in the row's note and the docs)."""
+import sys
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'benchmarks'))
+from validation_table import GROWTH_GAPS, validation_rows  # noqa: E402
+
+
+@pytest.fixture(scope='module')
+def rows():
+    return validation_rows()
+
+
+def test_every_row_inside_its_thesis_range_or_stated_tolerance(rows):
+    checked = [r for r in rows if r.values]
+    assert len(checked) >= 30
+    outside = [(r.quantity, r.values, r.lo, r.hi, r.tol) for r in checked if not r.inside()]
+    assert not outside
+
+
+def test_issue_21_rows_are_present_and_tolerances_at_most_15_percent(rows):
+    names = [r.quantity for r in rows]
+    for q in ('facing / trailing, first band GWPS, 28 km/h', 'facing / trailing, first band GWPS, 36 km/h',
+              'GWPS increase 28->36 km/h, trailing, first band', 'GWPS increase 28->36 km/h, trailing, second band',
+              'GWPS increase 28->36 km/h, facing, second band', 'GWPS peaks 150-800 Hz, 36 km/h trailing'):
+        assert q in names
+    gaps = {f'GWPS increase 28->36 km/h, {d}, {b} band' for d, b in GROWTH_GAPS}
+    assert len(gaps) == 2                     # the two rows still missed by more than 15 %: docs say why
+    for r in rows:
+        if ('GWPS' in r.quantity or 'facing / trailing' in r.quantity) and r.quantity not in gaps:
+            assert r.tol <= 0.15
