@@ -25,9 +25,9 @@ states:
     irregularity_depth_m: 2.8e-05, irregularity_length_m: 0.018, irregularity_at_m: 0.48}
 crossing_modes:
   frequencies_hz: [265.0, 490.0, 548.0, 621.0]
-  modal_masses_kg: [780.0, 2230.0, 20800.0, 2910.0]
-  wing_shape_ratio: [0.88, 0.89, -0.27, 1.53]
-  damping_ratios: [0.079, 0.02, 0.02, 0.143]
+  modal_masses_kg: [716.0, 2180.0, 3940.0, 3530.0]
+  wing_shape_ratio: [0.86, 0.87, -0.06, 2.0]
+  damping_ratios: [0.073, 0.02, 0.02, 0.106]
   panel_start_m: -1.5
   panel_end_m: 2.5
   taper_m: 0.6

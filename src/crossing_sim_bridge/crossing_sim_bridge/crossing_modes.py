@@ -50,9 +50,9 @@ import scipy.signal as ss
 class CrossingModes:
     frequencies_hz: tuple[float, ...] = (265.0, 490.0, 548.0, 621.0)
     # fitted (docs/fe-model.md); the frequencies are the hammer test's (thesis 4.4)
-    modal_masses_kg: tuple[float, ...] = (780.0, 2230.0, 20800.0, 2910.0)    # seen from the nose
-    wing_shape_ratio: tuple[float, ...] = (0.88, 0.89, -0.27, 1.53)   # shape at wing rail / at nose
-    damping_ratios: tuple[float, ...] = (0.079, 0.02, 0.02, 0.143)
+    modal_masses_kg: tuple[float, ...] = (716.0, 2180.0, 3940.0, 3530.0)    # seen from the nose
+    wing_shape_ratio: tuple[float, ...] = (0.86, 0.87, -0.06, 2.0)   # shape at wing rail / at nose
+    damping_ratios: tuple[float, ...] = (0.073, 0.02, 0.02, 0.106)
     panel_start_m: float = -1.5       # participation window in facing coordinates (nose tip = 0)
     panel_end_m: float = 2.5
     taper_m: float = 0.6

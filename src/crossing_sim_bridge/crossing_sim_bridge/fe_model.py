@@ -10,8 +10,9 @@ Contact: penetration delta = z_u - w_contact + h(s), F = C_H(s) max(delta, 0)^1.
 contact), where h = max(h_W, h_N) is the rigid wheel's trajectory over the wing rail W and the
 nose N (`geometry.wheel_trajectories`): the load is on the body the wheel rolls on, the wing rail
 before the transfer and the nose after it when facing, the other way round trailing (thesis
-4.3.2). C_H is that body's Hertz constant, blended over the two-point zone where the two
-trajectories are within `TWO_POINT_M` of each other (thesis 2.4.2), so it never jumps.
+4.3.2). The load moves from one body to the other over the two-point zone where the two
+trajectories are within `TWO_POINT_M` of each other (thesis 2.4.2: two contact patches 8 mm
+apart at t3), and C_H with it from one body's Hertz constant to the other's, so neither jumps.
 
 Integration: Newmark average acceleration (beta = 1/4, gamma = 1/2: unconditionally stable, no
 numerical damping) at a multiple of 25.6 kHz. Every linear DOF is uncoupled except the 2x2 wheel
@@ -63,7 +64,7 @@ class SimResult:
     fs_hz: float
     running_m: np.ndarray         # wheel position in the running direction from the nose tip
     contact_force_n: np.ndarray   # normal contact force
-    nose_force_n: np.ndarray      # the same where the wheel is on the nose, 0 on the wing rail
+    nose_force_n: np.ndarray      # the part of it on the nose (the rest is on the wing rail)
     wheel_accel_mps2: np.ndarray  # vertical axle-box acceleration, upward positive
     crossing_part_mps2: np.ndarray  # the part of it carried by the crossing modes
 
@@ -101,9 +102,9 @@ def simulate(track: TrackModes, vehicle: VehicleParams, crossing: CrossingModes,
     hw = np.interp(s, trajectory_s_m, np.maximum(wing_h_m, NO_BODY_M))
     hn = np.interp(s, trajectory_s_m, np.maximum(nose_h_m, NO_BODY_M))
     h = np.maximum(hw, hn)
-    on_nose = hn > hw
     blend = np.clip((hn - hw) / (2 * TWO_POINT_M) + 0.5, 0.0, 1.0)
-    c_h = c_wing + (c_nose - c_wing) * blend * blend * (3.0 - 2.0 * blend)
+    on_nose = blend * blend * (3.0 - 2.0 * blend)        # share of the load on the nose
+    c_h = c_wing + (c_nose - c_wing) * on_nose
 
     # linear DOFs: the track modes (unit modal mass). Newmark average acceleration on a linear
     # mode is the trapezoidal rule, i.e. the bilinear transform of 1/(s^2 + 2 zeta w s + w^2):
@@ -178,7 +179,7 @@ def simulate(track: TrackModes, vehicle: VehicleParams, crossing: CrossingModes,
             zu, zs, au_w, as_w = zu_new, zs_new, au_new, as_new
             force[k] = f
             accel[k] = -au_new
-    nose = np.where(on_nose, force, 0.0)
+    nose = force * on_nose
     crossing_aba = crossing.axle_box_accel(force - nose, nose, s, fs_hz)
     return SimResult(fs_hz, p[n_lead:], force[n_lead:], nose[n_lead:],
                      accel[n_lead:] + crossing_aba[n_lead:], crossing_aba[n_lead:])

@@ -33,7 +33,8 @@ class SynthesizedPassage:
 
     aba_mps2: np.ndarray            # float32 [m/s^2]
     wheel_position_m: np.ndarray    # wheel position relative to the nose tip, per sample [m]
-    impact_index: int               # sample of the wheel-crossing impact
+    impact_index: int               # sample of the impact: the FE model's peak contact force where the
+    #                                 wheel lands on the nose (facing) or wing rail (trailing); the truth
     peak_force_n: float
     speed_mps: float                # speed of the passage itself (synthesis, or the FE file's)
     direction: str                  # facing | trailing

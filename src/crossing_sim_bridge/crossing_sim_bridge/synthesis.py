@@ -75,7 +75,10 @@ class PassageResult:
     aba_mps2: np.ndarray          # vertical ABA at the axle box, float32, upward positive
     contact_force_n: np.ndarray   # normal contact force, float32, same samples
     wheel_position_m: np.ndarray  # wheel position from the nose tip, running direction positive
-    impact_index: int             # sample of the wheel-crossing impact (peak contact force)
+    # the impact (the truth the detector's origin is scored on): the sample of the peak contact
+    # force within 0.3 m of the transfer, where the wheel lands on the nose (facing) or on the wing
+    # rail (trailing, thesis 4.3.2); its time is impact_index / fs_hz, its place impact_position_m
+    impact_index: int
     nose_index: int               # sample where the wheel passes the nose tip
     peak_force_n: float
     static_load_n: float
@@ -83,6 +86,7 @@ class PassageResult:
     speed_mps: float
     direction: str                # 'facing' | 'trailing'
     impact_position_m: float = 0.0  # wheel position at the impact (running direction)
+    impact_rail: str = ''           # body the wheel lands on: 'nose' facing, 'wing_rail' trailing ('' unknown)
 
     def truth(self) -> dict:
         """JSON-able truth, as `crossing-sim passage` writes beside the .npy."""
@@ -92,6 +96,8 @@ class PassageResult:
             'impact_index': int(self.impact_index),
             'nose_index': int(self.nose_index),
             'impact_position_m': float(self.impact_position_m),
+            'impact_time_s': float(self.impact_index / self.fs_hz),
+            'impact_rail': self.impact_rail,
             'peak_contact_force_n': float(self.peak_force_n),
             'static_load_n': float(self.static_load_n),
             'state': self.state,
@@ -260,4 +266,5 @@ def _to_output(sim: SimResult, oversample: int, state: str, speed_mps: float, di
         wheel_position_m=pos.astype(np.float64), impact_index=impact_index, nose_index=nose_index,
         peak_force_n=float(force[impact_index]), static_load_n=float(vehicle.static_load_n),
         state=state, speed_mps=speed_mps, direction=direction,
-        impact_position_m=float(pos[impact_index]))
+        impact_position_m=float(pos[impact_index]),
+        impact_rail='nose' if direction == 'facing' else 'wing_rail')

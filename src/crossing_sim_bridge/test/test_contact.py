@@ -3,7 +3,7 @@ import math
 
 import pytest
 
-from crossing_sim_bridge.contact import hertz_constant, solve_penetration
+from crossing_sim_bridge.contact import hertz_constant, hertz_constant_from_patch, solve_penetration
 
 
 def test_hertz_constant_in_the_expected_range():
@@ -32,3 +32,21 @@ def test_bad_radii():
     with pytest.raises(ValueError):
         hertz_constant(0.46, 0.3, poisson=0.7)
     assert math.isfinite(hertz_constant(0.46, 0.3, wheel_transverse_radius_m=math.inf))
+
+
+def test_hertz_constant_from_a_circular_patch_matches_hertz_theory():
+    """a = b: a = (3 F R / (4 E*))^(1/3) and delta = a^2 / R (Johnson 4.2, E* = E / (2 (1 - nu^2)))."""
+    e_star = 210e9 / (2 * (1 - 0.3 ** 2))
+    f, r = 80e3, 0.2
+    a = (3 * f * r / (4 * e_star)) ** (1 / 3)
+    assert hertz_constant_from_patch(f, a, a) == pytest.approx(f / (a * a / r) ** 1.5, rel=1e-9)
+
+
+def test_thesis_patches_give_a_stiffer_wing_rail_than_nose():
+    """Table 2.1: wing rail 74.9 kN on 9.0 x 3.3 mm, nose 167.1 kN on 12.6 x 3.0 mm."""
+    wing = hertz_constant_from_patch(74.9e3, 9.0e-3, 3.3e-3)
+    nose = hertz_constant_from_patch(167.1e3, 12.6e-3, 3.0e-3)
+    assert 90e9 < wing < 105e9 and 80e9 < nose < 92e9
+    assert hertz_constant_from_patch(74.9e3, 3.3e-3, 9.0e-3) == pytest.approx(wing)   # axis order
+    with pytest.raises(ValueError):
+        hertz_constant_from_patch(0.0, 9e-3, 3e-3)

@@ -190,3 +190,22 @@ def test_response_does_not_depend_on_the_window_asked_for():
     ref = b.aba_mps2[lo - shift:hi - shift]
     core = slice(2000, ref.size - 2000)                # away from the resampling filter's edges
     assert np.max(np.abs(a.aba_mps2[lo:hi][core] - ref[core])) < 1e-2 * np.max(np.abs(ref))
+
+
+def test_directions_differ_by_where_the_wheel_lands_not_by_a_factor():
+    """Facing lands on the nose, trailing on the wing rail (thesis 4.3.2). With the defaults the
+    facing band-1 energy at the impact is well above the trailing one; make the two bodies alike
+    (same mode shapes and Hertz constant: nothing distinguishes them) and only the trajectory's own
+    asymmetry (3 mrad wing side, 7 mrad nose side) is left, which favours neither much."""
+    from crossing_detector.assess import sawp_curves
+    alike = {'crossing_modes': {'wing_shape_ratio': [1.0, 1.0, 1.0, 1.0]},
+             'contact': {'nose_patch_force_n': 74.9e3, 'nose_patch_semi_axes_m': [9.0e-3, 3.3e-3]}}
+    ratio = {}
+    for name, prm in (('default', None), ('alike', alike)):
+        b1 = {d: sawp_curves(synthesize_passage('nominal', SPEED_MPS, d, prm, before_m=1.0, after_m=1.0).aba_mps2,
+                             25600.0)[0].max() for d in ('facing', 'trailing')}
+        ratio[name] = b1['facing'] / b1['trailing']
+    assert 0.6 < ratio['alike'] < 1.67
+    assert ratio['default'] > 1.8 * ratio['alike']    # SAWP is power: the thesis's 2.3-3.3x GWPS
+    r = synthesize_passage('nominal', SPEED_MPS, 'trailing', before_m=1.0, after_m=1.0)
+    assert r.truth()['impact_rail'] == 'wing_rail' and r.truth()['impact_time_s'] == r.impact_index / r.fs_hz

@@ -7,7 +7,7 @@ import pytest
 
 from crossing_sim_bridge.geometry import (CrossingProfile, Degradation, load_profile_csv,
                                           running_surface, state_geometry, transfer_position_m,
-                                          wheel_trajectory)
+                                          wheel_trajectories, wheel_trajectory)
 from crossing_sim_bridge.synthesis import DEFAULT_PARAMS, synthesize_passage
 
 DATA = Path(__file__).parent / 'data'
@@ -72,3 +72,13 @@ def test_measured_profile_csv(tmp_path):
     mm.write_text('s_m,wing_height_m,nose_height_m\n0,0,-3.1\n0.3,0,-2\n')
     with pytest.raises(ValueError, match='metres'):
         load_profile_csv(mm)
+
+
+def test_body_trajectories_envelope_is_the_wheel_trajectory_and_cross_at_the_transfer():
+    g = CrossingProfile()
+    s = np.arange(-0.5, 1.0, 2.5e-4)
+    hw, hn = wheel_trajectories(g, s)
+    assert np.allclose(np.maximum(hw, hn), wheel_trajectory(g, s))
+    assert np.all(np.isneginf(hn[s < -0.07]))            # no nose under the wheel before the tip
+    cross = s[np.nonzero(np.diff(np.sign(hn - hw)) > 0)[0][0]]
+    assert cross == pytest.approx(transfer_position_m(g), abs=0.01)   # wing rail -> nose
