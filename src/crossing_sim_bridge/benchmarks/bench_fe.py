@@ -3,7 +3,8 @@
     python benchmarks/bench_fe.py [--seconds 2.0] [--repeat 2]
 
 The track modes are computed once per parameter set (first call) and cached in the process; the
-bridge synthesizes many passages in one process, so both figures are printed.
+bridge synthesizes many passages in one process, so both figures are printed. Wall time depends
+on what else runs on the machine; the process CPU time beside it does much less.
 """
 from __future__ import annotations
 
@@ -30,16 +31,17 @@ def main(argv: list[str] | None = None) -> int:
     for kmh in (28.0, 36.0):
         v = kmh / 3.6
         half = 0.5 * args.seconds * v
-        best = float('inf')
+        best = best_cpu = float('inf')
         for _ in range(args.repeat):
-            t = time.perf_counter()
+            t, c = time.perf_counter(), time.process_time()
             r = synthesize_passage('type1', v, 'facing', before_m=half, after_m=half)
             best = min(best, time.perf_counter() - t)
+            best_cpu = min(best_cpu, time.process_time() - c)
         dur = r.aba_mps2.size / r.fs_hz
         steps = r.aba_mps2.size * oversample
         print(f'{kmh:.0f} km/h: {dur:.2f} s passage ({2 * half:.1f} m, {steps} Newmark steps at '
               f'{r.fs_hz * oversample / 1e3:.1f} kHz) in {best:.2f} s = {best / dur:.2f} x real time '
-              f'({best / steps * 1e6:.1f} us/step)')
+              f'({best / steps * 1e6:.1f} us/step); CPU {best_cpu:.2f} s = {best_cpu / dur:.2f} x real time')
     print(f'load average after: {os.getloadavg()[0]:.2f}')
     return 0
 

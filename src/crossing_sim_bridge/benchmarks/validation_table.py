@@ -60,10 +60,8 @@ def peaks_in(peaks: list[float], lo: float, hi: float) -> float:
 
 #: rows the model misses by more than 15 % (issue 21), with the reason (docs/fe-model.md)
 GROWTH_GAPS = {
-    ('facing', 'first'): (0.35, '; tol 35 %: the load-transfer step that makes facing strong does not grow '
-                                'with speed'),
-    ('trailing', 'first'): (0.35, '; tol 35 %: the impact on the wing rail grows about like V, the '
-                                  'cancelling step not at all; the thesis implies V^1.8'),
+    ('trailing', 'first'): (0.35, '; tol 35 %: the wing-rail impact and the reversed load step grow '
+                                  'alike with speed; the thesis implies V^1.8 in amplitude (docs)'),
 }
 
 

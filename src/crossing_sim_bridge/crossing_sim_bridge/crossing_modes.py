@@ -26,16 +26,17 @@ between them (thesis Figures 4.14-4.15: the nose, where the hammer test was take
 with larger amplitude at the higher modes; the two wing rails do not even move in phase with
 each other: bending and torsion), so each mode j has its effective mass m_j seen from the nose
 and the ratio r_j of its shape at the wing-rail contact to that at the nose (signed), and is
-driven by the total forces F_N on the nose and F_W on the wing rail, static load included: a quasi-static moving load only shifts eta_j slowly, but
-the load moving from one body to the other within the transfer (1-2 ms) is a step of
-F_static (1 - r_j) / m_j in the modal force. Facing, the wheel lands on the nose: that step and
-the impact force on the nose act the same way. Trailing, it leaves the nose for the wing rail:
-the step is reversed and the impact acts through the wing rail's smaller participation, so the
-two partly cancel, the more so the slower the wheel (the impact grows with speed, the step does
-not). This is the physics behind the thesis's weaker and more speed-dependent trailing response;
-nothing in this module knows the running direction. The effective masses and shape ratios
-are fitted (docs/fe-model.md: to the thesis's facing and trailing bands, their growth with speed
-and the facing/trailing ratio); the frequencies are the hammer test's.
+driven by the total forces F_N on the nose and F_W on the wing rail, static load included: a
+quasi-static moving load only shifts eta_j slowly, but the load moving from one body to the other
+over the two-point zone (1-3 ms) is a step of F_static (1 - r_j) / m_j in the modal force.
+Facing, the wheel lands on the nose: that step and the impact force on the nose act the same way.
+Trailing, it leaves the nose for the wing rail: the step is reversed and the impact acts through
+the wing rail's participation (r_j below 1 for the band-1 mode), so the two partly cancel. The
+step also sharpens with speed, more at band 2 than at band 1. This is the physics behind the
+thesis's weaker trailing response; nothing in this module knows the running direction. The
+effective masses, shape ratios and damping are fitted (docs/fe-model.md: to the thesis's facing
+and trailing bands, their growth with speed, the facing/trailing ratio and the degradation
+states); the frequencies are the hammer test's.
 """
 from __future__ import annotations
 

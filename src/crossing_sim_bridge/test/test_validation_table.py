@@ -28,7 +28,7 @@ def test_issue_21_rows_are_present_and_tolerances_at_most_15_percent(rows):
               'GWPS increase 28->36 km/h, facing, second band', 'GWPS peaks 150-800 Hz, 36 km/h trailing'):
         assert q in names
     gaps = {f'GWPS increase 28->36 km/h, {d}, {b} band' for d, b in GROWTH_GAPS}
-    assert len(gaps) == 2                     # the two rows still missed by more than 15 %: docs say why
+    assert len(gaps) == 1                     # the one row still missed by more than 15 %: docs say why
     for r in rows:
         if ('GWPS' in r.quantity or 'facing / trailing' in r.quantity) and r.quantity not in gaps:
             assert r.tol <= 0.15
