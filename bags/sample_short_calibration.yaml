@@ -19,40 +19,48 @@ entries:
 - crossing_type: 54E1-1:9
   direction: facing
   wheel: leading
-  gamma_ref: 449.2640426226118
-  speed_ref_mps: 9.985168357033086
-  exponent: 4.460988958620862
-  speed_min_mps: 9.444691037355433
-  speed_max_mps: 10.556574770307396
+  gamma_ref: 431.73310971333336
+  speed_ref_mps: 9.98480669657912
+  exponent: 4.435238743102357
+  speed_min_mps: 9.444691037460181
+  speed_max_mps: 10.555810070718948
   n_references: 2
-  log_rms: 2.4461214127882888e-14
+  log_rms: 2.398081733190338e-14
+  band2_ratio: 0.4443287574579277
+  band2_log_rms: 0.10734468244609063
 - crossing_type: 54E1-1:9
   direction: facing
   wheel: rear
-  gamma_ref: 213.4880567367259
-  speed_ref_mps: 9.985175149557737
-  exponent: 2.742182886836099
-  speed_min_mps: 9.444698679554214
-  speed_max_mps: 10.556580590885652
+  gamma_ref: 210.01119312938775
+  speed_ref_mps: 9.984804916838046
+  exponent: 2.288348789118882
+  speed_min_mps: 9.444691037460181
+  speed_max_mps: 10.555806307680243
   n_references: 2
-  log_rms: 8.881784197001252e-16
+  log_rms: 2.0914668822265654e-14
+  band2_ratio: 0.4067288604427324
+  band2_log_rms: 0.18201313768205996
 - crossing_type: 54E1-1:9
   direction: trailing
   wheel: leading
-  gamma_ref: 345.0516662597656
-  speed_ref_mps: 10.555987925907422
+  gamma_ref: 224.23501586914062
+  speed_ref_mps: 10.555979097829518
   exponent: 0.0
-  speed_min_mps: 10.55598792590742
-  speed_max_mps: 10.55598792590742
+  speed_min_mps: 10.555979097829516
+  speed_max_mps: 10.555979097829516
   n_references: 1
   log_rms: 0.0
+  band2_ratio: 0.37712808835051576
+  band2_log_rms: 0.0
 - crossing_type: 54E1-1:9
   direction: trailing
   wheel: rear
-  gamma_ref: 262.5393981933595
-  speed_ref_mps: 10.555978415282539
+  gamma_ref: 181.83024597167972
+  speed_ref_mps: 10.555979134979959
   exponent: 0.0
-  speed_min_mps: 10.555978415282539
-  speed_max_mps: 10.555978415282539
+  speed_min_mps: 10.555979134979959
+  speed_max_mps: 10.555979134979959
   n_references: 1
   log_rms: 0.0
+  band2_ratio: 0.13626890845720785
+  band2_log_rms: 0.0

@@ -4,7 +4,7 @@ rosbag2_bagfile_information:
   relative_file_paths:
   - sample_short_assessed_0.mcap
   duration:
-    nanoseconds: 17960859376
+    nanoseconds: 17960937500
   starting_time:
     nanoseconds_since_epoch: 1772359208367070312
   message_count: 12
@@ -60,12 +60,12 @@ rosbag2_bagfile_information:
     starting_time:
       nanoseconds_since_epoch: 1772359208367070312
     duration:
-      nanoseconds: 17960859376
+      nanoseconds: 17960937500
     message_count: 12
   custom_data:
     coach: ''
     run_id: sample-short
-    date: '2026-12-15T05:03:26+00:00'
+    date: '2026-12-15T08:18:51+00:00'
     software_version: 0.1.0
     host: vm
     parameters: '{"inputs": ["raw"], "tool": "crossing-batch"}'

@@ -20,7 +20,7 @@ geometry: {wing_drop_start_m: -0.1, wing_slope_rad: 0.003, nose_tip_depth_m: 0.0
 states:
   nominal: {}
   type1: {wing_loss_m: 0.0008, nose_loss_m: 0.001, nose_loss_at_m: 0.22, nose_loss_end_m: 0.4}
-  type2: {irregularity_depth_m: 2.3e-05, irregularity_length_m: 0.018, irregularity_at_m: 0.38}
+  type2: {irregularity_depth_m: 2.3e-05, irregularity_length_m: 0.018, irregularity_at_m: 0.34}
   repaired: {wing_loss_m: 0.0, nose_loss_m: 0.00085, nose_loss_at_m: 0.22, nose_loss_end_m: 0.5,
     irregularity_depth_m: 2.8e-05, irregularity_length_m: 0.018, irregularity_at_m: 0.48}
 crossing_modes:
