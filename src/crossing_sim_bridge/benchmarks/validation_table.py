@@ -195,8 +195,8 @@ def validation_rows(base: dict | None = None) -> list[Row]:
         peaks = [float(t2.sawp_band2[i]) for i in t2.type2_indices]
         rows.append(Row(f'type 2 second [460,650] peak, {kmh:.0f} km/h', '1.8 (5.3.2)',
                         ', '.join(f'{p:.2f}' for p in peaks) or 'none',
-                        f'detected: {t2.type2_detected}; kept below the impact (docs)',
-                        (max(peaks, default=0.0),), 1.8, 1.8, 0.7))
+                        f'detected: {t2.type2_detected}; tol 40 %: kept below the impact (docs)',
+                        (max(peaks, default=0.0),), 1.8, 1.8, 0.4))
         rp = a['repaired']
         rp_peaks = [float(rp.sawp_band2[i]) for i in rp.type2_indices]
         d_b2 = pct(rp.sawp_band2_at_impact, t1.sawp_band2_at_impact)
