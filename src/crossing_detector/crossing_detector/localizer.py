@@ -24,19 +24,19 @@ position sigma above the limit or an impact at the edge of its search range give
 """
 from __future__ import annotations
 
-import dataclasses
-import heapq
-import itertools
 import math
 from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping
+from typing import Any, Callable, Iterable, Iterator
 
 import numpy as np
 
 from aba_acquisition.channels import Block
 
-from .fusion import PSI, SCALE, FusionConfig, PositionFilter
+from .fusion import PSI, SCALE, PositionFilter
 from .geodesy import LocalPlane
+from .input_queue import InputQueue
+from .localizer_config import DEFAULT_LOCALIZER_CONFIG, LocalizerConfig
+from .localizer_records import FixInput, LocalizerInput, TachoInput, VelocityInput
 from .passage import Passage
 from .pass_trigger import RegisterPlane, PassageTrigger, Triggered, nose_channels, wheel_positions_m
 from .register import Register
@@ -46,67 +46,6 @@ GPS_AFTER_ODOMETER_NS = 150_000_000   # > half the span of `OdometerHistory.rate
 MAX_QUEUED = 20_000          # bound of the reorder queue (a stream stamped far ahead cannot grow it)
 FLAGS = ('missing_samples', 'clipped', 'truncated', 'position_uncertain', 'impact_not_found')
 INPUT_KINDS = ('tacho', 'fix', 'vel', 'aba')   # by queue rank
-
-
-@dataclass(frozen=True)
-class LocalizerConfig:
-    window_before_m: float = 1.0          # window start before the nose tip (thesis 5.3: ~1 m)
-    window_after_m: float = 2.0           # window end after the nose tip
-    impact_offset_facing_m: float = 0.25  # expected impact past the nose tip, facing (2.4.2, 3.3.2)
-    impact_offset_trailing_m: float = -0.25  # trailing: onto the wing rail, before the tip
-    search_sigmas: float = 4.0            # impact search half-width in position sigmas
-    min_search_m: float = 0.3             # ... but at least this (impact position varies 0.23-0.35 m)
-    max_search_m: float = 6.0             # ... and at most this
-    position_sigma_limit_m: float = 2.0   # above: flag position_uncertain
-    lateral_tolerance_m: float = 5.0      # antenna abeam of the nose tip within this (or 3 sigma)
-    max_heading_error_deg: float = 30.0   # running direction vs through route
-    rearm_m: float = 30.0                 # a crossing fires again only after the antenna left it
-    buffer_s: float = 10.0                # ABA ring buffer length
-    wait_for_aba_s: float = 2.0           # how long a passage waits for late ABA blocks
-    tacho_timeout_s: float = 1.0          # no tachometer for this long: GPS speed drives the odometer
-    stream_silence_s: float = 10.0        # a stream this far behind the others is not waited for
-    min_impact_contrast: float = 25.0     # SAWP[band1] peak / its median over the window (noise: < 11)
-    impact_feedback: bool = True          # a found impact corrects the fused position (landmark)
-    impact_feedback_sigma_m: float = 0.1  # its 1-sigma (impact position spread, thesis 3.3.2)
-    feedback_agreement_m: float = 0.3     # the wheels' shifts must agree this well
-    run_id: str = ''                      # copied into every passage
-    fusion: FusionConfig = field(default_factory=FusionConfig)
-
-    def __post_init__(self) -> None:
-        for f in dataclasses.fields(self):
-            v = getattr(self, f.name)
-            if f.name in ('run_id', 'fusion', 'impact_offset_facing_m', 'impact_offset_trailing_m',
-                          'impact_feedback'):
-                continue
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                raise ValueError(f'LocalizerConfig.{f.name} must be a positive number, got {v!r}')
-        for name in ('impact_offset_facing_m', 'impact_offset_trailing_m'):
-            v = getattr(self, name)
-            if not -self.window_before_m < v < self.window_after_m:
-                raise ValueError(f'LocalizerConfig.{name} = {v} must lie inside the window '
-                                 f'(-{self.window_before_m}, {self.window_after_m})')
-        if self.min_search_m > self.max_search_m:
-            raise ValueError('LocalizerConfig.min_search_m must be <= max_search_m')
-
-    @classmethod
-    def from_mapping(cls, values: Mapping[str, Any]) -> LocalizerConfig:
-        """From flat keys (``fusion.<name>`` for the filter), as ROS parameters or YAML give them."""
-        own = {f.name for f in dataclasses.fields(cls)} - {'fusion'}
-        fusion_names = {f.name for f in dataclasses.fields(FusionConfig)}
-        top, fus = {}, {}
-        for key, value in values.items():
-            if key.startswith('fusion.') and key[7:] in fusion_names:
-                fus[key[7:]] = value
-            elif key in own:
-                top[key] = value
-            else:
-                raise ValueError(f'unknown localizer setting {key!r}')
-        return cls(**top, fusion=FusionConfig(**fus))
-
-    def as_mapping(self) -> dict[str, Any]:
-        out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name != 'fusion'}
-        out.update({f'fusion.{f.name}': getattr(self.fusion, f.name) for f in dataclasses.fields(FusionConfig)})
-        return out
 
 
 @dataclass
@@ -140,9 +79,9 @@ def _impact_tools() -> tuple[Callable[..., int], Callable, Callable[..., int]]:
 
 
 class Localizer:
-    """Feed `on_tacho`, `on_fix`, `on_velocity` and `on_block`; each returns finished passages."""
+    """Feed input records (`feed`); each call returns the passages it finished."""
 
-    def __init__(self, register: Register, config: LocalizerConfig = LocalizerConfig()) -> None:
+    def __init__(self, register: Register, config: LocalizerConfig = DEFAULT_LOCALIZER_CONFIG) -> None:
         self.register = register
         self.config = config
         lat0 = float(np.mean([c.lat_deg for c in register.crossings]))
@@ -161,104 +100,94 @@ class Localizer:
         self._tacho_seen_ns: int | None = None
         self._gps_odo_m = 0.0                 # distance integrated from GPS speed (no tacho)
         self._last_vel_ns: int | None = None
-        self._queue: list[tuple] = []         # inputs waiting for stamp-ordered processing
-        self._arrivals = itertools.count()
-        self._stream_key_ns: dict[int, int] = {}   # newest queue key seen per input rank
-        self._first_key_ns: int | None = None      # a stream not seen yet counts as silent since then
+        self._behind_key: tuple | None = None
+        self._behind_m = 0.0
+        self._queue = InputQueue(len(INPUT_KINDS), int(config.stream_silence_s * 1e9), MAX_QUEUED)
 
     # ---- inputs -------------------------------------------------------------------------------
-    # Inputs wait in a queue and are processed in stamp order (ABA blocks by the time their last
-    # sample is complete; GPS fixes and velocity once the odometer has run `GPS_AFTER_ODOMETER_NS`
-    # past their stamp, so their latency correction and speed comparison see the odometer around
-    # them). An input leaves the queue once every stream (tacho, fix, velocity, ABA) has delivered
-    # a later one, as a k-way merge of time-ordered streams; a stream more than `stream_silence_s`
-    # behind the newest is not waited for (a dead sensor, the GPS velocity in an outage, a tacho at
-    # stand-still whose stamp is its last pulse; a stream not seen yet counts from the first
-    # input, so a topic that starts late is waited for too). So the result does not
-    # depend on how the topics interleave on arrival, however far one topic lags the others (a
-    # loaded executor in fast replay): a bag replayed offline gives the live run's passages.
-    def on_tacho(self, stamp_ns: int, distance_m: float, direction: int = 0,
-                 speed_mps: float | None = None) -> list[Passage]:
-        return self._queue_input(int(stamp_ns), 0, self._tacho, (int(stamp_ns), distance_m, direction, speed_mps))
+    # Inputs wait in an `InputQueue` and are processed in stamp order: ABA blocks by the time their
+    # last sample is complete, GPS fixes and velocity once the odometer has run
+    # `GPS_AFTER_ODOMETER_NS` past their stamp, so their latency correction and speed comparison
+    # see the odometer around them.
+    def feed(self, record: LocalizerInput) -> list[Passage]:
+        """One input record (`localizer_records`); returns the passages it finished."""
+        kind = type(record)
+        if kind is TachoInput:
+            key, rank = record.stamp_ns, 0
+        elif kind is FixInput:
+            key, rank = record.stamp_ns + GPS_AFTER_ODOMETER_NS, 1
+        elif kind is VelocityInput:
+            key, rank = record.stamp_ns + GPS_AFTER_ODOMETER_NS, 2
+        elif isinstance(record, Block):
+            key, rank = record.stamp_ns + int(round(record.n_samples * 1e9 / record.sample_rate_hz)), 3
+        else:
+            raise TypeError(f'not a localizer input record: {record!r}')
+        self.stats.inputs[INPUT_KINDS[rank]] += 1
+        return self._process(self._queue.push(int(key), rank, record))
 
-    def on_fix(self, stamp_ns: int, lat_deg: float, lon_deg: float,
-               covariance_enu: np.ndarray | None, has_fix: bool = True) -> list[Passage]:
-        """A GPS fix; `covariance_enu` is the 3x3 NavSatFix covariance (None if unknown)."""
-        return self._queue_input(int(stamp_ns) + GPS_AFTER_ODOMETER_NS, 1, self._fix,
-                                 (int(stamp_ns), lat_deg, lon_deg, covariance_enu, has_fix))
-
-    def on_velocity(self, stamp_ns: int, v_east_mps: float, v_north_mps: float) -> list[Passage]:
-        """GPS velocity; while the tachometer is silent its speed also drives the odometer (a
-        GPS-only position: larger noise, flagged `position_uncertain` above the sigma limit)."""
-        return self._queue_input(int(stamp_ns) + GPS_AFTER_ODOMETER_NS, 2, self._velocity,
-                                 (int(stamp_ns), v_east_mps, v_north_mps))
-
-    def on_block(self, block: Block) -> list[Passage]:
-        end = block.stamp_ns + int(round(block.n_samples * 1e9 / block.sample_rate_hz))
-        return self._queue_input(end, 3, self._block, (block,))
+    def feed_all(self, records: Iterable[LocalizerInput | None]) -> list[Passage]:
+        """`feed` for each record (None: skipped); returns the passages they finished."""
+        out: list[Passage] = []
+        for r in records:
+            if r is not None:
+                out += self.feed(r)
+        return out
 
     def flush(self) -> list[Passage]:
         """End of input: process the queue, emit what is pending (flagged truncated if its data
         never came)."""
-        out = self._release(None)
+        out = self._process(self._queue.release(None))
         out += [p for pend in self._pending for p in self._extract(pend)]
         self._pending.clear()
         return out
 
-    def _queue_input(self, key_ns: int, rank: int, fn, args: tuple) -> list[Passage]:
-        heapq.heappush(self._queue, (key_ns, rank, next(self._arrivals), fn, args))
-        self.stats.inputs[INPUT_KINDS[rank]] += 1
-        keys = self._stream_key_ns
-        keys[rank] = max(keys.get(rank, key_ns), key_ns)
-        if self._first_key_ns is None:
-            self._first_key_ns = key_ns
-        newest = max(keys.values())
-        silent_before = newest - int(self.config.stream_silence_s * 1e9)
-        progress = [keys.get(r, self._first_key_ns) for r in range(len(INPUT_KINDS))]
-        watermark = min(k for k in progress if k >= silent_before)   # the newest stream is in
-        return self._release(max(watermark - 1, silent_before))
-
-    def _release(self, up_to_ns: int | None) -> list[Passage]:
-        """Process the queued inputs with keys up to `up_to_ns` (all of them for None)."""
+    def _process(self, released: Iterator[tuple[int, Any]]) -> list[Passage]:
         out: list[Passage] = []
-        while self._queue and (up_to_ns is None or self._queue[0][0] <= up_to_ns
-                               or len(self._queue) > MAX_QUEUED):
-            _, _, _, fn, args = heapq.heappop(self._queue)
-            out += fn(*args) or []
+        for rank, record in released:
+            if rank == 0:
+                out += self._tacho(record)
+            elif rank == 1:
+                self._fix(record)
+            elif rank == 2:
+                out += self._velocity(record)
+            else:
+                out += self._block(record)
         return out
 
-    def _tacho(self, stamp_ns: int, distance_m: float, direction: int = 0,
-               speed_mps: float | None = None) -> list[Passage]:
-        self._stream_ns = max(self._stream_ns, int(stamp_ns))
+    def _tacho(self, r: TachoInput) -> list[Passage]:
+        self._stream_ns = max(self._stream_ns, r.stamp_ns)
         self._tacho_seen_ns = self._stream_ns
-        self.filter.odometer(stamp_ns, distance_m, direction, speed_mps)
-        return self._after_odometer(stamp_ns)
+        self.filter.odometer(r.stamp_ns, r.distance_m, r.direction, r.speed_mps)
+        return self._after_odometer(r.stamp_ns)
 
     def _after_odometer(self, stamp_ns: int) -> list[Passage]:
         if not self.filter.initialized:
             return []
         f = self.filter
-        sigma_lat = f.sigma_along_m(f.motion_heading_rad + math.pi / 2)
+        heading = f.motion_heading_rad
+        trigger_m = self._trigger_m(heading)
         out: list[Passage] = []
-        for trig in self.trigger.step(f.position_en, f.motion_heading_rad, self._trigger_m(),
-                                      sigma_lat, math.sqrt(max(f.P[PSI, PSI], 0.0))):
-            if len(self._pending) >= max(8, len(self.register)):   # bounded: emit, never drop
-                out.extend(self._extract(self._pending.pop(0)))
-            self._pending.append(_Pending(trig, f.motion_sign, int(stamp_ns), f.position_en, f.P.copy(),
-                                          f.odometer_m, f.distance_scale, f.trusted))
-        return out + self._emit_ready(stamp_ns)
+        if not self.trigger.idle(f.x, trigger_m):      # a crossing within reach
+            sigma_lat = f.sigma_along_m(heading + math.pi / 2)
+            for trig in self.trigger.step(f.x, heading, trigger_m, sigma_lat,
+                                          math.sqrt(max(f.P[PSI, PSI], 0.0))):
+                if len(self._pending) >= max(8, len(self.register)):   # bounded: emit, never drop
+                    out.extend(self._extract(self._pending.pop(0)))
+                self._pending.append(_Pending(trig, f.motion_sign, int(stamp_ns), f.position_en, f.P.copy(),
+                                              f.odometer_m, f.distance_scale, f.trusted))
+        return out + self._emit_ready(stamp_ns) if self._pending else out
 
-    def _fix(self, stamp_ns: int, lat_deg: float, lon_deg: float,
-             covariance_enu: np.ndarray | None, has_fix: bool) -> None:
-        self._stream_ns = max(self._stream_ns, int(stamp_ns))
-        if not has_fix or not (math.isfinite(lat_deg) and math.isfinite(lon_deg)):
+    def _fix(self, r: FixInput) -> None:
+        self._stream_ns = max(self._stream_ns, r.stamp_ns)
+        if not r.has_fix or not (math.isfinite(r.lat_deg) and math.isfinite(r.lon_deg)):
             self.stats.fixes_no_fix += 1
             return
-        e, n = self.plane.to_en(lat_deg, lon_deg)
-        cov = None if covariance_enu is None else np.asarray(covariance_enu, float).reshape(3, 3)[:2, :2]
-        self.filter.fix(stamp_ns, float(e), float(n), cov)
+        e, n = self.plane.to_en(r.lat_deg, r.lon_deg)
+        cov = None if r.covariance_enu is None else np.asarray(r.covariance_enu, float).reshape(3, 3)[:2, :2]
+        self.filter.fix(r.stamp_ns, float(e), float(n), cov)
 
-    def _velocity(self, stamp_ns: int, v_east_mps: float, v_north_mps: float) -> list[Passage]:
+    def _velocity(self, r: VelocityInput) -> list[Passage]:
+        stamp_ns, v_east_mps, v_north_mps = r.stamp_ns, r.v_east_mps, r.v_north_mps
         self._stream_ns = max(self._stream_ns, int(stamp_ns))
         f = self.filter
         f.velocity(stamp_ns, v_east_mps, v_north_mps)
@@ -315,12 +244,14 @@ class Localizer:
         c = self.config
         return float(min(max(c.search_sigmas * sigma_m, c.min_search_m), c.max_search_m))
 
-    def _trigger_m(self) -> float:
+    def _trigger_m(self, motion_heading_rad: float) -> float:
         """Antenna distance past a nose tip when the last wheel has run window + search margin."""
         f = self.filter
-        pos = wheel_positions_m([c for c in self.ring.channels if c.axis == 'vertical'], f.motion_sign)
-        behind = -min(pos.values()) if pos else 0.0
-        return self.config.window_after_m + self._half_width_m(f.sigma_along_m(f.motion_heading_rad)) + behind
+        key = (self.ring.channels, f.motion_sign)
+        if key != self._behind_key:            # the rearmost vertical channel behind the antenna
+            pos = wheel_positions_m([c for c in key[0] if c.axis == 'vertical'], f.motion_sign)
+            self._behind_key, self._behind_m = key, (-min(pos.values()) if pos else 0.0)
+        return self.config.window_after_m + self._half_width_m(f.sigma_along_m(motion_heading_rad)) + self._behind_m
 
     def _emit_ready(self, now_ns: int) -> list[Passage]:
         out: list[Passage] = []
@@ -350,16 +281,27 @@ class Localizer:
         sigma = math.hypot(f.sigma_along_m(heading, pend.P), math.sqrt(max(pend.P[SCALE, SCALE], 0.0)) * abs(x_now))
         hw = self._half_width_m(sigma)
         k, c, d_now = pend.distance_scale, pend.motion_sign, pend.odometer_m
-        index = np.arange(self.ring.start_index, self.ring.end_index, dtype=np.int64)
-        stamps = self.ring.stamp_of(index)
-        x_ant = x_now + c * k * (f.history.distance_at(stamps) - d_now)
         expected = cfg.impact_offset_facing_m if direction == 'facing' else cfg.impact_offset_trailing_m
         positions = wheel_positions_m([ch for ch, _ in channels], c)
+
+        def x_antenna(stamps_ns: np.ndarray) -> np.ndarray:
+            return x_now + c * k * (f.history.distance_at(stamps_ns) - d_now)
+
+        # only the samples that can fall into a window (the whole ring cut into the same windows)
+        ring = self.ring
+        lo_m, hi_m = -cfg.window_before_m - hw, cfg.window_after_m + hw
+        i0, i1 = ring.span_where(x_antenna, lo_m - max(positions.values()), hi_m - min(positions.values()),
+                                 f.history.arrays()[0])
+        index = np.arange(i0, i1, dtype=np.int64)
+        stamps = ring.stamp_of(index)
+        x_ant = x_antenna(stamps)
+        last_ns = int(ring.stamp_of(np.array([ring.end_index - 1]))[0]) if ring.end_index > ring.start_index else 0
+        ends = (ring.start_index, ring.end_index, last_ns)
         out, shifts = [], []
         for ch, wheel in channels:
             x = x_ant + positions[ch.name]
             p, found = self._window(crossing, direction, ch, wheel, index, stamps, x, expected, hw, sigma, fs, k,
-                                     pend.trusted)
+                                     pend.trusted, ends)
             self.stats.passages += 1
             self.stats.incomplete += not p.complete
             out.append(p)
@@ -392,8 +334,10 @@ class Localizer:
         return sample_index
 
     def _window(self, crossing, direction, ch, wheel, index, stamps, x, expected, hw, sigma,
-                fs, k, trusted: bool) -> tuple[Passage, bool]:
-        """One channel's window; also whether its impact was found clearly (for the feedback)."""
+                fs, k, trusted: bool, ends: tuple[int, int, int]) -> tuple[Passage, bool]:
+        """One channel's window; also whether its impact was found clearly (for the feedback).
+        `index`, `stamps`, `x`: the samples that can fall into it; `ends`: the ring's first and
+        end sample index and its last sample's stamp."""
         cfg, f = self.config, self.filter
         flags: list[str] = []
         lo_m, hi_m = -cfg.window_before_m - hw, cfg.window_after_m + hw
@@ -431,8 +375,7 @@ class Localizer:
             a = b = 0
             data = np.zeros(0, np.float32)
             dist = np.zeros(0, np.float32)
-            stamp = int(stamps[-1]) if stamps.size else 0
-            first = int(index[0]) if index.size else 0
+            first, _, stamp = ends
             flags.append('truncated')
             impact_index = 0
             speed = abs(k * f.history.rate_mps())
@@ -440,7 +383,7 @@ class Localizer:
             a, b = int(win[0]), int(win[-1]) + 1
             cut = self.ring.cut(ch.name, int(index[a]), int(index[b - 1]) + 1)
             data, dist = cut.data, corrected[a:b].astype(np.float32)
-            if a == 0 or b == corrected.size:        # the window runs into the ring's ends
+            if index[a] == ends[0] or index[b - 1] + 1 == ends[1]:     # the window runs into the ring's ends
                 flags.append('truncated')
             if cut.missing:
                 flags.append('missing_samples')
