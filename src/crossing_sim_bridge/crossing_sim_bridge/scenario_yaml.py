@@ -4,6 +4,7 @@ Every error is a `ScenarioError` naming the offending key path."""
 from __future__ import annotations
 
 import copy
+import math
 from datetime import datetime, UTC
 from pathlib import Path
 from typing import Any, Callable
@@ -42,6 +43,8 @@ class _Section:
         v = self.raw(name, default)
         if isinstance(v, bool) or not isinstance(v, (int, float)):
             raise ScenarioError(f'{self.key(name)}: expected a number, got {v!r}')
+        if not math.isfinite(v):
+            raise ScenarioError(f'{self.key(name)}: {v!r} is invalid, must be a finite number')
         if check is not None and not check(float(v)):
             raise ScenarioError(f'{self.key(name)}: {v!r} is invalid, must be {check_text}')
         return float(v)
@@ -95,8 +98,9 @@ def _pair_list(values: list, key: str, n: int = 2) -> list[tuple[float, ...]]:
     out = []
     for i, item in enumerate(values):
         if (not isinstance(item, (list, tuple)) or len(item) != n
-                or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in item)):
-            raise ScenarioError(f'{key}[{i}]: expected [{", ".join(["number"] * n)}], got {item!r}')
+                or not all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+                           for x in item)):
+            raise ScenarioError(f'{key}[{i}]: expected [{", ".join(["number"] * n)}] (finite), got {item!r}')
         out.append(tuple(float(x) for x in item))
     return out
 
@@ -129,8 +133,11 @@ def _read_yaml(path: Path, seen: tuple[Path, ...] = ()) -> dict:
         data = yaml.safe_load(path.read_text(encoding='utf-8'))
     except OSError as exc:
         raise FileNotFoundError(f'cannot read scenario {path}: {exc.strerror}') from None
-    except yaml.YAMLError as exc:
-        raise ScenarioError(f'{path}: not valid YAML: {exc}') from None
+    except yaml.YAMLError as exc:              # one line: where and what, not the multi-line excerpt
+        mark = getattr(exc, 'problem_mark', None)
+        where = f' at line {mark.line + 1}, column {mark.column + 1}' if mark is not None else ''
+        problem = getattr(exc, 'problem', None) or ' '.join(str(exc).split())
+        raise ScenarioError(f'{path}: not valid YAML{where}: {problem}') from None
     if not isinstance(data, dict):
         raise ScenarioError(f'{path}: a scenario must be a YAML mapping')
     base = data.pop('base', None)
@@ -138,7 +145,11 @@ def _read_yaml(path: Path, seen: tuple[Path, ...] = ()) -> dict:
         return data
     if not isinstance(base, str):
         raise ScenarioError(f'{path}: base: expected a file name, got {base!r}')
-    return _merge(_read_yaml(path.parent / base, seen + (path,)), data)
+    try:
+        parent = _read_yaml(path.parent / base, seen + (path,))
+    except FileNotFoundError as exc:
+        raise ScenarioError(f'{path}: base: {exc}') from None
+    return _merge(parent, data)
 
 
 def _start_time_ns(value: Any, key: str) -> int:
