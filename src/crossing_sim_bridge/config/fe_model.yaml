@@ -20,14 +20,14 @@ geometry: {wing_drop_start_m: -0.1, wing_slope_rad: 0.003, nose_tip_depth_m: 0.0
 states:
   nominal: {}
   type1: {wing_loss_m: 0.0008, nose_loss_m: 0.001, nose_loss_at_m: 0.22, nose_loss_end_m: 0.4}
-  type2: {irregularity_depth_m: 2.3e-05, irregularity_length_m: 0.018, irregularity_at_m: 0.34}
+  type2: {irregularity_depth_m: 2.3e-05, irregularity_length_m: 0.018, irregularity_at_m: 0.37}
   repaired: {wing_loss_m: 0.0, nose_loss_m: 0.00085, nose_loss_at_m: 0.22, nose_loss_end_m: 0.5,
     irregularity_depth_m: 2.8e-05, irregularity_length_m: 0.018, irregularity_at_m: 0.48}
 crossing_modes:
   frequencies_hz: [265.0, 490.0, 548.0, 621.0]
-  modal_masses_kg: [716.0, 2180.0, 3940.0, 3530.0]
-  wing_shape_ratio: [0.86, 0.87, -0.06, 2.0]
-  damping_ratios: [0.073, 0.02, 0.02, 0.106]
+  modal_masses_kg: [625.0, 4160.0, 1225.0, 3560.0]
+  wing_shape_ratio: [0.828, 1.17, 0.414, 2.0]
+  damping_ratios: [0.0784, 0.0188, 0.038, 0.209]
   panel_start_m: -1.5
   panel_end_m: 2.5
   taper_m: 0.6

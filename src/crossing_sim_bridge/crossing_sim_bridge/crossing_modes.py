@@ -37,6 +37,14 @@ thesis's weaker trailing response; nothing in this module knows the running dire
 effective masses, shape ratios and damping are fitted (docs/fe-model.md: to the thesis's facing
 and trailing bands, their growth with speed, the facing/trailing ratio and the degradation
 states); the frequencies are the hammer test's.
+
+One band-2 position (thesis 5.3.3). Two band-2 modes of similar amplitude beat at their difference
+frequency (490 and 621 Hz: 7.6 ms), and a lightly damped 490 Hz mode rings long enough for the
+beat to make a second SAWP[460,650] hump 6-7 ms after the impact: a nominal passage would carry
+a second band-2 position that the thesis's nominal passages do not show (its type-2 rule, a second
+position >= 0.3 x gamma, applies to both directions). The fit therefore also requires every
+nominal passage at 20-45 km/h, facing and trailing, to show one band-2 position only
+(benchmarks/validation_table.py checks it).
 """
 from __future__ import annotations
 
@@ -51,9 +59,9 @@ import scipy.signal as ss
 class CrossingModes:
     frequencies_hz: tuple[float, ...] = (265.0, 490.0, 548.0, 621.0)
     # fitted (docs/fe-model.md); the frequencies are the hammer test's (thesis 4.4)
-    modal_masses_kg: tuple[float, ...] = (716.0, 2180.0, 3940.0, 3530.0)    # seen from the nose
-    wing_shape_ratio: tuple[float, ...] = (0.86, 0.87, -0.06, 2.0)   # shape at wing rail / at nose
-    damping_ratios: tuple[float, ...] = (0.073, 0.02, 0.02, 0.106)
+    modal_masses_kg: tuple[float, ...] = (625.0, 4160.0, 1225.0, 3560.0)    # seen from the nose
+    wing_shape_ratio: tuple[float, ...] = (0.828, 1.17, 0.414, 2.0)   # shape at wing rail / at nose
+    damping_ratios: tuple[float, ...] = (0.0784, 0.0188, 0.038, 0.209)
     panel_start_m: float = -1.5       # participation window in facing coordinates (nose tip = 0)
     panel_end_m: float = 2.5
     taper_m: float = 0.6

@@ -58,7 +58,7 @@ DEFAULT_PARAMS: dict = {
         'type1': {'wing_loss_m': 0.8e-3, 'nose_loss_m': 1.0e-3, 'nose_loss_at_m': 0.22,
                   'nose_loss_end_m': 0.40},
         'type2': {'irregularity_depth_m': 0.023e-3, 'irregularity_length_m': 0.018,
-                  'irregularity_at_m': 0.34},
+                  'irregularity_at_m': 0.37},
         'repaired': {'wing_loss_m': 0.0, 'nose_loss_m': 0.85e-3, 'nose_loss_at_m': 0.22,
                      'nose_loss_end_m': 0.50, 'irregularity_depth_m': 0.028e-3,
                      'irregularity_length_m': 0.018, 'irregularity_at_m': 0.48},

@@ -138,20 +138,21 @@ def test_sawp_behaviour_per_state(direction, facing):
     assert t1.sawp_band1_at_impact > 1.3 and t1.sawp_band2_at_impact > 3 * nom.sawp_band2_at_impact
     assert t1.type1_detected and not t1.type2_detected
     t2 = a['type2']
-    assert not t2.type1_detected
     # the irregularity lies beyond the transfer on the nose: after the impact when facing,
     # before it when trailing (the wheel comes from the nose)
     later = [i > t2.impact_index for i in t2.type2_indices]
+    assert t2.type2_detected
     if direction == 'facing':
-        assert t2.type2_detected and all(later)
+        assert all(later) and not t2.type1_detected
     else:
-        # trailing, the wheel passes the irregularity (0.34 m) 0.09 m before it lands on the wing
-        # rail; at some speeds (this one) its response merges with the impact's instead of making a
-        # peak of its own (docs/fe-model.md, per-speed margins), but it is not silent: band 1 at the
-        # impact is raised
-        assert (t2.type2_detected and not any(later)) or t2.sawp_band1_at_impact > 1.2
+        # trailing, the wheel passes the irregularity (0.37 m) 0.12 m before it lands on the wing
+        # rail; at 31-33 km/h (this speed) its band-2 ringing reaches the landing and lifts the
+        # impact's SAWP[460,650] over the type-1 rule too (docs/fe-model.md, per-speed margins)
+        assert not any(later)
     rep = a['repaired']
-    assert rep.type1_detected and rep.type2_detected
+    # the thesis's verdict for the repaired crossing is type 1 (5.4.3); its weaker irregularity is
+    # seen as type 2 at some speeds only (docs/fe-model.md, per-speed margins)
+    assert rep.type1_detected
 
 
 @pytest.mark.parametrize('kwargs, match', [

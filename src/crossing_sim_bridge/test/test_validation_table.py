@@ -25,10 +25,21 @@ def test_issue_21_rows_are_present_and_tolerances_at_most_15_percent(rows):
     names = [r.quantity for r in rows]
     for q in ('facing / trailing, first band GWPS, 28 km/h', 'facing / trailing, first band GWPS, 36 km/h',
               'GWPS increase 28->36 km/h, trailing, first band', 'GWPS increase 28->36 km/h, trailing, second band',
-              'GWPS increase 28->36 km/h, facing, second band', 'GWPS peaks 150-800 Hz, 36 km/h trailing'):
+              'GWPS increase 28->36 km/h, facing, second band', 'GWPS peaks 150-800 Hz, 36 km/h trailing',
+              'nominal facing, second band-2 position, 20-45 km/h',
+              'nominal trailing, second band-2 position, 20-45 km/h'):
         assert q in names
     gaps = {f'GWPS increase 28->36 km/h, {d}, {b} band' for d, b in GROWTH_GAPS}
     assert len(gaps) == 1                     # the one row still missed by more than 15 %: docs say why
     for r in rows:
         if ('GWPS' in r.quantity or 'facing / trailing' in r.quantity) and r.quantity not in gaps:
             assert r.tol <= 0.15
+
+
+def test_nominal_passages_have_one_band2_position_in_either_direction(rows):
+    """The lead's decision on issue 21: a second band-2 position of a nominal passage is a model artefact
+    (thesis 5.3.3: one position, its type-2 threshold 0.3 x gamma for both directions)."""
+    for direction in ('facing', 'trailing'):
+        row = next(r for r in rows if r.quantity == f'nominal {direction}, second band-2 position, 20-45 km/h')
+        assert row.tol == 0.0 and row.hi == 0.3
+        assert 0.0 <= row.values[0] < 0.3
