@@ -19,48 +19,48 @@ entries:
 - crossing_type: 54E1-1:9
   direction: facing
   wheel: leading
-  gamma_ref: 431.73310971333336
-  speed_ref_mps: 9.98480669657912
-  exponent: 4.435238743102357
+  gamma_ref: 592.2231932088453
+  speed_ref_mps: 9.984943892967262
+  exponent: 3.9553724246131945
   speed_min_mps: 9.444691037460181
-  speed_max_mps: 10.555810070718948
+  speed_max_mps: 10.556100157249272
   n_references: 2
-  log_rms: 2.398081733190338e-14
-  band2_ratio: 0.4443287574579277
-  band2_log_rms: 0.10734468244609063
+  log_rms: 0.0
+  band2_ratio: 0.4171437091347
+  band2_log_rms: 0.10249834844317274
 - crossing_type: 54E1-1:9
   direction: facing
   wheel: rear
-  gamma_ref: 210.01119312938775
-  speed_ref_mps: 9.984804916838046
-  exponent: 2.288348789118882
-  speed_min_mps: 9.444691037460181
-  speed_max_mps: 10.555806307680243
+  gamma_ref: 297.4133178643033
+  speed_ref_mps: 9.984937787537268
+  exponent: 2.2807855300979947
+  speed_min_mps: 9.444690995236657
+  speed_max_mps: 10.556087295102815
   n_references: 2
-  log_rms: 2.0914668822265654e-14
-  band2_ratio: 0.4067288604427324
-  band2_log_rms: 0.18201313768205996
+  log_rms: 8.881784197001252e-16
+  band2_ratio: 0.3743551183223393
+  band2_log_rms: 0.15109685379606885
 - crossing_type: 54E1-1:9
   direction: trailing
   wheel: leading
-  gamma_ref: 224.23501586914062
-  speed_ref_mps: 10.555979097829518
+  gamma_ref: 262.28875732421875
+  speed_ref_mps: 10.55598973346453
   exponent: 0.0
-  speed_min_mps: 10.555979097829516
-  speed_max_mps: 10.555979097829516
+  speed_min_mps: 10.55598973346453
+  speed_max_mps: 10.55598973346453
   n_references: 1
   log_rms: 0.0
-  band2_ratio: 0.37712808835051576
+  band2_ratio: 0.5397740322557749
   band2_log_rms: 0.0
 - crossing_type: 54E1-1:9
   direction: trailing
   wheel: rear
-  gamma_ref: 181.83024597167972
-  speed_ref_mps: 10.555979134979959
+  gamma_ref: 205.0736236572266
+  speed_ref_mps: 10.555989696314048
   exponent: 0.0
-  speed_min_mps: 10.555979134979959
-  speed_max_mps: 10.555979134979959
+  speed_min_mps: 10.55598969631405
+  speed_max_mps: 10.55598969631405
   n_references: 1
   log_rms: 0.0
-  band2_ratio: 0.13626890845720785
+  band2_ratio: 0.21862628309177917
   band2_log_rms: 0.0

@@ -179,7 +179,8 @@ def test_diff_lists_what_another_version_changed(archive, tmp_path):
     db = tmp_path / 'h.sqlite'
     common = ['--register', tmp / 'reg.csv', '--calibration', CALIBRATION, '--db', db, '--workers', 1]
     assert fleet(bags[0], *common).returncode == 0
-    # the same run with a type 2 threshold (thesis 0.3) no band-2 candidate reaches: only S3 changes
+    # the same run with a type 2 threshold (thesis 0.3) no band-2 candidate reaches: S3's passages and
+    # S2's leading one (type 1 + a second band-2 position in this model) change, S3's verdict only
     params = tmp_path / 'thresholds.yaml'
     params.write_text('detector_node:\n  ros__parameters:\n    type2_band2_threshold: 30.0\n')
     assert fleet(bags[0], *common, '--params', params, '--version-tag', 'type2-30').returncode == 0
@@ -187,12 +188,15 @@ def test_diff_lists_what_another_version_changed(archive, tmp_path):
     proc = fleet('diff', '--db', db, '--from', SOFTWARE_VERSION, '--to', SOFTWARE_VERSION + '+type2-30')
     assert proc.returncode == 0, proc.stderr
     lines = proc.stdout.splitlines()
-    assert lines[0].startswith('2 passages changed') and lines[1].startswith('run\tcrossing\tchannel')
-    assert all(ln.startswith('short-1\tS3\t') and '\tyes -> no\t' in ln for ln in lines[2:4])
-    assert lines[4].startswith('1 crossing verdicts changed') and lines[5].startswith('run\tcrossing\ttime_ns')
-    assert lines[6].startswith('short-1\tS3\t') and '\ttype2 -> nominal\t' in lines[6]   # S1, S2 unchanged
-    assert lines[7].startswith('1 crossing states changed') and lines[9].startswith('S3\ttype2 -> nominal\t')
-    assert len(lines) == 10
+    assert lines[0].startswith('3 passages changed') and lines[1].startswith('run\tcrossing\tchannel')
+    assert sorted(ln.split('\t')[1] for ln in lines[2:5]) == ['S2', 'S3', 'S3']
+    assert all(ln.startswith('short-1\t') and '\tyes -> no\t' in ln for ln in lines[2:5])
+    # S2's verdict stays type 1 (only its confidence rises without the type-2 candidate); S3 changes
+    assert lines[5].startswith('2 crossing verdicts changed') and lines[6].startswith('run\tcrossing\ttime_ns')
+    assert lines[7].startswith('short-1\tS2\t') and '\ttype1 -> type1\t' in lines[7]
+    assert lines[8].startswith('short-1\tS3\t') and '\ttype2 -> nominal\t' in lines[8]   # S1 unchanged
+    assert lines[9].startswith('2 crossing states changed') and lines[11].startswith('S2\ttype1 -> type1\t')
+    assert lines[12].startswith('S3\ttype2 -> nominal\t') and len(lines) == 13
     proc = fleet('diff', '--db', db, '--from', 'nope', '--to', SOFTWARE_VERSION)
     assert proc.returncode == 2 and "no assessments of software version 'nope'" in proc.stderr
 

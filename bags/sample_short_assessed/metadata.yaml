@@ -4,9 +4,9 @@ rosbag2_bagfile_information:
   relative_file_paths:
   - sample_short_assessed_0.mcap
   duration:
-    nanoseconds: 17960937500
+    nanoseconds: 17961093750
   starting_time:
-    nanoseconds_since_epoch: 1772359208367070312
+    nanoseconds_since_epoch: 1772359208366093750
   message_count: 12
   topics_with_message_count:
   - topic_metadata:
@@ -15,7 +15,7 @@ rosbag2_bagfile_information:
       serialization_format: cdr
       offered_qos_profiles:
       - history: keep_last
-        depth: 10
+        depth: 500
         reliability: reliable
         durability: volatile
         deadline:
@@ -37,7 +37,7 @@ rosbag2_bagfile_information:
       serialization_format: cdr
       offered_qos_profiles:
       - history: keep_last
-        depth: 10
+        depth: 500
         reliability: reliable
         durability: volatile
         deadline:
@@ -58,15 +58,15 @@ rosbag2_bagfile_information:
   files:
   - path: sample_short_assessed_0.mcap
     starting_time:
-      nanoseconds_since_epoch: 1772359208367070312
+      nanoseconds_since_epoch: 1772359208366093750
     duration:
-      nanoseconds: 17960937500
+      nanoseconds: 17961093750
     message_count: 12
   custom_data:
     coach: ''
     run_id: sample-short
-    date: '2026-12-15T08:18:51+00:00'
+    date: '2026-12-15T11:13:48+00:00'
     software_version: 0.1.0
     host: vm
-    parameters: '{"inputs": ["raw"], "tool": "crossing-batch"}'
+    parameters: '{"inputs": ["/tmp/i21/regen/raw"], "tool": "crossing-batch"}'
   ros_distro: jazzy

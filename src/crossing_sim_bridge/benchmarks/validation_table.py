@@ -86,7 +86,7 @@ def top_peaks(f: np.ndarray, g: np.ndarray, n: int = 2) -> list[float]:
 #: the type-2 peak's wider tolerance where its speed-dependent interference with the impact's ringing
 #: puts it far below the thesis's 1.8 (docs/fe-model.md, what does not match)
 TYPE2_PEAK_TOL = {36.0: (0.8, 'its response interferes with the impact\'s ringing 490 Hz mode, '
-                              'speed-dependent (docs); detected at every speed 26-40 km/h')}
+                              'speed-dependent (docs); still detected facing at 26-40 km/h')}
 
 #: speeds of the one-band-2-position check on nominal passages (the routes run 20-45 km/h)
 NOMINAL_SPEEDS_KMH = (20.0, 24.0, 28.0, 32.0, 36.0, 40.0, 45.0)
