@@ -31,12 +31,14 @@ from crossing_detector.register import Register
 CONFIG = Path(__file__).resolve().parents[2] / 'crossing_sim_bridge' / 'config'
 PROBES = Path(__file__).resolve().parent / 'routes'
 #: the shipped set, then probe routes unlike it that pass (R 150 m hairpins at 8 m/s with a stand-still
-#: 2 m before a nose; a reversal 70 m after a crossing with a jump during a stop and an outage over
-#: the reversal; running against the polyline, rear first, with a jump during a stop). Probes that
-#: fail are in routes/ and listed in docs/localizer.md.
+#: 2 m before a nose, and with a wheel standing on a nose for 45 s; a reversal 70 m after a crossing
+#: with a jump during a stop and an outage over the reversal; running against the polyline, rear
+#: first, with a jump during a stop; a start in a tunnel, on a straight and on an R 500 m curve).
+#: Probes that fail are in routes/ and listed in docs/localizer.md.
 ROUTES = (CONFIG / 'bench_curves_r190.yaml', CONFIG / 'bench_tunnel_r600.yaml', CONFIG / 'bench_reversal_r2000.yaml',
           PROBES / 'probe_hairpins_r150.yaml', PROBES / 'probe_reversal_jump_r3000.yaml',
-          PROBES / 'probe_reverse_dir_r1500.yaml')
+          PROBES / 'probe_reverse_dir_r1500.yaml', PROBES / 'probe_standstill_on_nose.yaml',
+          PROBES / 'probe_start_in_tunnel.yaml', PROBES / 'probe_curve_tunnel_start.yaml')
 HEADING_ERROR_DEG = 25.0
 TARGET_S = 10.0
 
@@ -150,14 +152,15 @@ def run_route(path: Path, heading_errors: bool = True, heading_error_deg: float 
         consistent = bool(placed[min(int(np.searchsorted(s[:, 0], t_s)), len(ok) - 1)])
         if consistent == ('position_uncertain' in p.flags):
             (over if consistent else under).append((key, round(t_s, 1)))
-        details.append((key, round(t.speed_mps, 1), round((p.first_sample_index + p.impact_index - t.sample_index)
-                                                           / coach.fs * t.speed_mps, 4),
+        # the impact's source sample from its stamp (a window with a `standstill_cut` is not contiguous)
+        impact_sample = round((p.stamp_ns - sc.start_time_ns) * coach.fs / 1e9)
+        offset_m = (impact_sample - t.sample_index) / coach.fs * t.speed_mps
+        details.append((key, round(t.speed_mps, 1), round(offset_m, 4),
                         round(p.position_sigma_m, 2), round(p.alignment_shift_m, 2), p.flags))
         if 'position_uncertain' in p.flags:
             flagged.add(key)
         if 'impact_not_found' in p.flags or 'truncated' in p.flags:
             continue
-        offset_m = (p.first_sample_index + p.impact_index - t.sample_index) / coach.fs * t.speed_mps
         if abs(offset_m) > 0.5:
             continue                 # a window cut at the wrong place is not a found passage
         found.add(key)
