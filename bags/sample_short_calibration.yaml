@@ -19,40 +19,48 @@ entries:
 - crossing_type: 54E1-1:9
   direction: facing
   wheel: leading
-  gamma_ref: 449.2640426226118
-  speed_ref_mps: 9.985168357033086
-  exponent: 4.460988958620862
-  speed_min_mps: 9.444691037355433
-  speed_max_mps: 10.556574770307396
+  gamma_ref: 592.2231932088453
+  speed_ref_mps: 9.984943892967262
+  exponent: 3.9553724246131945
+  speed_min_mps: 9.444691037460181
+  speed_max_mps: 10.556100157249272
   n_references: 2
-  log_rms: 2.4461214127882888e-14
+  log_rms: 0.0
+  band2_ratio: 0.4171437091347
+  band2_log_rms: 0.10249834844317274
 - crossing_type: 54E1-1:9
   direction: facing
   wheel: rear
-  gamma_ref: 213.4880567367259
-  speed_ref_mps: 9.985175149557737
-  exponent: 2.742182886836099
-  speed_min_mps: 9.444698679554214
-  speed_max_mps: 10.556580590885652
+  gamma_ref: 297.4133178643033
+  speed_ref_mps: 9.984937787537268
+  exponent: 2.2807855300979947
+  speed_min_mps: 9.444690995236657
+  speed_max_mps: 10.556087295102815
   n_references: 2
   log_rms: 8.881784197001252e-16
+  band2_ratio: 0.3743551183223393
+  band2_log_rms: 0.15109685379606885
 - crossing_type: 54E1-1:9
   direction: trailing
   wheel: leading
-  gamma_ref: 345.0516662597656
-  speed_ref_mps: 10.555987925907422
+  gamma_ref: 262.28875732421875
+  speed_ref_mps: 10.55598973346453
   exponent: 0.0
-  speed_min_mps: 10.55598792590742
-  speed_max_mps: 10.55598792590742
+  speed_min_mps: 10.55598973346453
+  speed_max_mps: 10.55598973346453
   n_references: 1
   log_rms: 0.0
+  band2_ratio: 0.5397740322557749
+  band2_log_rms: 0.0
 - crossing_type: 54E1-1:9
   direction: trailing
   wheel: rear
-  gamma_ref: 262.5393981933595
-  speed_ref_mps: 10.555978415282539
+  gamma_ref: 205.0736236572266
+  speed_ref_mps: 10.555989696314048
   exponent: 0.0
-  speed_min_mps: 10.555978415282539
-  speed_max_mps: 10.555978415282539
+  speed_min_mps: 10.55598969631405
+  speed_max_mps: 10.55598969631405
   n_references: 1
   log_rms: 0.0
+  band2_ratio: 0.21862628309177917
+  band2_log_rms: 0.0

@@ -21,11 +21,11 @@ import numpy as np
 import scipy.signal as ss
 import yaml
 
-from .contact import hertz_constant
+from .contact import hertz_constant_from_patch
 from .crossing_modes import CrossingModes
 from .fe_model import SimResult, VehicleParams, simulate
 from .geometry import (DIRECTIONS, GRID_M, STATES, CrossingProfile, load_profile_csv,
-                       state_geometry, transfer_position_m, wheel_trajectory)
+                       state_geometry, transfer_position_m, wheel_trajectories)
 from .track import TrackParams, track_modes
 
 __all__ = ['STATES', 'DIRECTIONS', 'FS_HZ', 'DEFAULT_PARAMS', 'PassageResult', 'synthesize_passage',
@@ -47,8 +47,10 @@ def _dataclass_defaults(cls, skip=()) -> dict:
 DEFAULT_PARAMS: dict = {
     'track': _dataclass_defaults(TrackParams),
     'vehicle': _dataclass_defaults(VehicleParams),
-    'contact': {'wheel_radius_m': 0.46, 'rail_transverse_radius_m': 0.1,
-                'wheel_transverse_radius_m': 0.5},
+    # each body's Hertz constant from its contact patch in the thesis's 3-D model (Table 2.1):
+    # wing rail at t2 (74.9 kN, semi-axes 9.0 x 3.3 mm), nose at t4 (167.1 kN, 12.6 x 3.0 mm)
+    'contact': {'wing_patch_force_n': 74.9e3, 'wing_patch_semi_axes_m': [9.0e-3, 3.3e-3],
+                'nose_patch_force_n': 167.1e3, 'nose_patch_semi_axes_m': [12.6e-3, 3.0e-3]},
     'geometry': _dataclass_defaults(CrossingProfile, skip=('degradation',)),
     # degradations per state (thesis 5.2.2 Figure 5.7, 5.4.3 Figure 5.13); see geometry.py
     'states': {
@@ -56,7 +58,7 @@ DEFAULT_PARAMS: dict = {
         'type1': {'wing_loss_m': 0.8e-3, 'nose_loss_m': 1.0e-3, 'nose_loss_at_m': 0.22,
                   'nose_loss_end_m': 0.40},
         'type2': {'irregularity_depth_m': 0.023e-3, 'irregularity_length_m': 0.018,
-                  'irregularity_at_m': 0.38},
+                  'irregularity_at_m': 0.37},
         'repaired': {'wing_loss_m': 0.0, 'nose_loss_m': 0.85e-3, 'nose_loss_at_m': 0.22,
                      'nose_loss_end_m': 0.50, 'irregularity_depth_m': 0.028e-3,
                      'irregularity_length_m': 0.018, 'irregularity_at_m': 0.48},
@@ -73,7 +75,10 @@ class PassageResult:
     aba_mps2: np.ndarray          # vertical ABA at the axle box, float32, upward positive
     contact_force_n: np.ndarray   # normal contact force, float32, same samples
     wheel_position_m: np.ndarray  # wheel position from the nose tip, running direction positive
-    impact_index: int             # sample of the wheel-crossing impact (peak contact force)
+    # the impact (the truth the detector's origin is scored on): the sample of the peak contact
+    # force within 0.3 m of the transfer, where the wheel lands on the nose (facing) or on the wing
+    # rail (trailing, thesis 4.3.2); its time is impact_index / fs_hz, its place impact_position_m
+    impact_index: int
     nose_index: int               # sample where the wheel passes the nose tip
     peak_force_n: float
     static_load_n: float
@@ -81,6 +86,7 @@ class PassageResult:
     speed_mps: float
     direction: str                # 'facing' | 'trailing'
     impact_position_m: float = 0.0  # wheel position at the impact (running direction)
+    impact_rail: str = ''           # body the wheel lands on: 'nose' facing, 'wing_rail' trailing ('' unknown)
 
     def truth(self) -> dict:
         """JSON-able truth, as `crossing-sim passage` writes beside the .npy."""
@@ -90,6 +96,8 @@ class PassageResult:
             'impact_index': int(self.impact_index),
             'nose_index': int(self.nose_index),
             'impact_position_m': float(self.impact_position_m),
+            'impact_time_s': float(self.impact_index / self.fs_hz),
+            'impact_rail': self.impact_rail,
             'peak_contact_force_n': float(self.peak_force_n),
             'static_load_n': float(self.static_load_n),
             'state': self.state,
@@ -174,11 +182,23 @@ def load_params_file(path: str | Path) -> dict:
 
 
 @functools.lru_cache(maxsize=8)
-def _trajectory(geom: CrossingProfile, profile_csv: str) -> tuple[np.ndarray, np.ndarray, float]:
+def _trajectory(geom: CrossingProfile, profile_csv: str
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
     measured = load_profile_csv(profile_csv) if profile_csv else None
     s = np.arange(-30.0, 30.0 + GRID_M / 2, GRID_M)
-    h = wheel_trajectory(geom, s, measured)
-    return s, h, transfer_position_m(geom, measured)
+    h_wing, h_nose = wheel_trajectories(geom, s, measured)
+    return s, h_wing, h_nose, transfer_position_m(geom, measured)
+
+
+def contact_constants(contact: dict) -> tuple[float, float]:
+    """Hertz constants (wing rail, nose) [N/m^1.5] from the `contact` parameter section."""
+    out = []
+    for body in ('wing', 'nose'):
+        axes = contact[f'{body}_patch_semi_axes_m']
+        if len(axes) != 2:
+            raise ValueError(f'contact.{body}_patch_semi_axes_m must be [rolling, lateral] in metres')
+        out.append(hertz_constant_from_patch(contact[f'{body}_patch_force_n'], axes[0], axes[1]))
+    return out[0], out[1]
 
 
 def synthesize_passage(state: str, speed_mps: float, direction: str, params: dict | None = None,
@@ -211,16 +231,16 @@ def synthesize_passage(state: str, speed_mps: float, direction: str, params: dic
     base = CrossingProfile(**prm['geometry'])
     geom = state_geometry(state, base, prm['states'])
     geom.validate()
-    c_h = hertz_constant(**prm['contact'])
+    c_wing, c_nose = contact_constants(prm['contact'])
     num = prm['numerics']
     if not 1 <= num['oversample'] <= 8:
         raise ValueError('numerics.oversample must be an integer in 1..8')
     if num['lead_in_m'] < 0.3:
         raise ValueError('numerics.lead_in_m must be >= 0.3 m (start-up transient)')
-    s_grid, h_grid, transfer_m = _trajectory(geom, prm['profile_csv'])
+    s_grid, h_wing, h_nose, transfer_m = _trajectory(geom, prm['profile_csv'])
     modes = track_modes(tp)
     fs_sim = FS_HZ * num['oversample']
-    sim = simulate(modes, vehicle, cm, c_h, s_grid, h_grid, float(speed_mps), direction,
+    sim = simulate(modes, vehicle, cm, c_wing, c_nose, s_grid, h_wing, h_nose, float(speed_mps), direction,
                    -float(before_m), float(after_m), float(num['lead_in_m']), fs_sim)
     return _to_output(sim, num['oversample'], state, float(speed_mps), direction, vehicle, transfer_m)
 
@@ -246,4 +266,5 @@ def _to_output(sim: SimResult, oversample: int, state: str, speed_mps: float, di
         wheel_position_m=pos.astype(np.float64), impact_index=impact_index, nose_index=nose_index,
         peak_force_n=float(force[impact_index]), static_load_n=float(vehicle.static_load_n),
         state=state, speed_mps=speed_mps, direction=direction,
-        impact_position_m=float(pos[impact_index]))
+        impact_position_m=float(pos[impact_index]),
+        impact_rail='nose' if direction == 'facing' else 'wing_rail')

@@ -11,7 +11,10 @@ from crossing_sim_bridge.synthesis import DEFAULT_PARAMS, STATES, merge_params, 
 from crossing_sim_bridge.track import TrackParams, timoshenko_element, track_modes
 
 SPEED_MPS = 9.0           # 32.4 km/h, inside the 28-40 km/h the detector is calibrated for
-FLAT = {'geometry': {'wing_slope_rad': 1e-9, 'nose_tip_depth_m': 1e-12, 'nose_slope_rad': 1e-9}}
+# a flat rail: no dip, and the wing rail and nose one body for the crossing modes (no load transfer)
+FLAT = {'geometry': {'wing_slope_rad': 1e-9, 'nose_tip_depth_m': 1e-12, 'nose_slope_rad': 1e-9},
+        'crossing_modes': {'wing_shape_ratio': [1.0, 1.0, 1.0, 1.0]},
+        'contact': {'nose_patch_force_n': 74.9e3, 'nose_patch_semi_axes_m': [9.0e-3, 3.3e-3]}}
 
 
 @pytest.fixture(scope='module')
@@ -135,13 +138,21 @@ def test_sawp_behaviour_per_state(direction, facing):
     assert t1.sawp_band1_at_impact > 1.3 and t1.sawp_band2_at_impact > 3 * nom.sawp_band2_at_impact
     assert t1.type1_detected and not t1.type2_detected
     t2 = a['type2']
-    assert t2.type2_detected and not t2.type1_detected
     # the irregularity lies beyond the transfer on the nose: after the impact when facing,
     # before it when trailing (the wheel comes from the nose)
     later = [i > t2.impact_index for i in t2.type2_indices]
-    assert all(later) if direction == 'facing' else not any(later)
+    assert t2.type2_detected
+    if direction == 'facing':
+        assert all(later) and not t2.type1_detected
+    else:
+        # trailing, the wheel passes the irregularity (0.37 m) 0.12 m before it lands on the wing
+        # rail; at 31-33 km/h (this speed) its band-2 ringing reaches the landing and lifts the
+        # impact's SAWP[460,650] over the type-1 rule too (docs/fe-model.md, per-speed margins)
+        assert not any(later)
     rep = a['repaired']
-    assert rep.type1_detected and rep.type2_detected
+    # the thesis's verdict for the repaired crossing is type 1 (5.4.3); its weaker irregularity is
+    # seen as type 2 at some speeds only (docs/fe-model.md, per-speed margins)
+    assert rep.type1_detected
 
 
 @pytest.mark.parametrize('kwargs, match', [
@@ -187,3 +198,22 @@ def test_response_does_not_depend_on_the_window_asked_for():
     ref = b.aba_mps2[lo - shift:hi - shift]
     core = slice(2000, ref.size - 2000)                # away from the resampling filter's edges
     assert np.max(np.abs(a.aba_mps2[lo:hi][core] - ref[core])) < 1e-2 * np.max(np.abs(ref))
+
+
+def test_directions_differ_by_where_the_wheel_lands_not_by_a_factor():
+    """Facing lands on the nose, trailing on the wing rail (thesis 4.3.2). With the defaults the
+    facing band-1 energy at the impact is well above the trailing one; make the two bodies alike
+    (same mode shapes and Hertz constant: nothing distinguishes them) and only the trajectory's own
+    asymmetry (3 mrad wing side, 7 mrad nose side) is left, which favours neither much."""
+    from crossing_detector.assess import sawp_curves
+    alike = {'crossing_modes': {'wing_shape_ratio': [1.0, 1.0, 1.0, 1.0]},
+             'contact': {'nose_patch_force_n': 74.9e3, 'nose_patch_semi_axes_m': [9.0e-3, 3.3e-3]}}
+    ratio = {}
+    for name, prm in (('default', None), ('alike', alike)):
+        b1 = {d: sawp_curves(synthesize_passage('nominal', SPEED_MPS, d, prm, before_m=1.0, after_m=1.0).aba_mps2,
+                             25600.0)[0].max() for d in ('facing', 'trailing')}
+        ratio[name] = b1['facing'] / b1['trailing']
+    assert 0.6 < ratio['alike'] < 1.67
+    assert ratio['default'] > 1.8 * ratio['alike']    # SAWP is power: the thesis's 2.3-3.3x GWPS
+    r = synthesize_passage('nominal', SPEED_MPS, 'trailing', before_m=1.0, after_m=1.0)
+    assert r.truth()['impact_rail'] == 'wing_rail' and r.truth()['impact_time_s'] == r.impact_index / r.fs_hz
