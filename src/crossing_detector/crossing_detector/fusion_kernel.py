@@ -62,11 +62,12 @@ _VEC, _MAT = 'float64[::1]', 'float64[:, ::1]'
 @njit(f'float64({_VEC}, {_MAT}, float64, boolean, float64, float64, float64, float64, float64, float64, float64)',
       cache=True)
 def predict(x: np.ndarray, P: np.ndarray, dd: float, scaled: bool, slack_m: float, curvature_length_m: float,
-            noise_m_per_sqrt_m: float, lateral_noise_m_per_sqrt_m: float, heading_noise_rad_per_sqrt_m: float,
+            noise_m_per_sqrt_m: float, lateral_noise_m_per_sqrt_m: float, heading_var_rad2: float,
             curvature_sigma_per_m: float, scale_noise_per_sqrt_m: float) -> float:
     """The odometer step `dd` [m] (a midpoint arc) on `x` and `P` in place; returns the coherent
     along-track slack after it. `scaled`: a tachometer distance (times the scale state), else
-    distance from GPS speed; `noise_m_per_sqrt_m`: the along-track noise of that source."""
+    distance from GPS speed; `noise_m_per_sqrt_m`: the along-track noise of that source;
+    `heading_var_rad2`: the heading noise of this step (random walk and unseen curves)."""
     psi, kappa = x[PSI], x[KAPPA]
     k = x[SCALE] if scaled else 1.0
     s = k * dd
@@ -99,7 +100,7 @@ def predict(x: np.ndarray, P: np.ndarray, dd: float, scaled: bool, slack_m: floa
     P[N, N] += q_along * cm * cm + q_left * sm * sm
     P[E, N] += q_en
     P[N, E] += q_en
-    P[PSI, PSI] += heading_noise_rad_per_sqrt_m ** 2 * a
+    P[PSI, PSI] += heading_var_rad2
     P[KAPPA, KAPPA] += curvature_sigma_per_m ** 2 * (1.0 - decay ** 2)
     P[SCALE, SCALE] += scale_noise_per_sqrt_m ** 2 * a
     return slack_m + inc
