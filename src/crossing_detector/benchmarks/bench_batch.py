@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[3]
-BASELINE_REV = 'c3bc9be'          # main before the 2nd round of issue-19 speed work (issue 16's filter, windows)
+BASELINE_REV = 'fff0813'          # main with issue 16's second filter round, before this speed work
 
 
 def load_baseline(rev: str, work: Path):
