@@ -54,15 +54,11 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.stats import chi2
 
+from . import fusion_kernel
 from .fusion_config import DEFAULT_FUSION_CONFIG, FusionConfig
+from .fusion_kernel import BE, BN, E, KAPPA, N, NS, PSI, SCALE
 from .geodesy import en_heading_rad, wrap_angle
 from .odometer_history import OdometerHistory
-from .small_linalg import inv_small
-
-E, N, PSI, KAPPA, SCALE, BE, BN = range(7)
-NS = 7
-_EYE = np.eye(NS)
-_EYE.flags.writeable = False
 
 
 @dataclass
@@ -302,11 +298,16 @@ class PositionFilter:
 
     # ---- internals ----------------------------------------------------------------------------
     def _fix_covariance(self, cov_en: np.ndarray | None) -> np.ndarray:
+        """The fix covariance symmetrised, its smaller eigenvalue raised to `min_fix_sigma_m`^2
+        (the 2x2 eigenvalue in closed form: LAPACK's call overhead is most of its cost here)."""
         cfg = self.config
-        if cov_en is None or not np.all(np.isfinite(cov_en)) or np.trace(cov_en) <= 0:
+        a, b, c, d = np.asarray(cov_en, dtype=float).ravel().tolist() if cov_en is not None else (math.nan,) * 4
+        if not math.isfinite(a + b + c + d) or a + d <= 0:
             return np.eye(2) * cfg.default_fix_sigma_m ** 2
-        R = 0.5 * (np.asarray(cov_en, dtype=float) + np.asarray(cov_en, dtype=float).T)
-        return R + np.eye(2) * max(0.0, cfg.min_fix_sigma_m ** 2 - min(np.linalg.eigvalsh(R)))
+        off = 0.5 * (b + c)
+        smallest = 0.5 * (a + d) - math.hypot(0.5 * (a - d), off)
+        raise_by = max(0.0, cfg.min_fix_sigma_m ** 2 - smallest)
+        return np.array([[a + raise_by, off], [off, d + raise_by]])
 
     def _lag_m(self, t_ns: int) -> float:
         """Odometer distance run from `t_ns` to the state's reading (latency of a measurement)."""
@@ -422,59 +423,24 @@ class PositionFilter:
         if tau == 0:
             return
         a = math.exp(-dt / tau)
-        F = _EYE.copy()
-        F[BE, BE] = F[BN, BN] = a
         self.x[BE:BN + 1] *= a
-        self.P = F @ self.P @ F.T
+        # P := F P F' with F the identity but a on the bias states: their rows and columns scaled
+        self.P[BE:BN + 1, :] *= a
+        self.P[:, BE:BN + 1] *= a
         self.P[BE:BN + 1, BE:BN + 1] += (1.0 - a * a) * R_bias
 
     def _predict(self, dd: float) -> None:
+        """The odometer step (`fusion_kernel.predict`: midpoint arc, its noise, the slack)."""
         if dd == 0.0:
             return
         cfg = self.config
         scaled = self.source != 'gps'             # GPS-speed distance is not the wheel's
-        x = self.x
-        psi, kappa = float(x[PSI]), float(x[KAPPA])
-        k = float(x[SCALE]) if scaled else 1.0
-        s = k * dd
-        mid = psi + 0.5 * kappa * s
-        sm, cm = math.sin(mid), math.cos(mid)
-        a = abs(s)
-        decay = math.exp(-a / cfg.curvature_length_m)
-        half_ss = 0.5 * s * s
-        kd = kappa * dd if scaled else 0.0
-        f_es = dd * sm + 0.5 * s * cm * kd if scaled else 0.0
-        f_ns = dd * cm - 0.5 * s * sm * kd if scaled else 0.0
-        F = np.array([[1.0, 0.0, s * cm, half_ss * cm, f_es, 0.0, 0.0],
-                      [0.0, 1.0, -s * sm, -half_ss * sm, f_ns, 0.0, 0.0],
-                      [0.0, 0.0, 1.0, s, kd, 0.0, 0.0],
-                      [0.0, 0.0, 0.0, decay, 0.0, 0.0, 0.0],
-                      [0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0],
-                      [0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0],
-                      [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]])
-        x[E] += s * sm
-        x[N] += s * cm
-        x[PSI] = wrap_angle(psi + kappa * s)
-        x[KAPPA] = kappa * decay
-        P = self.P
-        inc = 0.5 * float(P[PSI, PSI]) * a
-        coherent = (self._slack_m + inc) ** 2 - self._slack_m ** 2
-        self._slack_m += inc
         noise = cfg.odometer_noise_m_per_sqrt_m if scaled else cfg.gps_odometer_noise_m_per_sqrt_m
-        q_along = noise ** 2 * a + coherent
-        q_left = cfg.lateral_noise_m_per_sqrt_m ** 2 * a
-        # P := F P F' + Q; Q: the (along, left) position noise turned to (east, north), heading,
-        # curvature (Gauss-Markov) and scale noise
-        P = F @ P @ F.T
-        q_en = (q_along - q_left) * sm * cm
-        P[E, E] += q_along * sm * sm + q_left * cm * cm
-        P[N, N] += q_along * cm * cm + q_left * sm * sm
-        P[E, N] += q_en
-        P[N, E] += q_en
-        P[PSI, PSI] += cfg.heading_noise_rad_per_sqrt_m ** 2 * a + self._unseen_curve_var(a)
-        P[KAPPA, KAPPA] += cfg.curvature_sigma_per_m ** 2 * (1.0 - decay ** 2)
-        P[SCALE, SCALE] += cfg.scale_noise_per_sqrt_m ** 2 * a
-        self.P = P
+        a = abs((float(self.x[SCALE]) if scaled else 1.0) * dd)   # track run (the kernel's |s|)
+        self._slack_m = fusion_kernel.predict(
+            self.x, self.P, float(dd), scaled, self._slack_m, cfg.curvature_length_m, noise,
+            cfg.lateral_noise_m_per_sqrt_m, cfg.heading_noise_rad_per_sqrt_m ** 2 * a + self._unseen_curve_var(a),
+            cfg.curvature_sigma_per_m, cfg.scale_noise_per_sqrt_m)
 
     def _unseen_curve_var(self, a: float) -> float:
         """Heading variance of `a` more metres of track no fix or course has seen: a curvature of up
@@ -486,16 +452,9 @@ class PositionFilter:
 
     def _update(self, y: np.ndarray, H: np.ndarray, R: np.ndarray, gate2: float,
                 gate_R: np.ndarray | None = None) -> float | None:
-        """Gated Kalman update: None when applied, else the rejected Mahalanobis distance^2."""
-        HPH = H @ self.P @ H.T
-        Sinv = inv_small(HPH + R)
-        G = Sinv if gate_R is None else inv_small(HPH + gate_R)
-        d2 = float(y @ G @ y)
-        if d2 > gate2:
-            return d2
-        K = self.P @ H.T @ Sinv
-        self.x = self.x + K @ y
-        self.x[PSI] = wrap_angle(self.x[PSI])
-        I_KH = _EYE - K @ H
-        self.P = I_KH @ self.P @ I_KH.T + K @ R @ K.T     # Joseph form: stays symmetric positive
-        return None
+        """Gated Kalman update (`fusion_kernel.update`, Joseph form): None when applied, else the
+        rejected Mahalanobis distance^2."""
+        def c(a: np.ndarray) -> np.ndarray:
+            return np.ascontiguousarray(a, dtype=np.float64)
+        d2 = fusion_kernel.update(self.x, self.P, c(y), c(H), c(R), c(R if gate_R is None else gate_R), float(gate2))
+        return None if d2 < 0 else d2

@@ -25,7 +25,7 @@ position sigma above the limit or an impact at the edge of its search range give
 from __future__ import annotations
 
 import math
-from typing import Any, Callable, Iterable, Iterator
+from typing import Any, Callable, Iterable
 
 import numpy as np
 
@@ -120,7 +120,7 @@ class Localizer:
         self._pending.clear()
         return out
 
-    def _process(self, released: Iterator[tuple[int, Any]]) -> list[Passage]:
+    def _process(self, released: Iterable[tuple[int, Any]]) -> list[Passage]:
         out: list[Passage] = []
         for rank, record in released:
             if rank == 0:
