@@ -11,6 +11,10 @@ route, its curves, the 26-40 km/h speed profile and the GPS outage stay. Every s
 suite's tools: `crossing-sim route` (bag + truth + register), `crossing-batch` (localizer and
 detector, --json and --crossings-json), `crossing-score`. The calibration comes from the given
 calibration scenario through `crossing-sim route`, `crossing-batch`, `crossing-calibrate`.
+Both runs of `crossing-batch` get the line's tightest curve (`--min-curve-radius-m`, the localizer's
+`fusion.min_curve_radius_m`, an infrastructure fact like the register): the benchmark line's curves
+are R 1400-2000 m, and with the localizer's default of R 150 m (any line) the 40 s tunnel's
+passages are flagged `position_uncertain` and not assessed (docs/localizer.md).
 It lives in tools/ because it drives both packages (crossing_detector does not import the
 simulation).
 """
@@ -37,11 +41,19 @@ def tool(*cmd) -> str:
     return proc.stdout
 
 
-def calibrate(out: Path, scenario: Path) -> Path:
+def line_params(out: Path, min_curve_radius_m: float) -> Path:
+    """The localizer parameters of the benchmark line (a `--params-file` for crossing-batch)."""
+    path = out / 'line_params.yaml'
+    path.write_text(yaml.safe_dump({'localizer_node': {'ros__parameters': {
+        'fusion': {'min_curve_radius_m': float(min_curve_radius_m)}}}}))
+    return path
+
+
+def calibrate(out: Path, scenario: Path, params: Path) -> Path:
     cal = out / 'calibration.yaml'
     tool('crossing-sim', 'route', scenario, '--bag', out / 'cal_raw', '--register', out / 'cal_register.csv')
     tool('crossing-batch', out / 'cal_raw', '--register', out / 'cal_register.csv', '--run-id', 'calibration',
-         '--out-bag', out / 'cal_passages', '--quiet')
+         '--params', params, '--out-bag', out / 'cal_passages', '--quiet')
     print(tool('crossing-calibrate', '--bag', out / 'cal_passages', '--out', cal), end='')
     return cal
 
@@ -59,15 +71,15 @@ def seed_scenario(out: Path, base: Path, seed: int) -> Path:
     return path
 
 
-def run_seed(out: Path, base: Path, seed: int, calibration: Path) -> dict:
+def run_seed(out: Path, base: Path, seed: int, calibration: Path, params: Path) -> dict:
     d = out / f'seed{seed}'
     d.mkdir(parents=True, exist_ok=True)
     scn = seed_scenario(d, base, seed)
     tool('crossing-sim', 'route', scn, '--bag', d / 'raw', '--truth', d / 'truth.json',
          '--register', d / 'register.csv')
     tool('crossing-batch', d / 'raw', '--register', d / 'register.csv', '--calibration', calibration,
-         '--run-id', f'seed{seed}', '--json', d / 'assessments.json', '--crossings-json', d / 'crossings.json',
-         '--quiet')
+         '--params', params, '--run-id', f'seed{seed}', '--json', d / 'assessments.json',
+         '--crossings-json', d / 'crossings.json', '--quiet')
     tool('crossing-score', '--truth', d / 'truth.json', '--assessments', d / 'assessments.json',
          '--crossings', d / 'crossings.json', '--json', d / 'score.json')
     return json.loads((d / 'score.json').read_text())
@@ -103,14 +115,18 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--scenario', default=str(CONFIG / 'scenario_benchmark.yaml'))
     ap.add_argument('--calibration-scenario', default=str(CONFIG / 'scenario_calibration.yaml'))
     ap.add_argument('--calibration', help='use this calibration file instead of making one')
+    ap.add_argument('--min-curve-radius-m', type=float, default=1000.0,
+                    help="the line's tightest curve for the localizer (fusion.min_curve_radius_m) [m]")
     args = ap.parse_args(argv)
     out = Path(args.out)
     if out.exists() and any(out.iterdir()):
         sys.exit(f'benchmark: {out} is not empty; give a new --out')
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.monotonic()
-    cal = Path(args.calibration) if args.calibration else calibrate(out, Path(args.calibration_scenario).resolve())
-    scores = [run_seed(out, Path(args.scenario).resolve(), s, cal) for s in args.seeds]
+    params = line_params(out, args.min_curve_radius_m)
+    cal = Path(args.calibration) if args.calibration else calibrate(out, Path(args.calibration_scenario).resolve(),
+                                                                    params)
+    scores = [run_seed(out, Path(args.scenario).resolve(), s, cal, params) for s in args.seeds]
     head = f'{"seed":>4} {"wheels found":>12} {"leading FA":>18} {"rear FA":>18} {"crossing FA/100 nom":>20} ' \
            f'{"degraded typed right":>22} {"missed":>6}'
     print(head)
