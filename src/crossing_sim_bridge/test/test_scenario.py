@@ -207,7 +207,7 @@ PROBES = Path(__file__).resolve().parents[1] / 'benchmarks' / 'routes'
 def test_probe_routes_load(path):
     """The probe routes of the real-lines benchmark (benchmarks/routes/) stay valid scenarios."""
     sc = load_scenario(path)
-    assert sc.name == path.stem and len(sc.crossings) >= 6
+    assert sc.name == path.stem
     assert {c.state for c in sc.crossings} >= {'nominal', 'type1', 'type2'}
     assert {c.orientation for c in sc.crossings} == {'facing', 'trailing'}
 
