@@ -61,7 +61,8 @@ class Localizer:
         self.geometry = RegisterPlane(register, self.plane)
         self.filter = PositionFilter(config.fusion)
         self.trigger = PassageTrigger(self.geometry, config.lateral_tolerance_m,
-                                      config.max_heading_error_deg, config.rearm_m)
+                                      config.max_heading_error_deg, config.rearm_m,
+                                      config.fusion.min_curve_radius_m)
         self.ring = AbaRing(config.buffer_s)
         self.stats = LocalizerStats()
         self._find_impact, self._sawp_curves, self._sawp_crest = _impact_tools()

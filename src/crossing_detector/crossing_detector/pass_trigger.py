@@ -16,6 +16,7 @@ import numpy as np
 
 from aba_acquisition.channels import ChannelInfo
 
+from .fusion_config import DEFAULT_FUSION_CONFIG
 from .geodesy import LocalPlane, heading_unit
 from .register import Register
 
@@ -99,8 +100,10 @@ class PassageTrigger:
     CANDIDATE_MARGIN_M = 50.0     # the candidate set is rebuilt after the antenna moved this far
 
     def __init__(self, geometry: RegisterPlane, lateral_tolerance_m: float,
-                 max_heading_error_deg: float, rearm_m: float) -> None:
+                 max_heading_error_deg: float, rearm_m: float,
+                 min_curve_radius_m: float = DEFAULT_FUSION_CONFIG.min_curve_radius_m) -> None:
         self.geometry = geometry
+        self.min_curve_radius_m = min_curve_radius_m   # the line's tightest curve (fusion's)
         self.lateral_tolerance_m = lateral_tolerance_m
         self.max_heading_error_rad = math.radians(max_heading_error_deg)
         self.rearm_m = rearm_m
@@ -136,8 +139,8 @@ class PassageTrigger:
         """Crossings the antenna passed before the position was known (issue 16: a run that starts
         in a tunnel), each with the distance run since (the arc).
 
-        A crossing counts when one circular curve of R >= `MIN_RADIUS_M` (or a straight) joins its
-        through route, either way, to the antenna and its heading (`_on_one_curve`), the arc lying
+        A crossing counts when one circular curve of R >= `min_curve_radius_m` (or a straight) joins
+        its through route, either way, to the antenna and its heading (`_on_one_curve`), the arc lying
         behind the trigger line and within the distance run (`travelled_m` + 3
         `travelled_sigma_m`). Each one is made quiet, so `step` never fires it again. An S-curve
         before the first position is not modelled: its crossings are not found."""
@@ -158,12 +161,11 @@ class PassageTrigger:
             out.append((Triggered(i, direction), arc))
         return sorted(out, key=lambda t: -t[1])            # in the order they were passed
 
-    MIN_RADIUS_M = 150.0          # the tightest curve of a running line
     CURVE_SLACK_RAD = math.radians(2.0)   # register heading, transition curves
 
     def _on_one_curve(self, i: int, dx: float, dy: float, motion_heading_rad: float, reach_m: float,
                       trigger_m: float, sigma_rad: float) -> tuple[str | None, float]:
-        """Whether one circular curve (R >= `MIN_RADIUS_M`) joins crossing `i` (its through route,
+        """Whether one circular curve (R >= `min_curve_radius_m`) joins crossing `i` (its through route,
         either way) to the antenna (its heading), with the antenna `dx, dy` from the nose tip: the
         chord then points half-way between the two headings (within 3 `sigma_rad` + slack) and
         the arc is no longer than the distance run. Returns the direction and the arc length."""
@@ -179,7 +181,7 @@ class PassageTrigger:
             else:
                 radius = chord / (2.0 * math.sin(0.5 * abs(turn)))
                 arc = radius * abs(turn)
-                if radius < self.MIN_RADIUS_M:
+                if radius < self.min_curve_radius_m:
                     continue
             if trigger_m <= arc <= reach_m:
                 return direction, arc
