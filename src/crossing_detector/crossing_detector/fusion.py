@@ -283,6 +283,11 @@ class PositionFilter:
         """The odometer reading the state refers to."""
         return float(self._odo_m if self._d_state is None else self._d_state)
 
+    @property
+    def heading_sigma_rad(self) -> float:
+        """1-sigma uncertainty of the heading."""
+        return math.sqrt(max(float(self.P[PSI, PSI]), 0.0))
+
     def sigma_along_m(self, heading_rad: float, P: np.ndarray | None = None) -> float:
         """1-sigma position uncertainty along a heading (of this state, or of a saved `P`)."""
         e, n = math.sin(heading_rad), math.cos(heading_rad)

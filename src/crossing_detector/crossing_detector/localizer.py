@@ -31,7 +31,7 @@ import numpy as np
 
 from aba_acquisition.channels import Block
 
-from .fusion import PSI, SCALE, PositionFilter
+from .fusion import SCALE, PositionFilter
 from .geodesy import LocalPlane
 from .input_queue import InputQueue
 from .localizer_config import DEFAULT_LOCALIZER_CONFIG, LocalizerConfig
@@ -156,7 +156,7 @@ class Localizer:
         if not self.trigger.idle(f.x, trigger_m, sigma_lat):      # a crossing within reach
             reversal_m = self._reversal_fire_m() if turned else math.inf
             for trig in self.trigger.step(f.x, heading, trigger_m, sigma_lat,
-                                          math.sqrt(max(f.P[PSI, PSI], 0.0)), reversal_m):
+                                          f.heading_sigma_rad, reversal_m):
                 if len(self._pending) >= max(8, len(self.register)):   # bounded: emit, never drop
                     out.extend(self._extract(self._pending.pop(0)))
                 back = trig.on_reversal
@@ -199,7 +199,7 @@ class Localizer:
         travelled = abs(f.odometer_m)                  # the odometer counts from the first reading
         found = self.trigger.passed_behind(
             f.position_en, heading, travelled, self._trigger_m(heading), f.sigma_along_m(heading + math.pi / 2),
-            math.sqrt(max(f.P[PSI, PSI], 0.0)), math.sqrt(max(f.P[SCALE, SCALE], 0.0)) * travelled)
+            f.heading_sigma_rad, math.sqrt(max(f.P[SCALE, SCALE], 0.0)) * travelled)
         stamp_ns = f.state_ns if f.state_ns is not None else self._stream_ns
         for trig, behind_m in found:
             self.stats.before_fix += 1
