@@ -120,6 +120,27 @@ def test_decode_gives_numpy_arrays_and_filters_by_topic_and_time(tmp_path, chunk
     assert info.truncated_files == [] and info.metadata['aba_run']['coach'] == 'coach-7'
 
 
+def test_an_interrupt_while_reading_reaches_the_caller_as_itself(tmp_path, monkeypatch):
+    """Ctrl-C inside a chunk's decompression: the caller gets its KeyboardInterrupt, not a
+    BufferError from closing the memory map while the traceback still holds a view into it."""
+    from aba_acquisition.bag import reader
+    write_run(tmp_path / 'run', chunk_size=150_000)
+    calls = []
+
+    def interrupted(packed, size):
+        calls.append(len(packed))
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+        return reader._zstd(packed, size)
+
+    monkeypatch.setitem(reader._DECOMPRESS, 'zstd', interrupted)
+    got = []
+    with pytest.raises(KeyboardInterrupt):
+        for m in bag.read_messages(tmp_path / 'run'):
+            got.append(m)
+    assert len(calls) == 2 and got     # the first chunk was read, the second interrupted
+
+
 @pytest.mark.parametrize('fraction', [0.0005, 0.13, 0.5, 0.77, 0.97])
 def test_truncated_file_reads_up_to_last_complete_chunk_with_warning(tmp_path, fraction):
     full = tmp_path / 'full.mcap'

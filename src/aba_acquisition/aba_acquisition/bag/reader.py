@@ -269,10 +269,10 @@ def _chunk_records(body: bytes | memoryview, views: bool = False) -> list | None
         at = _CHUNK_FIXED.size + name_len
         compression = bytes(body[_CHUNK_FIXED.size:at]).decode()
         (records_len,) = _U64.unpack_from(body, at)
-        packed = body[at + 8:at + 8 + records_len]
-        if len(packed) != records_len:
-            return None
-        data = _DECOMPRESS[compression](packed, size)
+        with memoryview(body)[at + 8:at + 8 + records_len] as packed:   # released even on interrupt
+            if len(packed) != records_len:
+                return None
+            data = _DECOMPRESS[compression](packed, size)
         if crc and crc32(data) != crc:  # crc 0: written without one, decoding must do
             return None
         return _walk_records(memoryview(data).toreadonly() if views else data)
