@@ -247,6 +247,17 @@ class PositionFilter:
             self._slack_m = 0.0
         return ok
 
+    def restart_from(self, x: np.ndarray, P: np.ndarray, source: str | None) -> None:
+        """Set the state to `x`, `P` (a scratch filter run along a re-traced track, `retrace`),
+        nothing unobserved since."""
+        self.x, self.P, self.source = x.copy(), P.copy(), source
+        self.initialized = True
+        self._slack_m = self._unobserved_m = 0.0
+
+    def dead_reckon(self, dd: float) -> None:
+        """The odometer prediction alone over `dd` odometer metres (negative: back along the track)."""
+        self._predict(dd)
+
     # ---- outputs ------------------------------------------------------------------------------
     @property
     def position_en(self) -> np.ndarray:

@@ -40,6 +40,7 @@ from .localizer_state import FLAGS, INFO_FLAGS, INPUT_KINDS, LocalizerStats, Pen
 from .passage import Passage
 from .pass_trigger import RegisterPlane, PassageTrigger, nose_channels, wheel_positions_m
 from .register import Register
+from .retrace import Retracer
 from .window import AbaRing
 
 GPS_AFTER_ODOMETER_NS = 150_000_000   # > half the span of `OdometerHistory.rate_mps`
@@ -63,6 +64,8 @@ class Localizer:
         self.trigger = PassageTrigger(self.geometry, config.lateral_tolerance_m,
                                       config.max_heading_error_deg, config.rearm_m,
                                       config.fusion.min_curve_radius_m)
+        self.retracer = Retracer(self.geometry, config.fusion, config.lateral_tolerance_m,
+                                 config.max_heading_error_deg, config.rearm_m, config.position_sigma_limit_m)
         self.ring = AbaRing(config.buffer_s)
         self.stats = LocalizerStats()
         self._find_impact, self._sawp_curves, self._sawp_crest = _impact_tools()
@@ -163,6 +166,7 @@ class Localizer:
                 self._pending.append(Pending(trig, -f.motion_sign if back else f.motion_sign, int(stamp_ns),
                                               f.position_en, f.P.copy(), f.odometer_m, f.distance_scale, f.trusted,
                                               since_ns=self._since_ns(back), until_ns=self._turn_ns if back else None))
+                self.retracer.fired(stamp_ns, f.odometer_m, trig)
         return out + self._emit_ready(stamp_ns) if self._pending else out
 
     def _reversal_fire_m(self) -> float:
@@ -184,11 +188,24 @@ class Localizer:
             return
         e, n = self.plane.to_en(r.lat_deg, r.lon_deg)
         cov = None if r.covariance_enu is None else np.asarray(r.covariance_enu, float).reshape(3, 3)[:2, :2]
-        was = self.filter.initialized
+        was, before = self.filter.initialized, self.retracer.before(self.filter)
         self.filter.fix(r.stamp_ns, float(e), float(n), cov)
         if not was and self.filter.initialized and not self._placed_back:
             self._placed_back = True
             self._passed_before_fix()
+        self._place_retraced(before)
+
+    def _place_retraced(self, before: tuple[np.ndarray, float] | None) -> None:
+        """After a GPS update: the crossings found by re-tracing the track after a large correction
+        (`retrace.Retracer`) wait for their ABA like fired ones, placed from the smoothed state at
+        their nose tip; never fed back (the landmark would be carried over the re-traced arc)."""
+        f = self.filter
+        for r in self.retracer.after(f, before, self.trigger, self._trigger_m(f.motion_heading_rad)):
+            self.stats.retraced += 1
+            back = r.stamp_ns < self._turn_ns          # on the run that ended at the latest reversal
+            self._pending.append(Pending(r.trig, r.motion_sign, r.stamp_ns, r.position_en, r.P, r.odometer_m,
+                                          f.distance_scale, r.clear, at_nose_m=r.odometer_m, retraced=True,
+                                          since_ns=self._since_ns(back), until_ns=self._turn_ns if back else None))
 
     def _passed_before_fix(self) -> None:
         """The first fix initialised the filter: the crossings passed before it (a run starting
@@ -204,6 +221,7 @@ class Localizer:
         for trig, behind_m in found:
             self.stats.before_fix += 1
             at_nose_m = f.odometer_m - f.motion_sign * behind_m / f.distance_scale
+            self.retracer.fired(stamp_ns, at_nose_m, trig)
             self._pending.append(Pending(trig, f.motion_sign, int(stamp_ns), f.position_en, f.P.copy(),
                                           f.odometer_m, f.distance_scale, False, before_fix=True,
                                           at_nose_m=at_nose_m))
@@ -212,7 +230,9 @@ class Localizer:
         stamp_ns, v_east_mps, v_north_mps = r.stamp_ns, r.v_east_mps, r.v_north_mps
         self._stream_ns = max(self._stream_ns, int(stamp_ns))
         f = self.filter
+        before = self.retracer.before(f)
         f.velocity(stamp_ns, v_east_mps, v_north_mps)
+        self._place_retraced(before)
         last, self._last_vel_ns = self._last_vel_ns, int(stamp_ns)
         # a tacho at stand-still stamps its readings with its last edge: they wait in the queue, and
         # the input of the stand-still is released in a burst, when the tacho moves again (a reading
@@ -267,6 +287,7 @@ class Localizer:
             'passed_without_aba': self.stats.without_aba,
             'passed_without_nose_channel': self.stats.no_nose_channel,
             'passed_before_fix': self.stats.before_fix,
+            'passed_retraced': self.stats.retraced,
             'impact_feedback_updates': self.stats.feedback,
             'pending': len(self._pending),
             'aba_gaps': self.ring.gaps,
@@ -351,7 +372,7 @@ class Localizer:
             self.last_passage = p
             if found:
                 shifts.append(p.alignment_shift_m)
-        if cfg.impact_feedback and pend.trusted and shifts and max(shifts) - min(shifts) <= cfg.feedback_agreement_m:
+        if cfg.impact_feedback and pend.trusted and not pend.retraced and shifts and max(shifts) - min(shifts) <= cfg.feedback_agreement_m:
             # the antenna was x_now + shift past the nose tip at the snapshot: a surveyed landmark,
             # carried to the current state along the odometer
             along = x_now + float(np.mean(shifts)) + c * k * (f.odometer_m - d_now)

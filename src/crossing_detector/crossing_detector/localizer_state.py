@@ -31,6 +31,7 @@ class Pending:
     at_nose_m: float | None = None   # ... then: the odometer when the antenna passed the nose tip
     since_ns: int = 0             # its window takes samples from here (the latest reversal) ...
     until_ns: int | None = None   # ... to here (fired when the coach turned back: the reversal)
+    retraced: bool = False        # placed by re-tracing the track after a large correction (`retrace`)
 
 
 @dataclass
@@ -41,5 +42,6 @@ class LocalizerStats:
     no_nose_channel: int = 0       # crossings whose nose rail has no instrumented vertical channel
     feedback: int = 0              # impacts used to correct the position
     before_fix: int = 0            # crossings passed before the first fix (placed back when it came)
+    retraced: int = 0              # crossings found by re-tracing the track after a large correction
     fixes_no_fix: int = 0          # NavSatFix with status NO_FIX
     inputs: dict[str, int] = field(default_factory=lambda: dict.fromkeys(INPUT_KINDS, 0))   # received

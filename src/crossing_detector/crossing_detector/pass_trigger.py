@@ -156,10 +156,18 @@ class PassageTrigger:
                                                 math.hypot(heading_sigma_rad, lateral_sigma_m / max(chord, 1.0)))
             if direction is None:
                 continue
-            self._quiet[i] = direction
-            self._armed.pop(i, None)
+            self.mark_passed(Triggered(i, direction))
             out.append((Triggered(i, direction), arc))
         return sorted(out, key=lambda t: -t[1])            # in the order they were passed
+
+    def mark_passed(self, trig: Triggered) -> None:
+        """A passage produced elsewhere (placed back, re-traced): `step` does not fire it again."""
+        self._quiet[trig.index] = trig.direction
+        self._armed.pop(trig.index, None)
+
+    def quiet_for(self, index: int) -> str | None:
+        """The direction crossing `index` fired for and is quiet in, if any."""
+        return self._quiet.get(index)
 
     CURVE_SLACK_RAD = math.radians(2.0)   # register heading, transition curves
 
