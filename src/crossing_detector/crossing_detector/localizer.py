@@ -372,7 +372,8 @@ class Localizer:
             self.last_passage = p
             if found:
                 shifts.append(p.alignment_shift_m)
-        if cfg.impact_feedback and pend.trusted and not pend.retraced and shifts and max(shifts) - min(shifts) <= cfg.feedback_agreement_m:
+        agree = bool(shifts) and max(shifts) - min(shifts) <= cfg.feedback_agreement_m
+        if cfg.impact_feedback and pend.trusted and not pend.retraced and agree:
             # the antenna was x_now + shift past the nose tip at the snapshot: a surveyed landmark,
             # carried to the current state along the odometer
             along = x_now + float(np.mean(shifts)) + c * k * (f.odometer_m - d_now)

@@ -135,7 +135,8 @@ class LocalizerNode(Node):
     def _passage_status(self):
         s = self.core.status()
         values = {k: s[k] for k in ('passages', 'incomplete_passages', 'passed_without_aba',
-                                    'passed_without_nose_channel', 'passed_before_fix', 'passed_retraced', 'pending', 'aba_gaps',
+                                    'passed_without_nose_channel', 'passed_before_fix', 'passed_retraced',
+                                    'pending', 'aba_gaps',
                                     'aba_standstill_dropped_s',
                                     'impact_feedback_updates', *(f'inputs_{k}' for k in INPUT_KINDS))}
         last = self.core.last_passage

@@ -96,7 +96,8 @@ def _state(s_m: float, odometer_m: float, stamp_ns: int, kappa: float) -> GoodSt
     p, h = true_pose(s_m)
     x = np.zeros(NS)
     x[:3], x[3], x[4] = (*p, h), kappa, 1.0
-    return GoodState(x, np.diag([0.25, 0.25, math.radians(0.3) ** 2, 1e-7, 1e-6, 0.5, 0.5]), odometer_m, stamp_ns, 'tacho')
+    P = np.diag([0.25, 0.25, math.radians(0.3) ** 2, 1e-7, 1e-6, 0.5, 0.5])
+    return GoodState(x, P, odometer_m, stamp_ns, 'tacho')
 
 
 def test_the_smoother_is_as_good_as_its_ends_near_them_and_honest_in_between():
@@ -165,8 +166,9 @@ def test_a_tunnel_over_a_tight_curve_loses_no_passage_in_the_localizer_core():
     from crossing_detector.localizer import Localizer, LocalizerConfig
     from crossing_detector.localizer_sim import SimConfig, SimCrossing, SimulatedRun, feed
     from test_localizer import origin_error_m
-    crossings = (SimCrossing(250.0, True, 'left'), SimCrossing(600.0, False, 'right'),
-                 SimCrossing(840.0, True, 'right'), SimCrossing(1000.0, False, 'left'), SimCrossing(1250.0, True, 'left'))
+    crossings = tuple(SimCrossing(s, facing, side) for s, facing, side in (
+        (250.0, True, 'left'), (600.0, False, 'right'), (840.0, True, 'right'), (1000.0, False, 'left'),
+        (1250.0, True, 'left')))
     sc = SimulatedRun(SimConfig(segments=((350.0, 0.0), (650.0, 1 / 250.0), (600.0, 0.0)), crossings=crossings,
                                 speed_mps=20.0, accel_mps2=1.5, out_and_back=False, start_s_m=20.0, end_s_m=1450.0,
                                 outage=(20.0, 32.0), seed=3))
