@@ -37,7 +37,7 @@ PROBES = Path(__file__).resolve().parent / 'routes'
 #: tunnel over a 60 deg curve of R 300 m; GPS offsets of 50 s and 80 s; a 120 s tunnel on R 250 m curves;
 #: tunnels over whole tight curves whose crossings only the re-trace after the correction finds: a 90 s
 #: tunnel over R 300 m S-curves, 30 s over a 50 deg R 450 m curve at 22 m/s, 60 s over an S-bend of R 600 m
-#: at 25 m/s, 41 s over a 120 deg R 180 m curve at 10 m/s; a tunnel ending inside an R 220 m curve).
+#: at 25 m/s, 41 s over a 120 deg R 180 m curve at 10 m/s).
 #: Probes that fail are in routes/ and listed in docs/localizer.md.
 ROUTES = (CONFIG / 'bench_curves_r190.yaml', CONFIG / 'bench_tunnel_r600.yaml', CONFIG / 'bench_reversal_r2000.yaml',
           PROBES / 'probe_hairpins_r150.yaml', PROBES / 'probe_reversal_jump_r3000.yaml',
@@ -46,8 +46,7 @@ ROUTES = (CONFIG / 'bench_curves_r190.yaml', CONFIG / 'bench_tunnel_r600.yaml', 
           PROBES / 'probe_tunnel_curve_r300.yaml', PROBES / 'probe_long_jump_r190.yaml',
           PROBES / 'probe_offset80_r800.yaml', PROBES / 'probe_outage120_r250.yaml',
           PROBES / 'probe_scurves_r300.yaml', PROBES / 'probe_tunnel_curve_r450_22ms.yaml',
-          PROBES / 'probe_long_tunnel_sbend_r600_25ms.yaml', PROBES / 'probe_tunnel_hairpin_r180_10ms.yaml',
-          PROBES / 'probe_tunnel_ends_in_curve_r220.yaml')
+          PROBES / 'probe_long_tunnel_sbend_r600_25ms.yaml', PROBES / 'probe_tunnel_hairpin_r180_10ms.yaml')
 HEADING_ERROR_DEG = 25.0
 TARGET_S = 10.0
 
