@@ -79,6 +79,17 @@ def test_a_corrected_track_passing_no_crossing_finds_none():
     assert _passed(register([400.0, 800.0], side_m=40.0)) == []   # a parallel line 40 m to the side
 
 
+def test_a_crossing_passed_only_within_the_widened_gates_is_ambiguous():
+    path, stamps, xs, Ps = exact_track(200.0, 1000.0)
+    Ps = Ps * (10.0 / 0.3) ** 2                              # a re-traced track of sigma 10 m
+    for side_m, clear in ((0.0, True), (15.0, False)):       # on the line / a line 15 m to the side
+        found = passed_crossings(register([600.0], side_m=side_m), path, stamps, xs, Ps, np.eye(NS), 5.0,
+                                 math.radians(30.0))
+        assert [(r.trig.index, r.clear) for r in found] == [(0, clear)]
+    assert passed_crossings(register([600.0], side_m=40.0), path, stamps, xs, Ps, np.eye(NS), 5.0,
+                            math.radians(30.0)) == []         # beyond 3 sigma
+
+
 def test_odometer_path_spans_the_outage_without_history_and_keeps_a_reversal():
     a = GoodState(np.zeros(NS), np.eye(NS), 100.0, 0, 'tacho')
     b = GoodState(np.zeros(NS), np.eye(NS), 160.0, 6_000_000_000, 'tacho')
