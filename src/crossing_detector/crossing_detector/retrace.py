@@ -23,7 +23,8 @@ import numpy as np
 
 from .fusion import PositionFilter
 from .fusion_kernel import E, N, PSI
-from .pass_trigger import RegisterPlane, Triggered
+from .fusion_config import FusionConfig
+from .pass_trigger import PassageTrigger, RegisterPlane, Triggered
 
 STEP_M = 1.0          # odometer step of the re-traced track
 _EPS = 1e-9           # regularises a covariance block of zero (a state set exactly)
@@ -159,7 +160,7 @@ class Retracer:
     state: the crossings the re-traced track passed that were neither fired nor placed since
     (`fired`) and whose trigger line it passed are returned, each marked passed in the trigger."""
 
-    def __init__(self, geometry: RegisterPlane, filter_config, lateral_tolerance_m: float,
+    def __init__(self, geometry: RegisterPlane, filter_config: FusionConfig, lateral_tolerance_m: float,
                  max_heading_error_deg: float, rearm_m: float, sigma_limit_m: float) -> None:
         self.geometry = geometry
         self.lateral_tolerance_m = lateral_tolerance_m
@@ -184,7 +185,7 @@ class Retracer:
         """What `after` compares with: taken just before a GPS update."""
         return (f.position_en, self._sigma_m(f)) if f.initialized else None
 
-    def after(self, f: PositionFilter, before: tuple[np.ndarray, float] | None, trigger,
+    def after(self, f: PositionFilter, before: tuple[np.ndarray, float] | None, trigger: PassageTrigger,
               trigger_m: float) -> list[Retraced]:
         """After a GPS update: the crossings found by re-tracing, if it is due (else none)."""
         if not f.initialized or f.state_ns is None:
@@ -199,14 +200,15 @@ class Retracer:
         self._good, self._corrected = now, False
         return out
 
-    def _produced(self, a: GoodState, trig: Triggered, trigger) -> bool:
+    def _produced(self, a: GoodState, trig: Triggered, trigger: PassageTrigger) -> bool:
         if trigger.quiet_for(trig.index) == trig.direction:
             return True
         near_m = self.rearm_m
         return any(i == trig.index and d == trig.direction and (t >= a.stamp_ns or abs(o - a.odometer_m) <= near_m)
                    for t, o, i, d in self._fired)
 
-    def _retrace(self, a: GoodState, b: GoodState, f: PositionFilter, trigger, trigger_m: float) -> list[Retraced]:
+    def _retrace(self, a: GoodState, b: GoodState, f: PositionFilter, trigger: PassageTrigger,
+                 trigger_m: float) -> list[Retraced]:
         t, d = f.history.arrays()
         path, stamps = odometer_path(a, b, t, d)
         if path.size < 2:
