@@ -6,38 +6,13 @@ Each body's Hertz constant follows from the contact patch the thesis's 3-D model
 (Table 2.1: semi-axes and normal force on the wing rail before the transfer, on the nose at the
 peak force), by Hertz theory for an elliptic contact (`hertz_constant_from_patch`).
 
-The Hertz constant comes from the wheel rolling radius and the transverse radii of wheel and rail
-head (Hertz theory, elliptic contact, with the Hamrock-Brewe approximations for the elliptic
-integrals). With wheel radius 0.46 m this gives about 90 GN/m^1.5 for a 300 mm rail crown and
-57-75 GN/m^1.5 for a narrow nose (fe-model findings).
+This gives about 97 GN/m^1.5 on the wing rail and 85.5 GN/m^1.5 on the nose.
 """
 from __future__ import annotations
 
 import math
 
 from scipy.special import ellipk
-
-
-def hertz_constant(wheel_radius_m: float, rail_transverse_radius_m: float,
-                   wheel_transverse_radius_m: float = math.inf,
-                   young_pa: float = 210e9, poisson: float = 0.3) -> float:
-    """C_H [N/m^1.5] with F = C_H delta^1.5 for a wheel on a rail head (both steel)."""
-    if wheel_radius_m <= 0 or rail_transverse_radius_m <= 0 or wheel_transverse_radius_m <= 0:
-        raise ValueError('contact radii must be positive')
-    if young_pa <= 0 or not 0 <= poisson < 0.5:
-        raise ValueError('contact: need E > 0 and 0 <= poisson < 0.5')
-    curv_x = 1.0 / wheel_radius_m                                       # rolling direction
-    curv_y = 1.0 / rail_transverse_radius_m + 1.0 / wheel_transverse_radius_m
-    r_big, r_small = 1.0 / min(curv_x, curv_y), 1.0 / max(curv_x, curv_y)
-    r_eq = 1.0 / (curv_x + curv_y)
-    alpha = r_big / r_small
-    k_ell = 1.0339 * alpha ** 0.636                                     # ellipticity a/b
-    e_ell = 1.0003 + 0.5968 / alpha                                     # second elliptic integral
-    f_ell = 1.5277 + 0.6023 * math.log(alpha)                           # first elliptic integral
-    e_prime = young_pa / (1.0 - poisson ** 2)                           # 2 / sum((1-nu^2)/E)
-    # approach delta = F_ell * [ 9/(2 E_ell R) * (W / (pi k E'))^2 ]^(1/3)  =>  W = C_H delta^1.5
-    coef = f_ell * (9.0 / (2.0 * e_ell * r_eq) / (math.pi * k_ell * e_prime) ** 2) ** (1.0 / 3.0)
-    return coef ** -1.5
 
 
 def solve_penetration(delta_free_m: float, compliance_m_per_n: float, c_hertz: float,

@@ -194,20 +194,12 @@ def wheel_trajectories(geom: CrossingProfile, s_m: np.ndarray,
     """The wheel's contact trajectory over each body alone: (wing rail, nose), the height of the
     wheel's lowest point where it just touches that body (-inf where the body is not under it).
 
-    Their maximum is `wheel_trajectory`; where both are close (within the Hertz approach) the
-    wheel is in two-point contact (thesis 2.4.2)."""
+    Their maximum is the trajectory of the wheel on the running surface; where both are close
+    (within the Hertz approach) the wheel is in two-point contact (thesis 2.4.2)."""
     s = np.asarray(s_m, dtype=float)
     wing, nose = body_surfaces(geom, s, measured)
     r, ds = geom.wheel_radius_m, s[1] - s[0]
     return _rolling_envelope(wing, ds, r), _rolling_envelope(nose, ds, r)
-
-
-def wheel_trajectory(geom: CrossingProfile, s_m: np.ndarray,
-                     measured: MeasuredProfile | None = None) -> np.ndarray:
-    """Lowest point of the rolling wheel (its centre height minus R) above each s: the envelope of
-    a circle of radius R rolling on the running surface, sampled on the grid s_m (evenly spaced)."""
-    s = np.asarray(s_m, dtype=float)
-    return _rolling_envelope(running_surface(geom, s, measured), s[1] - s[0], geom.wheel_radius_m)
 
 
 def transfer_position_m(geom: CrossingProfile, measured: MeasuredProfile | None = None) -> float:

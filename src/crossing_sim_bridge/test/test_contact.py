@@ -3,13 +3,7 @@ import math
 
 import pytest
 
-from crossing_sim_bridge.contact import hertz_constant, hertz_constant_from_patch, solve_penetration
-
-
-def test_hertz_constant_in_the_expected_range():
-    # fe-model findings: ~94 GN/m^1.5 for a 300 mm crown, 57-75 GN/m^1.5 for 20-100 mm
-    assert 85e9 < hertz_constant(0.46, 0.3) < 105e9
-    assert 55e9 < hertz_constant(0.46, 0.02) < hertz_constant(0.46, 0.1) < 78e9
+from crossing_sim_bridge.contact import hertz_constant_from_patch, solve_penetration
 
 
 @pytest.mark.parametrize('free, s', [(1e-4, 1e-9), (3e-4, 5e-10), (2e-5, 2e-9)])
@@ -26,12 +20,20 @@ def test_loss_of_contact_gives_zero():
     assert solve_penetration(0.0, 1e-9, 7e10, 1e-5) == 0.0
 
 
-def test_bad_radii():
+def test_bad_patch_and_material():
     with pytest.raises(ValueError):
-        hertz_constant(0.0, 0.3)
+        hertz_constant_from_patch(74.9e3, 0.0, 3.3e-3)
     with pytest.raises(ValueError):
-        hertz_constant(0.46, 0.3, poisson=0.7)
-    assert math.isfinite(hertz_constant(0.46, 0.3, wheel_transverse_radius_m=math.inf))
+        hertz_constant_from_patch(74.9e3, 9.0e-3, 3.3e-3, poisson=0.7)
+    with pytest.raises(ValueError):
+        hertz_constant_from_patch(74.9e3, 9.0e-3, 3.3e-3, young_pa=0.0)
+
+
+def test_larger_patch_for_the_same_force_is_softer():
+    """Same force on a larger ellipse: smaller approach, so a larger C_H (delta ~ p0 b)."""
+    small = hertz_constant_from_patch(80e3, 8e-3, 3e-3)
+    large = hertz_constant_from_patch(80e3, 12e-3, 4.5e-3)
+    assert math.isfinite(small) and large > small
 
 
 def test_hertz_constant_from_a_circular_patch_matches_hertz_theory():

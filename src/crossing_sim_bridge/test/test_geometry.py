@@ -7,10 +7,16 @@ import pytest
 
 from crossing_sim_bridge.geometry import (CrossingProfile, Degradation, load_profile_csv,
                                           running_surface, state_geometry, transfer_position_m,
-                                          wheel_trajectories, wheel_trajectory)
+                                          wheel_trajectories)
 from crossing_sim_bridge.synthesis import DEFAULT_PARAMS, synthesize_passage
 
 DATA = Path(__file__).parent / 'data'
+
+
+def _wheel_on_surface(g: CrossingProfile, s: np.ndarray) -> np.ndarray:
+    """The wheel's trajectory over the running surface: it rolls on the higher body."""
+    hw, hn = wheel_trajectories(g, s)
+    return np.maximum(hw, hn)
 
 
 def test_nominal_transfer_is_a_quarter_metre_after_the_tip():
@@ -21,7 +27,7 @@ def test_wheel_envelope_never_penetrates_and_touches_the_surface():
     g = CrossingProfile()
     s = np.arange(-1.0, 1.0, 2.5e-4)
     surf = running_surface(g, s)
-    h = wheel_trajectory(g, s)
+    h = _wheel_on_surface(g, s)
     assert np.all(h >= surf - 1e-12)
     assert np.median(h - surf) < 1e-9                    # rolls on the surface almost everywhere
     i = np.argmin(np.abs(s - 0.25))                      # bridges the kink at the transfer
@@ -33,7 +39,7 @@ def test_type1_moves_the_transfer_forward_and_deepens_the_dip():
     t1 = state_geometry('type1', base, DEFAULT_PARAMS['states'])
     assert transfer_position_m(t1) > transfer_position_m(base) + 0.02
     s = np.arange(-0.5, 1.0, 2.5e-4)
-    assert wheel_trajectory(t1, s).min() < wheel_trajectory(base, s).min() - 3e-4
+    assert _wheel_on_surface(t1, s).min() < _wheel_on_surface(base, s).min() - 3e-4
 
 
 def test_type2_irregularity_is_local_beyond_a_third_of_a_metre():
@@ -74,11 +80,16 @@ def test_measured_profile_csv(tmp_path):
         load_profile_csv(mm)
 
 
-def test_body_trajectories_envelope_is_the_wheel_trajectory_and_cross_at_the_transfer():
+def test_body_trajectories_lie_on_their_bodies_and_cross_at_the_transfer():
     g = CrossingProfile()
     s = np.arange(-0.5, 1.0, 2.5e-4)
     hw, hn = wheel_trajectories(g, s)
-    assert np.allclose(np.maximum(hw, hn), wheel_trajectory(g, s))
+    wing, nose = g.profiles(s)
+    assert np.all(hw >= wing - 1e-12)                     # never inside the body it rolls on
+    on = s > 0.05
+    assert np.all(hn[on] >= nose[on] - 1e-12)
+    # and touches it: on a slope theta the lowest point of the circle lies R theta^2 / 2 above it
+    assert np.median(hw - wing) < 0.46 * 3e-3 ** 2
     assert np.all(np.isneginf(hn[s < -0.07]))            # no nose under the wheel before the tip
     cross = s[np.nonzero(np.diff(np.sign(hn - hw)) > 0)[0][0]]
     assert cross == pytest.approx(transfer_position_m(g), abs=0.01)   # wing rail -> nose
