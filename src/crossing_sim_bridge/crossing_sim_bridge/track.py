@@ -219,14 +219,16 @@ def _modes_below(k: sp.csr_matrix, m: sp.csr_matrix, lam_max: float) -> tuple[np
     """All eigenpairs K v = lam M v with lam < lam_max, M-normalised, ascending.
 
     Shift-invert Lanczos (ARPACK) from just below zero, asking for more pairs until the largest
-    one found lies above lam_max; small models use dense LAPACK."""
+    one found lies above lam_max; small models use dense LAPACK. The Lanczos start vector is fixed
+    (ARPACK's default is random), so every process computes the same modes to the last bit and a
+    passage is bit-identical whichever process synthesizes it (the passage cache relies on it)."""
     n = k.shape[0]
     if n <= 600:
         return sla.eigh(k.toarray(), m.toarray(), subset_by_value=(-np.inf, lam_max))
     want = 256
     while True:
         want = min(want, n - 2)
-        vals, vecs = spla.eigsh(k.tocsc(), k=want, M=m.tocsc(), sigma=-1.0, which='LM')
+        vals, vecs = spla.eigsh(k.tocsc(), k=want, M=m.tocsc(), sigma=-1.0, which='LM', v0=np.ones(n))
         order = np.argsort(vals)
         vals, vecs = vals[order], vecs[:, order]
         if vals[-1] >= lam_max or want == n - 2:

@@ -8,7 +8,7 @@ import pytest
 import yaml
 
 from crossing_sim_bridge.synthesis import DEFAULT_PARAMS, STATES, merge_params, synthesize_passage
-from crossing_sim_bridge.track import TrackParams, timoshenko_element, track_modes
+from crossing_sim_bridge.track import TrackParams, _modes_below, assemble, timoshenko_element, track_modes
 
 SPEED_MPS = 9.0           # 32.4 km/h, inside the 28-40 km/h the detector is calibrated for
 # a flat rail: no dip, and the wing rail and nose one body for the crossing modes (no load transfer)
@@ -107,6 +107,17 @@ def test_deterministic():
     assert np.array_equal(a.aba_mps2, b.aba_mps2)
     assert a.impact_index == b.impact_index
     assert a.impact_position_m < 0                      # trailing: impact before the nose tip
+
+
+def test_track_modes_are_the_same_to_the_last_bit_on_every_computation():
+    """ARPACK starts from a random vector unless given one: with it fixed, a second computation (in
+    this or any other process) gives the same modes, so cached and fresh passages are identical."""
+    k, m, _, _ = assemble(TrackParams(n_bays=16))
+    assert k.shape[0] > 600                              # the Lanczos path, not dense LAPACK
+    lam = (2 * math.pi * 2000.0) ** 2
+    v1, s1 = _modes_below(k, m, lam)
+    v2, s2 = _modes_below(k, m, lam)
+    assert v1.size > 10 and np.array_equal(v1, v2) and np.array_equal(s1, s2)
 
 
 def test_flat_track_static_load_and_no_spurious_band_energy(facing):
