@@ -83,10 +83,11 @@ def top_peaks(f: np.ndarray, g: np.ndarray, n: int = 2) -> list[float]:
     return sorted(float(f[k]) for k in sorted(idx, key=lambda k: -g[k])[:n])
 
 
-#: the type-2 peak's wider tolerance where its speed-dependent interference with the impact's ringing
-#: puts it far below the thesis's 1.8 (docs/fe-model.md, what does not match)
-TYPE2_PEAK_TOL = {36.0: (0.8, 'its response interferes with the impact\'s ringing 490 Hz mode, '
-                              'speed-dependent (docs); still detected facing at 26-40 km/h')}
+#: the type-2 peak's wider tolerance at 36 km/h: the thesis's 1.8 was measured at 26-28 km/h (5.3); at
+#: 36 km/h the peak is normalized by a gamma ~1.6x larger while the irregularity's own band-2 response
+#: hardly grows, and its excitation V/L (18 mm: 432 -> 556 Hz) moves through band 2 (docs/fe-model.md)
+TYPE2_PEAK_TOL = {36.0: (0.8, 'thesis value measured at 26-28 km/h (5.3); gamma grows ~1.6x to 36 km/h, '
+                              'the irregularity response does not (docs); still detected')}
 
 #: speeds of the one-band-2-position check on nominal passages (the routes run 20-45 km/h)
 NOMINAL_SPEEDS_KMH = (20.0, 24.0, 28.0, 32.0, 36.0, 40.0, 45.0)
