@@ -131,7 +131,7 @@ def update(x: np.ndarray, P: np.ndarray, y: np.ndarray, H: np.ndarray, R: np.nda
     PHt = _mul_t(P, H)
     HPH = _mul(H, PHt)
     Sinv = _inv_small(HPH + R)
-    G = _inv_small(HPH + gate_R)
+    G = Sinv if np.array_equal(gate_R, R) else _inv_small(HPH + gate_R)   # gated by R itself: one inversion
     d2 = 0.0
     for i in range(y.shape[0]):
         for j in range(y.shape[0]):

@@ -16,6 +16,7 @@ import mmap
 import os
 import re
 import struct
+import threading
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -299,8 +300,14 @@ def _walk_records(data: bytes | memoryview) -> list | None:
     return out
 
 
+_ZSTD = threading.local()   # one decompressor per thread, reused for every chunk (it is not thread-safe)
+
+
 def _zstd(packed: bytes, size: int) -> bytes:
-    return zstandard.ZstdDecompressor().decompress(packed, max_output_size=size)
+    d = getattr(_ZSTD, 'd', None)
+    if d is None:
+        d = _ZSTD.d = zstandard.ZstdDecompressor()
+    return d.decompress(packed, max_output_size=size)
 
 
 def _lz4(packed: bytes, size: int) -> bytes:
