@@ -116,6 +116,7 @@ class LazyBlock(Block):
         self.sequence, self.first_sample_index, self.sample_rate_hz, self.stamp_ns = header
         self.channels = template.channels
         self._shape = template.data.shape
+        self._n = int(self._shape[1])
         self._cdr, self._offset = cdr, data_offset
         n_ch = self._shape[0]
         self.clipped = np.frombuffer(cdr, dtype=bool, count=n_ch, offset=len(cdr) - n_ch).copy()
@@ -130,7 +131,7 @@ class LazyBlock(Block):
 
     @property
     def n_samples(self) -> int:
-        return int(self._shape[1])
+        return self._n
 
 
 @dataclass

@@ -152,7 +152,7 @@ class PositionFilter:
         Returns 'initialized', 'accepted', 'rejected', 'reset' or 'waiting' (heading not yet known)."""
         z = np.array([east_m, north_m], dtype=float)
         R = self._fix_covariance(cov_en)
-        if not np.all(np.isfinite(z)):
+        if not (math.isfinite(z[0]) and math.isfinite(z[1])):
             self.stats.fixes_ignored += 1
             return 'ignored'
         if not self.initialized:
@@ -291,8 +291,8 @@ class PositionFilter:
     def sigma_along_m(self, heading_rad: float, P: np.ndarray | None = None) -> float:
         """1-sigma position uncertainty along a heading (of this state, or of a saved `P`)."""
         e, n = math.sin(heading_rad), math.cos(heading_rad)
-        P = self.P if P is None else P
-        return math.sqrt(max(float(P[0, 0] * e * e + 2.0 * P[0, 1] * e * n + P[1, 1] * n * n), 0.0))
+        item = (self.P if P is None else P).item     # Python floats: no NumPy scalar arithmetic
+        return math.sqrt(max(item(0, 0) * e * e + 2.0 * item(0, 1) * e * n + item(1, 1) * n * n, 0.0))
 
     def outage_s(self, now_ns: int | None = None) -> float:
         """Time since the latest accepted fix (stream time), inf before the first."""

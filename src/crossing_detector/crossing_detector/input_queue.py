@@ -52,7 +52,10 @@ class InputQueue:
                 k = first
             if silent_before <= k < watermark:
                 watermark = k
-        return self.release(max(watermark - 1, silent_before))
+        up_to = watermark - 1 if watermark - 1 > silent_before else silent_before
+        if self._heap[0][0] > up_to and len(self._heap) <= self.max_queued:
+            return []                     # nothing due (most pushes): no call into `release`
+        return self.release(up_to)
 
     def release(self, up_to_ns: int | None) -> list[tuple[int, Any]]:
         """The queued inputs with keys up to `up_to_ns` (all of them for None), taken off the queue."""

@@ -93,7 +93,8 @@ class Localizer:
         kind = type(record)
         if kind is TachoInput:
             key, rank = record.stamp_ns, 0
-            self._tacho_key_ns = max(self._tacho_key_ns, record.stamp_ns)
+            if record.stamp_ns > self._tacho_key_ns:
+                self._tacho_key_ns = record.stamp_ns
         elif kind is FixInput:
             key, rank = record.stamp_ns + GPS_AFTER_ODOMETER_NS, 1
         elif kind is VelocityInput:

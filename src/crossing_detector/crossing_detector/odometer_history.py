@@ -9,12 +9,14 @@ class OdometerHistory:
     """The latest `size` (stamp_ns, signed odometer distance) pairs: distance at any recent time.
 
     Kept contiguous in a buffer of twice the size (compacted when it fills), so reading the
-    history in time order is a view, not a gather."""
+    history in time order is a view, not a gather; the stamps are kept as float64 too (what
+    `np.interp` reads), so a lookup converts no array."""
 
     def __init__(self, size: int) -> None:
         self.size = size
         self._t = np.zeros(2 * size, dtype=np.int64)
         self._d = np.zeros(2 * size, dtype=np.float64)
+        self._tf = np.zeros(2 * size, dtype=np.float64)   # _t as float64
         self._lo = 0              # first valid entry
         self._hi = 0              # next write position
         self._latest: tuple[int, float] = (0, 0.0)
@@ -28,8 +30,10 @@ class OdometerHistory:
             keep = self.size - 1
             self._t[:keep] = self._t[self._hi - keep:self._hi]
             self._d[:keep] = self._d[self._hi - keep:self._hi]
+            self._tf[:keep] = self._tf[self._hi - keep:self._hi]
             self._lo, self._hi = 0, keep
         self._t[self._hi] = t_ns
+        self._tf[self._hi] = self._t[self._hi]
         self._d[self._hi] = d_m
         self._hi += 1
         self._lo = max(self._lo, self._hi - self.size)
@@ -68,9 +72,9 @@ class OdometerHistory:
         q = np.asarray(t_ns, dtype=np.int64)
         if t.size == 0:
             raise ValueError('no odometer data yet')
-        out = np.interp(q.astype(np.float64), t.astype(np.float64), d)
+        out = np.interp(q.astype(np.float64), self._tf[self._lo:self._hi], d)
         after = q > t[-1]
-        if np.any(after):
+        if after.any():
             rate = self.rate_mps() if self.speed_mps is None else self.speed_mps
             out = np.where(after, d[-1] + rate * (q - t[-1]) * 1e-9, out)
         return out
@@ -81,8 +85,9 @@ class OdometerHistory:
         t, d = self.arrays()
         if t.size == 0:
             raise ValueError('no odometer data yet')
+        tf = self._tf[self._lo:self._hi]
         if d[-1] < d[0]:
-            t, d = t[::-1], d[::-1]
+            t, d, tf = t[::-1], d[::-1], tf[::-1]
         if np.any(np.diff(d) < 0):                # reversed within the history: no unique answer
             return int(t[0] if t[0] < t[-1] else t[-1])
-        return int(np.interp(distance_m, d, t.astype(np.float64)))
+        return int(np.interp(distance_m, d, tf))

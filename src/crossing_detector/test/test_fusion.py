@@ -283,6 +283,22 @@ def test_odometer_history_is_a_bounded_ring():
     assert h.distance_at(np.array([10**9]))[0] == 19.0
 
 
+def test_odometer_history_lookups_equal_interpolation_of_its_stamps():
+    """distance_at / time_at over the kept float64 stamps equal np.interp over the stamps
+    converted at the call, through several compactions, with stamps in ns since the epoch."""
+    rng = np.random.default_rng(7)
+    h = OdometerHistory(16)
+    t_ns = 1_775_000_000_000_000_000 + np.cumsum(rng.integers(1, 40_000_000, 100))
+    d_m = np.cumsum(rng.uniform(0.0, 0.5, 100))
+    for k in range(100):
+        h.append(int(t_ns[k]), float(d_m[k]))
+        t, d = h.arrays()
+        q = np.sort(rng.integers(int(t[0]) - 10**8, int(t[-1]), 5))
+        assert np.array_equal(h.distance_at(q), np.interp(q.astype(np.float64), t.astype(np.float64), d))
+        target = float(rng.uniform(d[0], d[-1]))
+        assert h.time_at(target) == int(np.interp(target, d, t.astype(np.float64)))
+
+
 @pytest.mark.parametrize('bad', [dict(step_gate_factor=0.5), dict(max_gps_jump_s=0.0), dict(course_reset_count=0)])
 def test_recovery_settings_are_validated(bad):
     with pytest.raises(ValueError, match=next(iter(bad))):
@@ -338,5 +354,11 @@ def test_compiled_update_is_the_joseph_form_kalman_update():
             gx, gP = x.copy(), P.copy()
             assert math.isclose(fusion_kernel.update(gx, gP, y, H, R, 2 * R, d2 * 0.999), d2, rel_tol=1e-10)
             assert np.array_equal(gx, x) and np.array_equal(gP, P)
+            d2_own = float(y @ np.linalg.inv(S) @ y)          # gated by R itself (one inversion)
+            assert math.isclose(fusion_kernel.update(x.copy(), P.copy(), y, H, R, R.copy(), d2_own * 0.999),
+                                d2_own, rel_tol=1e-10)
+            gx, gP = x.copy(), P.copy()
+            assert fusion_kernel.update(gx, gP, y, H, R, R.copy(), d2_own * 1.001) == -1.0
+            assert np.allclose(gx, want_x, rtol=1e-10, atol=1e-12) and np.allclose(gP, want_P, rtol=1e-10, atol=1e-12)
         F = rng.normal(size=(7, 7))
         assert np.allclose(fusion_kernel._fpft(F, P), F @ P @ F.T, rtol=1e-12, atol=1e-12)
