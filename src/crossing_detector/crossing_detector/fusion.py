@@ -318,11 +318,11 @@ class PositionFilter:
         """Odometer distance run from `t_ns` to the state's reading (latency of a measurement)."""
         if len(self.history) == 0 or self._d_state is None:
             return 0.0
-        return float(self._d_state - self.history.distance_at(int(t_ns)))
+        return self._d_state - self.history.distance_at_one(int(t_ns))
 
     def _try_initialize(self, t_ns: int, z: np.ndarray, R: np.ndarray) -> str:
         cfg = self.config
-        odo = float(self.history.distance_at(int(t_ns))) if len(self.history) else 0.0
+        odo = self.history.distance_at_one(int(t_ns)) if len(self.history) else 0.0
         heading = None
         course = self._pending_course
         if course is not None and abs(course[0] - t_ns) < 2_000_000_000:

@@ -62,7 +62,7 @@ class OdometerHistory:
         t0 = max(t1 - span_ns, int(t[0]))
         if t1 <= t0:
             return 0.0
-        d0, d1 = np.interp([t0, t1], t, d)
+        d0, d1 = np.interp([t0, t1], self._tf[self._lo:self._hi], d)
         return float((d1 - d0) / ((t1 - t0) * 1e-9))
 
     def distance_at(self, t_ns) -> np.ndarray:
@@ -78,6 +78,26 @@ class OdometerHistory:
             rate = self.rate_mps() if self.speed_mps is None else self.speed_mps
             out = np.where(after, d[-1] + rate * (q - t[-1]) * 1e-9, out)
         return out
+
+    def distance_at_one(self, t_ns: int) -> float:
+        """`distance_at` of one stamp, in scalar arithmetic (a GPS measurement's latency): the
+        same value, np.interp's formula on the same float64 stamps, without its array overhead."""
+        if self._hi == self._lo:
+            raise ValueError('no odometer data yet')
+        t_last = int(self._t[self._hi - 1])
+        if t_ns > t_last:
+            rate = self.rate_mps() if self.speed_mps is None else self.speed_mps
+            return float(self._d[self._hi - 1]) + rate * (t_ns - t_last) * 1e-9
+        tf = self._tf[self._lo:self._hi]
+        x = float(t_ns)
+        j = self._lo + int(tf.searchsorted(x, 'right')) - 1      # tf[j] <= x < tf[j + 1]
+        if j < self._lo:
+            return float(self._d[self._lo])
+        x0, d0 = float(self._tf[j]), float(self._d[j])
+        if j == self._hi - 1 or x0 == x:
+            return d0
+        x1, d1 = float(self._tf[j + 1]), float(self._d[j + 1])
+        return (d1 - d0) / (x1 - x0) * (x - x0) + d0
 
     def time_at(self, distance_m: float) -> int:
         """Stamp at which the odometer read `distance_m` (a run in one direction: the history is

@@ -294,7 +294,13 @@ def test_odometer_history_lookups_equal_interpolation_of_its_stamps():
         h.append(int(t_ns[k]), float(d_m[k]))
         t, d = h.arrays()
         q = np.sort(rng.integers(int(t[0]) - 10**8, int(t[-1]), 5))
-        assert np.array_equal(h.distance_at(q), np.interp(q.astype(np.float64), t.astype(np.float64), d))
+        want = np.interp(q.astype(np.float64), t.astype(np.float64), d)
+        assert np.array_equal(h.distance_at(q), want)
+        assert [h.distance_at_one(int(s)) for s in q] == want.tolist()
+        assert [h.distance_at_one(int(s)) for s in t[[0, -1]]] == d[[0, -1]].tolist()   # at the ends
+        h.speed_mps = 2.0                                                  # after the end: extrapolated
+        assert h.distance_at_one(int(t[-1]) + 10**8) == h.distance_at(np.array([int(t[-1]) + 10**8]))[0]
+        h.speed_mps = None
         target = float(rng.uniform(d[0], d[-1]))
         assert h.time_at(target) == int(np.interp(target, d, t.astype(np.float64)))
 
