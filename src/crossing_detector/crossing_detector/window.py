@@ -12,6 +12,8 @@ no measurement gap: `held` leaves them out and `cuts_in` reports where the signa
 """
 from __future__ import annotations
 
+import bisect
+import itertools
 from collections import deque
 from dataclasses import dataclass
 from typing import Callable
@@ -165,7 +167,12 @@ class AbaRing:
         data = np.zeros(n, dtype=np.float32)
         have = np.zeros(n, dtype=bool)
         clipped = False
-        for b in self._blocks:
+        # the blocks are in sample order without overlap (`push` clears the ring on a restart):
+        # start at the last one beginning at or before the cut, stop at the first one after it
+        first = bisect.bisect_right([b.first_sample_index for b in self._blocks], start_index) - 1
+        for b in itertools.islice(self._blocks, max(first, 0), None):
+            if b.first_sample_index >= stop_index:
+                break
             lo, hi = max(start_index, b.first_sample_index), min(stop_index, b.end_sample_index)
             if lo >= hi:
                 continue

@@ -54,3 +54,30 @@ def test_span_holds_every_sample_in_the_interval(seed):
         if hit.size:
             assert i0 <= hit[0] and hit[-1] < i1, (lo, hi, i0, i1, hit[0], hit[-1])
         assert ring.start_index <= i0 <= i1 <= ring.end_index
+
+
+@pytest.mark.parametrize('seed', range(3))
+def test_cut_equals_the_samples_of_every_block_it_overlaps(seed):
+    """`AbaRing.cut` (which visits only the blocks around the range) against a brute-force lookup
+    of every sample index in every buffered block: values, missing count (gaps, evicted, beyond
+    the end) and clipping, for ranges anywhere in and around the ring."""
+    rng = np.random.default_rng(seed)
+    ring, first = AbaRing(3.0), 0
+    for i in range(12):
+        n = int(rng.integers(200, 900))
+        if i in (3, 8):
+            first += int(rng.integers(1, 500))            # gaps in the sample index
+        ring.push(Block(sequence=i, first_sample_index=first, sample_rate_hz=FS, stamp_ns=int(first * 1e9 / FS),
+                        channels=CH, data=rng.normal(size=(1, n)).astype(np.float32),
+                        clipped=np.array([i == 9])))
+        first += n
+    held = {b.first_sample_index + k: (float(b.data[0, k]), bool(b.clipped[0]))
+            for b in ring._blocks for k in range(b.n_samples)}
+    for _ in range(60):
+        a = int(rng.integers(ring.start_index - 300, ring.end_index + 300))
+        b = a + int(rng.integers(0, 2000))
+        cut = ring.cut(CH[0].name, a, b)
+        want = [held.get(i, (0.0, False)) for i in range(a, b)]
+        assert cut.data.tolist() == [v for v, _ in want]
+        assert cut.missing == sum(i not in held for i in range(a, b))
+        assert cut.clipped == any(c for _, c in want)
