@@ -5,7 +5,8 @@ multiple of real time, against a named baseline: the same package at another git
 other names. Also checks that both give the same passages: every field, strings
 and integers (sample indices, flags) equal, floats and arrays within `--tolerance` (default 1e-9:
 the filter inverts its 1x1/2x2 innovation covariances in closed form, which rounds the last bits
-differently from LAPACK), and prints where the time goes (cProfile, top functions by own time).
+differently from LAPACK), and prints where the time goes: the stages timed alone (reading the
+four topics, + CDR to records, + the localizer core) and cProfile's top functions by own time.
 
     source tools/env.sh
     crossing-sim route SCENARIO.yaml --bag RUN --register REG.csv      # e.g. scenario_benchmark.yaml
@@ -81,6 +82,19 @@ def differences(a: list, b: list, tolerance: float) -> list[str]:
     return out
 
 
+def stages(bag: Path, register, repeat: int) -> str:
+    """CPU time of reading the localizer's topics, of that plus CDR to records, and of the whole
+    batch path, each alone (best of `repeat`): reading, records and core by difference."""
+    from aba_acquisition.bag import read_messages
+    from crossing_detector.batch import TOPICS, iter_bag_inputs, localize_bag
+    names = [topic for topic, _ in TOPICS.values()]
+    read, _ = cpu_s(lambda: sum(1 for _ in read_messages(bag, topics=names, views=True)), repeat)
+    inputs, _ = cpu_s(lambda: sum(1 for _ in iter_bag_inputs(bag)), repeat)
+    whole, _ = cpu_s(lambda: localize_bag(bag, register), repeat)
+    return (f'{bag.name}: read {read:.3f} s, + CDR to records {inputs - read:.3f} s, '
+            f'+ localizer core {whole - inputs:.3f} s = {whole:.3f} s')
+
+
 def profile(fn, top: int) -> str:
     prof = cProfile.Profile()
     prof.enable()
@@ -133,6 +147,9 @@ def main() -> int:
         for *_, diff in rows:
             for line in diff[:10]:
                 print('  ', line)
+        print(f'\nstages, each timed alone (CPU, best of {args.repeat}; load average {os.getloadavg()[0]:.1f}):')
+        for k, bag in enumerate(args.bags):
+            print(stages(bag, load_register(args.register[min(k, len(args.register) - 1)]), args.repeat))
         if args.profile:
             bag, reg = args.bags[-1], load_register(args.register[-1])
             print(f'\nprofile of the current batch path on {bag.name}:')
