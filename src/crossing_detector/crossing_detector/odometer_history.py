@@ -52,18 +52,15 @@ class OdometerHistory:
     def rate_mps(self, t_ns: int | None = None, span_ns: int = 200_000_000) -> float:
         """Signed odometer rate over `span_ns` centred on `t_ns` as far as the history reaches
         (default: ending at the latest sample)."""
-        t, d = self.arrays()
-        if t.size < 2:
+        if self._hi - self._lo < 2:
             return 0.0
-        if t_ns is None:
-            t1 = int(t[-1])
-        else:
-            t1 = min(int(t_ns) + span_ns // 2, int(t[-1]))
-        t0 = max(t1 - span_ns, int(t[0]))
+        first, last = int(self._t[self._lo]), int(self._t[self._hi - 1])
+        t1 = last if t_ns is None else min(int(t_ns) + span_ns // 2, last)
+        t0 = max(t1 - span_ns, first)
         if t1 <= t0:
             return 0.0
-        d0, d1 = np.interp([t0, t1], self._tf[self._lo:self._hi], d)
-        return float((d1 - d0) / ((t1 - t0) * 1e-9))
+        # both ends inside the history: `distance_at_one` interpolates (it never extrapolates here)
+        return (self.distance_at_one(t1) - self.distance_at_one(t0)) / ((t1 - t0) * 1e-9)
 
     def distance_at(self, t_ns) -> np.ndarray:
         """Odometer at the given stamps: interpolated inside the history, extrapolated with the

@@ -301,6 +301,12 @@ def test_odometer_history_lookups_equal_interpolation_of_its_stamps():
         h.speed_mps = 2.0                                                  # after the end: extrapolated
         assert h.distance_at_one(int(t[-1]) + 10**8) == h.distance_at(np.array([int(t[-1]) + 10**8]))[0]
         h.speed_mps = None
+        for at in (None, int(q[-1])):                    # the rate: np.interp of the span's ends
+            t1 = int(t[-1]) if at is None else min(at + 100_000_000, int(t[-1]))
+            t0 = max(t1 - 200_000_000, int(t[0]))
+            want_rate = 0.0 if t1 <= t0 else float(np.diff(np.interp([t0, t1], t.astype(np.float64), d))[0]
+                                                   / ((t1 - t0) * 1e-9))
+            assert h.rate_mps(at) == want_rate
         target = float(rng.uniform(d[0], d[-1]))
         assert h.time_at(target) == int(np.interp(target, d, t.astype(np.float64)))
 
