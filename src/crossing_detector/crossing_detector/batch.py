@@ -16,6 +16,7 @@ decoded messages (test_localizer_batch compares both paths on a simulated run).
 """
 from __future__ import annotations
 
+import gc
 import struct
 from dataclasses import dataclass
 from operator import itemgetter
@@ -267,12 +268,27 @@ def iter_bag_inputs(bag_path: str | Path, topics: Mapping[str, str] | None = Non
     yield from flush()
 
 
+_FROZEN = False      # `freeze_long_lived` ran in this process
+
+
+def freeze_long_lived() -> None:
+    """Move the objects alive now (modules, the numba/SciPy/NumPy internals, the register) out of
+    the cyclic garbage collector's reach, once per process: a full collection walks every one of
+    them (~170,000 after the imports; 0.1-0.3 s each, once or twice per 7-minute run) though none
+    is garbage. The run's own objects are collected as before (`gc.freeze`)."""
+    global _FROZEN
+    if not _FROZEN:
+        gc.freeze()
+        _FROZEN = True
+
+
 def iter_bag_passages(bag_path: str | Path, register: Register,
                       config: LocalizerConfig = DEFAULT_LOCALIZER_CONFIG,
                       topics: Mapping[str, str] | None = None, damage: list | None = None) -> Iterator[Passage]:
     """Passages as they are found; `topics` maps input kinds ('aba', 'tacho', 'fix', 'vel') to
     bag topics when they were recorded under other names; what the reader skipped in a damaged
     bag is appended to `damage` (`aba_acquisition.bag.FileDamage`)."""
+    freeze_long_lived()
     core = Localizer(register, config)
     for _, record in iter_bag_inputs(bag_path, topics, damage):
         if record is not None:

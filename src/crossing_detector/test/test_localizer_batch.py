@@ -47,6 +47,27 @@ def test_bag_without_a_topic_gives_no_passages(tmp_path):
     assert localize_bag(bag, Register(sc.crossings)) == []
 
 
+def test_a_batch_run_freezes_what_was_alive_before_and_still_collects_its_own_garbage(tmp_path):
+    """`freeze_long_lived`: after a batch run the objects alive before it are frozen (the full
+    collections no longer walk them), and garbage cycles made afterwards are still collected."""
+    import gc
+    import weakref
+
+    class Node:
+        pass
+
+    sc = SimulatedRun(ROUTE)
+    bag = write_run_bag(sc, tmp_path / 'run.mcap', 'none', kinds=('tacho', 'fix', 'vel'))
+    localize_bag(bag, Register(sc.crossings))
+    assert gc.get_freeze_count() > 10_000              # the imported modules' objects, at least
+    a, b = Node(), Node()
+    a.other, b.other = b, a                             # a cycle, unreachable below
+    gone = weakref.ref(a)
+    del a, b
+    gc.collect()
+    assert gone() is None
+
+
 def test_batch_decoding_equals_the_rosbags_decoder(tmp_path):
     """Every record `iter_bag_inputs` gives (input records, lazy ABA blocks) equals the one
     `localizer_input.to_record` makes of the full rosbags decode, also when the layout changes mid-bag (another
