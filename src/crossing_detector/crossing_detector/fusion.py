@@ -152,7 +152,7 @@ class PositionFilter:
         Returns 'initialized', 'accepted', 'rejected', 'reset' or 'waiting' (heading not yet known)."""
         z = np.array([east_m, north_m], dtype=float)
         R = self._fix_covariance(cov_en)
-        if not np.all(np.isfinite(z)):
+        if not (math.isfinite(z[0]) and math.isfinite(z[1])):
             self.stats.fixes_ignored += 1
             return 'ignored'
         if not self.initialized:
@@ -302,8 +302,8 @@ class PositionFilter:
     def sigma_along_m(self, heading_rad: float, P: np.ndarray | None = None) -> float:
         """1-sigma position uncertainty along a heading (of this state, or of a saved `P`)."""
         e, n = math.sin(heading_rad), math.cos(heading_rad)
-        P = self.P if P is None else P
-        return math.sqrt(max(float(P[0, 0] * e * e + 2.0 * P[0, 1] * e * n + P[1, 1] * n * n), 0.0))
+        item = (self.P if P is None else P).item     # Python floats: no NumPy scalar arithmetic
+        return math.sqrt(max(item(0, 0) * e * e + 2.0 * item(0, 1) * e * n + item(1, 1) * n * n, 0.0))
 
     def outage_s(self, now_ns: int | None = None) -> float:
         """Time since the latest accepted fix (stream time), inf before the first."""
@@ -329,11 +329,11 @@ class PositionFilter:
         """Odometer distance run from `t_ns` to the state's reading (latency of a measurement)."""
         if len(self.history) == 0 or self._d_state is None:
             return 0.0
-        return float(self._d_state - self.history.distance_at(int(t_ns)))
+        return self._d_state - self.history.distance_at_one(int(t_ns))
 
     def _try_initialize(self, t_ns: int, z: np.ndarray, R: np.ndarray) -> str:
         cfg = self.config
-        odo = float(self.history.distance_at(int(t_ns))) if len(self.history) else 0.0
+        odo = self.history.distance_at_one(int(t_ns)) if len(self.history) else 0.0
         heading = None
         course = self._pending_course
         if course is not None and abs(course[0] - t_ns) < 2_000_000_000:
