@@ -14,6 +14,7 @@ from scipy.ndimage import uniform_filter1d
 
 from . import rules
 from . import sawp as _sawp
+from .impact_search import ImpactPrior, choose_crest
 from .sawp import is_finite_number, require_gamma, require_positive
 
 
@@ -153,12 +154,17 @@ def _sawp_of(aba: np.ndarray, fs_hz: float, config: DetectorConfig, bands: tuple
     return out
 
 
+def _search_range(search: tuple[int, int] | None, n: int) -> tuple[int, int]:
+    lo, hi = (0, n) if search is None else (int(search[0]), int(search[1]))
+    lo, hi = max(lo, 0), min(hi, n)
+    if hi <= lo:
+        raise ValueError(f'impact search range {search} is empty for a window of {n} samples')
+    return lo, hi
+
+
 def _impact_in(b1: np.ndarray, search: tuple[int, int] | None) -> int:
     """The SAWP[band1] crest within [lo, hi): the band's response to the impact (thesis 5.2.1)."""
-    lo, hi = (0, b1.size) if search is None else (int(search[0]), int(search[1]))
-    lo, hi = max(lo, 0), min(hi, b1.size)
-    if hi <= lo:
-        raise ValueError(f'impact search range {search} is empty for a window of {b1.size} samples')
+    lo, hi = _search_range(search, b1.size)
     return lo + int(np.argmax(b1[lo:hi]))
 
 
@@ -219,15 +225,31 @@ def impact_onset(aba: np.ndarray, fs_hz: float, crest: int, config: DetectorConf
 
 
 def find_impact(aba: np.ndarray, fs_hz: float, config: DetectorConfig = DEFAULT_CONFIG,
-                search: tuple[int, int] | None = None, band1: np.ndarray | None = None) -> int:
-    """Index of the wheel-crossing impact: the SAWP[band1] crest within [lo, hi) finds the impact's
-    response (issue 3, thesis 5.2.1), `impact_onset` places the impact in it (issue 16).
+                search: tuple[int, int] | None = None, band1: np.ndarray | None = None,
+                prior: ImpactPrior | None = None) -> int:
+    """Index of the wheel-crossing impact (`locate_impact` without its rival flag)."""
+    return locate_impact(aba, fs_hz, config, search, band1, prior)[0]
+
+
+def locate_impact(aba: np.ndarray, fs_hz: float, config: DetectorConfig = DEFAULT_CONFIG,
+                  search: tuple[int, int] | None = None, band1: np.ndarray | None = None,
+                  prior: ImpactPrior | None = None) -> tuple[int, bool]:
+    """(index of the wheel-crossing impact, whether a rival crest was not clearly out-ranked).
+
+    The SAWP[band1] crest within [lo, hi) finds the impact's response (issue 3, thesis 5.2.1):
+    the largest, or with a `prior` (the distance of every sample from the nose tip and where the
+    impact is expected) the landing chosen by `impact_search.choose_crest` (issue 16: a faster weld,
+    a low-speed nose-slope irregularity); `impact_onset` places the impact in it (issue 16).
     `band1`: the window's SAWP[band1] if the caller has it already (`sawp_curves(aba)[0]`)."""
     if band1 is None:       # band 1 alone: the same values as `sawp_curves`, at half the cost
         band1 = _sawp_of(aba, fs_hz, config, (config.band1_hz,))[0]
     elif band1.shape != np.shape(aba):
         raise ValueError(f'band1 has {band1.size} values for a window of {np.size(aba)} samples')
-    return impact_onset(aba, fs_hz, _impact_in(band1, search), config)
+    if prior is None:
+        return impact_onset(aba, fs_hz, _impact_in(band1, search), config), False
+    lo, hi = _search_range(search, band1.size)
+    choice = choose_crest(band1, lo, hi, fs_hz, prior)
+    return impact_onset(aba, fs_hz, choice.crest, config), choice.rival
 
 
 def sawp_crest(b1: np.ndarray, impact_index: int, fs_hz: float, config: DetectorConfig = DEFAULT_CONFIG) -> int:

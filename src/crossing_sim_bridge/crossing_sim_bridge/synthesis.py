@@ -32,6 +32,11 @@ __all__ = ['STATES', 'DIRECTIONS', 'FS_HZ', 'DEFAULT_PARAMS', 'PassageResult', '
            'merge_params', 'load_params_file']
 
 FS_HZ = 25600.0
+#: where the landing's contact-force peak is searched around the wheel transfer (running direction)
+#: [m]: it lags the transfer by 0-0.06 m at 1-60 m/s; a nose-slope irregularity (type 2 at 0.37 m,
+#: repaired at 0.48 m: >= 0.11 m beyond the transfer, thesis 5.2.2 "beyond ~0.33 m") is not the
+#: landing, even where its force is larger (a few m/s: before issue 16 the truth took it then)
+LANDING_SPAN_M = (0.05, 0.08)
 
 
 def _dataclass_defaults(cls, skip=()) -> dict:
@@ -76,7 +81,7 @@ class PassageResult:
     contact_force_n: np.ndarray   # normal contact force, float32, same samples
     wheel_position_m: np.ndarray  # wheel position from the nose tip, running direction positive
     # the impact (the truth the detector's origin is scored on): the sample of the peak contact
-    # force within 0.3 m of the transfer, where the wheel lands on the nose (facing) or on the wing
+    # force where the wheel lands (`LANDING_SPAN_M` around the transfer) on the nose (facing) or on the wing
     # rail (trailing, thesis 4.3.2); its time is impact_index / fs_hz, its place impact_position_m
     impact_index: int
     nose_index: int               # sample where the wheel passes the nose tip
@@ -255,9 +260,10 @@ def _to_output(sim: SimResult, oversample: int, state: str, speed_mps: float, di
     pos = sim.running_m[::oversample][:aba.size]
     aba, force = aba[:pos.size], force[:pos.size]
     nose_index = int(np.argmin(np.abs(pos)))
-    # the impact: the largest contact force within 0.3 m of the wing-to-nose transfer
+    # the impact: the largest contact force where the wheel lands, from LANDING_SPAN_M[0] before the
+    # wing-to-nose transfer to LANDING_SPAN_M[1] after it (running direction)
     s_transfer = transfer_m if direction == 'facing' else -transfer_m
-    near = np.nonzero(np.abs(pos - s_transfer) <= 0.3)[0]
+    near = np.nonzero((pos >= s_transfer - LANDING_SPAN_M[0]) & (pos <= s_transfer + LANDING_SPAN_M[1]))[0]
     if near.size == 0:
         raise ValueError('the passage window does not contain the wheel transfer')
     impact_index = int(near[np.argmax(force[near])])

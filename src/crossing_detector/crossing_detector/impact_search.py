@@ -1,0 +1,116 @@
+"""Which SAWP[band1] crest of a window is the wheel's landing, given where it is expected
+(issue 16). ROS-free; `assess.find_impact` uses it when the caller knows the distance of every
+sample from the nose tip (the localizer), else it takes the largest crest (thesis 5.2.1).
+
+Three things besides the crossing's landing make band-1 crests in a search range:
+
+- a weld or joint, metres away (thesis 5.2.1 Fig. 5.5: "amplitude and duration differ only little
+  from a crossing's"), possibly run over faster than the nose when the coach brakes or starts;
+- a nose-slope irregularity of the same crossing (type 2, D_N2 "beyond ~0.33 m", thesis 5.2.2;
+  repaired, 5.4.3), i.e. farther from the nose tip than the landing (0.23-0.35 m): after it
+  facing, before it trailing. At a few m/s its wavelength puts it into band 1 and it out-ranks the
+  landing (docs/fe-model.md), while the SAWP algorithm needs the landing as its origin (arrow A
+  before arrow B, thesis 5.3.1);
+- the ringing after an impact: a crest on its decay, with no deep valley before it.
+
+So every crest is scored by its SAWP normalised for the speed it was run over at (the dynamic
+contact force of a dip of given angle, and the ABA it excites, grow about linearly with speed,
+thesis 2.4 / docs/fe-model.md; SAWP is a power: V^2) and weighted by the prior position; the
+best crest's crossing is then searched toward the nose tip for a distinct crest (a valley below
+`DISTINCT_VALLEY` of it) within `CLUSTER_M`: the landing is the one nearest the tip. A distinct
+crest elsewhere scoring `RIVAL_RATIO` of the best or more is a rival: the caller flags the passage
+rather than pick one silently.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.ndimage import uniform_filter1d
+from scipy.signal import find_peaks
+
+#: SAWP grows like V^2 (a dip's impact velocity and force grow like V; SAWP is their square);
+#: the thesis's trailing band-1 growth (+127-165 % for 28 -> 36 km/h, 4.3.2) is steeper (V^3.5):
+#: the lower exponent gives the faster crest less credit, never more
+SPEED_EXPONENT = 2.0
+#: a crossing's own impacts lie within this of each other: landing 0.23-0.35 m past the tip
+#: (thesis 2.4.2, 3.3.2), nose-slope irregularities from ~0.33 to ~0.5 m (5.2.2, 5.4.3)
+CLUSTER_M = 0.3
+#: two crests are distinct impacts when SAWP[band1] between them falls below this fraction of the
+#: smaller one (an impact's ringing decays with shallow valleys, >= 0.5 in the FE model; a landing
+#: and an irregularity 0.12 m apart fall below 0.1 at 1-10 m/s)
+DISTINCT_VALLEY = 0.25
+#: the landing counts from this fraction of its crossing's best crest (down to 0.07 at 4 m/s in
+#: the FE model: the irregularity's response is then in band 1, the landing's weak)
+LANDING_FRACTION = 0.05
+#: a distinct crest outside the chosen crossing scoring this fraction of the best is a rival
+RIVAL_RATIO = 0.5
+#: speeds below this are taken as it (stand-still cuts join samples of zero odometer rate)
+MIN_SPEED_MPS = 0.5
+#: the speed at a sample is the odometer rate averaged over this [s]
+SPEED_SPAN_S = 0.01
+
+
+@dataclass(frozen=True)
+class ImpactPrior:
+    """Where the impact is expected: `distance_m` of every sample of the window from the nose tip
+    (+ in the running direction), the expected impact there (`expected_m`: + facing, - trailing)
+    and its 1-sigma; a candidate landing must reach `min_contrast` x the window's median SAWP."""
+    distance_m: np.ndarray
+    expected_m: float
+    sigma_m: float
+    min_contrast: float = 25.0
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.expected_m) and self.sigma_m > 0 and math.isfinite(self.sigma_m)):
+            raise ValueError(f'impact prior needs a finite expected position and sigma > 0, got '
+                             f'{self.expected_m!r}, {self.sigma_m!r}')
+
+
+@dataclass(frozen=True)
+class CrestChoice:
+    crest: int          # the landing's SAWP[band1] crest
+    rival: bool         # a distinct crest elsewhere is not clearly out-ranked
+
+
+def speed_mps(distance_m: np.ndarray, fs_hz: float) -> np.ndarray:
+    """Speed at every sample from the distance per sample, averaged over SPEED_SPAN_S."""
+    n = max(1, int(round(SPEED_SPAN_S * fs_hz)) | 1)
+    v = np.abs(np.gradient(np.asarray(distance_m, dtype=np.float64))) * fs_hz if np.size(distance_m) > 1 \
+        else np.zeros(np.size(distance_m))
+    return np.maximum(uniform_filter1d(v, n, mode='nearest'), MIN_SPEED_MPS)
+
+
+def _distinct(b1: np.ndarray, i: int, j: int) -> bool:
+    lo, hi = (i, j) if i < j else (j, i)
+    return float(b1[lo:hi + 1].min()) <= DISTINCT_VALLEY * min(float(b1[i]), float(b1[j]))
+
+
+def choose_crest(b1: np.ndarray, lo: int, hi: int, fs_hz: float, prior: ImpactPrior) -> CrestChoice:
+    """The landing's SAWP[band1] crest in [lo, hi) (rules in the module docstring)."""
+    x = np.asarray(prior.distance_m, dtype=np.float64)
+    if x.shape != b1.shape:
+        raise ValueError(f'impact prior has {x.size} distances for a window of {b1.size} samples')
+    peaks = find_peaks(b1[lo:hi])[0] + lo
+    if peaks.size == 0:                 # monotone in the range: its edge (the caller flags it)
+        return CrestChoice(lo + int(np.argmax(b1[lo:hi])), False)
+    v = speed_mps(x, fs_hz)[peaks]
+    z = (x[peaks] - prior.expected_m) / prior.sigma_m
+    score = b1[peaks].astype(np.float64) / v ** SPEED_EXPONENT * np.exp(-0.5 * z * z)
+    k = int(np.argmax(score))
+    best = int(peaks[k])
+    # toward the tip from the best crest: facing (expected > 0) toward smaller distances
+    toward = -1.0 if prior.expected_m >= 0 else 1.0
+    ahead = (x[peaks] - x[best]) * toward
+    floor = prior.min_contrast * float(np.median(b1))
+    landing, ahead_best = best, 0.0
+    for i, p in enumerate(peaks):
+        p = int(p)
+        if 0 < ahead[i] <= CLUSTER_M and ahead[i] > ahead_best and score[i] >= LANDING_FRACTION * score[k] \
+                and b1[p] >= floor and _distinct(b1, p, best):
+            landing, ahead_best = p, float(ahead[i])
+    own = np.abs(x[peaks] - x[best]) <= CLUSTER_M
+    rival = any(score[i] >= RIVAL_RATIO * score[k] and not own[i] and _distinct(b1, int(p), best)
+                for i, p in enumerate(peaks))
+    return CrestChoice(landing, bool(rival))
