@@ -56,11 +56,12 @@ SPEED_SPAN_S = 0.01
 class ImpactPrior:
     """Where the impact is expected: `distance_m` of every sample of the window from the nose tip
     (+ in the running direction), the expected impact there (`expected_m`: + facing, - trailing)
-    and its 1-sigma; a candidate landing must reach `min_contrast` x the window's median SAWP."""
+    and its 1-sigma; a candidate landing's SAWP[band1] must reach `min_crest` (the caller's own
+    test of an impact, e.g. a contrast over the window's median)."""
     distance_m: np.ndarray
     expected_m: float
     sigma_m: float
-    min_contrast: float = 25.0
+    min_crest: float = 0.0
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.expected_m) and self.sigma_m > 0 and math.isfinite(self.sigma_m)):
@@ -103,12 +104,11 @@ def choose_crest(b1: np.ndarray, lo: int, hi: int, fs_hz: float, prior: ImpactPr
     # toward the tip from the best crest: facing (expected > 0) toward smaller distances
     toward = -1.0 if prior.expected_m >= 0 else 1.0
     ahead = (x[peaks] - x[best]) * toward
-    floor = prior.min_contrast * float(np.median(b1))
     landing, ahead_best = best, 0.0
     for i, p in enumerate(peaks):
         p = int(p)
         if 0 < ahead[i] <= CLUSTER_M and ahead[i] > ahead_best and score[i] >= LANDING_FRACTION * score[k] \
-                and b1[p] >= floor and _distinct(b1, p, best):
+                and b1[p] >= prior.min_crest and _distinct(b1, p, best):
             landing, ahead_best = p, float(ahead[i])
     own = np.abs(x[peaks] - x[best]) <= CLUSTER_M
     rival = any(score[i] >= RIVAL_RATIO * score[k] and not own[i] and _distinct(b1, int(p), best)

@@ -24,6 +24,7 @@ position sigma above the limit or an impact at the edge of its search range give
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Any, Callable, Iterable
 
@@ -33,6 +34,7 @@ from aba_acquisition.channels import Block
 
 from .fusion import SCALE, PositionFilter
 from .geodesy import LocalPlane
+from .impact_search import ImpactPrior
 from .input_queue import InputQueue
 from .localizer_config import DEFAULT_LOCALIZER_CONFIG, LocalizerConfig
 from .localizer_records import FixInput, LocalizerInput, TachoInput, VelocityInput
@@ -44,9 +46,9 @@ from .window import AbaRing
 
 GPS_AFTER_ODOMETER_NS = 150_000_000   # > half the span of `OdometerHistory.rate_mps`
 MAX_QUEUED = 20_000          # bound of the reorder queue (a stream stamped far ahead cannot grow it)
-def _impact_tools() -> tuple[Callable[..., int], Callable, Callable[..., int]]:
-    from .assess import find_impact, sawp_crest, sawp_curves   # imported here: the detector core is heavier
-    return find_impact, sawp_curves, sawp_crest
+def _impact_tools() -> tuple[Callable[..., tuple[int, bool]], Callable, Callable[..., int]]:
+    from .assess import locate_impact, sawp_crest, sawp_curves   # imported here: the detector core is heavier
+    return locate_impact, sawp_curves, sawp_crest
 
 
 class Localizer:
@@ -65,7 +67,7 @@ class Localizer:
                                       config.fusion.min_curve_radius_m)
         self.ring = AbaRing(config.buffer_s)
         self.stats = LocalizerStats()
-        self._find_impact, self._sawp_curves, self._sawp_crest = _impact_tools()
+        self._locate_impact, self._sawp_curves, self._sawp_crest = _impact_tools()
         self._pending: list[Pending] = []
         self.last_passage: Passage | None = None
         self._stream_ns = 0                   # latest stamp seen on any input
@@ -359,17 +361,21 @@ class Localizer:
                 self.stats.feedback += 1
         return out
 
-    def _settle(self, channel_name: str, sample_index: int, fs: float, max_steps: int = 4) -> int:
-        """Move an impact estimate to the fixed point of `find_impact` on a window centred on it
-        (+-50 ms, search +-25 ms): the result then depends on the signal around the impact only, not
-        on the window the position estimate happened to cut, so live and replayed runs agree."""
+    def _settle(self, channel_name: str, sample_index: int, fs: float, index: np.ndarray, prior: ImpactPrior,
+                max_steps: int = 4) -> int:
+        """Move an impact estimate to the fixed point of `locate_impact` on a window centred on it
+        (+-50 ms, search +-25 ms, the same `prior`; `index`: the sample index of its distances): the
+        result then depends on the signal around the impact only, not on the window the position
+        estimate happened to cut, so live and replayed runs agree."""
         half = int(0.05 * fs)
         if self.ring.cuts_in(sample_index - 2 * half, sample_index + 2 * half):
             return sample_index           # next to a stand-still cut: the samples are not contiguous
         for _ in range(max_steps):
             cut = self.ring.cut(channel_name, sample_index - half, sample_index + half)
+            near = np.interp(np.arange(sample_index - half, sample_index + half), index, prior.distance_m)
             try:
-                j = int(self._find_impact(cut.data, fs, search=(half // 2, half + half // 2)))
+                j = self._locate_impact(cut.data, fs, search=(half // 2, half + half // 2),
+                                        prior=dataclasses.replace(prior, distance_m=near))[0]
             except ValueError:
                 return sample_index
             moved = sample_index - half + j
@@ -389,6 +395,7 @@ class Localizer:
         ext = np.flatnonzero((x >= lo_m) & (x <= hi_m))
         shift = 0.0
         impact = None
+        rival = False
         if ext.size:
             a, b = int(ext[0]), int(ext[-1]) + 1
             cut = self.ring.cut(ch.name, int(index[a]), int(index[b - 1]) + 1)
@@ -398,18 +405,24 @@ class Localizer:
                 s_lo, s_hi = int(search[0]), int(search[-1]) + 1
                 try:
                     band1 = self._sawp_curves(cut.data, fs)[0]
-                    j = int(self._find_impact(cut.data, fs, search=(s_lo, s_hi), band1=band1))
+                    median = float(np.median(band1))
+                    # the impact itself lies about impact_feedback_sigma_m around its expected offset
+                    prior = ImpactPrior(xs, expected, math.hypot(sigma, cfg.impact_feedback_sigma_m),
+                                        cfg.min_impact_contrast * median)
+                    j, rival = self._locate_impact(cut.data, fs, search=(s_lo, s_hi), band1=band1, prior=prior)
                 except ValueError:          # window too short for the CWT
                     j, band1 = None, None
                 if j is not None:
                     edge = max(1, int(0.01 * (s_hi - s_lo)))
-                    median = float(np.median(band1))
                     crest = self._sawp_crest(band1, j, fs)      # the impact's response, found in the search range
                     contrast = float(band1[crest]) / median if median > 0 else math.inf
                     if crest < s_lo + edge or crest >= s_hi - edge or contrast < cfg.min_impact_contrast:
                         flags.append('impact_not_found')
                     else:
-                        j = int(np.clip(self._settle(ch.name, int(index[a]) + j, fs) - int(index[a]), 0, b - a - 1))
+                        j = int(np.clip(self._settle(ch.name, int(index[a]) + j, fs, index[a:b], prior)
+                                        - int(index[a]), 0, b - a - 1))
+                    if rival:               # another crest as likely: the window may sit on either
+                        flags.append('position_uncertain')
                     shift = float(expected - xs[j])
                     impact = a + j
                 else:
@@ -457,7 +470,7 @@ class Localizer:
             flags.append('passed_before_fix')
         info = [fl for fl in INFO_FLAGS if fl in flags]
         flags = [fl for fl in FLAGS if fl in flags]
-        found = impact is not None and 'impact_not_found' not in flags and 'missing_samples' not in flags
+        found = impact is not None and not rival and 'impact_not_found' not in flags and 'missing_samples' not in flags
         where_expected = found and abs(shift) <= max(3.0 * sigma, cfg.min_search_m)
         return Passage(
             crossing_id=crossing.id, crossing_type=crossing.type, direction=direction, wheel=wheel,
