@@ -1,0 +1,90 @@
+"""The landing among the SAWP[band1] crests of a search range (issue 16, `impact_search`):
+a weld run over faster than the nose, a nose-slope irregularity beyond the landing, the ringing
+after an impact, and a rival crest that is not clearly out-ranked."""
+import numpy as np
+import pytest
+
+from crossing_detector.assess import find_impact, locate_impact, sawp_curves
+from crossing_detector.impact_search import ImpactPrior, choose_crest, speed_mps
+
+FS_HZ = 25600.0
+
+
+def burst(n: int, at: int, amplitude: float, tau_s: float = 0.004, f_hz: float = 290.0) -> np.ndarray:
+    """A 1 ms force pulse at sample `at` and the band-1 ringing it excites."""
+    t = (np.arange(n) - at) / FS_HZ
+    pulse = np.where(np.abs(t) <= 0.0005, np.cos(np.pi * t / 0.001), 0.0)
+    ring = np.where(t >= 0, np.exp(-np.clip(t, 0, None) / tau_s) * np.sin(2 * np.pi * f_hz * t), 0.0)
+    return amplitude * (pulse + 0.6 * ring)
+
+
+def braking_run(v0_mps: float, v1_mps: float, length_m: float, nose_at_m: float):
+    """Distance from the nose tip of every sample of a run braking evenly from v0 to v1."""
+    a = (v1_mps ** 2 - v0_mps ** 2) / (2 * length_m)
+    t_end = (v1_mps - v0_mps) / a
+    t = np.arange(int(t_end * FS_HZ)) / FS_HZ
+    return v0_mps * t + 0.5 * a * t * t - nose_at_m
+
+
+def sample_at(x: np.ndarray, at_m: float) -> int:
+    return int(np.searchsorted(x, at_m))
+
+
+def noise(n: int, seed: int, level: float = 0.5) -> np.ndarray:
+    return np.random.default_rng(seed).normal(0.0, level, n)
+
+
+@pytest.mark.parametrize('seed', [1, 2, 3])
+def test_a_weld_run_over_faster_does_not_outrank_the_low_speed_nose_impact(seed):
+    """Braking from 2.5 to 0.9 m/s: a weld 3.75 m before the nose, as rough as the nose, out-ranks
+    it in raw SAWP (its ABA grows with speed); normalised for speed and weighted by the prior
+    (sigma 1.26 m, just initialised), the nose's landing is found, with no rival."""
+    x = braking_run(2.5, 0.9, 4.5, nose_at_m=4.2)
+    weld, nose = sample_at(x, -3.5), sample_at(x, 0.25)
+    v = speed_mps(x, FS_HZ)
+    aba = burst(x.size, weld, 40.0 * v[weld]) + burst(x.size, nose, 40.0 * v[nose]) + noise(x.size, seed)
+    b1 = sawp_curves(aba, FS_HZ)[0]
+    assert abs(find_impact(aba, FS_HZ, band1=b1) - weld) < 0.002 * FS_HZ      # the crest alone: the weld
+    prior = ImpactPrior(x, 0.25, 1.26, 25.0 * float(np.median(b1)))
+    j, rival = locate_impact(aba, FS_HZ, band1=b1, prior=prior)
+    assert abs(x[j] - x[nose]) < 0.005 and not rival
+
+
+def test_a_rival_crest_not_clearly_outranked_is_reported():
+    """Two equal impacts at the same speed, at the expected position and 0.8 m after it, with a
+    sigma of 2 m: neither is clearly more likely, the caller is told."""
+    x = np.arange(int(3.0 / 5.0 * FS_HZ)) / FS_HZ * 5.0 - 1.5
+    a, b = sample_at(x, 0.25), sample_at(x, 1.05)
+    aba = burst(x.size, a, 200.0) + burst(x.size, b, 200.0) + noise(x.size, 4)
+    b1 = sawp_curves(aba, FS_HZ)[0]
+    assert locate_impact(aba, FS_HZ, band1=b1, prior=ImpactPrior(x, 0.25, 2.0))[1]
+    # the same with an honest sigma of 0.2 m: out-ranked by far, no rival
+    assert not locate_impact(aba, FS_HZ, band1=b1, prior=ImpactPrior(x, 0.25, 0.2))[1]
+
+
+@pytest.mark.parametrize('expected_m', [0.25, -0.25])
+def test_the_landing_is_the_distinct_crest_nearest_the_nose_tip(expected_m):
+    """A larger irregularity 0.12 m beyond the landing (facing: after it; trailing: before it, the
+    wheel comes from the nose): the landing is taken; its ringing is not a landing."""
+    sign = 1.0 if expected_m > 0 else -1.0
+    v = 4.0
+    x = np.arange(int(1.6 / v * FS_HZ)) / FS_HZ * v - 0.8       # + in the running direction
+    land, irreg = sample_at(x, expected_m), sample_at(x, expected_m + sign * 0.12)
+    aba = burst(x.size, land, 60.0) + burst(x.size, irreg, 180.0)
+    aba = aba + noise(x.size, 5, 0.2)
+    b1 = sawp_curves(aba, FS_HZ)[0]
+    assert abs(int(np.argmax(b1)) - irreg) < 0.01 * FS_HZ             # the irregularity out-ranks it
+    j, rival = locate_impact(aba, FS_HZ, band1=b1, prior=ImpactPrior(x, expected_m, 0.15))
+    assert abs(j - land) <= 0.0005 * FS_HZ and not rival
+    # a single impact with long ringing (shallow valleys): its own crest, whichever the direction
+    ring = burst(x.size, land, 100.0, tau_s=0.03) + noise(x.size, 6, 0.2)
+    b1r = sawp_curves(ring, FS_HZ)[0]
+    c = choose_crest(b1r, 0, x.size, FS_HZ, ImpactPrior(x, expected_m, 0.15)).crest
+    assert c == int(np.argmax(b1r))
+
+
+def test_prior_and_distances_are_checked():
+    with pytest.raises(ValueError, match='sigma'):
+        ImpactPrior(np.zeros(4), 0.25, 0.0)
+    with pytest.raises(ValueError, match='distances'):
+        choose_crest(np.ones(10, dtype=np.float32), 0, 10, FS_HZ, ImpactPrior(np.zeros(4), 0.25, 0.1))

@@ -1,0 +1,40 @@
+"""The impact origin the localizer's search finds (`assess.locate_impact` with the window's
+distances, issue 16) against the FE model's landing, for every state and direction from 2 to
+25 m/s: at a few m/s a type-2 or repaired nose-slope irregularity out-ranks the landing in band 1,
+and the origin must stay on the landing (thesis 5.3.1: arrow A before arrow B)."""
+import numpy as np
+import pytest
+
+from crossing_detector.assess import locate_impact
+from crossing_detector.impact_search import ImpactPrior
+from crossing_sim_bridge.synthesis import STATES, synthesize_passage
+
+FS_HZ = 25600.0
+SPEEDS_MPS = (2.0, 3.0, 4.0, 10.0, 25.0)   # 1 m/s too in docs/localizer.md (slow to synthesize)
+
+
+@pytest.mark.parametrize('direction', ['facing', 'trailing'])
+@pytest.mark.parametrize('state', STATES)
+def test_origin_within_5_cm_at_every_speed(state, direction):
+    expected = 0.25 if direction == 'facing' else -0.25
+    errors = []
+    for k, v in enumerate(SPEEDS_MPS):
+        r = synthesize_passage(state, v, direction, before_m=0.6, after_m=0.6)
+        rng = np.random.default_rng(k)
+        aba = r.aba_mps2 + rng.normal(0.0, 0.03 * float(np.std(r.aba_mps2)), r.aba_mps2.size)
+        x = r.wheel_position_m + rng.normal(0.0, 0.05)        # the position estimate's error
+        search = np.flatnonzero(np.abs(x - expected) <= 0.4)
+        j, rival = locate_impact(aba, FS_HZ, search=(int(search[0]), int(search[-1]) + 1),
+                                 prior=ImpactPrior(x, expected, 0.1))
+        errors.append((j - r.impact_index) / FS_HZ * v)
+        assert not rival
+    assert np.max(np.abs(errors)) <= 0.05, dict(zip(SPEEDS_MPS, np.round(errors, 3)))
+
+
+def test_the_landing_is_the_truth_not_a_larger_irregularity():
+    """At 2 m/s facing the type-2 irregularity's contact force beats the landing's; the truth is
+    the landing, just past the wheel transfer (0.25 m), as at every other speed."""
+    r = synthesize_passage('type2', 2.0, 'facing', before_m=0.6, after_m=0.6)
+    near = np.abs(r.wheel_position_m - 0.37) <= 0.02
+    assert r.contact_force_n[near].max() > r.peak_force_n               # the irregularity is larger
+    assert 0.24 <= r.impact_position_m <= 0.27
