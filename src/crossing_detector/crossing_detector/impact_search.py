@@ -15,11 +15,13 @@ Three things besides the crossing's landing make band-1 crests in a search range
 
 So every crest is scored by its SAWP normalised for the speed it was run over at (the dynamic
 contact force of a dip of given angle, and the ABA it excites, grow about linearly with speed,
-thesis 2.4 / docs/fe-model.md; SAWP is a power: V^2) and weighted by the prior position; the
-best crest's crossing is then searched toward the nose tip for a distinct crest (a valley below
-`DISTINCT_VALLEY` of it) within `CLUSTER_M`: the landing is the one nearest the tip. A distinct
-crest elsewhere scoring `RIVAL_RATIO` of the best or more is a rival: the caller flags the passage
-rather than pick one silently.
+thesis 2.4 / docs/fe-model.md; SAWP is a power: V^2); the best crest's crossing is then searched
+toward the nose tip for a distinct crest (a valley below `DISTINCT_VALLEY` of it) within
+`CLUSTER_M` that is an impact, not noise: the landing is the one nearest the tip. The choice rests
+on the signal alone (a position sigma can be optimistic: 2.5 sigma off after an initialisation in
+the benchmark routes); the prior position only judges it: a distinct impact crest elsewhere whose
+score times its prior weight reaches `RIVAL_RATIO` of the chosen one's is a rival, and the caller
+flags the passage rather than pick one silently.
 """
 from __future__ import annotations
 
@@ -46,6 +48,10 @@ DISTINCT_VALLEY = 0.25
 LANDING_FRACTION = 0.05
 #: a distinct crest outside the chosen crossing scoring this fraction of the best is a rival
 RIVAL_RATIO = 0.5
+#: a crest is an impact, not noise, from this many times the median crest height in the search
+#: range (most crests there are the background's; near a stand-still the window's median SAWP is
+#: the quiet stop's, so the caller's contrast alone lets background crests through)
+NOISE_CRESTS = 4.0
 #: speeds below this are taken as it (stand-still cuts join samples of zero odometer rate)
 MIN_SPEED_MPS = 0.5
 #: the speed at a sample is the odometer rate averaged over this [s]
@@ -96,21 +102,22 @@ def choose_crest(b1: np.ndarray, lo: int, hi: int, fs_hz: float, prior: ImpactPr
     peaks = find_peaks(b1[lo:hi])[0] + lo
     if peaks.size == 0:                 # monotone in the range: its edge (the caller flags it)
         return CrestChoice(lo + int(np.argmax(b1[lo:hi])), False)
-    v = speed_mps(x, fs_hz)[peaks]
-    z = (x[peaks] - prior.expected_m) / prior.sigma_m
-    score = b1[peaks].astype(np.float64) / v ** SPEED_EXPONENT * np.exp(-0.5 * z * z)
+    height = b1[peaks].astype(np.float64)
+    score = height / speed_mps(x, fs_hz)[peaks] ** SPEED_EXPONENT
     k = int(np.argmax(score))
     best = int(peaks[k])
+    impact = height >= max(prior.min_crest, NOISE_CRESTS * float(np.median(height)))
     # toward the tip from the best crest: facing (expected > 0) toward smaller distances
     toward = -1.0 if prior.expected_m >= 0 else 1.0
     ahead = (x[peaks] - x[best]) * toward
-    landing, ahead_best = best, 0.0
+    landing, ahead_best = k, 0.0
     for i, p in enumerate(peaks):
-        p = int(p)
         if 0 < ahead[i] <= CLUSTER_M and ahead[i] > ahead_best and score[i] >= LANDING_FRACTION * score[k] \
-                and b1[p] >= prior.min_crest and _distinct(b1, p, best):
-            landing, ahead_best = p, float(ahead[i])
+                and impact[i] and _distinct(b1, int(p), best):
+            landing, ahead_best = i, float(ahead[i])
+    z = (x[peaks] - prior.expected_m) / prior.sigma_m
+    odds = score * np.exp(-0.5 * z * z)
     own = np.abs(x[peaks] - x[best]) <= CLUSTER_M
-    rival = any(score[i] >= RIVAL_RATIO * score[k] and not own[i] and _distinct(b1, int(p), best)
+    rival = any(odds[i] >= RIVAL_RATIO * odds[landing] and impact[i] and not own[i] and _distinct(b1, int(p), best)
                 for i, p in enumerate(peaks))
-    return CrestChoice(landing, bool(rival))
+    return CrestChoice(int(peaks[landing]), bool(rival))

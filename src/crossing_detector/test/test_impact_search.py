@@ -36,13 +36,13 @@ def noise(n: int, seed: int, level: float = 0.5) -> np.ndarray:
 
 @pytest.mark.parametrize('seed', [1, 2, 3])
 def test_a_weld_run_over_faster_does_not_outrank_the_low_speed_nose_impact(seed):
-    """Braking from 2.5 to 0.9 m/s: a weld 3.75 m before the nose, as rough as the nose, out-ranks
-    it in raw SAWP (its ABA grows with speed); normalised for speed and weighted by the prior
-    (sigma 1.26 m, just initialised), the nose's landing is found, with no rival."""
+    """Braking from 2.5 to 0.9 m/s: a weld 3.75 m before the nose, less rough than the nose, out-ranks
+    it 3.4 times in raw SAWP (its ABA grows with speed); normalised for speed, the nose's landing is
+    found, and with the prior (sigma 1.26 m, just initialised) the weld is no rival."""
     x = braking_run(2.5, 0.9, 4.5, nose_at_m=4.2)
     weld, nose = sample_at(x, -3.5), sample_at(x, 0.25)
     v = speed_mps(x, FS_HZ)
-    aba = burst(x.size, weld, 40.0 * v[weld]) + burst(x.size, nose, 40.0 * v[nose]) + noise(x.size, seed)
+    aba = burst(x.size, weld, 40.0 * v[weld]) + burst(x.size, nose, 60.0 * v[nose]) + noise(x.size, seed)
     b1 = sawp_curves(aba, FS_HZ)[0]
     assert abs(find_impact(aba, FS_HZ, band1=b1) - weld) < 0.002 * FS_HZ      # the crest alone: the weld
     prior = ImpactPrior(x, 0.25, 1.26, 25.0 * float(np.median(b1)))
@@ -51,13 +51,14 @@ def test_a_weld_run_over_faster_does_not_outrank_the_low_speed_nose_impact(seed)
 
 
 def test_a_rival_crest_not_clearly_outranked_is_reported():
-    """Two equal impacts at the same speed, at the expected position and 0.8 m after it, with a
-    sigma of 2 m: neither is clearly more likely, the caller is told."""
+    """Two impacts at the same speed, at the expected position and a slightly weaker one 0.8 m
+    after it, with a sigma of 2 m: the first is not clearly more likely, the caller is told."""
     x = np.arange(int(3.0 / 5.0 * FS_HZ)) / FS_HZ * 5.0 - 1.5
     a, b = sample_at(x, 0.25), sample_at(x, 1.05)
-    aba = burst(x.size, a, 200.0) + burst(x.size, b, 200.0) + noise(x.size, 4)
+    aba = burst(x.size, a, 200.0) + burst(x.size, b, 160.0) + noise(x.size, 4)
     b1 = sawp_curves(aba, FS_HZ)[0]
-    assert locate_impact(aba, FS_HZ, band1=b1, prior=ImpactPrior(x, 0.25, 2.0))[1]
+    j, rival = locate_impact(aba, FS_HZ, band1=b1, prior=ImpactPrior(x, 0.25, 2.0))
+    assert abs(j - a) < 0.001 * FS_HZ and rival
     # the same with an honest sigma of 0.2 m: out-ranked by far, no rival
     assert not locate_impact(aba, FS_HZ, band1=b1, prior=ImpactPrior(x, 0.25, 0.2))[1]
 
@@ -88,3 +89,14 @@ def test_prior_and_distances_are_checked():
         ImpactPrior(np.zeros(4), 0.25, 0.0)
     with pytest.raises(ValueError, match='distances'):
         choose_crest(np.ones(10, dtype=np.float32), 0, 10, FS_HZ, ImpactPrior(np.zeros(4), 0.25, 0.1))
+
+
+def test_a_weld_the_signal_prefers_but_the_prior_rules_out_is_flagged():
+    """The weld rougher than the nose even after the speed normalisation: the signal takes the
+    weld, the prior (the nose expected where it is, sigma 1.26 m) contradicts it: a rival."""
+    x = braking_run(2.5, 0.9, 4.5, nose_at_m=4.2)
+    weld, nose = sample_at(x, -3.5), sample_at(x, 0.25)
+    v = speed_mps(x, FS_HZ)
+    aba = burst(x.size, weld, 60.0 * v[weld]) + burst(x.size, nose, 50.0 * v[nose]) + noise(x.size, 7)
+    b1 = sawp_curves(aba, FS_HZ)[0]
+    assert locate_impact(aba, FS_HZ, band1=b1, prior=ImpactPrior(x, 0.25, 1.26))[1]
