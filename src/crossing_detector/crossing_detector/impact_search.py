@@ -20,8 +20,8 @@ toward the nose tip for a distinct crest (a valley below `DISTINCT_VALLEY` of it
 `CLUSTER_M` that is an impact, not noise: the landing is the one nearest the tip. The choice rests
 on the signal alone (a position sigma can be optimistic: 2.5 sigma off after an initialisation in
 the benchmark routes); the prior position only judges it: a distinct impact crest elsewhere whose
-score times its prior weight reaches `RIVAL_RATIO` of the chosen one's is a rival, and the caller
-flags the passage rather than pick one silently.
+score times its prior weight reaches `RIVAL_RATIO` of the chosen crossing's best is a rival, and
+the caller flags the passage rather than pick one silently.
 """
 from __future__ import annotations
 
@@ -117,7 +117,8 @@ def choose_crest(b1: np.ndarray, lo: int, hi: int, fs_hz: float, prior: ImpactPr
             landing, ahead_best = i, float(ahead[i])
     z = (x[peaks] - prior.expected_m) / prior.sigma_m
     odds = score * np.exp(-0.5 * z * z)
-    own = np.abs(x[peaks] - x[best]) <= CLUSTER_M
-    rival = any(odds[i] >= RIVAL_RATIO * odds[landing] and impact[i] and not own[i] and _distinct(b1, int(p), best)
+    own = np.abs(x[peaks] - x[best]) <= CLUSTER_M         # the chosen crossing's crests
+    chosen = max(odds[k], odds[landing])
+    rival = any(odds[i] >= RIVAL_RATIO * chosen and impact[i] and not own[i] and _distinct(b1, int(p), best)
                 for i, p in enumerate(peaks))
     return CrestChoice(int(peaks[landing]), bool(rival))
