@@ -12,8 +12,9 @@ nose rail (`passages.nose_channels`):
    the odometer, plus the axle box's offset from the antenna;
 2. the impact is expected ``impact_offset_*_m`` past the nose tip (facing: the wheel lands on the
    nose about 0.23-0.26 m after its tip, thesis 2.4.2 / 3.3.2 / 5.2.2; trailing: it drops onto the
-   wing rail about as far *before* the tip); `assess.find_impact` (the SAWP[230,350] crest, then
-   the first major ABA peak of its response) looks for it within +-``search_sigmas`` x the along-track position sigma;
+   wing rail about as far *before* the tip); `assess.locate_impact` (the SAWP[230,350] crest of the
+   landing, `impact_search`, then the first major ABA peak of its response) looks for it within
+   +-``search_sigmas`` x the along-track position sigma; a rival crest flags ``position_uncertain``;
 3. every distance is shifted so the found impact sits at the expected offset
    (``alignment_shift_m``) and the window ``[-window_before_m, window_after_m]`` around the nose tip
    is cut; ``impact_index`` points at the impact.
