@@ -7,19 +7,22 @@ import pytest
 
 from crossing_detector.assess import locate_impact
 from crossing_detector.impact_search import ImpactPrior
-from crossing_sim_bridge.synthesis import STATES, synthesize_passage
+from crossing_sim_bridge.synthesis import DEFAULT_PARAMS, STATES, synthesize_passage
 
 FS_HZ = 25600.0
+#: type 1 with the type-2 irregularity: the landing (0.30 m) and the irregularity only 0.07 m apart
+COMBINED = {'states': {'type1': {**DEFAULT_PARAMS['states']['type1'], **DEFAULT_PARAMS['states']['type2']}}}
 SPEEDS_MPS = (2.0, 3.0, 4.0, 10.0, 25.0)   # 1 m/s too in docs/localizer.md (slow to synthesize)
 
 
 @pytest.mark.parametrize('direction', ['facing', 'trailing'])
-@pytest.mark.parametrize('state', STATES)
+@pytest.mark.parametrize('state', STATES + ('combined',))
 def test_origin_within_5_cm_at_every_speed(state, direction):
     expected = 0.25 if direction == 'facing' else -0.25
     errors = []
     for k, v in enumerate(SPEEDS_MPS):
-        r = synthesize_passage(state, v, direction, before_m=0.6, after_m=0.6)
+        r = synthesize_passage('type1', v, direction, COMBINED, before_m=0.6, after_m=0.6) if state == 'combined' \
+            else synthesize_passage(state, v, direction, before_m=0.6, after_m=0.6)
         rng = np.random.default_rng(k)
         aba = r.aba_mps2 + rng.normal(0.0, 0.03 * float(np.std(r.aba_mps2)), r.aba_mps2.size)
         x = r.wheel_position_m + rng.normal(0.0, 0.05)        # the position estimate's error
