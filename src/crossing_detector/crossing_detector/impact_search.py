@@ -25,6 +25,7 @@ the caller flags the passage rather than pick one silently.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -74,6 +75,10 @@ class ImpactPrior:
         if not (math.isfinite(self.expected_m) and self.sigma_m > 0 and math.isfinite(self.sigma_m)):
             raise ValueError(f'impact prior needs a finite expected position and sigma > 0, got '
                              f'{self.expected_m!r}, {self.sigma_m!r}')
+
+    def over(self, index: np.ndarray, new_index: np.ndarray) -> ImpactPrior:
+        """The same prior for the samples `new_index`, its distances interpolated from those at `index`."""
+        return dataclasses.replace(self, distance_m=np.interp(new_index, index, self.distance_m))
 
 
 @dataclass(frozen=True)

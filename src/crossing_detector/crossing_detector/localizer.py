@@ -12,9 +12,8 @@ nose rail (`passages.nose_channels`):
    the odometer, plus the axle box's offset from the antenna;
 2. the impact is expected ``impact_offset_*_m`` past the nose tip (facing: the wheel lands on the
    nose about 0.23-0.26 m after its tip, thesis 2.4.2 / 3.3.2 / 5.2.2; trailing: it drops onto the
-   wing rail about as far *before* the tip); `assess.locate_impact` (the SAWP[230,350] crest of the
-   landing, `impact_search`, then the first major ABA peak of its response) looks for it within
-   +-``search_sigmas`` x the along-track position sigma; a rival crest flags ``position_uncertain``;
+   wing rail about as far *before* the tip); `assess.locate_impact` (the landing's SAWP[230,350] crest,
+   then its first major ABA peak) looks for it within +-``search_sigmas`` x the along-track sigma;
 3. every distance is shifted so the found impact sits at the expected offset
    (``alignment_shift_m``) and the window ``[-window_before_m, window_after_m]`` around the nose tip
    is cut; ``impact_index`` points at the impact.
@@ -25,7 +24,6 @@ position sigma above the limit or an impact at the edge of its search range give
 """
 from __future__ import annotations
 
-import dataclasses
 import math
 from typing import Any, Callable, Iterable
 
@@ -43,6 +41,7 @@ from .localizer_state import FLAGS, INFO_FLAGS, INPUT_KINDS, LocalizerStats, Pen
 from .passage import Passage
 from .pass_trigger import RegisterPlane, PassageTrigger, nose_channels, wheel_positions_m
 from .register import Register
+from .retrace import Retracer
 from .window import AbaRing
 
 GPS_AFTER_ODOMETER_NS = 150_000_000   # > half the span of `OdometerHistory.rate_mps`
@@ -66,6 +65,8 @@ class Localizer:
         self.trigger = PassageTrigger(self.geometry, config.lateral_tolerance_m,
                                       config.max_heading_error_deg, config.rearm_m,
                                       config.fusion.min_curve_radius_m)
+        self.retracer = Retracer(self.geometry, config.fusion, config.lateral_tolerance_m,
+                                 config.max_heading_error_deg, config.rearm_m, config.position_sigma_limit_m)
         self.ring = AbaRing(config.buffer_s)
         self.stats = LocalizerStats()
         self._locate_impact, self._sawp_curves, self._sawp_crest = _impact_tools()
@@ -166,6 +167,7 @@ class Localizer:
                 self._pending.append(Pending(trig, -f.motion_sign if back else f.motion_sign, int(stamp_ns),
                                               f.position_en, f.P.copy(), f.odometer_m, f.distance_scale, f.trusted,
                                               since_ns=self._since_ns(back), until_ns=self._turn_ns if back else None))
+                self.retracer.fired(stamp_ns, f.odometer_m, trig)
         return out + self._emit_ready(stamp_ns) if self._pending else out
 
     def _reversal_fire_m(self) -> float:
@@ -187,11 +189,24 @@ class Localizer:
             return
         e, n = self.plane.to_en(r.lat_deg, r.lon_deg)
         cov = None if r.covariance_enu is None else np.asarray(r.covariance_enu, float).reshape(3, 3)[:2, :2]
-        was = self.filter.initialized
+        was, before = self.filter.initialized, self.retracer.before(self.filter)
         self.filter.fix(r.stamp_ns, float(e), float(n), cov)
         if not was and self.filter.initialized and not self._placed_back:
             self._placed_back = True
             self._passed_before_fix()
+        self._place_retraced(before)
+
+    def _place_retraced(self, before: tuple[np.ndarray, float] | None) -> None:
+        """After a GPS update: the crossings found by re-tracing the track after a large correction
+        (`retrace.Retracer`) wait for their ABA like fired ones, placed from the smoothed state at
+        their nose tip; never fed back (the landmark would be carried over the re-traced arc)."""
+        f = self.filter
+        for r in self.retracer.after(f, before, self.trigger, self._trigger_m(f.motion_heading_rad)):
+            self.stats.retraced += 1
+            back = r.stamp_ns < self._turn_ns          # on the run that ended at the latest reversal
+            self._pending.append(Pending(r.trig, r.motion_sign, r.stamp_ns, r.position_en, r.P, r.odometer_m,
+                                          f.distance_scale, r.clear, at_nose_m=r.odometer_m, retraced=True,
+                                          since_ns=self._since_ns(back), until_ns=self._turn_ns if back else None))
 
     def _passed_before_fix(self) -> None:
         """The first fix initialised the filter: the crossings passed before it (a run starting
@@ -207,6 +222,7 @@ class Localizer:
         for trig, behind_m in found:
             self.stats.before_fix += 1
             at_nose_m = f.odometer_m - f.motion_sign * behind_m / f.distance_scale
+            self.retracer.fired(stamp_ns, at_nose_m, trig)
             self._pending.append(Pending(trig, f.motion_sign, int(stamp_ns), f.position_en, f.P.copy(),
                                           f.odometer_m, f.distance_scale, False, before_fix=True,
                                           at_nose_m=at_nose_m))
@@ -215,7 +231,9 @@ class Localizer:
         stamp_ns, v_east_mps, v_north_mps = r.stamp_ns, r.v_east_mps, r.v_north_mps
         self._stream_ns = max(self._stream_ns, int(stamp_ns))
         f = self.filter
+        before = self.retracer.before(f)
         f.velocity(stamp_ns, v_east_mps, v_north_mps)
+        self._place_retraced(before)
         last, self._last_vel_ns = self._last_vel_ns, int(stamp_ns)
         # a tacho at stand-still stamps its readings with its last edge: they wait in the queue, and
         # the input of the stand-still is released in a burst, when the tacho moves again (a reading
@@ -270,6 +288,7 @@ class Localizer:
             'passed_without_aba': self.stats.without_aba,
             'passed_without_nose_channel': self.stats.no_nose_channel,
             'passed_before_fix': self.stats.before_fix,
+            'passed_retraced': self.stats.retraced,
             'impact_feedback_updates': self.stats.feedback,
             'pending': len(self._pending),
             'aba_gaps': self.ring.gaps,
@@ -354,7 +373,8 @@ class Localizer:
             self.last_passage = p
             if found:
                 shifts.append(p.alignment_shift_m)
-        if cfg.impact_feedback and pend.trusted and shifts and max(shifts) - min(shifts) <= cfg.feedback_agreement_m:
+        agree = bool(shifts) and max(shifts) - min(shifts) <= cfg.feedback_agreement_m
+        if cfg.impact_feedback and pend.trusted and not pend.retraced and agree:
             # the antenna was x_now + shift past the nose tip at the snapshot: a surveyed landmark,
             # carried to the current state along the odometer
             along = x_now + float(np.mean(shifts)) + c * k * (f.odometer_m - d_now)
@@ -364,19 +384,17 @@ class Localizer:
 
     def _settle(self, channel_name: str, sample_index: int, fs: float, index: np.ndarray, prior: ImpactPrior,
                 max_steps: int = 4) -> int:
-        """Move an impact estimate to the fixed point of `locate_impact` on a window centred on it
-        (+-50 ms, search +-25 ms, the same `prior`; `index`: the sample index of its distances): the
-        result then depends on the signal around the impact only, not on the window the position
-        estimate happened to cut, so live and replayed runs agree."""
+        """Move an impact estimate to the fixed point of `locate_impact` (same `prior`, its distances at
+        `index`) on a window centred on it (+-50 ms, search +-25 ms): the result then depends on the
+        signal around the impact only, so live and replayed runs agree."""
         half = int(0.05 * fs)
         if self.ring.cuts_in(sample_index - 2 * half, sample_index + 2 * half):
             return sample_index           # next to a stand-still cut: the samples are not contiguous
         for _ in range(max_steps):
             cut = self.ring.cut(channel_name, sample_index - half, sample_index + half)
-            near = np.interp(np.arange(sample_index - half, sample_index + half), index, prior.distance_m)
+            here = prior.over(index, np.arange(sample_index - half, sample_index + half))
             try:
-                j = self._locate_impact(cut.data, fs, search=(half // 2, half + half // 2),
-                                        prior=dataclasses.replace(prior, distance_m=near))[0]
+                j = self._locate_impact(cut.data, fs, search=(half // 2, half + half // 2), prior=here)[0]
             except ValueError:
                 return sample_index
             moved = sample_index - half + j
@@ -394,9 +412,7 @@ class Localizer:
         flags: list[str] = []
         lo_m, hi_m = -cfg.window_before_m - hw, cfg.window_after_m + hw
         ext = np.flatnonzero((x >= lo_m) & (x <= hi_m))
-        shift = 0.0
-        impact = None
-        rival = False
+        shift, impact, rival = 0.0, None, False
         if ext.size:
             a, b = int(ext[0]), int(ext[-1]) + 1
             cut = self.ring.cut(ch.name, int(index[a]), int(index[b - 1]) + 1)
@@ -407,8 +423,7 @@ class Localizer:
                 try:
                     band1 = self._sawp_curves(cut.data, fs)[0]
                     median = float(np.median(band1))
-                    # the impact itself lies about impact_feedback_sigma_m around its expected offset
-                    prior = ImpactPrior(xs, expected, math.hypot(sigma, cfg.impact_feedback_sigma_m),
+                    prior = ImpactPrior(xs, expected, math.hypot(sigma, cfg.impact_feedback_sigma_m),  # + its spread
                                         cfg.min_impact_contrast * median)
                     j, rival = self._locate_impact(cut.data, fs, search=(s_lo, s_hi), band1=band1, prior=prior)
                 except ValueError:          # window too short for the CWT
