@@ -33,7 +33,7 @@ __all__ = ['STATES', 'DIRECTIONS', 'FS_HZ', 'DEFAULT_PARAMS', 'PassageResult', '
 
 FS_HZ = 25600.0
 #: where the landing's contact-force peak is searched around the wheel transfer (running direction)
-#: [m]: it lags the transfer by 0-0.06 m at 1-60 m/s; a nose-slope irregularity (type 2 at 0.37 m,
+#: [m]: it lags the transfer by 0-0.04 m at 1-40 m/s; a nose-slope irregularity (type 2 at 0.37 m,
 #: repaired at 0.48 m: >= 0.11 m beyond the transfer, thesis 5.2.2 "beyond ~0.33 m") is not the
 #: landing, even where its force is larger (a few m/s: before issue 16 the truth took it then)
 LANDING_SPAN_M = (0.05, 0.08)
