@@ -32,14 +32,9 @@ COMPARED = ('crossing_id', 'channel_name', 'stamp_ns', 'direction', 'wheel', 'as
 
 
 def ensure_chromium() -> str:
-    """Debian's chromium, installed with apt-get when missing (idempotent)."""
+    """Debian's chromium (`make test` installs it when missing: tools/test.sh)."""
     exe = shutil.which('chromium')
-    if exe is None:
-        subprocess.run(['apt-get', 'update', '-qq'], check=True, capture_output=True, timeout=600)
-        subprocess.run(['apt-get', 'install', '-y', '-qq', 'chromium'], check=True, capture_output=True,
-                       timeout=1200, env={'DEBIAN_FRONTEND': 'noninteractive', 'PATH': '/usr/sbin:/usr/bin:/sbin:/bin'})
-        exe = shutil.which('chromium')
-    assert exe, 'chromium not installed'
+    assert exe, 'headless Chromium is needed (make test installs Debian\'s chromium)'
     return exe
 
 

@@ -6,6 +6,16 @@ ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 cd "$ROOT"
 # shellcheck disable=SC1091
 source tools/env.sh
+# Headless Chromium renders the report and the operator page in the tests (Debian's package,
+# installed once when missing; the tests fail, never skip, without it).
+if ! command -v chromium >/dev/null; then
+  if [ "$(id -u)" -eq 0 ] && command -v apt-get >/dev/null; then
+    DEBIAN_FRONTEND=noninteractive apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null \
+      || echo "make test: apt-get install chromium failed; the rendering tests will fail" >&2
+  else
+    echo "make test: chromium is missing (apt-get install chromium, needs root); the rendering tests will fail" >&2
+  fi
+fi
 rm -rf build/*/pytest.xml build/system_tests
 colcon test --event-handlers console_direct+ --parallel-workers 2 --return-code-on-test-failure
 colcon_rc=$?

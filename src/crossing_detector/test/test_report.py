@@ -141,6 +141,7 @@ def test_images_embedded_and_decode(page, data):
         png = Image.open(io.BytesIO(base64.b64decode(img['src'].split(',', 1)[1])))
         png.load()
         assert png.format == 'PNG' and png.width > 600 and png.height > 250
+        assert png.mode == 'P' and len(png.getcolors(256)) > 16    # 256-colour palette, not a flat one
         pixels = np.asarray(png.convert('L'))
         assert pixels.std() > 10           # a picture, not a blank canvas
 
@@ -175,8 +176,8 @@ def test_change_classification():
     assert change(_rec(), _rec(assessed=False)) == 'not assessed'
 
 
-@pytest.mark.skipif(shutil.which('chromium') is None, reason='headless Chromium is not installed here')
 def test_renders_in_headless_chromium(page, data, tmp_path):
+    assert shutil.which('chromium'), 'headless Chromium is needed (make test installs Debian\'s chromium)'
     tmp, _ = data
     shot = tmp_path / 'shot.png'
     subprocess.run(['chromium', '--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
