@@ -31,6 +31,7 @@ import hashlib
 import json
 import os
 import shutil
+import sqlite3
 import sys
 import tarfile
 import warnings
@@ -233,8 +234,10 @@ def _copy_rows(db_address: str, target: Path, run_ids: set[str]) -> int:
                 if record.run_id in run_ids:
                     out.append(record)
                     n += 1
-    for suffix in ('-wal', '-shm'):   # closed cleanly: the WAL is checkpointed, nothing left beside it
-        Path(str(target) + suffix).unlink(missing_ok=True)
+    # a file that travels: rollback journal instead of WAL, so reading it (the report, the office)
+    # leaves no -wal/-shm files beside it (a read-only WAL connection creates them)
+    with contextlib.closing(sqlite3.connect(target)) as conn:
+        conn.execute('PRAGMA journal_mode=DELETE')
     return n
 
 

@@ -80,6 +80,7 @@ def bundle(recorded):
 def test_bundle_holds_the_run_and_a_manifest_with_hashes(recorded, bundle):
     m = json.loads((bundle / 'manifest.json').read_text())
     assert (m['run_id'], m['coach'], m['passages'], m['assessments'], m['health_rows']) == ('r1', 'coach-7', 4, 4, 4)
+    assert not list(bundle.glob('health.sqlite-*'))             # no WAL files left by the report's reading
     for key, name in (('parameters', 'profile.yaml'), ('calibration', 'calibration.yaml'),
                       ('register', 'register.csv')):
         assert m[key]['sha256'] == hashlib.sha256((recorded / name).read_bytes()).hexdigest()
