@@ -97,6 +97,8 @@ class PositionFilter:
         self._streak_step = False             # the current run of rejected fixes started as a step
         self._streak_start_ns = 0
         self._course_rejects = 0
+        self._first_course_reject_ns = 0      # stamp of the first course of the current rejected run
+        self._course_agreed: tuple | None = None   # (t, x, P, odometer, bias stamp) at the latest accepted course
         self._since_reset = config.trust_after_fixes   # accepted fixes since the last re-initialisation
         self._last_fix: tuple[int, np.ndarray, np.ndarray] | None = None   # (t, z, R) of the latest fix
         self._last_innovation: tuple[np.ndarray, ...] | None = None   # (y, R_white, P) of the last accepted
@@ -160,15 +162,7 @@ class PositionFilter:
         self._last_fix = (int(t_ns), z, R)
         R_white, R_bias = self._split(R)
         self._propagate_bias(t_ns, R_bias)
-        lag = self._lag_m(t_ns)
-        s, c = math.sin(self.x[PSI]), math.cos(self.x[PSI])
-        k = self.distance_scale
-        h = np.array([self.x[E] - k * lag * s + self.x[BE], self.x[N] - k * lag * c + self.x[BN]])
-        H = np.zeros((2, NS))
-        H[0, E] = H[1, N] = H[0, BE] = H[1, BN] = 1.0
-        H[0, PSI], H[1, PSI] = -k * lag * c, k * lag * s
-        if self.source != 'gps':
-            H[0, SCALE], H[1, SCALE] = -lag * s, -lag * c
+        h, H = self._fix_model(t_ns)
         y = z - h
         d2 = self._update(y, H, R_white, self._gate2, gate_R=R)
         if d2 is None:
@@ -176,7 +170,9 @@ class PositionFilter:
             self._slack_m = self._unobserved_m = 0.0
             self.stats.fixes_accepted += 1
             self._consecutive_rejects = 0
-            self._since_reset += 1
+            # a fix accepted only because the state was that uncertain (the first after an outage)
+            # re-initialises in effect: heading and curvature are confirmed by the fixes after it
+            self._since_reset = 0 if self._beyond_own_gate(y, R) else self._since_reset + 1
             self.last_fix_ns = int(t_ns)
             return 'accepted'
         self.stats.fixes_rejected += 1
@@ -213,6 +209,10 @@ class PositionFilter:
         H = np.zeros((1, NS))
         H[0, PSI], H[0, KAPPA] = 1.0, -turn
         ok = self._update(y, H, np.array([[sigma ** 2]]), self._gate1) is None
+        if ok:
+            self._course_agreed = (int(t_ns), self.x.copy(), self.P.copy(), self.odometer_m, self._bias_ns)
+        elif self._course_rejects == 0:
+            self._first_course_reject_ns = int(t_ns)
         self._course_rejects = 0 if ok else self._course_rejects + 1
         self._unobserved_m = 0.0 if ok else self._unobserved_m
         if self._course_rejects >= cfg.course_reset_count:
@@ -253,6 +253,7 @@ class PositionFilter:
         self.x, self.P, self.source = x.copy(), P.copy(), source
         self.initialized = True
         self._slack_m = self._unobserved_m = 0.0
+        self._course_agreed = None
 
     def dead_reckon(self, dd: float) -> None:
         """The odometer prediction alone over `dd` odometer metres (negative: back along the track)."""
@@ -324,6 +325,29 @@ class PositionFilter:
         smallest = 0.5 * (a + d) - math.hypot(0.5 * (a - d), off)
         raise_by = max(0.0, cfg.min_fix_sigma_m ** 2 - smallest)
         return np.array([[a + raise_by, off], [off, d + raise_by]])
+
+    def _fix_model(self, t_ns: int) -> tuple[np.ndarray, np.ndarray]:
+        """A fix taken at `t_ns` as the state predicts it (antenna back along the odometer lag,
+        plus the GPS bias) and its measurement matrix."""
+        lag = self._lag_m(t_ns)
+        s, c = math.sin(self.x[PSI]), math.cos(self.x[PSI])
+        k = self.distance_scale
+        h = np.array([self.x[E] - k * lag * s + self.x[BE], self.x[N] - k * lag * c + self.x[BN]])
+        H = np.zeros((2, NS))
+        H[0, E] = H[1, N] = H[0, BE] = H[1, BN] = 1.0
+        H[0, PSI], H[1, PSI] = -k * lag * c, k * lag * s
+        if self.source != 'gps':
+            H[0, SCALE], H[1, SCALE] = -lag * s, -lag * c
+        return h, H
+
+    def _beyond_own_gate(self, y: np.ndarray, R: np.ndarray) -> bool:
+        """Is innovation `y` beyond `step_gate_factor` gate radii of the fix's own covariance `R`
+        (closed form, 2x2)? Accepted, such a fix moved the state by far more than GPS noise: the
+        gate passed it only because the state's covariance was that wide."""
+        a, b, d = float(R[0, 0]), float(R[0, 1]), float(R[1, 1])
+        y0, y1 = float(y[0]), float(y[1])
+        d2 = (d * y0 * y0 - 2.0 * b * y0 * y1 + a * y1 * y1) / (a * d - b * b)
+        return d2 > self.config.step_gate_factor ** 2 * self._gate2
 
     def _lag_m(self, t_ns: int) -> float:
         """Odometer distance run from `t_ns` to the state's reading (latency of a measurement)."""
@@ -408,28 +432,60 @@ class PositionFilter:
         self._set_position(z + k * lag * np.array([math.sin(self.x[PSI]), math.cos(self.x[PSI])]), R)
         self.stats.resets += 1
         self._consecutive_rejects = 0
-        self._last_innovation = None
+        self._last_innovation = self._course_agreed = None
         self._since_reset = 0
         self._slack_m = self._unobserved_m = 0.0
         self.last_fix_ns = int(t_ns)
 
     def _reset_heading(self, t_ns: int, course_rad: float, sigma_rad: float) -> None:
-        """Heading := a GPS course (of the running direction); curvature prior widened; position
-        re-initialised from the latest fix (the wrong heading carried it off the track)."""
+        """Heading := a GPS course (of the running direction); curvature prior widened. The wrong
+        heading carried the position off the track since the step: when the courses agreed with
+        the state just before the rejected run began, the position is re-derived from that state
+        along the odometer instead (`_rederive`: what the position knew before the step is kept,
+        not replaced by one fix and its correlated GPS error); if the latest fix contradicts the
+        re-derived state too, or there is no such state, the position is re-initialised from the
+        latest fix."""
         cfg = self.config
-        self.x[PSI] = wrap_angle(course_rad + (0.0 if self.motion_sign > 0 else math.pi))
+        heading = wrap_angle(course_rad + (0.0 if self.motion_sign > 0 else math.pi))
+        self.stats.heading_resets += 1
+        self._course_rejects = 0
+        self._since_reset = 0
+        if self._rederive(wrap_angle(heading - self.x[PSI])):
+            return
+        self.x[PSI] = heading
         self.x[KAPPA] = 0.0
         for i in (PSI, KAPPA):
             self.P[i, :] = 0.0
             self.P[:, i] = 0.0
         self.P[PSI, PSI] = sigma_rad ** 2
         self.P[KAPPA, KAPPA] = 1.0 / cfg.min_curve_radius_m ** 2
-        self.stats.heading_resets += 1
-        self._course_rejects = 0
         if self._last_fix is not None and abs(int(t_ns) - self._last_fix[0]) < 2_000_000_000:
             self._reset_position(*self._last_fix)
-        else:
-            self._since_reset = 0
+
+    def _rederive(self, step_rad: float) -> bool:
+        """The state of the latest accepted course predicted along the odometer to now, its heading
+        variance raised by (`step_rad` / 2)^2 (the step the courses saw may have begun before it,
+        gradually) and its curvature variance to at least 1/`min_curve_radius_m`^2. Taken (True) if
+        that course came right before the rejected run (within 2 s) and the latest fix agrees with
+        the result (the fix gate); else the state is left as it was (False)."""
+        cfg, agreed, fix = self.config, self._course_agreed, self._last_fix
+        if agreed is None or fix is None or self._first_course_reject_ns - agreed[0] > 2_000_000_000:
+            return False
+        _, x0, P0, odo0, bias_ns = agreed
+        saved = self.x, self.P, self._slack_m, self._unobserved_m
+        self.x, self.P = x0.copy(), P0.copy()
+        self.P[PSI, PSI] += (0.5 * step_rad) ** 2
+        self.P[KAPPA, KAPPA] += max(0.0, 1.0 / cfg.min_curve_radius_m ** 2 - float(P0[KAPPA, KAPPA]))
+        self._slack_m = self._unobserved_m = 0.0
+        self._predict(self.odometer_m - odo0)
+        h, H = self._fix_model(fix[0])
+        y = fix[1] - h
+        if float(y @ np.linalg.solve(H @ self.P @ H.T + fix[2], y)) > self._gate2:
+            self.x, self.P, self._slack_m, self._unobserved_m = saved
+            return False
+        self._bias_ns = bias_ns
+        self._last_innovation = None
+        return True
 
     def _propagate_bias(self, t_ns: int, R_bias: np.ndarray) -> None:
         """Gauss-Markov step of the GPS bias from the previous fix to this one."""
