@@ -450,7 +450,7 @@ class PositionFilter:
         self.stats.heading_resets += 1
         self._course_rejects = 0
         self._since_reset = 0
-        if self._rederive(wrap_angle(heading - self.x[PSI])):
+        if self._rederive():
             return
         self.x[PSI] = heading
         self.x[KAPPA] = 0.0
@@ -462,19 +462,18 @@ class PositionFilter:
         if self._last_fix is not None and abs(int(t_ns) - self._last_fix[0]) < 2_000_000_000:
             self._reset_position(*self._last_fix)
 
-    def _rederive(self, step_rad: float) -> bool:
-        """The state of the latest accepted course predicted along the odometer to now, its heading
-        variance raised by (`step_rad` / 2)^2 (the step the courses saw may have begun before it,
-        gradually) and its curvature variance to at least 1/`min_curve_radius_m`^2. Taken (True) if
-        that course came right before the rejected run (within 2 s) and the latest fix agrees with
-        the result (the fix gate); else the state is left as it was (False)."""
+    def _rederive(self) -> bool:
+        """The state of the latest accepted course (its heading agreed with that course within the
+        gate, its covariance says how well) predicted along the odometer to now, the curvature
+        variance raised to at least 1/`min_curve_radius_m`^2. Taken (True) if that course came
+        right before the rejected run (within 2 s) and the latest fix agrees with the result (the
+        fix gate); else the state is left as it was (False)."""
         cfg, agreed, fix = self.config, self._course_agreed, self._last_fix
         if agreed is None or fix is None or self._first_course_reject_ns - agreed[0] > 2_000_000_000:
             return False
         _, x0, P0, odo0, bias_ns = agreed
         saved = self.x, self.P, self._slack_m, self._unobserved_m
         self.x, self.P = x0.copy(), P0.copy()
-        self.P[PSI, PSI] += (0.5 * step_rad) ** 2
         self.P[KAPPA, KAPPA] += max(0.0, 1.0 / cfg.min_curve_radius_m ** 2 - float(P0[KAPPA, KAPPA]))
         self._slack_m = self._unobserved_m = 0.0
         self._predict(self.odometer_m - odo0)

@@ -248,6 +248,60 @@ def test_a_heading_error_is_reset_from_the_gps_course(error_deg):
     assert f.trusted
 
 
+def _until_heading_reset(f: PositionFilter, t: int, k: int, gps_east, max_s: float = 3.0):
+    """`_run_north` in 0.1 s steps until the filter resets its heading from the GPS course."""
+    resets = f.stats.heading_resets
+    for _ in range(int(max_s * 10)):
+        t, k, _ = _run_north(f, 0.1, gps_east, t, k)
+        if f.stats.heading_resets > resets:
+            return t, k
+    raise AssertionError('no heading reset')
+
+
+def test_a_heading_step_keeps_the_position_the_filter_knew():
+    """A heading step: the position is re-derived from the state the courses last agreed with, not
+    taken from one fix, so a correlated GPS error of 2 sigma then (2 m east, inside the gate) is not
+    adopted; trust waits for `trust_after_fixes` fixes as after any re-initialisation."""
+    f = PositionFilter()
+    t, k, _ = _run_north(f, 20.0)
+    f.x[2] += math.radians(25.0)
+    t, k = _until_heading_reset(f, t, k, lambda j: 2.0)
+    assert abs(f.position_en[0]) < 0.7 and f.position_en[1] == pytest.approx(k * 1.0, abs=0.7)
+    assert abs(math.degrees(f.heading_rad)) < 3.0 and not f.trusted
+    assert f.sigma_along_m(0.5 * math.pi) >= abs(f.position_en[0]) / 3.0     # its lateral error within 3 sigma
+    t, k, _ = _run_north(f, 1.1, lambda j: 2.0, t, k)
+    assert f.trusted
+
+
+def test_a_heading_step_with_gps_disagreeing_takes_the_fix():
+    """If the latest fix contradicts the re-derived position too (here GPS moved 8 m east with the
+    step), the position is re-initialised from the fix as before."""
+    f = PositionFilter()
+    t, k, _ = _run_north(f, 20.0)
+    f.x[2] += math.radians(25.0)
+    t, k = _until_heading_reset(f, t, k, lambda j: 8.0)
+    assert f.position_en[0] == pytest.approx(8.0, abs=1.5) and f.stats.resets == 1
+
+
+def test_a_first_fix_after_an_outage_is_confirmed_before_the_position_is_trusted():
+    """After 60 s of dead reckoning the first fix (a 150 m correction the wide covariance lets pass
+    the gate) re-initialises in effect: heading and curvature have not converged yet, so the state
+    is trusted only after `trust_after_fixes` more fixes agree."""
+    f = PositionFilter()
+    t, k, _ = _run_north(f, 4.0)
+    for j in range(1, 601):                               # 60 s tunnel: odometer only
+        t += 100_000_000
+        f.odometer(t, (k + j) * 1.0, 1, 10.0)
+    k += 600
+    assert f.trusted
+    t, k, results = _run_north(f, 0.1, lambda j: 150.0, t, k)   # the track curved 150 m east
+    assert results == ['accepted'] and not f.trusted and f.stats.resets == 0
+    t, k, results = _run_north(f, 0.9, lambda j: 150.0, t, k)
+    assert set(results) == {'accepted'} and not f.trusted
+    t, k, _ = _run_north(f, 0.2, lambda j: 150.0, t, k)
+    assert f.trusted
+
+
 def test_reverse_running_keeps_the_coach_heading():
     f = PositionFilter()
     t = T0_NS

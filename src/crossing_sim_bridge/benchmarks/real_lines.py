@@ -93,6 +93,14 @@ def run_route(path: Path, heading_errors: bool = True, heading_error_deg: float 
     coach = CoachRun(sc)
     loc = Localizer(Register(tuple(coach.register())), LocalizerConfig(run_id=sc.name))
     f = loc.filter
+    retraced = set()           # (crossing id, direction) placed by the re-trace: judged by their own position
+    after = loc.retracer.after
+
+    def record_retraced(*args, **kwargs):
+        out = after(*args, **kwargs)
+        retraced.update((loc.geometry.crossings[r.trig.index].id, r.trig.direction) for r in out)
+        return out
+    loc.retracer.after = record_retraced
     outages = [(s, s + d) for s, d in sc.gps.outages]
     # heading errors: 8 s after the start, and in mid-run at a moment with GPS and motion
     inject = []
@@ -157,12 +165,17 @@ def run_route(path: Path, heading_errors: bool = True, heading_error_deg: float 
             invented += 1
             continue
         t_s = (t.time_ns - sc.start_time_ns) * 1e-9
-        consistent = bool(placed[min(int(np.searchsorted(s[:, 0], t_s)), len(ok) - 1)])
-        if consistent == ('position_uncertain' in p.flags):
-            (over if consistent else under).append((key, round(t_s, 1)))
         # the impact's source sample from its stamp (a window with a `standstill_cut` is not contiguous)
         impact_sample = round((p.stamp_ns - sc.start_time_ns) * coach.fs / 1e9)
         offset_m = (impact_sample - t.sample_index) / coach.fs * t.speed_mps
+        if key[:2] in retraced and 'impact_not_found' not in p.flags:
+            # the smoother's position, not the forward filter's at the impact: the window's own along
+            # error (fused distance of the found impact minus its true distance = -(shift + offset))
+            consistent = abs(p.alignment_shift_m + offset_m) <= 3 * p.position_sigma_m + 0.1
+        else:
+            consistent = bool(placed[min(int(np.searchsorted(s[:, 0], t_s)), len(ok) - 1)])
+        if consistent == ('position_uncertain' in p.flags):
+            (over if consistent else under).append((key, round(t_s, 1)))
         details.append((key, round(t.speed_mps, 1), round(offset_m, 4),
                         round(p.position_sigma_m, 2), round(p.alignment_shift_m, 2), p.flags))
         if 'position_uncertain' in p.flags:
