@@ -6,7 +6,8 @@ into the filter shortly after the start and in mid-run. Prints per route and in 
 expected / found / invented / flagged ``position_uncertain`` / lost (not found and not flagged),
 the impact origin error (max, by speed), the passages whose flag disagrees with the fused
 position's error at their impact (flagged although within 3 sigma + 0.1 m; beyond it and not
-flagged: silently misplaced), and the recovery time after each transient (from the end
+flagged: silently misplaced; a passage placed by the re-trace after a large correction is judged
+by its own window's along-track error and sigma, not the forward filter's), and the recovery time after each transient (from the end
 of the transient, i.e. the first good GPS, until the fused position is consistent again: along-track
 error within 3 sigma + 0.1 m, lateral within 3 m, `PositionFilter.trusted`, for 5 s).
 
@@ -37,7 +38,7 @@ PROBES = Path(__file__).resolve().parent / 'routes'
 #: tunnel over a 60 deg curve of R 300 m; GPS offsets of 50 s and 80 s; a 120 s tunnel on R 250 m curves;
 #: tunnels over whole tight curves whose crossings only the re-trace after the correction finds: a 90 s
 #: tunnel over R 300 m S-curves, 30 s over a 50 deg R 450 m curve at 22 m/s, 60 s over an S-bend of R 600 m
-#: at 25 m/s, 41 s over a 120 deg R 180 m curve at 10 m/s).
+#: at 25 m/s, 41 s over a 120 deg R 180 m curve at 10 m/s; a 52 s tunnel ending inside an 80 deg R 220 m curve).
 #: Probes that fail are in routes/ and listed in docs/localizer.md.
 ROUTES = (CONFIG / 'bench_curves_r190.yaml', CONFIG / 'bench_tunnel_r600.yaml', CONFIG / 'bench_reversal_r2000.yaml',
           PROBES / 'probe_hairpins_r150.yaml', PROBES / 'probe_reversal_jump_r3000.yaml',
@@ -46,7 +47,8 @@ ROUTES = (CONFIG / 'bench_curves_r190.yaml', CONFIG / 'bench_tunnel_r600.yaml', 
           PROBES / 'probe_tunnel_curve_r300.yaml', PROBES / 'probe_long_jump_r190.yaml',
           PROBES / 'probe_offset80_r800.yaml', PROBES / 'probe_outage120_r250.yaml',
           PROBES / 'probe_scurves_r300.yaml', PROBES / 'probe_tunnel_curve_r450_22ms.yaml',
-          PROBES / 'probe_long_tunnel_sbend_r600_25ms.yaml', PROBES / 'probe_tunnel_hairpin_r180_10ms.yaml')
+          PROBES / 'probe_long_tunnel_sbend_r600_25ms.yaml', PROBES / 'probe_tunnel_hairpin_r180_10ms.yaml',
+          PROBES / 'probe_tunnel_ends_in_curve_r220.yaml')
 HEADING_ERROR_DEG = 25.0
 TARGET_S = 10.0
 
