@@ -152,9 +152,11 @@ def _drive(geometry: RegisterPlane, outage_s: tuple[float, float], fired=(), spe
 
 def test_a_tunnel_over_the_curve_re_traces_the_crossings_it_hid_once_each():
     # a 44 s tunnel from s = 240 m to 900 m over the whole curve (dead reckoning runs straight on)
-    geometry = register([270.0, 500.0, 820.0, 895.0])
+    geometry = register([270.0, 500.0, 820.0, 920.0])
     found, trigger = _drive(geometry, (16.0, 60.0))
-    assert [r.trig.index for r in found] == [0, 1, 2]      # X3: its trigger line still ahead at the exit
+    # X3, 20 m after the exit: its trigger line still ahead when the re-trace runs (once the first
+    # fix after the tunnel is confirmed by `trust_after_fixes` more, 2 s at 5 Hz)
+    assert [r.trig.index for r in found] == [0, 1, 2]
     assert all(trigger.quiet_for(r.trig.index) == r.trig.direction for r in found)
     sig = [math.sqrt(r.P[0, 0] + r.P[1, 1]) for r in found]
     for r, s, sg in zip(found, (270.0, 500.0, 820.0), sig):
