@@ -7,9 +7,10 @@ expected / found / invented / flagged ``position_uncertain`` / lost (not found a
 the impact origin error (max, by speed), the passages whose flag disagrees with the fused
 position's error at their impact (flagged although within 3 sigma + 0.1 m; beyond it and not
 flagged: silently misplaced; a passage placed by the re-trace after a large correction is judged
-by its own window's along-track error and sigma, not the forward filter's), and the recovery time after each transient (from the end
-of the transient, i.e. the first good GPS, until the fused position is consistent again: along-track
-error within 3 sigma + 0.1 m, lateral within 3 m, `PositionFilter.trusted`, for 5 s).
+by its own window's along-track error and sigma, not the forward filter's), and the recovery
+time after each transient (from the end of the transient, i.e. the first good GPS, until the
+fused position is consistent again: along-track error within 3 sigma + 0.1 m, lateral within
+3 m, `PositionFilter.trusted`, for 5 s).
 
     python benchmarks/real_lines.py [--routes A.yaml B.yaml ...] [--no-heading-errors] [--heading-error-deg 35]
 
