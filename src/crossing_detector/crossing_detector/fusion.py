@@ -41,10 +41,10 @@ a run of rejected fixes means one of two things, told apart by how the run *star
   ``max_consecutive_rejects`` fixes the position is re-initialised from the latest fix.
 
 A run of ``course_reset_count`` rejected GPS courses re-initialises the heading from the course
-(and the position from the latest fix; curvature prior widened): a heading error of any size is
-corrected within about a second of good GPS velocity. `trusted` is False while a run of rejections
-lasts and until ``trust_after_fixes`` fixes confirm a re-initialised state (the localizer flags
-``position_uncertain``).
+(curvature prior widened) and re-derives the position from the state of the latest accepted
+course, or takes the latest fix if that disagrees. `trusted` is False while a run of rejections
+lasts and until ``trust_after_fixes`` fixes confirm a re-initialised state, or a fix the gate
+passed only because the state was that uncertain (the first after an outage).
 """
 from __future__ import annotations
 
@@ -57,6 +57,7 @@ from scipy.stats import chi2
 from . import fusion_kernel
 from .fusion_config import DEFAULT_FUSION_CONFIG, FusionConfig
 from .fusion_kernel import BE, BN, E, KAPPA, N, NS, PSI, SCALE
+from .fusion_recovery import FilterRecovery
 from .geodesy import en_heading_rad, wrap_angle
 from .odometer_history import OdometerHistory
 
@@ -74,7 +75,7 @@ class FilterStats:
     out_of_order_odometer: int = 0
 
 
-class PositionFilter:
+class PositionFilter(FilterRecovery):
     """The EKF above; feed `odometer`, `fix` and `velocity` in (roughly) stamp order."""
 
     def __init__(self, config: FusionConfig = DEFAULT_FUSION_CONFIG) -> None:
@@ -340,15 +341,6 @@ class PositionFilter:
             H[0, SCALE], H[1, SCALE] = -lag * s, -lag * c
         return h, H
 
-    def _beyond_own_gate(self, y: np.ndarray, R: np.ndarray) -> bool:
-        """Is innovation `y` beyond `step_gate_factor` gate radii of the fix's own covariance `R`
-        (closed form, 2x2)? Accepted, such a fix moved the state by far more than GPS noise: the
-        gate passed it only because the state's covariance was that wide."""
-        a, b, d = float(R[0, 0]), float(R[0, 1]), float(R[1, 1])
-        y0, y1 = float(y[0]), float(y[1])
-        d2 = (d * y0 * y0 - 2.0 * b * y0 * y1 + a * y1 * y1) / (a * d - b * b)
-        return d2 > self.config.step_gate_factor ** 2 * self._gate2
-
     def _lag_m(self, t_ns: int) -> float:
         """Odometer distance run from `t_ns` to the state's reading (latency of a measurement)."""
         if len(self.history) == 0 or self._d_state is None:
@@ -411,80 +403,6 @@ class PositionFilter:
         self.P[pos, pos] = R
         self.P[bias, bias] = R_bias
         self.P[pos, bias] = self.P[bias, pos] = -R_bias
-
-    def _is_step(self, y: np.ndarray, H: np.ndarray, R_white: np.ndarray, d2: float) -> bool:
-        """Does this first rejected fix start a step (a GPS jump)? Its innovation moved from the
-        previous accepted fix's by more than `step_gate_factor` gate radii of the two fixes' white
-        noise plus the dead-reckoning error grown since (after an outage a drifted state is no
-        GPS step), or it lies that far beyond the gate itself."""
-        gate = self.config.step_gate_factor ** 2 * self._gate2
-        if self._last_innovation is None:
-            return d2 > gate
-        y0, R0, P0 = self._last_innovation
-        dy = y - y0
-        w, v = np.linalg.eigh(H @ (self.P - P0) @ H.T)          # growth (its positive part)
-        S = R_white + R0 + (v * np.maximum(w, 0.0)) @ v.T
-        return float(dy @ np.linalg.solve(S, dy)) > gate
-
-    def _reset_position(self, t_ns: int, z: np.ndarray, R: np.ndarray) -> None:
-        """Position := the fix `z` taken at `t_ns`, carried to the state along the odometer."""
-        k, lag = self.distance_scale, self._lag_m(t_ns)
-        self._set_position(z + k * lag * np.array([math.sin(self.x[PSI]), math.cos(self.x[PSI])]), R)
-        self.stats.resets += 1
-        self._consecutive_rejects = 0
-        self._last_innovation = self._course_agreed = None
-        self._since_reset = 0
-        self._slack_m = self._unobserved_m = 0.0
-        self.last_fix_ns = int(t_ns)
-
-    def _reset_heading(self, t_ns: int, course_rad: float, sigma_rad: float) -> None:
-        """Heading := a GPS course (of the running direction); curvature prior widened. The wrong
-        heading carried the position off the track since the step: when the courses agreed with
-        the state just before the rejected run began, the position is re-derived from that state
-        along the odometer instead (`_rederive`: what the position knew before the step is kept,
-        not replaced by one fix and its correlated GPS error); if the latest fix contradicts the
-        re-derived state too, or there is no such state, the position is re-initialised from the
-        latest fix."""
-        cfg = self.config
-        heading = wrap_angle(course_rad + (0.0 if self.motion_sign > 0 else math.pi))
-        self.stats.heading_resets += 1
-        self._course_rejects = 0
-        self._since_reset = 0
-        if self._rederive():
-            return
-        self.x[PSI] = heading
-        self.x[KAPPA] = 0.0
-        for i in (PSI, KAPPA):
-            self.P[i, :] = 0.0
-            self.P[:, i] = 0.0
-        self.P[PSI, PSI] = sigma_rad ** 2
-        self.P[KAPPA, KAPPA] = 1.0 / cfg.min_curve_radius_m ** 2
-        if self._last_fix is not None and abs(int(t_ns) - self._last_fix[0]) < 2_000_000_000:
-            self._reset_position(*self._last_fix)
-
-    def _rederive(self) -> bool:
-        """The state of the latest accepted course (its heading agreed with that course within the
-        gate, its covariance says how well) predicted along the odometer to now, the curvature
-        variance raised to at least 1/`min_curve_radius_m`^2. Taken (True) if that course came
-        right before the rejected run (within 2 s) and the latest fix agrees with the result (the
-        fix gate); else the state is left as it was (False)."""
-        cfg, agreed, fix = self.config, self._course_agreed, self._last_fix
-        if agreed is None or fix is None or self._first_course_reject_ns - agreed[0] > 2_000_000_000:
-            return False
-        _, x0, P0, odo0, bias_ns = agreed
-        saved = self.x, self.P, self._slack_m, self._unobserved_m
-        self.x, self.P = x0.copy(), P0.copy()
-        self.P[KAPPA, KAPPA] += max(0.0, 1.0 / cfg.min_curve_radius_m ** 2 - float(P0[KAPPA, KAPPA]))
-        self._slack_m = self._unobserved_m = 0.0
-        self._predict(self.odometer_m - odo0)
-        h, H = self._fix_model(fix[0])
-        y = fix[1] - h
-        if float(y @ np.linalg.solve(H @ self.P @ H.T + fix[2], y)) > self._gate2:
-            self.x, self.P, self._slack_m, self._unobserved_m = saved
-            return False
-        self._bias_ns = bias_ns
-        self._last_innovation = None
-        return True
 
     def _propagate_bias(self, t_ns: int, R_bias: np.ndarray) -> None:
         """Gauss-Markov step of the GPS bias from the previous fix to this one."""
