@@ -27,7 +27,7 @@ with their own covariance (NavSatFix ENU ``position_covariance``), latency-corre
 odometer history (the fix refers to its own stamp); GPS velocity updates the heading (course) and
 the scale (speed). Every update is gated by its Mahalanobis distance (chi-square).
 
-Recovery (the gate must not lock a wrong state in): the odometer moves the state continuously, so
+Recovery (`fusion_recovery`; the gate must not lock a wrong state in): the odometer moves the state continuously, so
 a run of rejected fixes means one of two things, told apart by how the run *starts*:
 
 - a **step** (the first rejected fix's innovation differs from the previous accepted one's by
@@ -57,7 +57,7 @@ from scipy.stats import chi2
 from . import fusion_kernel
 from .fusion_config import DEFAULT_FUSION_CONFIG, FusionConfig
 from .fusion_kernel import BE, BN, E, KAPPA, N, NS, PSI, SCALE
-from .fusion_recovery import FilterRecovery
+from .fusion_recovery import beyond_own_gate, is_step, reset_heading, reset_position
 from .geodesy import en_heading_rad, wrap_angle
 from .odometer_history import OdometerHistory
 
@@ -75,7 +75,7 @@ class FilterStats:
     out_of_order_odometer: int = 0
 
 
-class PositionFilter(FilterRecovery):
+class PositionFilter:
     """The EKF above; feed `odometer`, `fix` and `velocity` in (roughly) stamp order."""
 
     def __init__(self, config: FusionConfig = DEFAULT_FUSION_CONFIG) -> None:
@@ -173,14 +173,15 @@ class PositionFilter(FilterRecovery):
             self._consecutive_rejects = 0
             # a fix accepted only because the state was that uncertain (the first after an outage)
             # re-initialises in effect: heading and curvature are confirmed by the fixes after it
-            self._since_reset = 0 if self._beyond_own_gate(y, R) else self._since_reset + 1
+            wide = beyond_own_gate(y, R, self.config.step_gate_factor ** 2 * self._gate2)
+            self._since_reset = 0 if wide else self._since_reset + 1
             self.last_fix_ns = int(t_ns)
             return 'accepted'
         self.stats.fixes_rejected += 1
         cfg = self.config
         if self._consecutive_rejects == 0:
             self._streak_start_ns = int(t_ns)
-            self._streak_step = self._is_step(y, H, R_white, d2)
+            self._streak_step = is_step(self, y, H, R_white, d2)
             self.stats.jumps += self._streak_step
         self._consecutive_rejects += 1
         if self._streak_step:
@@ -188,7 +189,7 @@ class PositionFilter(FilterRecovery):
         else:
             due = self._consecutive_rejects >= cfg.max_consecutive_rejects
         if due:
-            self._reset_position(t_ns, z, R)
+            reset_position(self, t_ns, z, R)
             return 'reset'
         return 'rejected'
 
@@ -217,7 +218,7 @@ class PositionFilter(FilterRecovery):
         self._course_rejects = 0 if ok else self._course_rejects + 1
         self._unobserved_m = 0.0 if ok else self._unobserved_m
         if self._course_rejects >= cfg.course_reset_count:
-            self._reset_heading(t_ns, course, sigma)
+            reset_heading(self, t_ns, course, sigma)
             return 'reset'
         if ok and self.config.use_gps_speed and self.source != 'gps':
             rate = abs(self.history.rate_mps(t_ns))
