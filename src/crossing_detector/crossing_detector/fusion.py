@@ -27,7 +27,7 @@ with their own covariance (NavSatFix ENU ``position_covariance``), latency-corre
 odometer history (the fix refers to its own stamp); GPS velocity updates the heading (course) and
 the scale (speed). Every update is gated by its Mahalanobis distance (chi-square).
 
-Recovery (the gate must not lock a wrong state in): the odometer moves the state continuously, so
+Recovery (`fusion_recovery`; the gate must not lock a wrong state in): the odometer moves the state continuously, so
 a run of rejected fixes means one of two things, told apart by how the run *starts*:
 
 - a **step** (the first rejected fix's innovation differs from the previous accepted one's by
@@ -41,10 +41,10 @@ a run of rejected fixes means one of two things, told apart by how the run *star
   ``max_consecutive_rejects`` fixes the position is re-initialised from the latest fix.
 
 A run of ``course_reset_count`` rejected GPS courses re-initialises the heading from the course
-(and the position from the latest fix; curvature prior widened): a heading error of any size is
-corrected within about a second of good GPS velocity. `trusted` is False while a run of rejections
-lasts and until ``trust_after_fixes`` fixes confirm a re-initialised state (the localizer flags
-``position_uncertain``).
+(curvature prior widened) and re-derives the position from the state of the latest accepted
+course, or takes the latest fix if that disagrees. `trusted` is False while a run of rejections
+lasts and until ``trust_after_fixes`` fixes confirm a re-initialised state, or a fix the gate
+passed only because the state was that uncertain (the first after an outage).
 """
 from __future__ import annotations
 
@@ -57,6 +57,7 @@ from scipy.stats import chi2
 from . import fusion_kernel
 from .fusion_config import DEFAULT_FUSION_CONFIG, FusionConfig
 from .fusion_kernel import BE, BN, E, KAPPA, N, NS, PSI, SCALE
+from .fusion_recovery import beyond_own_gate, is_step, reset_heading, reset_position
 from .geodesy import en_heading_rad, wrap_angle
 from .odometer_history import OdometerHistory
 
@@ -97,6 +98,8 @@ class PositionFilter:
         self._streak_step = False             # the current run of rejected fixes started as a step
         self._streak_start_ns = 0
         self._course_rejects = 0
+        self._first_course_reject_ns = 0      # stamp of the first course of the current rejected run
+        self._course_agreed: tuple | None = None   # (t, x, P, odometer, bias stamp) at the latest accepted course
         self._since_reset = config.trust_after_fixes   # accepted fixes since the last re-initialisation
         self._last_fix: tuple[int, np.ndarray, np.ndarray] | None = None   # (t, z, R) of the latest fix
         self._last_innovation: tuple[np.ndarray, ...] | None = None   # (y, R_white, P) of the last accepted
@@ -160,15 +163,7 @@ class PositionFilter:
         self._last_fix = (int(t_ns), z, R)
         R_white, R_bias = self._split(R)
         self._propagate_bias(t_ns, R_bias)
-        lag = self._lag_m(t_ns)
-        s, c = math.sin(self.x[PSI]), math.cos(self.x[PSI])
-        k = self.distance_scale
-        h = np.array([self.x[E] - k * lag * s + self.x[BE], self.x[N] - k * lag * c + self.x[BN]])
-        H = np.zeros((2, NS))
-        H[0, E] = H[1, N] = H[0, BE] = H[1, BN] = 1.0
-        H[0, PSI], H[1, PSI] = -k * lag * c, k * lag * s
-        if self.source != 'gps':
-            H[0, SCALE], H[1, SCALE] = -lag * s, -lag * c
+        h, H = self._fix_model(t_ns)
         y = z - h
         d2 = self._update(y, H, R_white, self._gate2, gate_R=R)
         if d2 is None:
@@ -176,14 +171,17 @@ class PositionFilter:
             self._slack_m = self._unobserved_m = 0.0
             self.stats.fixes_accepted += 1
             self._consecutive_rejects = 0
-            self._since_reset += 1
+            # a fix accepted only because the state was that uncertain (the first after an outage)
+            # re-initialises in effect: heading and curvature are confirmed by the fixes after it
+            wide = beyond_own_gate(y, R, self.config.step_gate_factor ** 2 * self._gate2)
+            self._since_reset = 0 if wide else self._since_reset + 1
             self.last_fix_ns = int(t_ns)
             return 'accepted'
         self.stats.fixes_rejected += 1
         cfg = self.config
         if self._consecutive_rejects == 0:
             self._streak_start_ns = int(t_ns)
-            self._streak_step = self._is_step(y, H, R_white, d2)
+            self._streak_step = is_step(self, y, H, R_white, d2)
             self.stats.jumps += self._streak_step
         self._consecutive_rejects += 1
         if self._streak_step:
@@ -191,7 +189,7 @@ class PositionFilter:
         else:
             due = self._consecutive_rejects >= cfg.max_consecutive_rejects
         if due:
-            self._reset_position(t_ns, z, R)
+            reset_position(self, t_ns, z, R)
             return 'reset'
         return 'rejected'
 
@@ -213,10 +211,14 @@ class PositionFilter:
         H = np.zeros((1, NS))
         H[0, PSI], H[0, KAPPA] = 1.0, -turn
         ok = self._update(y, H, np.array([[sigma ** 2]]), self._gate1) is None
+        if ok:
+            self._course_agreed = (int(t_ns), self.x.copy(), self.P.copy(), self.odometer_m, self._bias_ns)
+        elif self._course_rejects == 0:
+            self._first_course_reject_ns = int(t_ns)
         self._course_rejects = 0 if ok else self._course_rejects + 1
         self._unobserved_m = 0.0 if ok else self._unobserved_m
         if self._course_rejects >= cfg.course_reset_count:
-            self._reset_heading(t_ns, course, sigma)
+            reset_heading(self, t_ns, course, sigma)
             return 'reset'
         if ok and self.config.use_gps_speed and self.source != 'gps':
             rate = abs(self.history.rate_mps(t_ns))
@@ -253,6 +255,7 @@ class PositionFilter:
         self.x, self.P, self.source = x.copy(), P.copy(), source
         self.initialized = True
         self._slack_m = self._unobserved_m = 0.0
+        self._course_agreed = None
 
     def dead_reckon(self, dd: float) -> None:
         """The odometer prediction alone over `dd` odometer metres (negative: back along the track)."""
@@ -325,6 +328,20 @@ class PositionFilter:
         raise_by = max(0.0, cfg.min_fix_sigma_m ** 2 - smallest)
         return np.array([[a + raise_by, off], [off, d + raise_by]])
 
+    def _fix_model(self, t_ns: int) -> tuple[np.ndarray, np.ndarray]:
+        """A fix taken at `t_ns` as the state predicts it (antenna back along the odometer lag,
+        plus the GPS bias) and its measurement matrix."""
+        lag = self._lag_m(t_ns)
+        s, c = math.sin(self.x[PSI]), math.cos(self.x[PSI])
+        k = self.distance_scale
+        h = np.array([self.x[E] - k * lag * s + self.x[BE], self.x[N] - k * lag * c + self.x[BN]])
+        H = np.zeros((2, NS))
+        H[0, E] = H[1, N] = H[0, BE] = H[1, BN] = 1.0
+        H[0, PSI], H[1, PSI] = -k * lag * c, k * lag * s
+        if self.source != 'gps':
+            H[0, SCALE], H[1, SCALE] = -lag * s, -lag * c
+        return h, H
+
     def _lag_m(self, t_ns: int) -> float:
         """Odometer distance run from `t_ns` to the state's reading (latency of a measurement)."""
         if len(self.history) == 0 or self._d_state is None:
@@ -387,49 +404,6 @@ class PositionFilter:
         self.P[pos, pos] = R
         self.P[bias, bias] = R_bias
         self.P[pos, bias] = self.P[bias, pos] = -R_bias
-
-    def _is_step(self, y: np.ndarray, H: np.ndarray, R_white: np.ndarray, d2: float) -> bool:
-        """Does this first rejected fix start a step (a GPS jump)? Its innovation moved from the
-        previous accepted fix's by more than `step_gate_factor` gate radii of the two fixes' white
-        noise plus the dead-reckoning error grown since (after an outage a drifted state is no
-        GPS step), or it lies that far beyond the gate itself."""
-        gate = self.config.step_gate_factor ** 2 * self._gate2
-        if self._last_innovation is None:
-            return d2 > gate
-        y0, R0, P0 = self._last_innovation
-        dy = y - y0
-        w, v = np.linalg.eigh(H @ (self.P - P0) @ H.T)          # growth (its positive part)
-        S = R_white + R0 + (v * np.maximum(w, 0.0)) @ v.T
-        return float(dy @ np.linalg.solve(S, dy)) > gate
-
-    def _reset_position(self, t_ns: int, z: np.ndarray, R: np.ndarray) -> None:
-        """Position := the fix `z` taken at `t_ns`, carried to the state along the odometer."""
-        k, lag = self.distance_scale, self._lag_m(t_ns)
-        self._set_position(z + k * lag * np.array([math.sin(self.x[PSI]), math.cos(self.x[PSI])]), R)
-        self.stats.resets += 1
-        self._consecutive_rejects = 0
-        self._last_innovation = None
-        self._since_reset = 0
-        self._slack_m = self._unobserved_m = 0.0
-        self.last_fix_ns = int(t_ns)
-
-    def _reset_heading(self, t_ns: int, course_rad: float, sigma_rad: float) -> None:
-        """Heading := a GPS course (of the running direction); curvature prior widened; position
-        re-initialised from the latest fix (the wrong heading carried it off the track)."""
-        cfg = self.config
-        self.x[PSI] = wrap_angle(course_rad + (0.0 if self.motion_sign > 0 else math.pi))
-        self.x[KAPPA] = 0.0
-        for i in (PSI, KAPPA):
-            self.P[i, :] = 0.0
-            self.P[:, i] = 0.0
-        self.P[PSI, PSI] = sigma_rad ** 2
-        self.P[KAPPA, KAPPA] = 1.0 / cfg.min_curve_radius_m ** 2
-        self.stats.heading_resets += 1
-        self._course_rejects = 0
-        if self._last_fix is not None and abs(int(t_ns) - self._last_fix[0]) < 2_000_000_000:
-            self._reset_position(*self._last_fix)
-        else:
-            self._since_reset = 0
 
     def _propagate_bias(self, t_ns: int, R_bias: np.ndarray) -> None:
         """Gauss-Markov step of the GPS bias from the previous fix to this one."""

@@ -6,9 +6,11 @@ into the filter shortly after the start and in mid-run. Prints per route and in 
 expected / found / invented / flagged ``position_uncertain`` / lost (not found and not flagged),
 the impact origin error (max, by speed), the passages whose flag disagrees with the fused
 position's error at their impact (flagged although within 3 sigma + 0.1 m; beyond it and not
-flagged: silently misplaced), and the recovery time after each transient (from the end
-of the transient, i.e. the first good GPS, until the fused position is consistent again: along-track
-error within 3 sigma + 0.1 m, lateral within 3 m, `PositionFilter.trusted`, for 5 s).
+flagged: silently misplaced; a passage placed by the re-trace after a large correction is judged
+by its own window's along-track error and sigma, not the forward filter's), and the recovery
+time after each transient (from the end of the transient, i.e. the first good GPS, until the
+fused position is consistent again: along-track error within 3 sigma + 0.1 m, lateral within
+3 m, `PositionFilter.trusted`, for 5 s).
 
     python benchmarks/real_lines.py [--routes A.yaml B.yaml ...] [--no-heading-errors] [--heading-error-deg 35]
 
@@ -37,7 +39,7 @@ PROBES = Path(__file__).resolve().parent / 'routes'
 #: tunnel over a 60 deg curve of R 300 m; GPS offsets of 50 s and 80 s; a 120 s tunnel on R 250 m curves;
 #: tunnels over whole tight curves whose crossings only the re-trace after the correction finds: a 90 s
 #: tunnel over R 300 m S-curves, 30 s over a 50 deg R 450 m curve at 22 m/s, 60 s over an S-bend of R 600 m
-#: at 25 m/s, 41 s over a 120 deg R 180 m curve at 10 m/s).
+#: at 25 m/s, 41 s over a 120 deg R 180 m curve at 10 m/s; a 52 s tunnel ending inside an 80 deg R 220 m curve).
 #: Probes that fail are in routes/ and listed in docs/localizer.md.
 ROUTES = (CONFIG / 'bench_curves_r190.yaml', CONFIG / 'bench_tunnel_r600.yaml', CONFIG / 'bench_reversal_r2000.yaml',
           PROBES / 'probe_hairpins_r150.yaml', PROBES / 'probe_reversal_jump_r3000.yaml',
@@ -46,7 +48,8 @@ ROUTES = (CONFIG / 'bench_curves_r190.yaml', CONFIG / 'bench_tunnel_r600.yaml', 
           PROBES / 'probe_tunnel_curve_r300.yaml', PROBES / 'probe_long_jump_r190.yaml',
           PROBES / 'probe_offset80_r800.yaml', PROBES / 'probe_outage120_r250.yaml',
           PROBES / 'probe_scurves_r300.yaml', PROBES / 'probe_tunnel_curve_r450_22ms.yaml',
-          PROBES / 'probe_long_tunnel_sbend_r600_25ms.yaml', PROBES / 'probe_tunnel_hairpin_r180_10ms.yaml')
+          PROBES / 'probe_long_tunnel_sbend_r600_25ms.yaml', PROBES / 'probe_tunnel_hairpin_r180_10ms.yaml',
+          PROBES / 'probe_tunnel_ends_in_curve_r220.yaml')
 HEADING_ERROR_DEG = 25.0
 TARGET_S = 10.0
 
@@ -93,6 +96,14 @@ def run_route(path: Path, heading_errors: bool = True, heading_error_deg: float 
     coach = CoachRun(sc)
     loc = Localizer(Register(tuple(coach.register())), LocalizerConfig(run_id=sc.name))
     f = loc.filter
+    retraced = set()           # (crossing id, direction) placed by the re-trace: judged by their own position
+    after = loc.retracer.after
+
+    def record_retraced(*args, **kwargs):
+        out = after(*args, **kwargs)
+        retraced.update((loc.geometry.crossings[r.trig.index].id, r.trig.direction) for r in out)
+        return out
+    loc.retracer.after = record_retraced
     outages = [(s, s + d) for s, d in sc.gps.outages]
     # heading errors: 8 s after the start, and in mid-run at a moment with GPS and motion
     inject = []
@@ -157,12 +168,17 @@ def run_route(path: Path, heading_errors: bool = True, heading_error_deg: float 
             invented += 1
             continue
         t_s = (t.time_ns - sc.start_time_ns) * 1e-9
-        consistent = bool(placed[min(int(np.searchsorted(s[:, 0], t_s)), len(ok) - 1)])
-        if consistent == ('position_uncertain' in p.flags):
-            (over if consistent else under).append((key, round(t_s, 1)))
         # the impact's source sample from its stamp (a window with a `standstill_cut` is not contiguous)
         impact_sample = round((p.stamp_ns - sc.start_time_ns) * coach.fs / 1e9)
         offset_m = (impact_sample - t.sample_index) / coach.fs * t.speed_mps
+        if key[:2] in retraced and 'impact_not_found' not in p.flags:
+            # the smoother's position, not the forward filter's at the impact: the window's own along
+            # error (fused distance of the found impact minus its true distance = -(shift + offset))
+            consistent = abs(p.alignment_shift_m + offset_m) <= 3 * p.position_sigma_m + 0.1
+        else:
+            consistent = bool(placed[min(int(np.searchsorted(s[:, 0], t_s)), len(ok) - 1)])
+        if consistent == ('position_uncertain' in p.flags):
+            (over if consistent else under).append((key, round(t_s, 1)))
         details.append((key, round(t.speed_mps, 1), round(offset_m, 4),
                         round(p.position_sigma_m, 2), round(p.alignment_shift_m, 2), p.flags))
         if 'position_uncertain' in p.flags:
