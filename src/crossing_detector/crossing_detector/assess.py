@@ -14,7 +14,7 @@ from scipy.ndimage import uniform_filter1d
 
 from . import rules
 from . import sawp as _sawp
-from .impact_search import ImpactPrior, choose_crest
+from .impact_search import ImpactPrior, LandingAxis, choose_crest, landing_crest
 from .sawp import is_finite_number, require_gamma, require_positive
 
 
@@ -162,12 +162,6 @@ def _search_range(search: tuple[int, int] | None, n: int) -> tuple[int, int]:
     return lo, hi
 
 
-def _impact_in(b1: np.ndarray, search: tuple[int, int] | None) -> int:
-    """The SAWP[band1] crest within [lo, hi): the band's response to the impact (thesis 5.2.1)."""
-    lo, hi = _search_range(search, b1.size)
-    return lo + int(np.argmax(b1[lo:hi]))
-
-
 #: band of the impact's transient: a contact-force pulse of 1-2 ms (the hammer's 2 ms, thesis 4.4)
 #: exciting the rail and its superstructure at 150-3000 Hz (thesis 4.2.2); below it the quasi-static
 #: load and the substructure's slow response. Zero-phase boxcars (no delay): minus the running mean
@@ -226,28 +220,32 @@ def impact_onset(aba: np.ndarray, fs_hz: float, crest: int, config: DetectorConf
 
 def find_impact(aba: np.ndarray, fs_hz: float, config: DetectorConfig = DEFAULT_CONFIG,
                 search: tuple[int, int] | None = None, band1: np.ndarray | None = None,
-                prior: ImpactPrior | None = None) -> int:
+                prior: ImpactPrior | None = None, axis: LandingAxis | None = None) -> int:
     """Index of the wheel-crossing impact (`locate_impact` without its rival flag)."""
-    return locate_impact(aba, fs_hz, config, search, band1, prior)[0]
+    return locate_impact(aba, fs_hz, config, search, band1, prior, axis)[0]
 
 
 def locate_impact(aba: np.ndarray, fs_hz: float, config: DetectorConfig = DEFAULT_CONFIG,
                   search: tuple[int, int] | None = None, band1: np.ndarray | None = None,
-                  prior: ImpactPrior | None = None) -> tuple[int, bool]:
+                  prior: ImpactPrior | None = None, axis: LandingAxis | None = None) -> tuple[int, bool]:
     """(index of the wheel-crossing impact, whether a rival crest was not clearly out-ranked).
 
-    The SAWP[band1] crest within [lo, hi) finds the impact's response (issue 3, thesis 5.2.1):
-    the largest, or with a `prior` (the distance of every sample from the nose tip and where the
-    impact is expected) the landing chosen by `impact_search.choose_crest` (issue 16: a faster weld,
-    a low-speed nose-slope irregularity); `impact_onset` places the impact in it (issue 16).
+    The SAWP[band1] crest of the landing within [lo, hi) finds the impact's response (issue 3,
+    thesis 5.2.1), one rule for every caller (`impact_search`, issue 16: a faster weld, a
+    low-speed nose-slope irregularity): with a `prior` (the localizer: the distance of every
+    sample from the nose tip and where the impact is expected, which also judges rivals), or on
+    the window's own distance `axis` (no rival), or without either the largest crest (speed and
+    direction unknown); `impact_onset` places the impact in it (issue 16).
     `band1`: the window's SAWP[band1] if the caller has it already (`sawp_curves(aba)[0]`)."""
     if band1 is None:       # band 1 alone: the same values as `sawp_curves`, at half the cost
         band1 = _sawp_of(aba, fs_hz, config, (config.band1_hz,))[0]
     elif band1.shape != np.shape(aba):
         raise ValueError(f'band1 has {band1.size} values for a window of {np.size(aba)} samples')
-    if prior is None:
-        return impact_onset(aba, fs_hz, _impact_in(band1, search), config), False
     lo, hi = _search_range(search, band1.size)
+    if prior is None:
+        return impact_onset(aba, fs_hz, landing_crest(band1, lo, hi, fs_hz, axis), config), False
+    if axis is not None:
+        raise ValueError('give an impact prior or a landing axis, not both (the prior has its axis)')
     choice = choose_crest(band1, lo, hi, fs_hz, prior)
     return impact_onset(aba, fs_hz, choice.crest, config), choice.rival
 
@@ -261,11 +259,12 @@ def sawp_crest(b1: np.ndarray, impact_index: int, fs_hz: float, config: Detector
 
 
 def nominal_reference(aba: np.ndarray, fs_hz: float, config: DetectorConfig = DEFAULT_CONFIG,
-                      impact_index: int | None = None) -> tuple[float, float]:
+                      impact_index: int | None = None, axis: LandingAxis | None = None) -> tuple[float, float]:
     """Raw SAWP[band1] (gamma of eq. 5.3, thesis 5.3.2) and SAWP[band2] of a nominal window at
-    its impact [(m/s^2)^2] (read at the crest of the impact's response, `sawp_crest`)."""
+    its impact [(m/s^2)^2] (read at the crest of the impact's response, `sawp_crest`; the impact
+    found as in `assess_window`)."""
     b1, b2 = sawp_curves(aba, fs_hz, config)
-    i = _crest_of(aba, b1, fs_hz, config, impact_index)[1]
+    i = _crest_of(aba, b1, fs_hz, config, impact_index, axis)[1]
     g = float(b1[i])
     if not g > 0:
         raise ValueError(f'nominal window has no band-1 energy at its impact (SAWP = {g})')
@@ -273,16 +272,17 @@ def nominal_reference(aba: np.ndarray, fs_hz: float, config: DetectorConfig = DE
 
 
 def nominal_gamma(aba: np.ndarray, fs_hz: float, config: DetectorConfig = DEFAULT_CONFIG,
-                  impact_index: int | None = None) -> float:
+                  impact_index: int | None = None, axis: LandingAxis | None = None) -> float:
     """gamma of eq. 5.3: the raw SAWP[band1] of a nominal window at its impact (thesis 5.3.2)."""
-    return nominal_reference(aba, fs_hz, config, impact_index)[0]
+    return nominal_reference(aba, fs_hz, config, impact_index, axis)[0]
 
 
 def _crest_of(aba: np.ndarray, b1: np.ndarray, fs_hz: float, config: DetectorConfig,
-              impact_index: int | None) -> tuple[int, int]:
-    """(impact, SAWP[band1] crest of its response): found in the window, or from a given impact."""
+              impact_index: int | None, axis: LandingAxis | None) -> tuple[int, int]:
+    """(impact, SAWP[band1] crest of its response): found in the window (the landing on `axis`,
+    `landing_crest`), or from a given impact."""
     if impact_index is None:
-        crest = _impact_in(b1, None)
+        crest = landing_crest(b1, 0, b1.size, fs_hz, axis)
         return impact_onset(aba, fs_hz, crest, config), crest
     i = _check_index(impact_index, b1.size)
     return i, sawp_crest(b1, i, fs_hz, config)
@@ -295,18 +295,21 @@ def _check_index(i, n: int) -> int:
 
 
 def assess_window(aba: np.ndarray, fs_hz: float, gamma: float | None,
-                  config: DetectorConfig = DEFAULT_CONFIG, impact_index: int | None = None) -> Assessment:
+                  config: DetectorConfig = DEFAULT_CONFIG, impact_index: int | None = None,
+                  axis: LandingAxis | None = None) -> Assessment:
     """SAWP curves, impact, normalization by gamma (eq. 5.3) and the rules of thesis 5.3.3.
 
     The SAWP values at the impact and the rules are read at the crest of the impact's response
-    (`sawp_crest`); without `impact_index` the impact is found in the window (`find_impact`).
+    (`sawp_crest`); without `impact_index` the impact is found in the window by the landing rule
+    the localizer uses (`find_impact`) on the window's distance `axis` (e.g. a Passage's:
+    `LandingAxis(p.distance_m, p.direction == 'facing')`); without an axis the largest crest.
 
     gamma None means "not calibrated": the raw curves are returned and nothing is detected.
     """
     if gamma is not None:
         gamma = require_gamma('gamma', gamma)
     b1, b2 = sawp_curves(aba, fs_hz, config)
-    impact, i = _crest_of(aba, b1, fs_hz, config, impact_index)
+    impact, i = _crest_of(aba, b1, fs_hz, config, impact_index, axis)
     calibrated = gamma is not None
     scale = 1.0 / gamma if gamma is not None else 1.0   # i.e. calibrated
     n1 = (b1 * scale).astype(np.float32)

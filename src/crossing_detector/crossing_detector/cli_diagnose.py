@@ -5,8 +5,11 @@ as the detector node.
         | --calibration FILE --crossing-type T --direction facing|trailing --wheel leading|rear
           --speed-kmh V) [--impact-index N] [--config DETECTOR.yaml] [--json] [--plot FILE.png]
 
-Without any gamma source the window is analysed but reported "not calibrated". Bad input gets a
-one-line error on stderr and exit status 2.
+Without any gamma source the window is analysed but reported "not calibrated". Without
+--impact-index the impact is found by the localizer's landing rule (`assess.find_impact`), which
+needs the window's speed and direction: given --speed-kmh and --direction it runs on a
+constant-speed axis, else it takes the largest SAWP[230,350] crest. Bad input gets a one-line
+error on stderr and exit status 2.
 """
 from __future__ import annotations
 
@@ -22,6 +25,7 @@ import yaml
 
 from .assess import Assessment, DetectorConfig, assess_window, nominal_gamma
 from .calibration import Calibration
+from .impact_search import LandingAxis
 from .sawp import require_gamma
 
 DEFAULT_FS_HZ = 25600.0
@@ -110,6 +114,13 @@ def _config(args) -> DetectorConfig:
     return DetectorConfig.from_dict(data)
 
 
+def landing_axis(args, n: int, fs: float) -> LandingAxis | None:
+    """The constant-speed axis of an n-sample window from --speed-kmh and --direction, or None."""
+    if args.speed_kmh is None or args.direction is None:
+        return None
+    return LandingAxis.constant_speed(n, fs, args.speed_kmh / 3.6, args.direction == 'facing')
+
+
 def resolve_gamma(args, config: DetectorConfig, fs: float) -> tuple[float | None, str, DetectorConfig]:
     """(gamma, calibration state, config) from --gamma, --reference or --calibration."""
     sources = [n for n in ('gamma', 'reference', 'calibration') if getattr(args, n) is not None]
@@ -121,7 +132,7 @@ def resolve_gamma(args, config: DetectorConfig, fs: float) -> tuple[float | None
         nominal, ref_fs = load_window(args.reference)
         if ref_fs is not None and ref_fs != fs:
             raise ValueError(f'{args.reference}: sample rate {ref_fs:g} Hz differs from the window\'s {fs:g} Hz')
-        return nominal_gamma(nominal, fs, config), 'ok', config
+        return nominal_gamma(nominal, fs, config, axis=landing_axis(args, nominal.size, fs)), 'ok', config
     if args.calibration is not None:
         missing = [o for o, v in (('--crossing-type', args.crossing_type), ('--direction', args.direction),
                                   ('--wheel', args.wheel), ('--speed-kmh', args.speed_kmh)) if v is None]
@@ -229,10 +240,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--reference', default=None, help='nominal window; gamma = its SAWP[230,350] at its impact')
     p.add_argument('--calibration', default=None, help='calibration file (crossing-calibrate)')
     p.add_argument('--crossing-type', default=None)
-    p.add_argument('--direction', choices=('facing', 'trailing'), default=None)
+    p.add_argument('--direction', choices=('facing', 'trailing'), default=None,
+                   help='with --speed-kmh: the impact is found by the landing rule (else the largest SAWP[230,350] crest)')
     p.add_argument('--wheel', choices=('leading', 'rear'), default=None)
-    p.add_argument('--speed-kmh', type=float, default=None)
-    p.add_argument('--impact-index', type=int, default=None, help='impact sample (default: max of SAWP[band1])')
+    p.add_argument('--speed-kmh', type=float, default=None, help='speed over the window [km/h] (see --direction)')
+    p.add_argument('--impact-index', type=int, default=None, help='impact sample (default: found, see --direction)')
     p.add_argument('--config', default=None,
                    help='detector parameters: a YAML mapping of DetectorConfig fields, or a ROS --params-file such as '
                    'config/detector.yaml')
@@ -251,7 +263,7 @@ def main(argv: list[str] | None = None) -> int:
         fs = args.fs if args.fs is not None else (file_fs or DEFAULT_FS_HZ)
         config = _config(args)
         gamma, state, config = resolve_gamma(args, config, fs)
-        result = assess_window(aba, fs, gamma, config, args.impact_index)
+        result = assess_window(aba, fs, gamma, config, args.impact_index, landing_axis(args, aba.size, fs))
         if args.plot:
             folder = Path(args.plot).resolve().parent
             if not folder.is_dir():

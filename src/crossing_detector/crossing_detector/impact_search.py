@@ -1,6 +1,6 @@
-"""Which SAWP[band1] crest of a window is the wheel's landing, given where it is expected
-(issue 16). ROS-free; `assess.find_impact` uses it when the caller knows the distance of every
-sample from the nose tip (the localizer), else it takes the largest crest (thesis 5.2.1).
+"""Which SAWP[band1] crest of a window is the wheel's landing (issue 16). ROS-free; every impact
+search uses it (`assess.locate_impact`): the localizer with the expected impact (`ImpactPrior`),
+`crossing-diagnose` and `assess_window` with the window's own distance axis (`LandingAxis`).
 
 Three things besides the crossing's landing make band-1 crests in a search range:
 
@@ -22,6 +22,11 @@ on the signal alone (a position sigma can be optimistic: 2.5 sigma off after an 
 the benchmark routes); the prior position only judges it: a distinct impact crest elsewhere whose
 score times its prior weight reaches `RIVAL_RATIO` of the chosen crossing's best is a rival, and
 the caller flags the passage rather than pick one silently.
+
+Without a distance axis (a bare ABA window of unknown speed and direction) the data allow the first
+step only: the speed is taken as constant over the window, so the score is the SAWP itself, and the
+landing is the largest crest (thesis 5.2.1); an irregularity out-ranking the landing at a few m/s
+is then taken for it.
 """
 from __future__ import annotations
 
@@ -61,6 +66,23 @@ SPEED_SPAN_S = 0.01
 
 
 @dataclass(frozen=True)
+class LandingAxis:
+    """What the landing rule needs of a window besides its SAWP: the distance run at every sample
+    (`distance_m`, + in the running direction, any origin, e.g. a Passage's from the nose tip) and
+    whether the wheel runs over the nose tip before it lands (`facing`, thesis 4.3.2), which says on
+    which side of the crossing's crests the landing is (facing: the earliest, trailing: the last)."""
+    distance_m: np.ndarray
+    facing: bool
+
+    @classmethod
+    def constant_speed(cls, n: int, fs_hz: float, speed_mps: float, facing: bool) -> LandingAxis:
+        """The axis of an n-sample window run over at a constant `speed_mps`."""
+        if not (math.isfinite(speed_mps) and speed_mps > 0):
+            raise ValueError(f'a landing axis needs a speed > 0, got {speed_mps!r}')
+        return cls(np.arange(n) * (float(speed_mps) / float(fs_hz)), bool(facing))
+
+
+@dataclass(frozen=True)
 class ImpactPrior:
     """Where the impact is expected: `distance_m` of every sample of the window from the nose tip
     (+ in the running direction), the expected impact there (`expected_m`: + facing, - trailing)
@@ -79,6 +101,11 @@ class ImpactPrior:
     def over(self, index: np.ndarray, new_index: np.ndarray) -> ImpactPrior:
         """The same prior for the samples `new_index`, its distances interpolated from those at `index`."""
         return dataclasses.replace(self, distance_m=np.interp(new_index, index, self.distance_m))
+
+    @property
+    def axis(self) -> LandingAxis:
+        """The window's axis; the landing is expected past the tip (facing) or before it (trailing)."""
+        return LandingAxis(self.distance_m, self.expected_m >= 0)
 
 
 @dataclass(frozen=True)
@@ -100,31 +127,64 @@ def _distinct(b1: np.ndarray, i: int, j: int) -> bool:
     return float(b1[lo:hi + 1].min()) <= DISTINCT_VALLEY * min(float(b1[i]), float(b1[j]))
 
 
-def choose_crest(b1: np.ndarray, lo: int, hi: int, fs_hz: float, prior: ImpactPrior) -> CrestChoice:
-    """The landing's SAWP[band1] crest in [lo, hi) (rules in the module docstring)."""
-    x = np.asarray(prior.distance_m, dtype=np.float64)
-    if x.shape != b1.shape:
-        raise ValueError(f'impact prior has {x.size} distances for a window of {b1.size} samples')
+@dataclass(frozen=True)
+class _Crests:
+    peaks: np.ndarray       # the SAWP[band1] crests in the search range
+    score: np.ndarray       # their speed-normalised SAWP
+    impact: np.ndarray      # which are impacts, not noise
+    best: int               # index into peaks of the best score
+    landing: int            # index into peaks of the landing
+
+
+def _crests(b1: np.ndarray, lo: int, hi: int, fs_hz: float, axis: LandingAxis | None,
+            min_crest: float) -> _Crests | None:
+    """The crests of [lo, hi) and the landing among them (rules in the module docstring); None if
+    SAWP[band1] has no crest there."""
     peaks = find_peaks(b1[lo:hi])[0] + lo
-    if peaks.size == 0:                 # monotone in the range: its edge (the caller flags it)
-        return CrestChoice(lo + int(np.argmax(b1[lo:hi])), False)
+    if peaks.size == 0:
+        return None
     height = b1[peaks].astype(np.float64)
+    impact = height >= max(min_crest, NOISE_CRESTS * float(np.median(height)))
+    if axis is None:                    # speed taken as constant: the largest crest
+        k = int(np.argmax(height))
+        return _Crests(peaks, height, impact, k, k)
+    x = np.asarray(axis.distance_m, dtype=np.float64)
+    if x.shape != b1.shape:
+        raise ValueError(f'landing axis has {x.size} distances for a window of {b1.size} samples')
     score = height / speed_mps(x, fs_hz)[peaks] ** SPEED_EXPONENT
     k = int(np.argmax(score))
     best = int(peaks[k])
-    impact = height >= max(prior.min_crest, NOISE_CRESTS * float(np.median(height)))
-    # toward the tip from the best crest: facing (expected > 0) toward smaller distances
-    toward = -1.0 if prior.expected_m >= 0 else 1.0
+    # toward the tip from the best crest: facing toward smaller distances (earlier)
+    toward = -1.0 if axis.facing else 1.0
     ahead = (x[peaks] - x[best]) * toward
     landing, ahead_best = k, 0.0
     for i, p in enumerate(peaks):
         if 0 < ahead[i] <= CLUSTER_M and ahead[i] > ahead_best and score[i] >= LANDING_FRACTION * score[k] \
                 and impact[i] and _distinct(b1, int(p), best):
             landing, ahead_best = i, float(ahead[i])
+    return _Crests(peaks, score, impact, k, landing)
+
+
+def landing_crest(b1: np.ndarray, lo: int, hi: int, fs_hz: float, axis: LandingAxis | None) -> int:
+    """The landing's SAWP[band1] crest in [lo, hi) without a prior (rules in the module docstring;
+    `axis` None: the largest crest). A range where SAWP[band1] is monotone gives its maximum, at an
+    edge (the impact's response is cut; the caller's window is too short)."""
+    c = _crests(b1, lo, hi, fs_hz, axis, 0.0)
+    return lo + int(np.argmax(b1[lo:hi])) if c is None else int(c.peaks[c.landing])
+
+
+def choose_crest(b1: np.ndarray, lo: int, hi: int, fs_hz: float, prior: ImpactPrior) -> CrestChoice:
+    """The landing's SAWP[band1] crest in [lo, hi) (`landing_crest` on the prior's axis) and
+    whether a rival crest elsewhere is not clearly out-ranked, judged by the prior."""
+    c = _crests(b1, lo, hi, fs_hz, prior.axis, prior.min_crest)
+    if c is None:                       # monotone in the range: its edge (the caller flags it)
+        return CrestChoice(lo + int(np.argmax(b1[lo:hi])), False)
+    x = np.asarray(prior.distance_m, dtype=np.float64)
+    peaks, score, best = c.peaks, c.score, int(c.peaks[c.best])
     z = (x[peaks] - prior.expected_m) / prior.sigma_m
     odds = score * np.exp(-0.5 * z * z)
     own = np.abs(x[peaks] - x[best]) <= CLUSTER_M         # the chosen crossing's crests
-    chosen = max(odds[k], odds[landing])
-    rival = any(odds[i] >= RIVAL_RATIO * chosen and impact[i] and not own[i] and _distinct(b1, int(p), best)
+    chosen = max(odds[c.best], odds[c.landing])
+    rival = any(odds[i] >= RIVAL_RATIO * chosen and c.impact[i] and not own[i] and _distinct(b1, int(p), best)
                 for i, p in enumerate(peaks))
-    return CrestChoice(int(peaks[landing]), bool(rival))
+    return CrestChoice(int(peaks[c.landing]), bool(rival))

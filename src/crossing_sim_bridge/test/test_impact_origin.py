@@ -1,12 +1,13 @@
 """The impact origin the localizer's search finds (`assess.locate_impact` with the window's
 distances, issue 16) against the FE model's landing, for every state and direction from 2 to
 25 m/s: at a few m/s a type-2 or repaired nose-slope irregularity out-ranks the landing in band 1,
-and the origin must stay on the landing (thesis 5.3.1: arrow A before arrow B)."""
+and the origin must stay on the landing (thesis 5.3.1: arrow A before arrow B). The standalone
+path (`assess_window` without an impact, as `crossing-diagnose` runs it) follows the same rule."""
 import numpy as np
 import pytest
 
-from crossing_detector.assess import locate_impact
-from crossing_detector.impact_search import ImpactPrior
+from crossing_detector.assess import assess_window, locate_impact
+from crossing_detector.impact_search import ImpactPrior, LandingAxis
 from crossing_sim_bridge.synthesis import DEFAULT_PARAMS, STATES, synthesize_passage
 
 FS_HZ = 25600.0
@@ -32,6 +33,28 @@ def test_origin_within_5_cm_at_every_speed(state, direction):
         errors.append((j - r.impact_index) / FS_HZ * v)
         assert not rival
     assert np.max(np.abs(errors)) <= 0.05, dict(zip(SPEEDS_MPS, np.round(errors, 3)))
+
+
+@pytest.mark.parametrize('direction', ['facing', 'trailing'])
+@pytest.mark.parametrize('state', ['type2', 'repaired'])
+def test_standalone_assessment_finds_the_landing_the_localizer_finds(state, direction):
+    """A bare window assessed without a prior, on its own distance axis (a Passage's) or on the
+    constant-speed axis `crossing-diagnose` builds from --speed-kmh and --direction, is placed on
+    the landing, at the sample the localizer's search places it."""
+    facing = direction == 'facing'
+    expected = 0.25 if facing else -0.25
+    for k, v in enumerate((2.0, 4.0, 10.0, 25.0)):
+        r = synthesize_passage(state, v, direction, before_m=0.6, after_m=0.6)
+        rng = np.random.default_rng(k)
+        aba = r.aba_mps2 + rng.normal(0.0, 0.03 * float(np.std(r.aba_mps2)), r.aba_mps2.size)
+        x = r.wheel_position_m + rng.normal(0.0, 0.05)
+        search = np.flatnonzero(np.abs(x - expected) <= 0.4)
+        located = locate_impact(aba, FS_HZ, search=(int(search[0]), int(search[-1]) + 1),
+                                prior=ImpactPrior(x, expected, 0.1))[0]
+        for axis in (LandingAxis(x, facing), LandingAxis.constant_speed(aba.size, FS_HZ, v, facing)):
+            found = assess_window(aba, FS_HZ, None, axis=axis).impact_index
+            assert abs(found - r.impact_index) / FS_HZ * v <= 0.05, (v, found, r.impact_index)
+            assert found == located, (v, found, located)
 
 
 def test_the_landing_is_the_truth_not_a_larger_irregularity():
