@@ -241,9 +241,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--calibration', default=None, help='calibration file (crossing-calibrate)')
     p.add_argument('--crossing-type', default=None)
     p.add_argument('--direction', choices=('facing', 'trailing'), default=None,
-                   help='with --speed-kmh: the impact is found by the landing rule (else the largest SAWP[230,350] crest)')
+                   help='with --speed-kmh: the impact is found by the landing rule (else the largest crest)')
     p.add_argument('--wheel', choices=('leading', 'rear'), default=None)
-    p.add_argument('--speed-kmh', type=float, default=None, help='speed over the window [km/h] (see --direction)')
+    p.add_argument('--speed-kmh', type=float, default=None,
+                   help='speed over the window [km/h] (see --direction)')
     p.add_argument('--impact-index', type=int, default=None, help='impact sample (default: found, see --direction)')
     p.add_argument('--config', default=None,
                    help='detector parameters: a YAML mapping of DetectorConfig fields, or a ROS --params-file such as '

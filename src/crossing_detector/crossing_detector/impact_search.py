@@ -140,6 +140,8 @@ def _crests(b1: np.ndarray, lo: int, hi: int, fs_hz: float, axis: LandingAxis | 
             min_crest: float) -> _Crests | None:
     """The crests of [lo, hi) and the landing among them (rules in the module docstring); None if
     SAWP[band1] has no crest there."""
+    if axis is not None and np.shape(axis.distance_m) != b1.shape:
+        raise ValueError(f'landing axis has {np.size(axis.distance_m)} distances for a window of {b1.size} samples')
     peaks = find_peaks(b1[lo:hi])[0] + lo
     if peaks.size == 0:
         return None
@@ -149,8 +151,6 @@ def _crests(b1: np.ndarray, lo: int, hi: int, fs_hz: float, axis: LandingAxis | 
         k = int(np.argmax(height))
         return _Crests(peaks, height, impact, k, k)
     x = np.asarray(axis.distance_m, dtype=np.float64)
-    if x.shape != b1.shape:
-        raise ValueError(f'landing axis has {x.size} distances for a window of {b1.size} samples')
     score = height / speed_mps(x, fs_hz)[peaks] ** SPEED_EXPONENT
     k = int(np.argmax(score))
     best = int(peaks[k])

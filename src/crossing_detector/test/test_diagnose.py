@@ -11,6 +11,7 @@ from crossing_detector import cli_diagnose
 from crossing_detector.assess import DetectorConfig, assess_window, nominal_gamma
 from crossing_detector.calibration import Calibration, ReferenceSample
 from test_cwt_synth import FS_HZ, window
+from test_impact_search import burst, noise
 
 EXE = shutil.which('crossing-diagnose')
 NOMINAL = dict(n=25600, impact_s=0.5, a1=50.0, a2=26.0)
@@ -64,6 +65,22 @@ def test_json_with_reference_matches_the_core(files):
     assert out['calibrated'] is True and out['calibration_state'] == 'ok'
     assert out['gamma_source'] == f"reference:{d / 'nominal.npy'}"
     assert out['parameters']['fs_hz'] == FS_HZ and out['parameters']['band1_hz'] == [230.0, 350.0]
+
+
+@pytest.mark.parametrize('direction', ['facing', 'trailing'])
+def test_speed_and_direction_place_the_impact_on_the_landing(direction, tmp_path, run_here):
+    """At 4 m/s a nose-slope irregularity 0.12 m beyond the landing out-ranks it in band 1 (issue
+    16): with --speed-kmh and --direction the window's impact is the landing, as the localizer
+    finds it; without them the largest crest, the irregularity (the documented fallback)."""
+    v, n = 4.0, int(0.4 * FS_HZ)
+    land = n // 2
+    irreg = land + (1 if direction == 'facing' else -1) * int(0.12 / v * FS_HZ)
+    np.save(tmp_path / 'w.npy', burst(n, land, 60.0) + burst(n, irreg, 180.0) + noise(n, 5, 0.2))
+    found = json_of(run_here(tmp_path / 'w.npy', '--speed-kmh', v * 3.6, '--direction', direction, '--json'))
+    assert abs(found['impact_index'] - land) <= 0.0005 * FS_HZ
+    bare = json_of(run_here(tmp_path / 'w.npy', '--json'))
+    assert abs(bare['impact_index'] - irreg) <= 0.002 * FS_HZ
+    assert run_here(tmp_path / 'w.npy', '--speed-kmh', 0, '--direction', direction).returncode == 2
 
 
 def test_reference_against_itself_is_one_and_healthy(files):

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from crossing_detector.assess import find_impact, locate_impact, sawp_curves
-from crossing_detector.impact_search import ImpactPrior, choose_crest, speed_mps
+from crossing_detector.impact_search import ImpactPrior, LandingAxis, choose_crest, landing_crest, speed_mps
 
 FS_HZ = 25600.0
 
@@ -89,6 +89,13 @@ def test_prior_and_distances_are_checked():
         ImpactPrior(np.zeros(4), 0.25, 0.0)
     with pytest.raises(ValueError, match='distances'):
         choose_crest(np.ones(10, dtype=np.float32), 0, 10, FS_HZ, ImpactPrior(np.zeros(4), 0.25, 0.1))
+    with pytest.raises(ValueError, match='distances'):
+        landing_crest(np.ones(10, dtype=np.float32), 0, 10, FS_HZ, LandingAxis(np.zeros(4), True))
+    with pytest.raises(ValueError, match='speed'):
+        LandingAxis.constant_speed(10, FS_HZ, 0.0, True)
+    with pytest.raises(ValueError, match='not both'):
+        locate_impact(np.ones(10), FS_HZ, band1=np.ones(10), prior=ImpactPrior(np.zeros(10), 0.25, 0.1),
+                      axis=LandingAxis(np.zeros(10), True))
 
 
 def test_a_weld_the_signal_prefers_but_the_prior_rules_out_is_flagged():

@@ -200,8 +200,10 @@ def report(results: list[dict]) -> bool:
     lost = sum(len(r['lost']) for r in results)
     print(f"{'all':24s} {tot['expected']:8d} {tot['found']:6d} {tot['invented']:8d} {tot['flagged']:7d} {lost:5d} "
           f"{np.abs(e[:, 1]).max():17.4f}   (flagged and still found: {tot['flagged_found']})")
-    print('\nimpact origin error by speed (found windows; the origin is `assess.find_impact`: the first major ABA '
-          'peak of the SAWP[230,350] crest\'s response, thesis 4.3.1, 5.2.1):')
+    print('\nimpact origin error by speed (found windows; the origin is the localizer\'s `assess.locate_impact`: '
+          'the landing among the SAWP[230,350] crests, scored by SAWP / speed^2 and nearest the nose tip within '
+          '0.3 m (impact_search), then the first major ABA peak of its response, thesis 4.3.1, 5.2.1, 5.2.2; '
+          'against the FE model\'s landing):')
     print(f"{'speed m/s':>12s} {'direction':>9s} {'windows':>8s} {'mean m':>8s} {'max|e| m':>9s}")
     for v in sorted({round(x) for x in e[:, 0]}):
         for name, facing in (('facing', 1.0), ('trailing', 0.0)):
