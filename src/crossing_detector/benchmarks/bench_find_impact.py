@@ -13,14 +13,15 @@ import time
 
 import numpy as np
 
-from crossing_detector.assess import _impact_in, find_impact, sawp_curves
+from crossing_detector.assess import find_impact, sawp_curves
 
 FS_HZ = 25600.0
 
 
 def crest_only(aba: np.ndarray, fs_hz: float, search: tuple[int, int]) -> int:
-    """find_impact as it was: argmax of SAWP[band1] in the search range."""
-    return _impact_in(sawp_curves(aba, fs_hz)[0], search)
+    """find_impact as it was before issue 16 (the baseline measured): argmax of SAWP[band1] in the
+    search range."""
+    return search[0] + int(np.argmax(sawp_curves(aba, fs_hz)[0][search[0]:search[1]]))
 
 
 def localizer_before(aba: np.ndarray, fs_hz: float, search: tuple[int, int]) -> int:
