@@ -32,24 +32,13 @@ from crossing_detector.register import Register
 
 CONFIG = Path(__file__).resolve().parents[2] / 'crossing_sim_bridge' / 'config'
 PROBES = Path(__file__).resolve().parent / 'routes'
-#: the shipped set, then probe routes unlike it that pass (R 150 m hairpins at 8 m/s with a stand-still
-#: 2 m before a nose, and with a wheel standing on a nose for 45 s; a reversal 70 m after a crossing
-#: with a jump during a stop and an outage over the reversal; running against the polyline, rear
-#: first, with a jump during a stop; a start in a tunnel, on a straight and on an R 500 m curve; a 40 s
-#: tunnel over a 60 deg curve of R 300 m; GPS offsets of 50 s and 80 s; a 120 s tunnel on R 250 m curves;
-#: tunnels over whole tight curves whose crossings only the re-trace after the correction finds: a 90 s
-#: tunnel over R 300 m S-curves, 30 s over a 50 deg R 450 m curve at 22 m/s, 60 s over an S-bend of R 600 m
-#: at 25 m/s, 41 s over a 120 deg R 180 m curve at 10 m/s; a 52 s tunnel ending inside an 80 deg R 220 m curve).
-#: Probes that fail are in routes/ and listed in docs/localizer.md.
+#: the shipped set, then every probe route of routes/ (routes unlike the shipped set, each added where
+#: it once showed a failure: R 150 m hairpins, stand-stills before, on and between noses, reversals right
+#: after a crossing, running rear first, starts in a tunnel or inside a window, tunnels over whole tight
+#: curves, GPS offsets of 50-80 s, jumps during stops; each file says what it is). A probe that fails
+#: is listed in docs/localizer.md and still runs here.
 ROUTES = (CONFIG / 'bench_curves_r190.yaml', CONFIG / 'bench_tunnel_r600.yaml', CONFIG / 'bench_reversal_r2000.yaml',
-          PROBES / 'probe_hairpins_r150.yaml', PROBES / 'probe_reversal_jump_r3000.yaml',
-          PROBES / 'probe_reverse_dir_r1500.yaml', PROBES / 'probe_standstill_on_nose.yaml',
-          PROBES / 'probe_start_in_tunnel.yaml', PROBES / 'probe_curve_tunnel_start.yaml',
-          PROBES / 'probe_tunnel_curve_r300.yaml', PROBES / 'probe_long_jump_r190.yaml',
-          PROBES / 'probe_offset80_r800.yaml', PROBES / 'probe_outage120_r250.yaml',
-          PROBES / 'probe_scurves_r300.yaml', PROBES / 'probe_tunnel_curve_r450_22ms.yaml',
-          PROBES / 'probe_long_tunnel_sbend_r600_25ms.yaml', PROBES / 'probe_tunnel_hairpin_r180_10ms.yaml',
-          PROBES / 'probe_tunnel_ends_in_curve_r220.yaml')
+          *sorted(PROBES.glob('*.yaml')))
 HEADING_ERROR_DEG = 25.0
 TARGET_S = 10.0
 
