@@ -23,6 +23,18 @@ from .register import Register
 _FLIP = {'left': 'right', 'right': 'left'}
 
 
+#: the heading gate widened with the heading sigma stops here (beyond it "along the route" means little)
+MAX_WIDENED_HEADING_RAD = math.radians(80.0)
+
+
+def gate_limits(lateral_tolerance_m: float, max_heading_error_rad: float, lateral_sigma_m: float,
+                heading_sigma_rad: float) -> tuple[float, float]:
+    """The abeam and heading gates of a passage, widened to 3 sigma of the position: (largest
+    lateral offset [m], smallest |cos| of the angle between motion and through route)."""
+    heading = min(max(max_heading_error_rad, 3.0 * heading_sigma_rad), MAX_WIDENED_HEADING_RAD)
+    return max(lateral_tolerance_m, 3.0 * lateral_sigma_m), math.cos(heading)
+
+
 def nose_side_running(nose_side: str, direction: str) -> str:
     """The nose rail seen in the running direction (register sides look along the facing way)."""
     return nose_side if direction == 'facing' else _FLIP[nose_side]
@@ -214,8 +226,8 @@ class PassageTrigger:
         east, north = float(antenna_en[0]), float(antenna_en[1])
         reach = self.rearm_m + trigger_m
         mx, my = math.sin(motion_heading_rad), math.cos(motion_heading_rad)
-        tol = max(self.lateral_tolerance_m, 3.0 * lateral_sigma_m)
-        min_cos = math.cos(min(max(self.max_heading_error_rad, 3.0 * heading_sigma_rad), math.radians(80.0)))
+        tol, min_cos = gate_limits(self.lateral_tolerance_m, self.max_heading_error_rad, lateral_sigma_m,
+                                   heading_sigma_rad)
         near: dict[int, tuple[str, float, bool]] = {}      # index -> (direction, along, abeam)
         for i in self._near_candidates(east, north, self._reach_m(trigger_m, lateral_sigma_m)):
             ux, uy = self._unit[i]

@@ -24,7 +24,7 @@ import numpy as np
 from .fusion import PositionFilter
 from .fusion_kernel import E, N, PSI
 from .fusion_config import FusionConfig
-from .pass_trigger import PassageTrigger, RegisterPlane, Triggered
+from .pass_trigger import PassageTrigger, RegisterPlane, Triggered, gate_limits
 
 STEP_M = 1.0          # odometer step of the re-traced track
 _EPS = 1e-9           # regularises a covariance block of zero (a state set exactly)
@@ -108,8 +108,8 @@ def passed_crossings(geometry: RegisterPlane, path_m: np.ndarray, stamps_ns: np.
                      max_heading_error_rad: float) -> list[Retraced]:
     """The crossings whose nose tip the re-traced track (`xs`, `Ps` at the odometer readings
     `path_m`) passes, in the order passed: the antenna's along-track coordinate goes from before
-    the tip to past it, abeam within max(tolerance, 3 sigma lateral) and running along the through
-    route within max(tolerance, 3 sigma heading, capped at 80 deg), as in `PassageTrigger.step`."""
+    the tip to past it, abeam and along the through route within the trigger's gates widened by
+    the smoothed sigma (`pass_trigger.gate_limits`, as `PassageTrigger.step`)."""
     dd = np.diff(path_m)
     moving = dd != 0
     if not np.any(moving):
@@ -137,10 +137,8 @@ def passed_crossings(geometry: RegisterPlane, path_m: np.ndarray, stamps_ns: np.
             sig_lat = math.sqrt(max(float(left @ Ps[k][:2, :2] @ left), 0.0))
             sig_psi = math.sqrt(max(float(Ps[k][PSI, PSI]), 0.0))
             lateral = abs(float((pos - en[i]) @ np.array([-u[1], u[0]])))
-            if lateral > max(lateral_tolerance_m, 3.0 * sig_lat):
-                continue
-            min_cos = math.cos(min(max(max_heading_error_rad, 3.0 * sig_psi), math.radians(80.0)))
-            if abs(cos_dir[j]) < min_cos:
+            tol, min_cos = gate_limits(lateral_tolerance_m, max_heading_error_rad, sig_lat, sig_psi)
+            if lateral > tol or abs(cos_dir[j]) < min_cos:
                 continue
             P = end_P.copy()
             P[:PSI + 1, :] = P[:, :PSI + 1] = 0.0
