@@ -170,13 +170,6 @@ def body_surfaces(geom: CrossingProfile, s_m: np.ndarray,
     return wing, nose
 
 
-def running_surface(geom: CrossingProfile, s_m: np.ndarray,
-                    measured: MeasuredProfile | None = None) -> np.ndarray:
-    """Upper envelope of W1 and N1 (the surface the wheel can touch)."""
-    wing, nose = body_surfaces(geom, s_m, measured)
-    return np.maximum(wing, nose)
-
-
 def _rolling_envelope(surf: np.ndarray, ds: float, r: float) -> np.ndarray:
     """Lowest point of a circle of radius r rolling on the surface sampled every ds."""
     reach = int(math.ceil(0.06 / ds))      # 60 mm either side covers any dip below ~4 mm

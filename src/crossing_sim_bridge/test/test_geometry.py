@@ -5,12 +5,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from crossing_sim_bridge.geometry import (CrossingProfile, Degradation, load_profile_csv,
-                                          running_surface, state_geometry, transfer_position_m,
-                                          wheel_trajectories)
+from crossing_sim_bridge.geometry import (CrossingProfile, Degradation, body_surfaces, load_profile_csv,
+                                          state_geometry, transfer_position_m, wheel_trajectories)
 from crossing_sim_bridge.synthesis import DEFAULT_PARAMS, synthesize_passage
 
 DATA = Path(__file__).parent / 'data'
+
+
+def _running_surface(g: CrossingProfile, s: np.ndarray) -> np.ndarray:
+    """Upper envelope of W1 and N1: the surface the wheel can touch."""
+    return np.maximum(*body_surfaces(g, s))
 
 
 def _wheel_on_surface(g: CrossingProfile, s: np.ndarray) -> np.ndarray:
@@ -26,7 +30,7 @@ def test_nominal_transfer_is_a_quarter_metre_after_the_tip():
 def test_wheel_envelope_never_penetrates_and_touches_the_surface():
     g = CrossingProfile()
     s = np.arange(-1.0, 1.0, 2.5e-4)
-    surf = running_surface(g, s)
+    surf = _running_surface(g, s)
     h = _wheel_on_surface(g, s)
     assert np.all(h >= surf - 1e-12)
     assert np.median(h - surf) < 1e-9                    # rolls on the surface almost everywhere
@@ -46,7 +50,7 @@ def test_type2_irregularity_is_local_beyond_a_third_of_a_metre():
     base = CrossingProfile()
     t2 = state_geometry('type2', base, DEFAULT_PARAMS['states'])
     s = np.arange(0.0, 1.0, 2.5e-4)
-    diff = np.abs(running_surface(t2, s) - running_surface(base, s))
+    diff = np.abs(_running_surface(t2, s) - _running_surface(base, s))
     changed = s[diff > 1e-9]
     assert changed.min() > 0.33 and changed.max() - changed.min() < 0.05
 
