@@ -51,8 +51,8 @@ def wavelet_power_spectrum(p: Passage, dj: float) -> tuple[np.ndarray, np.ndarra
 
 
 def png_base64(fig) -> str:
-    """A matplotlib figure as a base64 PNG of 256 colours (the figure is closed): a scalogram
-    quantised so is about 3.4x smaller than the RGBA PNG and looks the same, which keeps the
+    """A matplotlib figure as a base64 PNG of 256 colours (the figure is closed): quantised, a
+    scalogram is about 3.4x smaller than as an RGBA PNG and looks the same, which keeps the
     report (and the run bundle that carries it) small."""
     from PIL import Image
     buf = io.BytesIO()
