@@ -75,6 +75,13 @@ class FilterStats:
     out_of_order_odometer: int = 0
 
 
+def _sigma_along_m(ee: float, en: float, nn: float, heading_rad: float) -> float:
+    """1-sigma of a position covariance ((ee, en), (en, nn)) [m^2] along a heading."""
+    e, n = math.sin(heading_rad), math.cos(heading_rad)
+    var = ee * e * e + 2.0 * en * e * n + nn * n * n
+    return math.sqrt(0.0 if var < 0.0 else var)
+
+
 class PositionFilter:
     """The EKF above; feed `odometer`, `fix` and `velocity` in (roughly) stamp order."""
 
@@ -108,6 +115,8 @@ class PositionFilter:
         self._bias_ns = 0                     # stamp the GPS bias estimate refers to
         self._gate2 = chi2.ppf(config.gate_probability, 2)
         self._gate1 = chi2.ppf(config.gate_probability, 1)
+        self._heading_var_per_m = config.heading_noise_rad_per_sqrt_m ** 2   # of the odometer step
+        self._unseen_var_scale = 2.0 * (0.5 / config.min_curve_radius_m) ** 2 * config.curvature_length_m
 
     # ---- inputs -------------------------------------------------------------------------------
     def odometer(self, t_ns: int, distance_m: float, direction: int = 0,
@@ -123,26 +132,30 @@ class PositionFilter:
         if source != self.source:
             self.source = source
             self._last_raw_m = None
-        delta = 0.0 if self._last_raw_m is None else float(distance_m) - self._last_raw_m
-        if direction in (1, -1):
+        distance_m, last_raw = float(distance_m), self._last_raw_m
+        delta = 0.0 if last_raw is None else distance_m - last_raw
+        known = direction == 1 or direction == -1
+        if known:
             delta = abs(delta) * direction
-        sign = direction if direction in (1, -1) else (1 if delta >= 0 else -1)
+        sign = direction if known else (1 if delta >= 0 else -1)
         if speed_mps is not None and math.isfinite(speed_mps):
             self.history.speed_mps = abs(float(speed_mps)) * sign
-        if self._last_raw_m is None:
-            self._last_raw_m = float(distance_m)
-            if not len(self.history) or t_ns > self.history.latest[0]:
-                self.history.append(int(t_ns), self._odo_m)
+        history = self.history
+        if last_raw is None:
+            self._last_raw_m = distance_m
+            if not len(history) or t_ns > history.latest[0]:
+                history.append(int(t_ns), self._odo_m)
             return
-        if t_ns <= self.history.latest[0]:
-            if t_ns < self.history.latest[0] or float(distance_m) != self._last_raw_m:
+        latest_ns = history.latest[0]
+        if t_ns <= latest_ns:
+            if t_ns < latest_ns or distance_m != last_raw:
                 self.stats.out_of_order_odometer += 1
             return                                  # same edge again (stand-still): nothing new
-        self._last_raw_m = float(distance_m)
+        self._last_raw_m = distance_m
         if delta:
             self.motion_sign = 1 if delta > 0 else -1
         self._odo_m += delta
-        self.history.append(int(t_ns), self._odo_m)
+        history.append(int(t_ns), self._odo_m)
         if self.initialized:
             if self._d_state is None:
                 self._d_state = self._odo_m
@@ -274,7 +287,7 @@ class PositionFilter:
     @property
     def motion_heading_rad(self) -> float:
         """Heading of the running direction (the coach's orientation, flipped when reversing)."""
-        return wrap_angle(self.x[PSI] + (0.0 if self.motion_sign > 0 else math.pi))
+        return wrap_angle(self.x.item(PSI) + (0.0 if self.motion_sign > 0 else math.pi))
 
     @property
     def trusted(self) -> bool:
@@ -304,9 +317,14 @@ class PositionFilter:
 
     def sigma_along_m(self, heading_rad: float, P: np.ndarray | None = None) -> float:
         """1-sigma position uncertainty along a heading (of this state, or of a saved `P`)."""
-        e, n = math.sin(heading_rad), math.cos(heading_rad)
         item = (self.P if P is None else P).item     # Python floats: no NumPy scalar arithmetic
-        return math.sqrt(max(item(0, 0) * e * e + 2.0 * item(0, 1) * e * n + item(1, 1) * n * n, 0.0))
+        return _sigma_along_m(item(0, 0), item(0, 1), item(1, 1), heading_rad)
+
+    def sigmas_along_left_m(self, heading_rad: float) -> tuple[float, float]:
+        """`sigma_along_m` along a heading and across it (heading + 90 deg), in one call."""
+        item = self.P.item
+        ee, en, nn = item(0, 0), item(0, 1), item(1, 1)
+        return _sigma_along_m(ee, en, nn, heading_rad), _sigma_along_m(ee, en, nn, heading_rad + 0.5 * math.pi)
 
     def outage_s(self, now_ns: int | None = None) -> float:
         """Time since the latest accepted fix (stream time), inf before the first."""
@@ -412,12 +430,7 @@ class PositionFilter:
         self._bias_ns = max(self._bias_ns, int(t_ns))
         if tau == 0:
             return
-        a = math.exp(-dt / tau)
-        self.x[BE:BN + 1] *= a
-        # P := F P F' with F the identity but a on the bias states: their rows and columns scaled
-        self.P[BE:BN + 1, :] *= a
-        self.P[:, BE:BN + 1] *= a
-        self.P[BE:BN + 1, BE:BN + 1] += (1.0 - a * a) * R_bias
+        fusion_kernel.decay_bias(self.x, self.P, math.exp(-dt / tau), R_bias)
 
     def _predict(self, dd: float) -> None:
         """The odometer step (`fusion_kernel.predict`: midpoint arc, its noise, the slack)."""
@@ -426,19 +439,19 @@ class PositionFilter:
         cfg = self.config
         scaled = self.source != 'gps'             # GPS-speed distance is not the wheel's
         noise = cfg.odometer_noise_m_per_sqrt_m if scaled else cfg.gps_odometer_noise_m_per_sqrt_m
-        a = abs((float(self.x[SCALE]) if scaled else 1.0) * dd)   # track run (the kernel's |s|)
+        a = abs((self.x.item(SCALE) if scaled else 1.0) * dd)   # track run (the kernel's |s|)
         self._slack_m = fusion_kernel.predict(
             self.x, self.P, float(dd), scaled, self._slack_m, cfg.curvature_length_m, noise,
-            cfg.lateral_noise_m_per_sqrt_m, cfg.heading_noise_rad_per_sqrt_m ** 2 * a + self._unseen_curve_var(a),
+            cfg.lateral_noise_m_per_sqrt_m, self._heading_var_per_m * a + self._unseen_curve_var(a),
             cfg.curvature_sigma_per_m, cfg.scale_noise_per_sqrt_m)
 
     def _unseen_curve_var(self, a: float) -> float:
         """Heading variance of `a` more metres of track no fix or course has seen: a curvature of up
         to 1/`min_curve_radius_m` (2 sigma, Gauss-Markov over `curvature_length_m`) integrated."""
-        sig2, ell = (0.5 / self.config.min_curve_radius_m) ** 2, self.config.curvature_length_m
+        ell = self.config.curvature_length_m
         L0 = self._unobserved_m
         self._unobserved_m = L1 = L0 + a
-        return 2.0 * sig2 * ell * (L1 - L0 + ell * (math.exp(-L1 / ell) - math.exp(-L0 / ell)))
+        return self._unseen_var_scale * (L1 - L0 + ell * (math.exp(-L1 / ell) - math.exp(-L0 / ell)))
 
     def _update(self, y: np.ndarray, H: np.ndarray, R: np.ndarray, gate2: float,
                 gate_R: np.ndarray | None = None) -> float | None:

@@ -106,6 +106,24 @@ def predict(x: np.ndarray, P: np.ndarray, dd: float, scaled: bool, slack_m: floa
     return slack_m + inc
 
 
+@njit(f'void({_VEC}, {_MAT}, float64, {_MAT})', cache=True)
+def decay_bias(x: np.ndarray, P: np.ndarray, a: float, R_bias: np.ndarray) -> None:
+    """The Gauss-Markov step of the GPS bias states with factor `a` on `x`, `P` in place:
+    P := F P F' + (1 - a^2) R_bias on the bias block, F the identity but `a` on the bias states
+    (their rows and columns scaled)."""
+    for i in (BE, BN):
+        x[i] *= a
+        for j in range(NS):
+            P[i, j] *= a
+    for i in range(NS):
+        for j in (BE, BN):
+            P[i, j] *= a
+    q = 1.0 - a * a
+    for i in range(2):
+        for j in range(2):
+            P[BE + i, BE + j] += q * R_bias[i, j]
+
+
 @njit(cache=True)
 def _inv_small(S: np.ndarray) -> np.ndarray:
     """Inverse of a 1x1 or 2x2 innovation covariance in closed form."""
@@ -151,6 +169,7 @@ def warm_up() -> None:
     `tools/setup.sh` runs this module, so no node or test pays the first compilation (seconds)."""
     x, P = np.zeros(NS), np.eye(NS)
     predict(x, P, 0.1, True, 0.0, 150.0, 0.01, 0.02, 0.001, 5e-4, 2e-6)
+    decay_bias(x, P, 0.9, np.eye(2))
     for m in (1, 2):
         H = np.zeros((m, NS))
         H[:, :m] = np.eye(m)

@@ -155,20 +155,18 @@ class Localizer:
         if not f.initialized:
             return []
         heading = f.motion_heading_rad
-        trigger_m = self._trigger_m(heading)
+        sigma_m, sigma_lat = f.sigmas_along_left_m(heading)
         out: list[Passage] = []
-        sigma_lat = f.sigma_along_m(heading + math.pi / 2)
-        if not self.trigger.idle(f.x, trigger_m, sigma_lat):      # a crossing within reach
-            reversal_m = self._reversal_fire_m() if turned else math.inf
-            for trig in self.trigger.step(f.x, heading, trigger_m, sigma_lat,
-                                          f.heading_sigma_rad, reversal_m):
-                if len(self._pending) >= max(8, len(self.register)):   # bounded: emit, never drop
-                    out.extend(self._extract(self._pending.pop(0)))
-                back = trig.on_reversal
-                self._pending.append(Pending(trig, -f.motion_sign if back else f.motion_sign, int(stamp_ns),
-                                              f.position_en, f.P.copy(), f.odometer_m, f.distance_scale, f.trusted,
-                                              since_ns=self._since_ns(back), until_ns=self._turn_ns if back else None))
-                self.retracer.fired(stamp_ns, f.odometer_m, trig)
+        reversal_m = self._reversal_fire_m() if turned else math.inf
+        for trig in self.trigger.step(f.x, heading, self._trigger_m(sigma_m), sigma_lat, f.heading_sigma_rad,
+                                      reversal_m):
+            if len(self._pending) >= max(8, len(self.register)):   # bounded: emit, never drop
+                out.extend(self._extract(self._pending.pop(0)))
+            back = trig.on_reversal
+            self._pending.append(Pending(trig, -f.motion_sign if back else f.motion_sign, int(stamp_ns),
+                                          f.position_en, f.P.copy(), f.odometer_m, f.distance_scale, f.trusted,
+                                          since_ns=self._since_ns(back), until_ns=self._turn_ns if back else None))
+            self.retracer.fired(stamp_ns, f.odometer_m, trig)
         return out + self._emit_ready(stamp_ns) if self._pending else out
 
     def _reversal_fire_m(self) -> float:
@@ -197,12 +195,13 @@ class Localizer:
             self._passed_before_fix()
         self._place_retraced(before)
 
-    def _place_retraced(self, before: tuple[np.ndarray, float] | None) -> None:
+    def _place_retraced(self, before: tuple[float, float, float] | None) -> None:
         """After a GPS update: the crossings found by re-tracing the track after a large correction
         (`retrace.Retracer`) wait for their ABA like fired ones, placed from the smoothed state at
         their nose tip; never fed back (the landmark would be carried over the re-traced arc)."""
         f = self.filter
-        for r in self.retracer.after(f, before, self.trigger, self._trigger_m(f.motion_heading_rad)):
+        for r in self.retracer.after(f, before, self.trigger,
+                                     lambda: self._trigger_m(f.sigma_along_m(f.motion_heading_rad))):
             self.stats.retraced += 1
             back = r.stamp_ns < self._turn_ns          # on the run that ended at the latest reversal
             self._pending.append(Pending(r.trig, r.motion_sign, r.stamp_ns, r.position_en, r.P, r.odometer_m,
@@ -217,7 +216,8 @@ class Localizer:
         heading = f.motion_heading_rad
         travelled = abs(f.odometer_m)                  # the odometer counts from the first reading
         found = self.trigger.passed_behind(
-            f.position_en, heading, travelled, self._trigger_m(heading), f.sigma_along_m(heading + math.pi / 2),
+            f.position_en, heading, travelled, self._trigger_m(f.sigma_along_m(heading)),
+            f.sigma_along_m(heading + math.pi / 2),
             f.heading_sigma_rad, math.sqrt(max(f.P[SCALE, SCALE], 0.0)) * travelled)
         stamp_ns = f.state_ns if f.state_ns is not None else self._stream_ns
         for trig, behind_m in found:
@@ -304,14 +304,15 @@ class Localizer:
         c = self.config
         return float(min(max(c.search_sigmas * sigma_m, c.min_search_m), c.max_search_m))
 
-    def _trigger_m(self, motion_heading_rad: float) -> float:
-        """Antenna distance past a nose tip when the last wheel has run window + search margin."""
+    def _trigger_m(self, sigma_along_m: float) -> float:
+        """Antenna distance past a nose tip when the last wheel has run window + search margin
+        (`sigma_along_m`: the position sigma along the running direction)."""
         f = self.filter
         key = (self.ring.channels, f.motion_sign)
         if key != self._behind_key:            # the rearmost vertical channel behind the antenna
             pos = wheel_positions_m([c for c in key[0] if c.axis == 'vertical'], f.motion_sign)
             self._behind_key, self._behind_m = key, (-min(pos.values()) if pos else 0.0)
-        return self.config.window_after_m + self._half_width_m(f.sigma_along_m(motion_heading_rad)) + self._behind_m
+        return self.config.window_after_m + self._half_width_m(sigma_along_m) + self._behind_m
 
     def _emit_ready(self, now_ns: int) -> list[Passage]:
         out: list[Passage] = []

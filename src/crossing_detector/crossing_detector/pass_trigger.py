@@ -207,13 +207,6 @@ class PassageTrigger:
                 return direction, arc
         return None, 0.0
 
-    def idle(self, antenna_en, trigger_m: float, lateral_sigma_m: float = 0.0) -> bool:
-        """True when a `step` at this antenna position would neither fire nor change any state
-        (no crossing within reach, nothing armed or quiet): the caller may skip it."""
-        return not (self._armed or self._quiet or
-                    self._near_candidates(float(antenna_en[0]), float(antenna_en[1]),
-                                          self._reach_m(trigger_m, lateral_sigma_m)))
-
     def step(self, antenna_en, motion_heading_rad: float, trigger_m: float,
              lateral_sigma_m: float = 0.0, heading_sigma_rad: float = 0.0,
              reversal_fire_m: float = math.inf) -> list[Triggered]:
@@ -222,14 +215,18 @@ class PassageTrigger:
         finite `reversal_fire_m` at that step only) a crossing armed for the old direction, abeam,
         fires `on_reversal` if the antenna was at least `reversal_fire_m` past its nose tip (the
         wheels ran over it before the trigger line); otherwise, and always when the direction of
-        a crossing flips for another reason, it is dropped."""
+        a crossing flips for another reason, it is dropped. No crossing within reach and nothing
+        armed or quiet (most steps far from a crossing): nothing to test."""
         east, north = float(antenna_en[0]), float(antenna_en[1])
+        candidates = self._near_candidates(east, north, self._reach_m(trigger_m, lateral_sigma_m))
+        if not (candidates or self._armed or self._quiet):
+            return []
         reach = self.rearm_m + trigger_m
         mx, my = math.sin(motion_heading_rad), math.cos(motion_heading_rad)
         tol, min_cos = gate_limits(self.lateral_tolerance_m, self.max_heading_error_rad, lateral_sigma_m,
                                    heading_sigma_rad)
         near: dict[int, tuple[str, float, bool]] = {}      # index -> (direction, along, abeam)
-        for i in self._near_candidates(east, north, self._reach_m(trigger_m, lateral_sigma_m)):
+        for i in candidates:
             ux, uy = self._unit[i]
             cos_dir = ux * mx + uy * my
             sign = 1.0 if cos_dir >= 0 else -1.0

@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 from collections import deque
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 
@@ -176,25 +177,25 @@ class Retracer:
 
     @staticmethod
     def _sigma_m(f: PositionFilter) -> float:
-        h = f.motion_heading_rad
-        return max(f.sigma_along_m(h), f.sigma_along_m(h + 0.5 * math.pi))
+        return max(f.sigmas_along_left_m(f.motion_heading_rad))
 
-    def before(self, f: PositionFilter) -> tuple[np.ndarray, float] | None:
-        """What `after` compares with: taken just before a GPS update."""
-        return (f.position_en, self._sigma_m(f)) if f.initialized else None
+    def before(self, f: PositionFilter) -> tuple[float, float, float] | None:
+        """What `after` compares with, taken just before a GPS update: (east, north, sigma)."""
+        return (f.x.item(E), f.x.item(N), self._sigma_m(f)) if f.initialized else None
 
-    def after(self, f: PositionFilter, before: tuple[np.ndarray, float] | None, trigger: PassageTrigger,
-              trigger_m: float) -> list[Retraced]:
-        """After a GPS update: the crossings found by re-tracing, if it is due (else none)."""
+    def after(self, f: PositionFilter, before: tuple[float, float, float] | None, trigger: PassageTrigger,
+              trigger_m: Callable[[], float]) -> list[Retraced]:
+        """After a GPS update: the crossings found by re-tracing, if it is due (else none);
+        `trigger_m()`: the trigger distance now (asked only for a re-trace)."""
         if not f.initialized or f.state_ns is None:
             return []
-        if before is not None and (before[1] > self.sigma_limit_m or
-                                   float(np.hypot(*(f.position_en - before[0]))) > self.rearm_m):
+        if before is not None and (before[2] > self.sigma_limit_m or
+                                   math.hypot(f.x.item(E) - before[0], f.x.item(N) - before[1]) > self.rearm_m):
             self._corrected = True
         if not f.trusted or self._sigma_m(f) > self.sigma_limit_m:
             return []
         now = GoodState(f.x.copy(), f.P.copy(), f.odometer_m, int(f.state_ns), f.source)
-        out = self._retrace(self._good, now, f, trigger, trigger_m) if self._corrected and self._good else []
+        out = self._retrace(self._good, now, f, trigger, trigger_m()) if self._corrected and self._good else []
         self._good, self._corrected = now, False
         return out
 

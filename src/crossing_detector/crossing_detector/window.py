@@ -41,6 +41,7 @@ class AbaRing:
         self.restarts = 0                   # source restarts (sample index went back)
         self._dropped: deque[tuple[int, int]] = deque()   # [start, end) sample ranges dropped at stand-still
         self.dropped_samples = 0            # samples dropped at stand-still, in total
+        self._index: tuple[list[int], np.ndarray, np.ndarray] | None = None   # `_block_index`, until a change
 
     def __len__(self) -> int:
         return len(self._blocks)
@@ -70,6 +71,7 @@ class AbaRing:
         return self._blocks[-1].end_sample_index if self._blocks else 0
 
     def push(self, block: Block) -> None:
+        self._index = None
         if self._blocks:
             last = self._blocks[-1]
             if block.first_sample_index < last.end_sample_index or \
@@ -103,6 +105,7 @@ class AbaRing:
                 hit.append(i)
             i -= 1
         dropped = 0
+        self._index = None
         for i in hit:                                   # newest first: indices stay valid
             b = blocks[i]
             del blocks[i]
@@ -139,10 +142,19 @@ class AbaRing:
         """Samples dropped at stand-stills inside ``[start_index, stop_index)``."""
         return sum(max(0, min(hi, stop_index) - max(lo, start_index)) for lo, hi in self._dropped)
 
+    def _block_index(self) -> tuple[list[int], np.ndarray, np.ndarray]:
+        """Every buffered block's first sample index (as a list and an array) and stamp, built
+        once per change of the ring (a passage's window cuts and looks up stamps many times)."""
+        if self._index is None:
+            first = [b.first_sample_index for b in self._blocks]
+            self._index = (first, np.array(first, dtype=np.int64),
+                           np.array([b.stamp_ns for b in self._blocks], dtype=np.int64))
+        return self._index
+
     def stamps(self) -> tuple[np.ndarray, np.ndarray]:
-        """(sample indices, stamps_ns) of the first sample of every buffered block."""
-        idx = np.array([b.first_sample_index for b in self._blocks], dtype=np.int64)
-        t = np.array([b.stamp_ns for b in self._blocks], dtype=np.int64)
+        """(sample indices, stamps_ns) of the first sample of every buffered block (read-only)."""
+        _, idx, t = self._block_index()
+        idx.flags.writeable = t.flags.writeable = False
         return idx, t
 
     def stamp_of(self, sample_index: np.ndarray) -> np.ndarray:
@@ -169,7 +181,7 @@ class AbaRing:
         clipped = False
         # the blocks are in sample order without overlap (`push` clears the ring on a restart):
         # start at the last one beginning at or before the cut, stop at the first one after it
-        first = bisect.bisect_right([b.first_sample_index for b in self._blocks], start_index) - 1
+        first = bisect.bisect_right(self._block_index()[0], start_index) - 1
         for b in itertools.islice(self._blocks, max(first, 0), None):
             if b.first_sample_index >= stop_index:
                 break
@@ -206,8 +218,8 @@ class AbaRing:
         for s_ in (seg, np.maximum(seg - 1, 0)):                  # and the previous block (stamp jitter)
             near = first[s_] + np.floor((knots - t[s_]) * fs / 1e9).astype(np.int64)
             parts += [np.clip(near + d, first[s_], last[s_]) for d in (-1, 0, 1, 2)]
-        grid = np.concatenate(parts)
-        grid = np.unique(grid)
+        grid = np.sort(np.concatenate(parts))
+        grid = grid[np.concatenate(([True], grid[1:] != grid[:-1]))]      # np.unique, without its hashing
         xg = x_of_stamp(self.stamp_of(grid))
         if grid.size == 1:
             hit = np.array([xg[0] >= lo - margin and xg[0] <= hi + margin])

@@ -238,9 +238,7 @@ def test_a_dead_reckoned_position_far_to_the_side_still_fires_within_its_sigma(o
         trig = PassageTrigger(RegisterPlane(reg, plane), 5.0, 30.0, 30.0)
         fired = []
         for k in range(400):
-            antenna = np.array([offset_m, -200.0 + 1.0 * k])
-            if not trig.idle(antenna, 0.0, sigma_m):
-                fired += trig.step(antenna, 0.0, 0.0, sigma_m)
+            fired += trig.step(np.array([offset_m, -200.0 + 1.0 * k]), 0.0, 0.0, sigma_m)
         assert [(f.index, f.direction) for f in fired] == expect
 
 

@@ -143,10 +143,10 @@ def _drive(geometry: RegisterPlane, outage_s: tuple[float, float], fired=(), spe
         p, h = true_pose(s)
         before = retracer.before(f)
         f.velocity(t_ns, speed_mps * math.sin(h), speed_mps * math.cos(h))
-        out += retracer.after(f, before, trigger, 20.0)
+        out += retracer.after(f, before, trigger, lambda: 20.0)
         before = retracer.before(f)
         f.fix(t_ns, *(p + rng.normal(0.0, 0.5, 2)), np.eye(2) * 0.25)
-        out += retracer.after(f, before, trigger, 20.0)
+        out += retracer.after(f, before, trigger, lambda: 20.0)
     return out, trigger
 
 
