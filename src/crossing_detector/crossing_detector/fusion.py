@@ -456,8 +456,7 @@ class PositionFilter:
     def _update(self, y: np.ndarray, H: np.ndarray, R: np.ndarray, gate2: float,
                 gate_R: np.ndarray | None = None) -> float | None:
         """Gated Kalman update (`fusion_kernel.update`, Joseph form): None when applied, else the
-        rejected Mahalanobis distance^2."""
-        def c(a: np.ndarray) -> np.ndarray:
-            return np.ascontiguousarray(a, dtype=np.float64)
-        d2 = fusion_kernel.update(self.x, self.P, c(y), c(H), c(R), c(R if gate_R is None else gate_R), float(gate2))
+        rejected Mahalanobis distance^2. The arrays are C-contiguous float64 (the kernel's
+        signature: any other is a TypeError, never a silent conversion)."""
+        d2 = fusion_kernel.update(self.x, self.P, y, H, R, R if gate_R is None else gate_R, float(gate2))
         return None if d2 < 0 else d2

@@ -18,7 +18,7 @@ from __future__ import annotations
 import math
 from collections import deque
 from dataclasses import dataclass
-from typing import Callable
+from typing import Callable, NamedTuple
 
 import numpy as np
 
@@ -31,9 +31,9 @@ STEP_M = 1.0          # odometer step of the re-traced track
 _EPS = 1e-9           # regularises a covariance block of zero (a state set exactly)
 
 
-@dataclass(frozen=True)
-class GoodState:
-    """A filter state known to be good: trusted, position sigma within the limit."""
+class GoodState(NamedTuple):
+    """A filter state known to be good: trusted, position sigma within the limit (a named tuple:
+    one is taken at every good GPS update)."""
     x: np.ndarray
     P: np.ndarray
     odometer_m: float

@@ -42,6 +42,7 @@ class AbaRing:
         self._dropped: deque[tuple[int, int]] = deque()   # [start, end) sample ranges dropped at stand-still
         self.dropped_samples = 0            # samples dropped at stand-still, in total
         self._index: tuple[list[int], np.ndarray, np.ndarray] | None = None   # `_block_index`, until a change
+        self._rows: tuple[tuple[ChannelInfo, ...], dict[str, int]] | None = None   # `_channel_row`'s names
 
     def __len__(self) -> int:
         return len(self._blocks)
@@ -188,14 +189,21 @@ class AbaRing:
             lo, hi = max(start_index, b.first_sample_index), min(stop_index, b.end_sample_index)
             if lo >= hi:
                 continue
-            names = [c.name for c in b.channels]
-            if channel_name not in names:
+            ch = self._channel_row(b.channels, channel_name)
+            if ch < 0:
                 continue
-            ch = names.index(channel_name)
             data[lo - start_index:hi - start_index] = b.data[ch, lo - b.first_sample_index:hi - b.first_sample_index]
             have[lo - start_index:hi - start_index] = True
             clipped = clipped or bool(b.clipped[ch])
         return Cut(data=data, missing=int(n - have.sum()), clipped=clipped)
+
+    def _channel_row(self, channels: tuple[ChannelInfo, ...], name: str) -> int:
+        """Row of channel `name` in a block with these `channels`, -1 if it has none such (the
+        blocks of one stream share their channel tuple: its names are listed once)."""
+        rows = self._rows
+        if rows is None or rows[0] is not channels:
+            self._rows = rows = (channels, {c.name: k for k, c in reversed(list(enumerate(channels)))})
+        return rows[1].get(name, -1)
 
     def span_where(self, x_of_stamp: Callable[[np.ndarray], np.ndarray], lo: float, hi: float,
                    knots_ns: np.ndarray, margin: float = 1e-6) -> tuple[int, int]:
