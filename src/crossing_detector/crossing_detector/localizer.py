@@ -157,9 +157,8 @@ class Localizer:
         heading = f.motion_heading_rad
         sigma_m, sigma_lat = f.sigmas_along_left_m(heading)
         out: list[Passage] = []
-        reversal_m = self._reversal_fire_m() if turned else math.inf
         for trig in self.trigger.step(f.x, heading, self._trigger_m(sigma_m), sigma_lat, f.heading_sigma_rad,
-                                      reversal_m):
+                                      self._reversal_fire_m() if turned else math.inf):
             if len(self._pending) >= max(8, len(self.register)):   # bounded: emit, never drop
                 out.extend(self._extract(self._pending.pop(0)))
             back = trig.on_reversal
@@ -200,8 +199,7 @@ class Localizer:
         (`retrace.Retracer`) wait for their ABA like fired ones, placed from the smoothed state at
         their nose tip; never fed back (the landmark would be carried over the re-traced arc)."""
         f = self.filter
-        for r in self.retracer.after(f, before, self.trigger,
-                                     lambda: self._trigger_m(f.sigma_along_m(f.motion_heading_rad))):
+        for r in self.retracer.after(f, before, self.trigger, self._trigger_m):
             self.stats.retraced += 1
             back = r.stamp_ns < self._turn_ns          # on the run that ended at the latest reversal
             self._pending.append(Pending(r.trig, r.motion_sign, r.stamp_ns, r.position_en, r.P, r.odometer_m,
@@ -216,8 +214,7 @@ class Localizer:
         heading = f.motion_heading_rad
         travelled = abs(f.odometer_m)                  # the odometer counts from the first reading
         found = self.trigger.passed_behind(
-            f.position_en, heading, travelled, self._trigger_m(f.sigma_along_m(heading)),
-            f.sigma_along_m(heading + math.pi / 2),
+            f.position_en, heading, travelled, self._trigger_m(), f.sigma_along_m(heading + math.pi / 2),
             f.heading_sigma_rad, math.sqrt(max(f.P[SCALE, SCALE], 0.0)) * travelled)
         stamp_ns = f.state_ns if f.state_ns is not None else self._stream_ns
         for trig, behind_m in found:
@@ -304,10 +301,12 @@ class Localizer:
         c = self.config
         return float(min(max(c.search_sigmas * sigma_m, c.min_search_m), c.max_search_m))
 
-    def _trigger_m(self, sigma_along_m: float) -> float:
-        """Antenna distance past a nose tip when the last wheel has run window + search margin
-        (`sigma_along_m`: the position sigma along the running direction)."""
+    def _trigger_m(self, sigma_along_m: float | None = None) -> float:
+        """Antenna distance past a nose tip when the last wheel has run window + search margin, for
+        the position sigma `sigma_along_m` along the running direction (None: the filter's now)."""
         f = self.filter
+        if sigma_along_m is None:
+            sigma_along_m = f.sigma_along_m(f.motion_heading_rad)
         key = (self.ring.channels, f.motion_sign)
         if key != self._behind_key:            # the rearmost vertical channel behind the antenna
             pos = wheel_positions_m([c for c in key[0] if c.axis == 'vertical'], f.motion_sign)

@@ -32,11 +32,13 @@ class OdometerHistory:
             self._d[:keep] = self._d[self._hi - keep:self._hi]
             self._tf[:keep] = self._tf[self._hi - keep:self._hi]
             self._lo, self._hi = 0, keep
-        self._t[self._hi] = t_ns
-        self._tf[self._hi] = self._t[self._hi]
-        self._d[self._hi] = d_m
-        self._hi += 1
-        self._lo = max(self._lo, self._hi - self.size)
+        hi = self._hi
+        self._t[hi] = t_ns
+        self._tf[hi] = t_ns              # correctly rounded, as NumPy's int64 -> float64 cast
+        self._d[hi] = d_m
+        self._hi = hi = hi + 1
+        if hi - self.size > self._lo:
+            self._lo = hi - self.size
         self._latest = (int(t_ns), float(d_m))
 
     def arrays(self) -> tuple[np.ndarray, np.ndarray]:
@@ -54,7 +56,7 @@ class OdometerHistory:
         (default: ending at the latest sample)."""
         if self._hi - self._lo < 2:
             return 0.0
-        first, last = int(self._t[self._lo]), int(self._t[self._hi - 1])
+        first, last = self._t.item(self._lo), self._latest[0]
         t1 = last if t_ns is None else min(int(t_ns) + span_ns // 2, last)
         t0 = max(t1 - span_ns, first)
         if t1 <= t0:
@@ -79,21 +81,22 @@ class OdometerHistory:
     def distance_at_one(self, t_ns: int) -> float:
         """`distance_at` of one stamp, in scalar arithmetic (a GPS measurement's latency): the
         same value, np.interp's formula on the same float64 stamps, without its array overhead."""
-        if self._hi == self._lo:
+        lo, hi = self._lo, self._hi
+        if hi == lo:
             raise ValueError('no odometer data yet')
-        t_last = int(self._t[self._hi - 1])
+        t_last, d_last = self._latest
         if t_ns > t_last:
             rate = self.rate_mps() if self.speed_mps is None else self.speed_mps
-            return float(self._d[self._hi - 1]) + rate * (t_ns - t_last) * 1e-9
-        tf = self._tf[self._lo:self._hi]
+            return d_last + rate * (t_ns - t_last) * 1e-9
+        tf, d = self._tf, self._d
         x = float(t_ns)
-        j = self._lo + int(tf.searchsorted(x, 'right')) - 1      # tf[j] <= x < tf[j + 1]
-        if j < self._lo:
-            return float(self._d[self._lo])
-        x0, d0 = float(self._tf[j]), float(self._d[j])
-        if j == self._hi - 1 or x0 == x:
+        j = lo + int(tf[lo:hi].searchsorted(x, 'right')) - 1      # tf[j] <= x < tf[j + 1]
+        if j < lo:
+            return d.item(lo)
+        x0, d0 = tf.item(j), d.item(j)
+        if j == hi - 1 or x0 == x:
             return d0
-        x1, d1 = float(self._tf[j + 1]), float(self._d[j + 1])
+        x1, d1 = tf.item(j + 1), d.item(j + 1)
         return (d1 - d0) / (x1 - x0) * (x - x0) + d0
 
     def time_at(self, distance_m: float) -> int:
