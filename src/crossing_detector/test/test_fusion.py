@@ -428,3 +428,26 @@ def test_compiled_update_is_the_joseph_form_kalman_update():
             assert np.allclose(gx, want_x, rtol=1e-10, atol=1e-12) and np.allclose(gP, want_P, rtol=1e-10, atol=1e-12)
         F = rng.normal(size=(7, 7))
         assert np.allclose(fusion_kernel._fpft(F, P), F @ P @ F.T, rtol=1e-12, atol=1e-12)
+
+
+def test_compiled_bias_decay_is_the_gauss_markov_step():
+    """`fusion_kernel.decay_bias` against F P F' + Q with F the identity but `a` on the two bias
+    states and Q = (1 - a^2) R_bias on their block, and x's bias states times `a`, the rest
+    untouched (random states)."""
+    from crossing_detector import fusion_kernel
+    from crossing_detector.fusion_kernel import BE, BN
+    rng = np.random.default_rng(11)
+    for a in (0.0, 0.37, 0.999, 1.0):
+        A = rng.normal(size=(7, 7))
+        P = A @ A.T + 0.1 * np.eye(7)
+        x = rng.normal(size=7)
+        B = rng.normal(size=(2, 2))
+        R_bias = B @ B.T
+        F = np.eye(7)
+        F[BE, BE] = F[BN, BN] = a
+        Q = np.zeros((7, 7))
+        Q[BE:BN + 1, BE:BN + 1] = (1.0 - a * a) * R_bias
+        gx, gP = x.copy(), P.copy()
+        fusion_kernel.decay_bias(gx, gP, a, R_bias)
+        assert np.allclose(gP, F @ P @ F.T + Q, rtol=1e-13, atol=1e-14)
+        assert np.allclose(gx, F @ x, rtol=0, atol=0)

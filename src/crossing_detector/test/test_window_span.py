@@ -81,3 +81,31 @@ def test_cut_equals_the_samples_of_every_block_it_overlaps(seed):
         assert cut.data.tolist() == [v for v, _ in want]
         assert cut.missing == sum(i not in held for i in range(a, b))
         assert cut.clipped == any(c for _, c in want)
+
+
+def test_the_block_index_follows_every_change_of_the_ring():
+    """The ring caches its blocks' first sample indices and stamps between changes: queried after
+    every push (with eviction), stand-still drop and source restart, `stamps`, `stamp_of` and a
+    cut of the newest block equal what the blocks held then give."""
+    rng = np.random.default_rng(3)
+    ring, first, t0 = AbaRing(1.5), 0, 1_000_000_000
+    for i in range(40):
+        if i == 25:
+            first = 0                                     # the source restarted: the ring starts over
+        n = int(rng.integers(200, 900))
+        data = rng.normal(size=(1, n)).astype(np.float32)
+        ring.push(Block(sequence=i, first_sample_index=first, sample_rate_hz=FS,
+                        stamp_ns=t0 + int(first * 1e9 / FS), channels=CH, data=data))
+        first += n
+        if i % 9 == 8 and len(ring) >= 4:                 # a stand-still: the middle blocks dropped
+            _, t = ring.stamps()
+            assert ring.drop_between(int(t[0]), int(t[-1])) > 0
+        blocks = list(ring._blocks)
+        idx, t = ring.stamps()
+        assert idx.tolist() == [b.first_sample_index for b in blocks]
+        assert t.tolist() == [b.stamp_ns for b in blocks]
+        k = int(rng.integers(0, len(blocks)))
+        assert int(ring.stamp_of(np.array([blocks[k].first_sample_index]))[0]) == blocks[k].stamp_ns
+        newest = blocks[-1]
+        cut = ring.cut(CH[0].name, newest.first_sample_index, newest.end_sample_index)
+        assert cut.missing == 0 and cut.data.tolist() == data[0].tolist()
