@@ -126,6 +126,7 @@ class PassageTrigger:
         self._centre: tuple[float, float] | None = None   # where the candidate set was built
         self._radius_m = 0.0
         self._candidates: list[int] = []
+        self._frames: list[tuple[int, float, float, float, float]] = []   # (index, east, north, unit) of each
 
     def _near_candidates(self, east_m: float, north_m: float, reach_m: float) -> list[int]:
         """Crossings that can be within `reach_m` of the antenna: those within a radius of where
@@ -135,7 +136,8 @@ class PassageTrigger:
             self._centre = (east_m, north_m)
             self._radius_m = reach_m + self.CANDIDATE_MARGIN_M
             d = np.hypot(self.geometry.en[:, 0] - east_m, self.geometry.en[:, 1] - north_m)
-            self._candidates = [int(i) for i in np.flatnonzero(d <= self._radius_m)]
+            self._candidates = [int(i) for i in np.flatnonzero(d <= self._radius_m)]    # ascending
+            self._frames = [(i, *self._en[i], *self._unit[i]) for i in self._candidates]
         return self._candidates
 
     def _reach_m(self, trigger_m: float, lateral_sigma_m: float) -> float:
@@ -218,41 +220,39 @@ class PassageTrigger:
         a crossing flips for another reason, it is dropped. No crossing within reach and nothing
         armed or quiet (most steps far from a crossing): nothing to test."""
         east, north = float(antenna_en[0]), float(antenna_en[1])
-        candidates = self._near_candidates(east, north, self._reach_m(trigger_m, lateral_sigma_m))
-        if not (candidates or self._armed or self._quiet):
+        armed, quiet = self._armed, self._quiet
+        if not (self._near_candidates(east, north, self._reach_m(trigger_m, lateral_sigma_m)) or armed or quiet):
             return []
         reach = self.rearm_m + trigger_m
         mx, my = math.sin(motion_heading_rad), math.cos(motion_heading_rad)
         tol, min_cos = gate_limits(self.lateral_tolerance_m, self.max_heading_error_rad, lateral_sigma_m,
                                    heading_sigma_rad)
-        near: dict[int, tuple[str, float, bool]] = {}      # index -> (direction, along, abeam)
-        for i in candidates:
-            ux, uy = self._unit[i]
-            cos_dir = ux * mx + uy * my
-            sign = 1.0 if cos_dir >= 0 else -1.0
-            dx, dy = east - self._en[i][0], north - self._en[i][1]
-            along = sign * (dx * ux + dy * uy)
+        near: dict[int, tuple[str, float, bool]] = {}      # index -> (direction, along, abeam), ascending
+        for i, e, n, ux, uy in self._frames:
+            dx, dy = east - e, north - n
+            along = dx * ux + dy * uy              # facing; trailing: the other way (the same |along|)
             if abs(along) <= reach:
-                lateral = sign * (-dx * uy + dy * ux)
-                near[i] = ('facing' if cos_dir >= 0 else 'trailing', along,
-                           abs(lateral) <= tol and abs(cos_dir) >= min_cos)
-        for i in list(self._quiet):
-            if i not in near or near[i][0] != self._quiet[i]:
-                del self._quiet[i]
+                cos_dir = ux * mx + uy * my
+                abeam = abs(-dx * uy + dy * ux) <= tol and abs(cos_dir) >= min_cos
+                near[i] = ('facing', along, abeam) if cos_dir >= 0 else ('trailing', -along, abeam)
+        if quiet:
+            for i in list(quiet):
+                if i not in near or near[i][0] != quiet[i]:
+                    del quiet[i]
         out: list[Triggered] = []
-        for i in list(self._armed):            # out of reach, or its direction flipped
-            if i not in near or near[i][0] != self._armed[i][0]:
-                direction, along = self._armed.pop(i)
-                if i in near and near[i][2] and along >= reversal_fire_m:
-                    out.append(Triggered(i, direction, on_reversal=True))
-        for i in sorted(near):
-            direction, along, abeam = near[i]
-            if i in self._quiet:
+        if armed:
+            for i in list(armed):            # out of reach, or its direction flipped
+                if i not in near or near[i][0] != armed[i][0]:
+                    direction, along = armed.pop(i)
+                    if i in near and near[i][2] and along >= reversal_fire_m:
+                        out.append(Triggered(i, direction, on_reversal=True))
+        for i, (direction, along, abeam) in near.items():
+            if i in quiet:
                 continue
             if along < trigger_m:
-                self._armed[i] = (direction, along)
-            elif self._armed.get(i, ('',))[0] == direction and abeam:
-                del self._armed[i]
-                self._quiet[i] = direction
+                armed[i] = (direction, along)
+            elif abeam and armed.get(i, ('',))[0] == direction:
+                del armed[i]
+                quiet[i] = direction
                 out.append(Triggered(i, direction))
         return out
