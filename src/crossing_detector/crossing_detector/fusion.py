@@ -57,7 +57,7 @@ from scipy.stats import chi2
 from . import fusion_kernel
 from .fusion_config import DEFAULT_FUSION_CONFIG, FusionConfig
 from .fusion_kernel import BE, BN, E, KAPPA, N, NS, PSI, SCALE
-from .fusion_recovery import beyond_own_gate, is_step, reset_heading, reset_position
+from .fusion_recovery import RecoveryState, beyond_own_gate, is_step, reset_heading, reset_position
 from .geodesy import en_heading_rad, wrap_angle
 from .odometer_history import OdometerHistory
 
@@ -101,19 +101,11 @@ class PositionFilter:
         self._last_raw_m: float | None = None
         self._anchor: tuple[int, float, float, float] | None = None  # (t, e, n, odo) for heading init
         self._pending_course: tuple[int, float, float] | None = None  # (t, course, speed) before init
-        self._consecutive_rejects = 0
-        self._streak_step = False             # the current run of rejected fixes started as a step
-        self._streak_start_ns = 0
-        self._course_rejects = 0
-        self._first_course_reject_ns = 0      # stamp of the first course of the current rejected run
-        self._course_agreed: tuple | None = None   # (t, x, P, odometer, bias stamp) at the latest accepted course
-        self._since_reset = config.trust_after_fixes   # accepted fixes since the last re-initialisation
-        self._last_fix: tuple[int, np.ndarray, np.ndarray] | None = None   # (t, z, R) of the latest fix
-        self._last_innovation: tuple[np.ndarray, ...] | None = None   # (y, R_white, P) of the last accepted
-        self._slack_m = 0.0                   # coherent along-track error bound since the last fix
-        self._unobserved_m = 0.0              # distance run since the last accepted fix or course
-        self._bias_ns = 0                     # stamp the GPS bias estimate refers to
-        self._gate2 = chi2.ppf(config.gate_probability, 2)
+        self.recovery = RecoveryState(since_reset=config.trust_after_fixes)   # `fusion_recovery`'s memory
+        self.slack_m = 0.0                    # coherent along-track error bound since the last fix
+        self.unobserved_m = 0.0               # distance run since the last accepted fix or course
+        self.bias_ns = 0                      # stamp the GPS bias estimate refers to
+        self.gate2 = chi2.ppf(config.gate_probability, 2)   # chi-square gate of a 2-D update (a fix)
         self._gate1 = chi2.ppf(config.gate_probability, 1)
         self._heading_var_per_m = config.heading_noise_rad_per_sqrt_m ** 2   # of the odometer step
         self._unseen_var_scale = 2.0 * (0.5 / config.min_curve_radius_m) ** 2 * config.curvature_length_m
@@ -173,34 +165,34 @@ class PositionFilter:
             return 'ignored'
         if not self.initialized:
             return self._try_initialize(t_ns, z, R)
-        self._last_fix = (int(t_ns), z, R)
+        self.recovery.last_fix = (int(t_ns), z, R)
         R_white, R_bias = self._split(R)
         self._propagate_bias(t_ns, R_bias)
-        h, H = self._fix_model(t_ns)
+        h, H = self.fix_model(t_ns)
         y = z - h
-        d2 = self._update(y, H, R_white, self._gate2, gate_R=R)
+        d2 = self._update(y, H, R_white, self.gate2, gate_R=R)
         if d2 is None:
-            self._last_innovation = (y, R_white, self.P.copy())
-            self._slack_m = self._unobserved_m = 0.0
+            self.recovery.last_innovation = (y, R_white, self.P.copy())
+            self.slack_m = self.unobserved_m = 0.0
             self.stats.fixes_accepted += 1
-            self._consecutive_rejects = 0
+            self.recovery.consecutive_rejects = 0
             # a fix accepted only because the state was that uncertain (the first after an outage)
             # re-initialises in effect: heading and curvature are confirmed by the fixes after it
-            wide = beyond_own_gate(y, R, self.config.step_gate_factor ** 2 * self._gate2)
-            self._since_reset = 0 if wide else self._since_reset + 1
+            wide = beyond_own_gate(y, R, self.config.step_gate_factor ** 2 * self.gate2)
+            self.recovery.since_reset = 0 if wide else self.recovery.since_reset + 1
             self.last_fix_ns = int(t_ns)
             return 'accepted'
         self.stats.fixes_rejected += 1
         cfg = self.config
-        if self._consecutive_rejects == 0:
-            self._streak_start_ns = int(t_ns)
-            self._streak_step = is_step(self, y, H, R_white, d2)
-            self.stats.jumps += self._streak_step
-        self._consecutive_rejects += 1
-        if self._streak_step:
-            due = (int(t_ns) - self._streak_start_ns) * 1e-9 >= cfg.max_gps_jump_s
+        if self.recovery.consecutive_rejects == 0:
+            self.recovery.streak_start_ns = int(t_ns)
+            self.recovery.streak_step = is_step(self, y, H, R_white, d2)
+            self.stats.jumps += self.recovery.streak_step
+        self.recovery.consecutive_rejects += 1
+        if self.recovery.streak_step:
+            due = (int(t_ns) - self.recovery.streak_start_ns) * 1e-9 >= cfg.max_gps_jump_s
         else:
-            due = self._consecutive_rejects >= cfg.max_consecutive_rejects
+            due = self.recovery.consecutive_rejects >= cfg.max_consecutive_rejects
         if due:
             reset_position(self, t_ns, z, R)
             return 'reset'
@@ -218,19 +210,19 @@ class PositionFilter:
         cfg = self.config
         sigma = cfg.course_sigma_mps / speed
         course = en_heading_rad(v_east_mps, v_north_mps)
-        turn = self.distance_scale * self._lag_m(t_ns)     # heading at the course's stamp: back along a curve
+        turn = self.distance_scale * self.lag_m(t_ns)     # heading at the course's stamp: back along a curve
         motion_heading = self.x[PSI] - self.x[KAPPA] * turn + (0.0 if self.motion_sign > 0 else math.pi)
         y = np.array([wrap_angle(course - motion_heading)])
         H = np.zeros((1, NS))
         H[0, PSI], H[0, KAPPA] = 1.0, -turn
         ok = self._update(y, H, np.array([[sigma ** 2]]), self._gate1) is None
         if ok:
-            self._course_agreed = (int(t_ns), self.x.copy(), self.P.copy(), self.odometer_m, self._bias_ns)
-        elif self._course_rejects == 0:
-            self._first_course_reject_ns = int(t_ns)
-        self._course_rejects = 0 if ok else self._course_rejects + 1
-        self._unobserved_m = 0.0 if ok else self._unobserved_m
-        if self._course_rejects >= cfg.course_reset_count:
+            self.recovery.course_agreed = (int(t_ns), self.x.copy(), self.P.copy(), self.odometer_m, self.bias_ns)
+        elif self.recovery.course_rejects == 0:
+            self.recovery.first_course_reject_ns = int(t_ns)
+        self.recovery.course_rejects = 0 if ok else self.recovery.course_rejects + 1
+        self.unobserved_m = 0.0 if ok else self.unobserved_m
+        if self.recovery.course_rejects >= cfg.course_reset_count:
             reset_heading(self, t_ns, course, sigma)
             return 'reset'
         if ok and self.config.use_gps_speed and self.source != 'gps':
@@ -257,9 +249,9 @@ class PositionFilter:
         H[1, E], H[1, N] = -u[1], u[0]
         d = self.x[:2] - np.asarray(point_en, float)
         y, R = np.array([along_m - d @ u, -d @ H[1, :2]]), np.diag([sigma_m, self.config.landmark_lateral_sigma_m])
-        ok = self._update(y, H, R ** 2, self._gate2) is None
+        ok = self._update(y, H, R ** 2, self.gate2) is None
         if ok:
-            self._slack_m = 0.0
+            self.slack_m = 0.0
         return ok
 
     def restart_from(self, x: np.ndarray, P: np.ndarray, source: str | None) -> None:
@@ -267,8 +259,8 @@ class PositionFilter:
         nothing unobserved since."""
         self.x, self.P, self.source = x.copy(), P.copy(), source
         self.initialized = True
-        self._slack_m = self._unobserved_m = 0.0
-        self._course_agreed = None
+        self.slack_m = self.unobserved_m = 0.0
+        self.recovery.course_agreed = None
 
     def dead_reckon(self, dd: float) -> None:
         """The odometer prediction alone over `dd` odometer metres (negative: back along the track)."""
@@ -293,8 +285,8 @@ class PositionFilter:
     def trusted(self) -> bool:
         """Initialised, GPS not currently contradicting the state (fixes or courses), and any
         re-initialisation confirmed by `trust_after_fixes` accepted fixes."""
-        return (self.initialized and self._consecutive_rejects == 0 and self._course_rejects < 2
-                and self._since_reset >= self.config.trust_after_fixes)
+        return (self.initialized and self.recovery.consecutive_rejects == 0 and self.recovery.course_rejects < 2
+                and self.recovery.since_reset >= self.config.trust_after_fixes)
 
     @property
     def scale(self) -> float:
@@ -346,10 +338,10 @@ class PositionFilter:
         raise_by = max(0.0, cfg.min_fix_sigma_m ** 2 - smallest)
         return np.array([[a + raise_by, off], [off, d + raise_by]])
 
-    def _fix_model(self, t_ns: int) -> tuple[np.ndarray, np.ndarray]:
+    def fix_model(self, t_ns: int) -> tuple[np.ndarray, np.ndarray]:
         """A fix taken at `t_ns` as the state predicts it (antenna back along the odometer lag,
         plus the GPS bias) and its measurement matrix."""
-        lag = self._lag_m(t_ns)
+        lag = self.lag_m(t_ns)
         s, c = math.sin(self.x[PSI]), math.cos(self.x[PSI])
         k = self.distance_scale
         h = np.array([self.x[E] - k * lag * s + self.x[BE], self.x[N] - k * lag * c + self.x[BN]])
@@ -360,7 +352,7 @@ class PositionFilter:
             H[0, SCALE], H[1, SCALE] = -lag * s, -lag * c
         return h, H
 
-    def _lag_m(self, t_ns: int) -> float:
+    def lag_m(self, t_ns: int) -> float:
         """Odometer distance run from `t_ns` to the state's reading (latency of a measurement)."""
         if len(self.history) == 0 or self._d_state is None:
             return 0.0
@@ -389,8 +381,8 @@ class PositionFilter:
         self.x[SCALE] = 1.0
         self.P = np.diag([0.0, 0.0, heading[1] ** 2, cfg.curvature_sigma_per_m ** 2,
                           cfg.initial_scale_sigma ** 2, 0.0, 0.0])
-        self._set_position(z, R)
-        self._bias_ns = int(t_ns)
+        self.set_position(z, R)
+        self.bias_ns = int(t_ns)
         self.initialized = True
         self._d_state = odo
         self.state_ns = int(t_ns)
@@ -410,7 +402,7 @@ class PositionFilter:
         w = self.config.fix_white_fraction
         return w * R, (1.0 - w) * R
 
-    def _set_position(self, z: np.ndarray, R: np.ndarray) -> None:
+    def set_position(self, z: np.ndarray, R: np.ndarray) -> None:
         """Position := a fix (error = bias + white), bias estimate 0; other correlations dropped."""
         _, R_bias = self._split(R)
         pos, bias = slice(E, N + 1), slice(BE, BN + 1)
@@ -426,8 +418,8 @@ class PositionFilter:
     def _propagate_bias(self, t_ns: int, R_bias: np.ndarray) -> None:
         """Gauss-Markov step of the GPS bias from the previous fix to this one."""
         tau = self.config.fix_error_correlation_s
-        dt = max(0.0, (int(t_ns) - self._bias_ns) * 1e-9)
-        self._bias_ns = max(self._bias_ns, int(t_ns))
+        dt = max(0.0, (int(t_ns) - self.bias_ns) * 1e-9)
+        self.bias_ns = max(self.bias_ns, int(t_ns))
         if tau == 0:
             return
         fusion_kernel.decay_bias(self.x, self.P, math.exp(-dt / tau), R_bias)
@@ -440,8 +432,8 @@ class PositionFilter:
         scaled = self.source != 'gps'             # GPS-speed distance is not the wheel's
         noise = cfg.odometer_noise_m_per_sqrt_m if scaled else cfg.gps_odometer_noise_m_per_sqrt_m
         a = abs((self.x.item(SCALE) if scaled else 1.0) * dd)   # track run (the kernel's |s|)
-        self._slack_m = fusion_kernel.predict(
-            self.x, self.P, float(dd), scaled, self._slack_m, cfg.curvature_length_m, noise,
+        self.slack_m = fusion_kernel.predict(
+            self.x, self.P, float(dd), scaled, self.slack_m, cfg.curvature_length_m, noise,
             cfg.lateral_noise_m_per_sqrt_m, self._heading_var_per_m * a + self._unseen_curve_var(a),
             cfg.curvature_sigma_per_m, cfg.scale_noise_per_sqrt_m)
 
@@ -449,8 +441,8 @@ class PositionFilter:
         """Heading variance of `a` more metres of track no fix or course has seen: a curvature of up
         to 1/`min_curve_radius_m` (2 sigma, Gauss-Markov over `curvature_length_m`) integrated."""
         ell = self.config.curvature_length_m
-        L0 = self._unobserved_m
-        self._unobserved_m = L1 = L0 + a
+        L0 = self.unobserved_m
+        self.unobserved_m = L1 = L0 + a
         return self._unseen_var_scale * (L1 - L0 + ell * (math.exp(-L1 / ell) - math.exp(-L0 / ell)))
 
     def _update(self, y: np.ndarray, H: np.ndarray, R: np.ndarray, gate2: float,
