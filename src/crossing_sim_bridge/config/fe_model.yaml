@@ -19,7 +19,8 @@ geometry: {wing_drop_start_m: -0.1, wing_slope_rad: 0.003, nose_tip_depth_m: 0.0
   nose_slope_rad: 0.007, wheel_radius_m: 0.46, transition_m: 0.15}
 states:
   nominal: {}
-  type1: {wing_loss_m: 0.0008, nose_loss_m: 0.001, nose_loss_at_m: 0.22, nose_loss_end_m: 0.4}
+  type1: {wing_loss_m: 0.0008, wing_loss_half_width_m: 0.203, nose_loss_m: 0.000595,
+    nose_loss_at_m: 0.235, nose_loss_end_m: 0.335}
   type2: {irregularity_depth_m: 2.3e-05, irregularity_length_m: 0.018, irregularity_at_m: 0.37}
   repaired: {wing_loss_m: 0.0, nose_loss_m: 0.00085, nose_loss_at_m: 0.22, nose_loss_end_m: 0.5,
     irregularity_depth_m: 2.8e-05, irregularity_length_m: 0.018, irregularity_at_m: 0.48}

@@ -60,8 +60,8 @@ DEFAULT_PARAMS: dict = {
     # degradations per state (thesis 5.2.2 Figure 5.7, 5.4.3 Figure 5.13); see geometry.py
     'states': {
         'nominal': {},
-        'type1': {'wing_loss_m': 0.8e-3, 'nose_loss_m': 1.0e-3, 'nose_loss_at_m': 0.22,
-                  'nose_loss_end_m': 0.40},
+        'type1': {'wing_loss_m': 0.8e-3, 'wing_loss_half_width_m': 0.203, 'nose_loss_m': 0.595e-3,
+                  'nose_loss_at_m': 0.235, 'nose_loss_end_m': 0.335},
         'type2': {'irregularity_depth_m': 0.023e-3, 'irregularity_length_m': 0.018,
                   'irregularity_at_m': 0.37},
         'repaired': {'wing_loss_m': 0.0, 'nose_loss_m': 0.85e-3, 'nose_loss_at_m': 0.22,
