@@ -11,14 +11,16 @@ tolerance (0 when the model is inside; otherwise the reason is the row's note an
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from dataclasses import dataclass
 
 import numpy as np
 
 from crossing_detector import cwt, rules
-from crossing_detector.assess import DetectorConfig, assess_window, nominal_gamma, sawp_curves
-from crossing_sim_bridge.geometry import CrossingProfile, transfer_position_m
+from crossing_detector.assess import (DetectorConfig, assess_window, crest_lag_bound_samples, nominal_gamma,
+                                      sawp_curves)
+from crossing_sim_bridge.geometry import CrossingProfile, state_geometry, transfer_position_m
 from crossing_sim_bridge.synthesis import load_params_file, merge_params, synthesize_passage
 
 FS = 25600.0
@@ -44,8 +46,8 @@ class Row:
     tol: float = 0.0                  # allowed relative distance outside the range (its reason: note)
 
     def inside(self) -> bool:
-        lo = self.lo - self.tol * abs(self.lo)
-        hi = self.hi + self.tol * abs(self.hi)
+        lo = self.lo - self.tol * abs(self.lo) if math.isfinite(self.lo) else self.lo
+        hi = self.hi + self.tol * abs(self.hi) if math.isfinite(self.hi) else self.hi
         return all(lo <= v <= hi for v in self.values)
 
 
@@ -83,11 +85,15 @@ def top_peaks(f: np.ndarray, g: np.ndarray, n: int = 2) -> list[float]:
     return sorted(float(f[k]) for k in sorted(idx, key=lambda k: -g[k])[:n])
 
 
-#: the type-2 peak's wider tolerance at 36 km/h: the thesis's 1.8 was measured at 26-28 km/h (5.3); at
-#: 36 km/h the peak is normalized by a gamma ~1.6x larger while the irregularity's own band-2 response
-#: hardly grows, and its excitation V/L (18 mm: 432 -> 556 Hz) moves through band 2 (docs/fe-model.md)
-TYPE2_PEAK_TOL = {36.0: (0.8, 'thesis value measured at 26-28 km/h (5.3); gamma grows ~1.6x to 36 km/h, '
-                              'the irregularity response does not (docs); still detected')}
+#: the thesis's type-2 peak, 1.8, was measured at 26-28 km/h (5.3.1); the model's at 28 km/h is 40 % low
+#: because a deeper irregularity excites the 265 Hz crossing mode over the impact's band 1, and the
+#: detector's crest moves onto it (docs/fe-model.md). At other speeds the thesis gives no value: the
+#: row checks that the type-2 rule (a second position >= 0.3, 5.3.3) still holds
+TYPE2_PEAK_KMH = 28.0
+TYPE2_PEAK_TOL = (0.4, 'a deeper irregularity moves the detector\'s crest onto it (docs)')
+#: speeds and directions where the crest of a type-2-only passage must stay at the landing (thesis
+#: 5.3.1-5.3.2: 26-28 km/h; chapter 4: 28-36 km/h; the shipped routes: 26-40 km/h)
+CREST_SPEEDS_KMH = (26.0, 28.0, 31.0, 36.0, 40.0)
 
 #: speeds of the one-band-2-position check on nominal passages (the routes run 20-45 km/h)
 NOMINAL_SPEEDS_KMH = (20.0, 24.0, 28.0, 32.0, 36.0, 40.0, 45.0)
@@ -99,6 +105,25 @@ def second_band2_position(aba: np.ndarray, cfg: DetectorConfig) -> float:
     a = assess_window(aba, FS, nominal_gamma(aba, FS, cfg), cfg)
     sep = int(round(cfg.type2_min_separation_s * FS))
     return rules.type2_candidate(a.sawp_band2, a.crest_index, sep, cfg.type2_min_prominence_ratio)
+
+
+def transfer_m(params: dict | None, state: str) -> float:
+    """Where the wheel transfers from the wing rail to the nose in a state (the initial nose contact)."""
+    prm = merge_params(params)
+    return transfer_position_m(state_geometry(state, CrossingProfile(**prm['geometry']), prm['states']))
+
+
+def crest_lag_ms(state: str, kmh: float, direction: str, params: dict | None, cfg: DetectorConfig) -> float:
+    """Where the detector puts its SAWP[band1] crest (the values "at the impact" are read there) in a
+    passage of `state`, relative to the impact [ms], with gamma from the nominal passage."""
+    gamma = nominal_gamma(synthesize_passage('nominal', kmh * KMH, direction, params).aba_mps2, FS, cfg)
+    r = synthesize_passage(state, kmh * KMH, direction, params)
+    return (assess_window(r.aba_mps2, FS, gamma, cfg).crest_index - r.impact_index) / FS * 1e3
+
+
+def second_peak(a) -> float:
+    """The highest extra band-2 position of an assessment (arrow B; nan if there is none)."""
+    return max((float(a.sawp_band2[i]) for i in a.type2_indices), default=float('nan'))
 
 
 def rise_time_ms(r, params: dict | None) -> float:
@@ -152,8 +177,12 @@ def validation_rows(base: dict | None = None) -> list[Row]:
                     'peak force; the load reaches the nose a few mm earlier',
                     (r21.impact_position_m, r40.impact_position_m), 0.23, 0.26, 0.05))
     rows.append(Row('  type 1 (serviced) impact position', '0.261 m (3.3.2)', f'{r40t1.impact_position_m:.3f} m',
-                    'effective nose loss moves the transfer more than the 3-D model (docs)',
-                    (r40t1.impact_position_m,), 0.261, 0.261, 0.20))
+                    'peak force; the nominal model lands 0.02 m later than the 3-D model (0.25 vs 0.23 m)',
+                    (r40t1.impact_position_m,), 0.261, 0.261, 0.15))
+    shift_mm = 1e3 * (transfer_m(base, 'type1') - transfer_m(base, 'nominal'))
+    rows.append(Row('  type 1 shift of the initial contact', '+31 mm (3.3.2: 0.230 -> 0.261 m)',
+                    f'{shift_mm:+.1f} mm', 'wheel transfer; the effective nose loss is fitted to it (docs)',
+                    (shift_mm,), 31.0, 31.0, 0.15))
 
     # bands and their growth with speed, per direction (4.3.1, 4.3.2)
     res = {}
@@ -205,12 +234,17 @@ def validation_rows(base: dict | None = None) -> list[Row]:
     rows.append(Row('VABA peak amplitude, 36 km/h facing', '100-146 m/s^2 (4.3.3)', f'{amp:.0f} m/s^2', '',
                     (amp,), 100.0, 146.0, 0.15))
 
-    # degradation states, SAWP normalized by the nominal gamma at the same speed (5.3.2, 5.4.2)
+    # degradation states, SAWP normalized by the nominal gamma at the same speed (5.3.2, 5.4.2); the
+    # thesis's degraded crossing carries both types (5.2.2): the type-1 geometry with the irregularity
+    both = merge_params(base)
+    both['states']['type1'].update({k: v for k, v in both['states']['type2'].items()
+                                    if k.startswith('irregularity')})
     for kmh in (28.0, 36.0):
         nom = run('nominal', kmh)
         gamma = nominal_gamma(nom.aba_mps2, FS, cfg)
         a = {st: assess_window(run(st, kmh).aba_mps2, FS, gamma, cfg)
              for st in ('type1', 'type2', 'repaired')}
+        a['degraded'] = assess_window(synthesize_passage('type1', kmh * KMH, 'facing', both).aba_mps2, FS, gamma, cfg)
         an = assess_window(nom.aba_mps2, FS, gamma, cfg)
         rows.append(Row(f'nominal SAWP at impact, {kmh:.0f} km/h', '[230,350] = 1, [460,650] > 0.3 (5.4.2)',
                         f'{an.sawp_band1_at_impact:.2f}, {an.sawp_band2_at_impact:.2f}',
@@ -221,40 +255,34 @@ def validation_rows(base: dict | None = None) -> list[Row]:
                         f'{d1:+.0f} % and {d2:+.0f} %', f'detected: {t1.type1_detected}; same direction and order',
                         (d1 / 121.0, d2 / 631.0), 1.0, 1.0, 0.6))
         t2 = a['type2']
-        peaks = [float(t2.sawp_band2[i]) for i in t2.type2_indices]
-        tol2, why2 = TYPE2_PEAK_TOL.get(kmh, (0.4, 'kept below the impact (docs)'))
-        rows.append(Row(f'type 2 second [460,650] peak, {kmh:.0f} km/h', '1.8 (5.3.2)',
-                        ', '.join(f'{p:.2f}' for p in peaks) or 'none',
-                        f'detected: {t2.type2_detected}; tol {tol2:.0%}: {why2}',
-                        (max(peaks, default=0.0),), 1.8, 1.8, tol2))
-        rp = a['repaired']
-        rp_peaks = [float(rp.sawp_band2[i]) for i in rp.type2_indices]
-        d_b2 = pct(rp.sawp_band2_at_impact, t1.sawp_band2_at_impact)
-        d_b1 = pct(rp.sawp_band1_at_impact, t1.sawp_band1_at_impact)
-        d_p = pct(max(rp_peaks), max(peaks)) if rp_peaks and peaks else float('nan')
-        rows.append(Row(f'repaired vs degraded, {kmh:.0f} km/h', 'impact [230,350] similar, [460,650] -31 %, '
-                        'type-2 peak -15 % (5.4.2)', f'{d_b1:+.0f} %, {d_b2:+.0f} %, {d_p:+.0f} %',
-                        f'type1 {rp.type1_detected}, type2 {rp.type2_detected}', (d_b2,), -31.0, -31.0, 0.5))
-
-    # the thesis's degraded crossing carries both types (5.2.2): type 1 geometry + the irregularity
-    both = merge_params(base)
-    both['states']['type1'].update({k: v for k, v in both['states']['type2'].items()
-                                    if k.startswith('irregularity')})
-    for kmh in (28.0, 36.0):
-        gamma = nominal_gamma(run('nominal', kmh).aba_mps2, FS, cfg)
-        nom_b2 = assess_window(run('nominal', kmh).aba_mps2, FS, gamma, cfg).sawp_band2_at_impact
-        deg = assess_window(synthesize_passage('type1', kmh * KMH, 'facing', both).aba_mps2, FS, gamma, cfg)
-        rep = assess_window(run('repaired', kmh).aba_mps2, FS, gamma, cfg)
-        pk_d = max((float(deg.sawp_band2[i]) for i in deg.type2_indices), default=float('nan'))
-        pk_r = max((float(rep.sawp_band2[i]) for i in rep.type2_indices), default=float('nan'))
+        peak = second_peak(t2)
+        if kmh == TYPE2_PEAK_KMH:
+            tol2, why2 = TYPE2_PEAK_TOL
+            rows.append(Row(f'type 2 second [460,650] peak, {kmh:.0f} km/h', '1.8 (5.3.2, at 26-28 km/h)',
+                            f'{peak:.2f}', f'detected: {t2.type2_detected}; tol {tol2:.0%}: {why2}',
+                            (peak,), 1.8, 1.8, tol2))
+        else:
+            rows.append(Row(f'type 2 second [460,650] peak, {kmh:.0f} km/h', 'no value (1.8 measured at 26-28 km/h); '
+                            'rule: >= 0.3 (5.3.3)', f'{peak:.2f}', f'detected: {t2.type2_detected}; model only',
+                            (peak,), 0.3))
+        dg, rp = a['degraded'], a['repaired']
         rows.append(Row(f'degraded (type 1 + type 2), {kmh:.0f} km/h', '+121 %, +631 %, arrow B 1.8 (5.3.2)',
-                        f'{pct(deg.sawp_band1_at_impact, 1.0):+.0f} %, {pct(deg.sawp_band2_at_impact, nom_b2):+.0f} %, '
-                        f'B {pk_d:.2f}', f'type1 {deg.type1_detected}, type2 {deg.type2_detected}'))
+                        f'{pct(dg.sawp_band1_at_impact, 1.0):+.0f} %, '
+                        f'{pct(dg.sawp_band2_at_impact, an.sawp_band2_at_impact):+.0f} %, B {second_peak(dg):.2f}',
+                        f'type1 {dg.type1_detected}, type2 {dg.type2_detected}'))
         rows.append(Row(f'  repaired vs that degraded, {kmh:.0f} km/h', '[230,350] similar, [460,650] -31 %, '
                         'B -15 % (5.4.2)',
-                        f'{pct(rep.sawp_band1_at_impact, deg.sawp_band1_at_impact):+.0f} %, '
-                        f'{pct(rep.sawp_band2_at_impact, deg.sawp_band2_at_impact):+.0f} %, '
-                        f'B {pct(pk_r, pk_d):+.0f} %'))
+                        f'{pct(rp.sawp_band1_at_impact, dg.sawp_band1_at_impact):+.0f} %, '
+                        f'{pct(rp.sawp_band2_at_impact, dg.sawp_band2_at_impact):+.0f} %, '
+                        f'B {pct(second_peak(rp), second_peak(dg)):+.0f} %',
+                        f'type1 {rp.type1_detected}, type2 {rp.type2_detected}; B: repaired irregularity at 0.48 m (docs)',
+                        (pct(rp.sawp_band2_at_impact, dg.sawp_band2_at_impact),), -31.0, -31.0, 0.5))
+    # a type-2-only crossing: the detector's crest (where "at the impact" is read) stays on the landing
+    bound_ms = crest_lag_bound_samples(FS, cfg) / FS * 1e3
+    lags = [crest_lag_ms('type2', kmh, d, base, cfg) for d in ('facing', 'trailing') for kmh in CREST_SPEEDS_KMH]
+    rows.append(Row('type 2 only, detector crest after the impact', f'on the landing (0 to {bound_ms:.1f} ms)',
+                    f'{min(lags):+.1f} to {max(lags):+.1f} ms', 'both directions at '
+                    + ', '.join(f'{v:.0f}' for v in CREST_SPEEDS_KMH) + ' km/h', (min(lags), max(lags)), 0.0, bound_ms))
 
     # flat track: no spurious band energy from the moving load on the mesh
     flat = merge_params(base)
