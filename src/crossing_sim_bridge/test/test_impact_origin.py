@@ -11,7 +11,7 @@ from crossing_detector.impact_search import ImpactPrior, LandingAxis
 from crossing_sim_bridge.synthesis import DEFAULT_PARAMS, STATES, synthesize_passage
 
 FS_HZ = 25600.0
-#: type 1 with the type-2 irregularity: the landing (0.30 m) and the irregularity only 0.07 m apart
+#: type 1 with the type-2 irregularity: the landing (0.29 m) and the irregularity only 0.08 m apart
 COMBINED = {'states': {'type1': {**DEFAULT_PARAMS['states']['type1'], **DEFAULT_PARAMS['states']['type2']}}}
 SPEEDS_MPS = (2.0, 3.0, 4.0, 10.0, 25.0)   # 1 m/s too in docs/localizer.md (slow to synthesize)
 
