@@ -275,7 +275,8 @@ def validation_rows(base: dict | None = None) -> list[Row]:
                         f'{pct(rp.sawp_band1_at_impact, dg.sawp_band1_at_impact):+.0f} %, '
                         f'{pct(rp.sawp_band2_at_impact, dg.sawp_band2_at_impact):+.0f} %, '
                         f'B {pct(second_peak(rp), second_peak(dg)):+.0f} %',
-                        f'type1 {rp.type1_detected}, type2 {rp.type2_detected}; B: repaired irregularity at 0.48 m (docs)',
+                        f'type1 {rp.type1_detected}, type2 {rp.type2_detected}; '
+                        'B: repaired irregularity at 0.48 m (docs)',
                         (pct(rp.sawp_band2_at_impact, dg.sawp_band2_at_impact),), -31.0, -31.0, 0.5))
     # a type-2-only crossing: the detector's crest (where "at the impact" is read) stays on the landing
     bound_ms = crest_lag_bound_samples(FS, cfg) / FS * 1e3
