@@ -222,9 +222,9 @@ def validation_rows(base: dict | None = None) -> list[Row]:
     for direction in ('facing', 'trailing'):
         worst, at = 0.0, 0.0
         for kmh in NOMINAL_SPEEDS_KMH:
-            sec = second_band2_position(run('nominal', kmh, direction).aba_mps2, cfg)
-            if sec >= worst:
-                worst, at = sec, kmh
+            pos = second_band2_position(run('nominal', kmh, direction).aba_mps2, cfg)
+            if pos >= worst:
+                worst, at = pos, kmh
         rows.append(Row(f'nominal {direction}, second band-2 position, 20-45 km/h', 'none >= 0.3 (5.3.3)',
                         f'{worst:.2f} (at {at:.0f} km/h)', 'the detector\'s distinct positions; largest over '
                         + ', '.join(f'{v:.0f}' for v in NOMINAL_SPEEDS_KMH) + ' km/h', (worst,), 0.0, 0.3))
