@@ -125,11 +125,13 @@ def test_an_interrupt_while_reading_reaches_the_caller_as_itself(tmp_path, monke
     BufferError from closing the memory map while the traceback still holds a view into it."""
     from aba_acquisition.bag import reader
     write_run(tmp_path / 'run', chunk_size=150_000)
+    with open(tmp_path / 'run' / 'run_0.mcap', 'rb') as f:
+        n_chunks = len(make_reader(f).get_summary().chunk_indexes)
     calls = []
 
     def interrupted(packed, size):
         calls.append(len(packed))
-        if len(calls) == 2:
+        if len(calls) == n_chunks:
             raise KeyboardInterrupt
         return reader._zstd(packed, size)
 
@@ -138,7 +140,7 @@ def test_an_interrupt_while_reading_reaches_the_caller_as_itself(tmp_path, monke
     with pytest.raises(KeyboardInterrupt):
         for m in bag.read_messages(tmp_path / 'run'):
             got.append(m)
-    assert len(calls) == 2 and got     # the first chunk was read, the second interrupted
+    assert len(calls) == n_chunks and got     # the chunks before were read, the last one interrupted
 
 
 @pytest.mark.parametrize('fraction', [0.0005, 0.13, 0.5, 0.77, 0.97])
@@ -151,7 +153,11 @@ def test_truncated_file_reads_up_to_last_complete_chunk_with_warning(tmp_path, f
     cut.write_bytes(data[:max(9, int(len(data) * fraction))])
     with pytest.warns(bag.TruncatedBagWarning, match='truncated'):
         got = list(bag.read_messages(cut))
-    assert got == reference[:len(got)]          # an exact prefix, nothing garbled
+    kept = set(got)
+    assert len(kept) == len(got) and got == [m for m in reference if m in kept]   # same order, nothing garbled
+    for topic in {m.topic for m in reference}:      # what is lost is the end of every topic
+        of_topic = [m for m in reference if m.topic == topic]
+        assert [m for m in got if m.topic == topic] == of_topic[:sum(m.topic == topic for m in got)]
     if fraction >= 0.5:
         assert len(got) >= 0.3 * len(reference)
     for m in got:

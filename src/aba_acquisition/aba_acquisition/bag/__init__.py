@@ -31,7 +31,8 @@ from .background import BackgroundWriter, free_disk_bytes, low_disk_error
 from .cli import main
 from .info import BagInfo, TopicInfo, bag_info, repair
 from .metadata import read_metadata_yaml, run_metadata, software_version, write_metadata_yaml
-from .reader import FileDamage, bag_files, read_messages
+from .messages import read_messages
+from .reader import FileDamage, bag_files
 from .schema import BagSchemaError, SchemaUpgrade, TopicSchemaError
 from .types import (COMPRESSIONS, MCAP_MAGIC, REPAIR_METADATA_NAME, ROSBAG2_VERSION, RUN_METADATA_NAME,
                     SUITE_TOPICS, BagDamageWarning, BagMessage, BagSchemaWarning, BagSource, CorruptBagWarning,

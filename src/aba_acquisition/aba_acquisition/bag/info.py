@@ -8,7 +8,8 @@ from pathlib import Path
 import yaml
 from mcap.records import Channel
 
-from .reader import FileDamage, ScanState, bag_files, read_messages, scan_file
+from .messages import read_messages
+from .reader import FileDamage, ScanState, bag_files, scan_file
 from .types import REPAIR_METADATA_NAME, RUN_METADATA_NAME, BagDamageWarning, BagSource, PathLike
 from .writer import BagWriter
 

@@ -1,4 +1,4 @@
-"""Reading bags: the files of a run, every message in file order, recovery of cut or corrupt files.
+"""Reading bag files: the files of a run, their records chunk by chunk, recovery of cut or corrupt files.
 
 Recovery is chunk by chunk: a chunk whose CRC does not match or that does not decompress is
 skipped, its messages counted from the message index records that follow it; where damage has
@@ -10,7 +10,6 @@ record (killed recording, cut copy) is read up to its last complete chunk (`Trun
 from __future__ import annotations
 
 import bisect
-import dataclasses
 import io
 import mmap
 import os
@@ -20,7 +19,7 @@ import threading
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterable, Iterator
+from typing import Any, Iterator
 
 import lz4.frame
 import zstandard
@@ -29,10 +28,9 @@ from mcap.data_stream import ReadDataStream
 from mcap.opcode import Opcode
 from mcap.records import Channel, ChunkIndex, Message, MessageIndex, Metadata, Schema
 
+from .block_index import BLOCK_INDEX_NAME, DeferredBlock, DeferredChunk, parse_index
 from .metadata import read_metadata_yaml
-from .schema import BagSchemaError, SchemaUpgrade, TopicSchemaError, schema_upgrade
-from .types import (MCAP_MAGIC, BagMessage, BagSchemaWarning, BagSource, CorruptBagWarning, MissingBagFileWarning,
-                    TruncatedBagWarning, normalize_topic)
+from .types import (MCAP_MAGIC, BagSource, MissingBagFileWarning)
 
 
 def bag_files(source: BagSource) -> list[Path]:
@@ -147,6 +145,16 @@ def scan_file(path: Path, state: ScanState, start_ns: int | None = None,
     the file's summary lists every schema and channel (they may live in a skipped chunk).
     `views`: the messages' data are read-only memoryviews into their decompressed chunk (no copy).
     """
+    for _, _, messages in scan_groups(path, state, start_ns, end_ns, views):
+        yield from messages
+
+
+def scan_groups(path: Path, state: ScanState, start_ns: int | None = None, end_ns: int | None = None,
+                views: bool = False, deferred: bool = False) -> Iterator[tuple[int, int, list[Message]]]:
+    """`scan_file`'s messages chunk by chunk: (first log time, last log time, messages) of each
+    chunk (or message record outside a chunk). `deferred`: an indexed ABA chunk (`block_index`)
+    whose compressed bytes match its index's CRC is not decompressed: its messages' data are
+    `DeferredBlock`s; one that does not match is skipped as damaged."""
     size = path.stat().st_size
     has_summary = _load_summary(path, state)
     can_skip = (start_ns is not None or end_ns is not None) and has_summary
@@ -172,10 +180,26 @@ def scan_file(path: Path, state: ScanState, start_ns: int | None = None,
                     if can_skip and outside:
                         state.end_offset = pos = end
                         continue
-                    with memoryview(buf)[pos + 9:end] as body:     # no copy of the compressed chunk
-                        records = _chunk_records(body, views)
+                    index = _index_after(buf, pos, end, size, state) if deferred else None
+                    if index is not None:
+                        if crc32(buf[pos:end]) != index.chunk_crc32:
+                            _skip(damage, pos, end - pos, len(index.headers))
+                            state.end_offset = pos = end
+                            counting = False
+                            continue
+                        chunk = DeferredChunk(path, pos, end - pos, index.headers, _deferred_walk)
+                        records = [Message(channel_id=cid, sequence=0, log_time=h.log_time_ns,
+                                           publish_time=h.log_time_ns, data=DeferredBlock(h, chunk, i))  # type: ignore[arg-type]  # the data when asked for
+                                   for i, (h, cid) in enumerate(zip(index.headers, index.channel_ids))]
+                    else:
+                        with memoryview(buf)[pos + 9:end] as body:     # no copy of the compressed chunk
+                            records = _chunk_records(body, views)
                     # a damaged chunk's length is trusted only if a record (or the end) follows it
                     framed = records is not None or _record_starts(buf, end, size, state)
+                elif framed and opcode == Opcode.METADATA and _is_block_index(buf, pos):
+                    state.end_offset = pos = end      # read with its chunk (`deferred`) or not needed
+                    counting = False
+                    continue
                 elif framed and opcode in _READ_RECORDS:
                     try:
                         stream = ReadDataStream(io.BytesIO(buf[pos + 9:end]))
@@ -205,15 +229,18 @@ def scan_file(path: Path, state: ScanState, start_ns: int | None = None,
                             damage.messages_known = False
                 else:
                     counting = False
+                group = []
                 for record in records or ():
                     if type(record) is Message:
                         state.decoded += 1
                         t = record.log_time
                         if (start_ns is None or t >= start_ns) and (end_ns is None or t <= end_ns):
-                            yield record
+                            group.append(record)
                     else:
                         _keep(record, state)
                 state.end_offset = pos = end
+                if group:
+                    yield ((t0, t1) if opcode == Opcode.CHUNK else (group[0].log_time,) * 2) + (group,)
                 if opcode in (Opcode.DATA_END, Opcode.FOOTER):
                     state.data_complete = True
                     state.has_footer = size >= 8 + 9 + 8 and buf[size - 8:size] == MCAP_MAGIC
@@ -223,6 +250,39 @@ def scan_file(path: Path, state: ScanState, start_ns: int | None = None,
                     damage.truncated_at = pos
     if damage.corrupt and state.summary_message_count is not None and not can_skip:
         damage.messages, damage.messages_known = state.summary_message_count - state.decoded, True
+
+
+_INDEX_NAME = struct.pack('<I', len(BLOCK_INDEX_NAME)) + BLOCK_INDEX_NAME.encode()
+
+
+def _is_block_index(buf: mmap.mmap, pos: int) -> bool:
+    """Is the metadata record at `pos` a `block_index` record?"""
+    return buf[pos + 9:pos + 9 + len(_INDEX_NAME)] == _INDEX_NAME
+
+
+def _index_after(buf: mmap.mmap, pos: int, end: int, size: int, state: ScanState):
+    """The `block_index` record of the chunk at [pos, end), after its message indexes (None: there is
+    none, it is damaged, or names a channel not known yet: the chunk is read as it is)."""
+    q = end
+    while q + 9 <= size and buf[q] == Opcode.MESSAGE_INDEX:
+        q += 9 + _U64.unpack_from(buf, q + 1)[0]
+    if q + 9 > size or buf[q] != Opcode.METADATA or not _is_block_index(buf, q):
+        return None
+    stop = q + 9 + _U64.unpack_from(buf, q + 1)[0]
+    if stop > size:
+        return None
+    try:
+        record = Metadata.read(ReadDataStream(io.BytesIO(buf[q + 9:stop])))
+    except Exception:
+        return None
+    index = parse_index(record.metadata)
+    if index is None or index.chunk_offset != pos or not set(index.channel_ids) <= state.channels.keys():
+        return None
+    return index
+
+
+def _deferred_walk(body: memoryview) -> list | None:
+    return _chunk_records(body, views=True)
 
 
 def _spans_chunk_start(state: ScanState, pos: int, end: int) -> bool:
@@ -402,91 +462,3 @@ def _keep(record, state: ScanState) -> None:
         state.channels[record.id] = record
     elif isinstance(record, Metadata):
         state.metadata[record.name] = dict(record.metadata)
-
-
-def _warn_damage(state: ScanState, count: int) -> None:
-    damage = state.damage
-    assert damage is not None   # ScanState.__post_init__ sets it
-    category = CorruptBagWarning if damage.corrupt else TruncatedBagWarning
-    warnings.warn(f'{damage.describe()}; read {count} messages from the intact part', category, stacklevel=3)
-
-
-def read_messages(source: BagSource, topics: Iterable[str] | None = None, start_ns: int | None = None,
-                  end_ns: int | None = None, damage: list[FileDamage] | None = None,
-                  schema_errors: list[TopicSchemaError] | None = None, views: bool = False) -> Iterator[BagMessage]:
-    """Every message of a bag (file, directory or list of one run's files), in file order.
-
-    `topics` selects topics ('aba/raw' or '/aba/raw'); `start_ns`/`end_ns` bound log time
-    (inclusive). A damaged file is read chunk by chunk: damaged chunks are skipped, a truncated
-    file is read up to its last complete chunk; each such file gets a `CorruptBagWarning` or
-    `TruncatedBagWarning` and a `FileDamage` appended to `damage`, and reading goes on.
-
-    Messages come in the installed definition of their type: a channel whose stored schema
-    differs (an older bag) is decoded with the stored one and upgraded (`schema.SchemaUpgrade`).
-    A topic whose stored schema is unusable is skipped with one `BagSchemaWarning` and a
-    `TopicSchemaError` appended to `schema_errors`; the other topics are read.
-
-    `views`: a message's `cdr` is a read-only memoryview into its decompressed chunk instead of
-    a copy (for a reader that keeps few of the bytes, e.g. the batch localizer).
-    """
-    wanted = None if topics is None else {normalize_topic(t) for t in topics}
-    for path in bag_files(source):
-        state = ScanState(path)
-        assert state.damage is not None   # ScanState.__post_init__ sets it
-        count = 0
-        upgrades: dict[int, SchemaUpgrade | None] = {}       # by channel id
-        failed: dict[int, TopicSchemaError] = {}              # unusable schema: the topic is skipped
-        undecodable: dict[int, TopicSchemaError] = {}         # single messages skipped
-        for message in scan_file(path, state, start_ns, end_ns, views):
-            cid = message.channel_id
-            channel = state.channels.get(cid)
-            if channel is None:     # its channel record was in a damaged chunk
-                state.damage.messages += 1
-                continue
-            if wanted is not None and channel.topic not in wanted:
-                continue
-            schema = state.schemas.get(channel.schema_id)
-            if cid not in upgrades and cid not in failed:
-                up = _upgrade(path, channel, schema)
-                if isinstance(up, TopicSchemaError):
-                    failed[cid] = up
-                else:
-                    upgrades[cid] = up
-            if cid in failed:
-                failed[cid] = dataclasses.replace(failed[cid], messages=failed[cid].messages + 1)
-                continue
-            up = upgrades[cid]
-            try:
-                data = message.data if up is None else up(bytes(message.data))
-            except Exception as exc:    # bytes that do not fit the stored definition either
-                bad = undecodable.setdefault(cid, TopicSchemaError(
-                    str(path), channel.topic, schema.name if schema else '',
-                    f'messages that do not decode with the stored definition ({type(exc).__name__})'))
-                undecodable[cid] = dataclasses.replace(bad, messages=bad.messages + 1)
-                continue
-            count += 1
-            yield BagMessage(channel.topic, schema.name if schema else '', message.log_time, data)
-        for error in [*failed.values(), *undecodable.values()]:
-            if schema_errors is not None:
-                schema_errors.append(error)
-            warnings.warn(f'{error.describe()} ({error.messages})', BagSchemaWarning, stacklevel=2)
-        if state.damage.damaged or not state.data_complete:
-            if state.damage.truncated_at is None and not state.data_complete:
-                state.damage.truncated_at = state.end_offset
-            if damage is not None:
-                damage.append(state.damage)
-            _warn_damage(state, count)
-
-
-def _upgrade(path: Path, channel: Channel, schema: Schema | None) -> SchemaUpgrade | TopicSchemaError | None:
-    """How a channel's messages are brought to the installed definition (None: as they are)."""
-    if schema is None or not schema.data:       # no definition stored: the installed one is all there is
-        return None
-    try:
-        definition = schema.data.decode()
-    except UnicodeDecodeError:
-        return TopicSchemaError(str(path), channel.topic, schema.name, 'the stored definition is not UTF-8 text')
-    up = schema_upgrade(schema.name, schema.encoding, definition)
-    if isinstance(up, BagSchemaError):
-        return TopicSchemaError(str(path), channel.topic, schema.name, str(up))
-    return up if up is not None and up.needed else None

@@ -1,17 +1,27 @@
-"""`BagWriter`: a ROS 2 MCAP bag (one file or a split rosbag2 directory), crash-safe chunks."""
+"""`BagWriter`: a ROS 2 MCAP bag (one file or a split rosbag2 directory), crash-safe chunks.
+
+The messages of a span (`chunk_size` bytes of one kind or `flush_interval_s`) are written
+together: first one chunk of every message but the ABA blocks, then the ABA blocks in chunks
+of their own (at most `block_chunk_size` bytes each), each followed by its index record
+(`block_index`): a reader gets every block's header without decompressing its chunk.
+"""
 from __future__ import annotations
 
 import json
 import os
+import struct
 import time
 from contextlib import contextmanager
 from pathlib import Path
 from typing import IO, Any, Mapping, Sequence, cast
 
 import yaml
+from isal.isal_zlib import crc32
+from mcap.opcode import Opcode
 from mcap.writer import Writer
 
 from .. import topics
+from .block_index import BLOCK_INDEX_NAME, BLOCK_TYPE, BlockHeader, block_header, index_record
 from .metadata import FileStats, TopicStats, software_version, write_metadata_yaml
 from .types import (COMPRESSIONS, RUN_METADATA_NAME, PathLike, encode, message_definition, normalize_msgtype,
                     normalize_topic, offered_qos, qos_profile_dict, type_hash)
@@ -23,10 +33,13 @@ class _UnbufferedFile:
     def __init__(self, path: Path) -> None:
         self._file = open(path, 'wb', buffering=0)
         self._pos = 0
+        self.capture: list[bytes] | None = None    # a copy of what is written, while set
 
     def write(self, data) -> int:
         view = memoryview(data).cast('B')
         total = len(view)
+        if self.capture is not None:
+            self.capture.append(bytes(view))
         while view:
             view = view[self._file.write(view):]
         self._pos += total
@@ -50,17 +63,20 @@ class BagWriter:
     `split_duration_s` of log time. `metadata` (str -> str, e.g. from `run_metadata`) goes into
     every file's ``aba_run`` record and into metadata.yaml's custom_data. `qos` maps a topic to
     its offered QoS profile dicts (`qos_profile_dict`); a topic not in it gets the suite table's publisher
-    profile (`aba_acquisition.topics`), any other topic reliable, depth 10.
+    profile (`aba_acquisition.topics`), any other topic reliable, depth 10. ABA blocks go into
+    chunks of their own of at most `block_chunk_size` bytes (uncompressed), each with its index
+    record (module docstring).
     """
 
     def __init__(self, path: PathLike, metadata: Mapping[str, Any] | None = None, compression: str = 'zstd',
                  chunk_size: int = 1 << 20, split_size_bytes: int | None = None,
                  split_duration_s: float | None = None, flush_interval_s: float = 2.0,
-                 qos: Mapping[str, Sequence[Mapping]] | None = None, reserve_bytes: int = 0) -> None:
+                 qos: Mapping[str, Sequence[Mapping]] | None = None, reserve_bytes: int = 0,
+                 block_chunk_size: int = 256 << 10) -> None:
         if compression not in COMPRESSIONS:
             raise ValueError(f'compression must be one of {sorted(COMPRESSIONS)}, got {compression!r}')
-        if chunk_size <= 0 or flush_interval_s <= 0:
-            raise ValueError('chunk_size and flush_interval_s must be > 0')
+        if chunk_size <= 0 or flush_interval_s <= 0 or block_chunk_size <= 0:
+            raise ValueError('chunk_size, block_chunk_size and flush_interval_s must be > 0')
         if split_size_bytes is not None and split_size_bytes <= 0:
             raise ValueError('split_size_bytes must be > 0')
         if split_duration_s is not None and split_duration_s <= 0:
@@ -74,6 +90,7 @@ class BagWriter:
         self.metadata = {str(k): v if isinstance(v, str) else json.dumps(v) for k, v in (metadata or {}).items()}
         self.compression = compression
         self.chunk_size = int(chunk_size)
+        self.block_chunk_size = min(int(block_chunk_size), self.chunk_size)
         self.split_size_bytes = split_size_bytes
         self.split_duration_ns = None if split_duration_s is None else int(split_duration_s * 1e9)
         self.flush_interval_s = flush_interval_s
@@ -84,8 +101,11 @@ class BagWriter:
         self._stream: _UnbufferedFile | None = None
         self._channels: dict[str, int] = {}
         self._schemas: dict[str, int] = {}
-        self._chunk_opened = 0.0
-        self._writer_chunk_empty = True
+        self._span_opened = 0.0
+        self._file_start_ns: int | None = None       # log time of the current file's first message
+        self._pending: list[_Pending] = []           # the span in progress: other messages ...
+        self._pending_blocks: list[_Pending] = []    # ... and ABA blocks (with their headers)
+        self._pending_bytes = [0, 0]                 # record bytes of each
         self._closed_bytes = 0
         self._closed = False
         self._failed = ''
@@ -133,24 +153,73 @@ class BagWriter:
 
     def _add(self, topic: str, stats: TopicStats, cdr: bytes, log_time_ns: int, publish_time_ns: int | None) -> None:
         self._maybe_split(log_time_ns)
-        channel_id = self._channel(topic, stats)
-        if self._writer_chunk_empty:
-            self._chunk_opened = time.monotonic()
-            self._writer_chunk_empty = False
+        self._channel(topic, stats)     # its channel record goes into a chunk of the other messages
+        header = _header(cdr, log_time_ns) if stats.msgtype == BLOCK_TYPE else None
+        if not self._pending and not self._pending_blocks:
+            self._span_opened = time.monotonic()
+        if self._file_start_ns is None:
+            self._file_start_ns = int(log_time_ns)
+        kind = int(header is not None)
+        (self._pending_blocks if kind else self._pending).append(
+            (topic, stats, bytes(cdr), int(log_time_ns),
+             int(log_time_ns if publish_time_ns is None else publish_time_ns), header))
+        self._pending_bytes[kind] += len(cdr) + 31      # record bytes as mcap's chunk builder counts them
+        if self._pending_bytes[kind] >= self.chunk_size:
+            self._write_span()
+        self.maybe_flush()
+
+    def _write_span(self) -> None:
+        """The span in progress into the file: a chunk of the other messages, then the ABA blocks
+        in chunks of at most `block_chunk_size` bytes, each followed by its index record."""
         assert self._writer is not None and self._stream is not None   # open until close/abandon
-        written = self._stream.tell()
-        self._writer.add_message(channel_id, log_time=int(log_time_ns), data=cdr,
-                                 publish_time=int(log_time_ns if publish_time_ns is None else publish_time_ns),
-                                 sequence=stats.count & 0xFFFFFFFF)
+        if self._pending:
+            for p in self._pending:
+                self._to_writer(p)
+            self._writer.flush()
+            self._pending.clear()
+            self._mark_durable()
+        group: list[_Pending] = []
+        size = 0
+        for p in self._pending_blocks:
+            if group and size + len(p[2]) + 31 > self.block_chunk_size:
+                self._write_blocks(group)
+                group, size = [], 0
+            group.append(p)
+            size += len(p[2]) + 31
+        if group:
+            self._write_blocks(group)
+        self._pending_blocks.clear()
+        self._pending_bytes = [0, 0]
+
+    def _write_blocks(self, group: list[_Pending]) -> None:
+        """One chunk of ABA blocks and its index record (none if mcap split the chunk)."""
+        assert self._writer is not None and self._stream is not None
+        start = self._stream.tell()
+        self._stream.capture = []
+        try:
+            for p in group:
+                self._to_writer(p)
+            self._writer.flush()
+            written = b''.join(self._stream.capture)
+        finally:
+            self._stream.capture = None
+        chunk_end = _single_chunk_end(written)
+        if chunk_end is not None:
+            headers = [p[5] for p in group]
+            self._writer.add_metadata(BLOCK_INDEX_NAME, index_record(
+                start, crc32(written[:chunk_end]), headers, [self._channels[p[0]] for p in group]))  # type: ignore[arg-type]  # blocks have headers
+        self._mark_durable()
+
+    def _to_writer(self, p: _Pending) -> None:
+        topic, stats, cdr, log_time_ns, publish_time_ns, _ = p
+        assert self._writer is not None
+        self._writer.add_message(self._channels[topic], log_time=log_time_ns, data=cdr,
+                                 publish_time=publish_time_ns, sequence=stats.count & 0xFFFFFFFF)
         stats.count += 1
         current = self._files[-1]
         current.count += 1
         current.start_ns = log_time_ns if current.start_ns is None else min(current.start_ns, log_time_ns)
         current.end_ns = max(current.end_ns, log_time_ns)
-        if self._stream.tell() != written:   # mcap wrote the full chunk (this message may start the next)
-            self._writer_chunk_empty = True
-            self._mark_durable()
-        self.maybe_flush()
 
     def write(self, topic: str, msgtype: str, msg: Any, log_time_ns: int) -> None:
         """Write a message object (rclpy or rosbags), serialized here."""
@@ -164,19 +233,16 @@ class BagWriter:
         self.metadata[name] = json.dumps(dict(data), sort_keys=True)
 
     def maybe_flush(self) -> None:
-        """Close the chunk in progress if it is older than `flush_interval_s` (bounds crash loss)."""
-        if not self._writer_chunk_empty and time.monotonic() - self._chunk_opened > self.flush_interval_s:
+        """Write the span in progress if it is older than `flush_interval_s` (bounds crash loss)."""
+        if (self._pending or self._pending_blocks) and time.monotonic() - self._span_opened > self.flush_interval_s:
             self.flush()
 
     def flush(self) -> None:
-        """Write the chunk in progress to the file now."""
+        """Write the span in progress to the file now."""
         if self._failed:
             return
         with self._abandon_on_oserror():
-            assert self._writer is not None
-            self._writer.flush()
-            self._writer_chunk_empty = True
-            self._mark_durable()
+            self._write_span()
 
     @property
     def files(self) -> list[Path]:
@@ -184,7 +250,7 @@ class BagWriter:
 
     @property
     def message_count(self) -> int:
-        return sum(f.count for f in self._files)
+        return sum(f.count for f in self._files) + len(self._pending) + len(self._pending_blocks)
 
     @property
     def durable_count(self) -> int:
@@ -200,7 +266,7 @@ class BagWriter:
 
     @property
     def bytes_written(self) -> int:
-        """Bytes in the files so far (closed files plus the current one, chunk in progress excluded)."""
+        """Bytes in the files so far (closed files plus the current one, span in progress excluded)."""
         return self._closed_bytes + (self._stream.tell() if self._stream else 0)
 
     def close(self) -> None:
@@ -235,7 +301,7 @@ class BagWriter:
         self._writer.start(profile='ros2', library=f'aba_acquisition/{software_version()}')
         self._writer.add_metadata(RUN_METADATA_NAME, {**self.metadata, 'split_index': str(len(self._files) - 1)})
         self._channels, self._schemas = {}, {}
-        self._writer_chunk_empty = True
+        self._file_start_ns = None
         self._mark_durable()
 
     def _mark_durable(self) -> None:
@@ -295,6 +361,7 @@ class BagWriter:
 
     def _close_file(self) -> None:
         assert self._writer is not None and self._stream is not None
+        self._write_span()
         self._writer.finish()
         self._mark_durable()
         self._closed_bytes += self._stream.tell()
@@ -303,12 +370,12 @@ class BagWriter:
 
     def _maybe_split(self, log_time_ns: int) -> None:
         current = self._files[-1]
-        if current.count == 0:
+        if current.count == 0 and not self._pending and not self._pending_blocks:
             return
         assert self._stream is not None
         too_big = self.split_size_bytes is not None and self._stream.tell() >= self.split_size_bytes
-        too_long = (self.split_duration_ns is not None and current.start_ns is not None
-                    and log_time_ns - current.start_ns >= self.split_duration_ns)
+        too_long = (self.split_duration_ns is not None and self._file_start_ns is not None
+                    and log_time_ns - self._file_start_ns >= self.split_duration_ns)
         if too_big or too_long:
             self._close_file()
             self._open_file()
@@ -329,6 +396,29 @@ class BagWriter:
             self._channels[topic] = channel_id
         return channel_id
 
+
+
+_Pending = tuple[str, TopicStats, bytes, int, int, 'BlockHeader | None']   # a message not written yet
+
+
+def _header(cdr: bytes, log_time_ns: int) -> BlockHeader | None:
+    """The block's header for its index; None (an ordinary message then) if it does not decode."""
+    try:
+        return block_header(cdr, log_time_ns)
+    except Exception:
+        return None
+
+
+def _single_chunk_end(written: bytes) -> int | None:
+    """End of the chunk record `written` starts with, if it holds one chunk and its message indexes."""
+    pos, end = 0, None
+    while pos + 9 <= len(written):
+        opcode, length = struct.unpack_from('<BQ', written, pos)
+        if (opcode == Opcode.CHUNK) != (pos == 0) or opcode not in (Opcode.CHUNK, Opcode.MESSAGE_INDEX):
+            return None
+        pos += 9 + length
+        end = pos if end is None else end
+    return end if pos == len(written) else None
 
 
 def _make_reserve(path: Path, nbytes: int) -> Path | None:

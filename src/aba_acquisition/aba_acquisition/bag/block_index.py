@@ -1,0 +1,155 @@
+"""ABA blocks in chunks of their own, with an index record: their headers without decompressing them.
+
+The writer (`BagWriter`) puts the ``aba_msgs/msg/AbaBlock`` messages of a span into a chunk of
+their own, written right after the chunk of the other messages of the same span, and follows it
+(after its message index records) with an MCAP metadata record named `BLOCK_INDEX_NAME`:
+
+    chunk_offset   byte offset of the chunk record it describes
+    chunk_crc32    CRC-32 of that whole chunk record as written (compressed bytes)
+    blocks         JSON: per message, in chunk order, [log_time_ns, stamp_ns, sequence,
+                   first_sample_index, sample_rate_hz, samples_per_channel, clipped bit mask,
+                   layout, channel count, MCAP channel id]
+    layouts        JSON: per channel layout, {"frame_id", "channels": [AbaChannel fields]}
+    crc32          CRC-32 of the four values above joined (a damaged index is not used: the
+                   chunk is then read like any other)
+
+A metadata record, not a message: independent readers (mcap, rosbags, ros2 bag) list it among the
+file's metadata and read the same topics and messages as before. A reader of this package
+(`read_messages(deferred=True)`) takes every block's header from the record and decompresses the
+chunk only when a block's samples are asked for (`DeferredBlock.cdr`); the CRC of the compressed
+chunk is checked while scanning, so a damaged chunk is skipped and counted like any other damaged
+chunk (its blocks are missing: the localizer's ring sees the gap) without decompressing it.
+"""
+from __future__ import annotations
+
+import json
+import os
+import zlib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable, NamedTuple, Sequence
+
+from .types import decode
+
+BLOCK_INDEX_NAME = 'aba_block_index'
+BLOCK_TYPE = 'aba_msgs/msg/AbaBlock'
+_CHANNEL_FIELDS = ('name', 'unit', 'axle', 'side', 'axis', 'offset_from_gps_m', 'range_mps2')
+
+
+class BlockHeader(NamedTuple):
+    """Everything of an AbaBlock but its samples."""
+    log_time_ns: int
+    stamp_ns: int
+    sequence: int
+    first_sample_index: int
+    sample_rate_hz: float
+    samples_per_channel: int
+    clipped: tuple[bool, ...]
+    layout: dict[str, Any]      # {"frame_id": str, "channels": [{AbaChannel field: value}]}
+
+
+def block_header(cdr: bytes | memoryview, log_time_ns: int) -> BlockHeader:
+    """The header of one serialized AbaBlock (rosbags decoder: any valid CDR)."""
+    msg = decode(BLOCK_TYPE, bytes(cdr))
+    layout = {'frame_id': msg.header.frame_id,
+              'channels': [{f: getattr(c, f) for f in _CHANNEL_FIELDS} for c in msg.channels]}
+    for c in layout['channels']:
+        c['axle'], c['offset_from_gps_m'], c['range_mps2'] = (int(c['axle']), float(c['offset_from_gps_m']),
+                                                              float(c['range_mps2']))
+    return BlockHeader(int(log_time_ns), int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec),
+                       int(msg.sequence), int(msg.first_sample_index), float(msg.sample_rate_hz),
+                       int(msg.samples_per_channel), tuple(bool(c) for c in msg.clipped), layout)
+
+
+def index_record(chunk_offset: int, chunk_crc32: int, headers: Sequence[BlockHeader],
+                 channel_ids: Sequence[int]) -> dict[str, str]:
+    """The metadata map of the index record of one ABA chunk (`channel_ids`: per header)."""
+    layouts: list[str] = []
+    rows = []
+    for h, cid in zip(headers, channel_ids):
+        key = json.dumps(h.layout, sort_keys=True)
+        if key not in layouts:
+            layouts.append(key)
+        mask = sum(1 << i for i, c in enumerate(h.clipped) if c)
+        rows.append([h.log_time_ns, h.stamp_ns, h.sequence, h.first_sample_index, h.sample_rate_hz,
+                     h.samples_per_channel, mask, layouts.index(key), len(h.clipped), int(cid)])
+    out = {'chunk_offset': str(chunk_offset), 'chunk_crc32': str(chunk_crc32),
+           'blocks': json.dumps(rows, separators=(',', ':')), 'layouts': '[' + ','.join(layouts) + ']'}
+    return {**out, 'crc32': str(_index_crc(out))}
+
+
+def _index_crc(data: dict[str, str]) -> int:
+    return zlib.crc32('\n'.join(data[k] for k in ('chunk_offset', 'chunk_crc32', 'blocks', 'layouts')).encode())
+
+
+@dataclass
+class BlockIndex:
+    """An index record as read back."""
+    chunk_offset: int
+    chunk_crc32: int
+    headers: list[BlockHeader]
+    channel_ids: list[int]
+
+
+def parse_index(data: dict[str, str]) -> BlockIndex | None:
+    """The index of an `index_record` map; None if it is not one (or damaged)."""
+    try:
+        if int(data['crc32']) != _index_crc(data):
+            return None
+        layouts = json.loads(data['layouts'])
+        rows = json.loads(data['blocks'])
+        headers = [BlockHeader(int(t), int(s), int(q), int(f), float(fs), int(n),
+                               tuple(bool(mask >> i & 1) for i in range(int(n_ch))), layouts[int(k)])
+                   for t, s, q, f, fs, n, mask, k, n_ch, _ in rows]
+        return BlockIndex(int(data['chunk_offset']), int(data['chunk_crc32']), headers, [int(r[-1]) for r in rows])
+    except (KeyError, ValueError, TypeError, IndexError):
+        return None
+
+
+class ChunkDecodeError(ValueError):
+    """A deferred chunk passed its CRC but its messages are not the ones its index lists."""
+
+
+class DeferredChunk:
+    """One indexed chunk of a file, decompressed on the first `messages()` call (and kept).
+
+    `decompressions` counts the decompressions of every deferred chunk of the process (tests and
+    benchmarks check what a run decompressed)."""
+
+    decompressions = 0
+
+    def __init__(self, path: Path, offset: int, length: int, headers: Sequence[BlockHeader],
+                 walk: Callable[[bytes], list | None]) -> None:
+        self.path, self.offset, self.length = path, offset, length
+        self.log_times = [h.log_time_ns for h in headers]
+        self._walk = walk
+        self._data: list | None = None
+
+    def messages(self) -> list:
+        """The message data of the chunk, in index order (ChunkDecodeError: not the indexed ones)."""
+        if self._data is None:
+            fd = os.open(self.path, os.O_RDONLY)
+            try:
+                raw = os.pread(fd, self.length, self.offset)
+            finally:
+                os.close(fd)
+            DeferredChunk.decompressions += 1
+            records = self._walk(memoryview(raw)[9:]) if len(raw) == self.length else None
+            found = [r for r in records or () if hasattr(r, 'log_time')]
+            if records is None or [r.log_time for r in found] != self.log_times:
+                raise ChunkDecodeError(f'{self.path}: the ABA chunk at byte {self.offset} passed its CRC but does '
+                                       f'not hold the blocks its index record lists')
+            self._data = [r.data for r in found]
+        return self._data
+
+
+class DeferredBlock:
+    """An AbaBlock message of an indexed chunk: `header` now, `cdr()` decompresses its chunk."""
+
+    __slots__ = ('header', 'chunk', 'i')
+
+    def __init__(self, header: BlockHeader, chunk: DeferredChunk, i: int) -> None:
+        self.header, self.chunk, self.i = header, chunk, i
+
+    def cdr(self) -> memoryview:
+        return self.chunk.messages()[self.i]
