@@ -9,10 +9,12 @@ The input path decodes no more than the passages need: tacho, GPS fix and GPS ve
 of a chunk are read at once as numpy records (`cdr_layout`: one structured dtype per message
 layout, checked against the message length; a message of another layout goes through the
 rosbags decoder) and turned into the core's input records (`core_inputs`), and an ABA
-block keeps its serialized bytes, its samples decoded only when the
-localizer cuts a window out of it (`LazyBlock`): blocks outside every crossing window are never
-decoded. The records handed to the core are the ones `localizer_input.to_record` makes of the
-decoded messages (test_localizer_batch compares both paths on a simulated run).
+block's samples are decoded only when the localizer cuts a window out of it (`LazyBlock`):
+in a bag whose ABA blocks have chunks of their own (`aba_acquisition.bag.block_index`) a block
+is made from its index record and its chunk is decompressed only then, so chunks outside every
+crossing window are never decompressed; in an older bag the block keeps its serialized bytes.
+The records handed to the core are the ones `localizer_input.to_record` makes of the decoded
+messages (test_localizer_batch compares both paths on a simulated run).
 """
 from __future__ import annotations
 
@@ -26,7 +28,8 @@ from typing import Iterable, Iterator, Mapping
 import numpy as np
 
 from aba_acquisition.bag import decode, normalize_topic, read_messages
-from aba_acquisition.channels import Block
+from aba_acquisition.bag.block_index import DeferredBlock
+from aba_acquisition.channels import Block, ChannelInfo
 from aba_acquisition.msg_conv import block_from_msg
 
 from .localizer import Localizer
@@ -111,23 +114,32 @@ def core_inputs(kind: str, messages: list[bytes | memoryview]) -> list[Localizer
 
 
 class LazyBlock(Block):
-    """An `AbaBlock` whose samples are decoded from its CDR bytes on first access of `data`."""
+    """An `AbaBlock` whose samples are decoded on first access of `data`: from its CDR bytes, or
+    (`deferred`) from its chunk, decompressed then (`block_index.DeferredBlock`)."""
 
-    def __init__(self, template: Block, cdr: bytes, data_offset: int, header: tuple) -> None:
+    def __init__(self, channels: tuple[ChannelInfo, ...], n_samples: int, header: tuple, clipped: np.ndarray,
+                 cdr: bytes | None = None, data_offset: int = 0, deferred: DeferredBlock | None = None) -> None:
         self.sequence, self.first_sample_index, self.sample_rate_hz, self.stamp_ns = header
-        self.channels = template.channels
-        self._shape = template.data.shape
-        self._n = int(self._shape[1])
-        self._cdr, self._offset = cdr, data_offset
-        n_ch = self._shape[0]
-        self.clipped = np.frombuffer(cdr, dtype=bool, count=n_ch, offset=len(cdr) - n_ch).copy()
+        self.channels = channels
+        self._shape = (len(channels), n_samples)
+        self._n = n_samples
+        self.clipped = clipped
+        self._cdr, self._offset, self._deferred = cdr, data_offset, deferred
         self._data: np.ndarray | None = None
 
     @property
     def data(self) -> np.ndarray:  # type: ignore[override]  # Block.data, decoded on first use
         if self._data is None:
-            self._data = np.frombuffer(self._cdr, dtype='<f4', count=self._shape[0] * self._shape[1],
-                                       offset=self._offset).reshape(self._shape)
+            if self._deferred is not None:
+                self._cdr = self._deferred.cdr()
+                self._offset = _samples_at(self._cdr, *self._shape)
+                self._deferred = None
+            assert self._cdr is not None
+            if self._offset < 0:        # not the plain layout: the decoder's reading
+                self._data = block_from_msg(decode(TOPICS['aba'][1], bytes(self._cdr))).data
+            else:
+                self._data = np.frombuffer(self._cdr, dtype='<f4', count=self._shape[0] * self._shape[1],
+                                           offset=self._offset).reshape(self._shape)
         return self._data
 
     @property
@@ -168,7 +180,10 @@ class AbaDecoder:
             seq, first, fs, n = _ABA_FIXED.unpack_from(cdr, t.fixed_at)
             if n == t.block.n_samples:
                 sec, nsec = struct.unpack_from('<iI', cdr, CDR_HEADER)
-                return LazyBlock(t.block, cdr, t.data_at, (seq, first, fs, sec * 1_000_000_000 + nsec))
+                n_ch = len(t.block.channels)
+                clipped = np.frombuffer(cdr, dtype=bool, count=n_ch, offset=len(cdr) - n_ch).copy()
+                return LazyBlock(t.block.channels, n, (seq, first, fs, sec * 1_000_000_000 + nsec), clipped,
+                                 cdr, t.data_at)
         block = block_from_msg(decode(TOPICS['aba'][1], bytes(cdr)))
         self._t = self._template(block, cdr)
         return block
@@ -195,6 +210,29 @@ class AbaDecoder:
                 not np.array_equal(np.frombuffer(cdr, '<f4', n_ch * n, data_at).reshape(n_ch, n), block.data):
             return None
         return _AbaTemplate(block, len(cdr), fixed_at, _merged(ranges), data_at, cdr)
+
+
+def _samples_at(cdr: bytes | memoryview, n_ch: int, n: int) -> int:
+    """Offset of the float32 samples of a little-endian AbaBlock of `n_ch` x `n` (-1: another layout)."""
+    at = len(cdr) - n_ch - 4 - 4 * n_ch * n
+    ok = len(cdr) > CDR_HEADER and cdr[1] == 1 and at > CDR_HEADER + 4 and \
+        struct.unpack_from('<I', cdr, at - 4)[0] == n_ch * n
+    return at if ok else -1
+
+
+class DeferredBlocks:
+    """`block_index.DeferredBlock` -> `LazyBlock` (the channel descriptions shared per layout)."""
+
+    def __init__(self) -> None:
+        self._channels: dict[tuple, tuple[ChannelInfo, ...]] = {}
+
+    def __call__(self, d: DeferredBlock) -> LazyBlock:
+        h = d.header
+        channels = self._channels.get(h.layout)
+        if channels is None:
+            channels = self._channels[h.layout] = tuple(ChannelInfo(*c) for c in h.layout[1])
+        return LazyBlock(channels, h.samples_per_channel, (h.sequence, h.first_sample_index, h.sample_rate_hz,
+                                                           h.stamp_ns), np.array(h.clipped, dtype=bool), deferred=d)
 
 
 def _merged(ranges: list[tuple[int, int]]) -> tuple[tuple[int, int], ...]:
@@ -246,6 +284,7 @@ def iter_bag_inputs(bag_path: str | Path, topics: Mapping[str, str] | None = Non
     names = {kind: normalize_topic((topics or {}).get(kind, default)) for kind, (default, _) in TOPICS.items()}
     kind_of = {topic: kind for kind, topic in names.items()}
     aba = AbaDecoder()
+    deferred = DeferredBlocks()
     batch: list[tuple[str, bytes]] = []
 
     def flush() -> Iterator[tuple[str, LocalizerInput | None]]:
@@ -258,10 +297,13 @@ def iter_bag_inputs(bag_path: str | Path, topics: Mapping[str, str] | None = Non
             for i, rec in zip(idx, core_inputs(kind, [batch[i][1] for i in idx])):
                 decoded[i] = rec
         for i, (kind, cdr) in enumerate(batch):
-            yield kind, (aba(cdr) if kind == 'aba' else decoded[i])
+            if kind == 'aba':
+                yield kind, deferred(cdr) if type(cdr) is DeferredBlock else aba(cdr)
+            else:
+                yield kind, decoded[i]
         batch.clear()
 
-    for m in read_messages(bag_path, topics=list(kind_of), damage=damage, views=True):
+    for m in read_messages(bag_path, topics=list(kind_of), damage=damage, views=True, deferred=True):
         batch.append((kind_of[m.topic], m.cdr))
         if len(batch) >= BATCH_MESSAGES:
             yield from flush()

@@ -22,18 +22,19 @@ chunk (its blocks are missing: the localizer's ring sees the gap) without decomp
 """
 from __future__ import annotations
 
+import functools
 import json
 import os
 import zlib
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, NamedTuple, Sequence
+from typing import Callable, NamedTuple, Sequence
 
 from .types import decode
 
 BLOCK_INDEX_NAME = 'aba_block_index'
 BLOCK_TYPE = 'aba_msgs/msg/AbaBlock'
-_CHANNEL_FIELDS = ('name', 'unit', 'axle', 'side', 'axis', 'offset_from_gps_m', 'range_mps2')
+CHANNEL_FIELDS = ('name', 'unit', 'axle', 'side', 'axis', 'offset_from_gps_m', 'range_mps2')
 
 
 class BlockHeader(NamedTuple):
@@ -45,17 +46,14 @@ class BlockHeader(NamedTuple):
     sample_rate_hz: float
     samples_per_channel: int
     clipped: tuple[bool, ...]
-    layout: dict[str, Any]      # {"frame_id": str, "channels": [{AbaChannel field: value}]}
+    layout: tuple               # (frame_id, ((AbaChannel fields in `CHANNEL_FIELDS` order), ...))
 
 
 def block_header(cdr: bytes | memoryview, log_time_ns: int) -> BlockHeader:
     """The header of one serialized AbaBlock (rosbags decoder: any valid CDR)."""
     msg = decode(BLOCK_TYPE, bytes(cdr))
-    layout = {'frame_id': msg.header.frame_id,
-              'channels': [{f: getattr(c, f) for f in _CHANNEL_FIELDS} for c in msg.channels]}
-    for c in layout['channels']:
-        c['axle'], c['offset_from_gps_m'], c['range_mps2'] = (int(c['axle']), float(c['offset_from_gps_m']),
-                                                              float(c['range_mps2']))
+    layout = (str(msg.header.frame_id), tuple((str(c.name), str(c.unit), int(c.axle), str(c.side), str(c.axis),
+                                               float(c.offset_from_gps_m), float(c.range_mps2)) for c in msg.channels))
     return BlockHeader(int(log_time_ns), int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec),
                        int(msg.sequence), int(msg.first_sample_index), float(msg.sample_rate_hz),
                        int(msg.samples_per_channel), tuple(bool(c) for c in msg.clipped), layout)
@@ -67,7 +65,8 @@ def index_record(chunk_offset: int, chunk_crc32: int, headers: Sequence[BlockHea
     layouts: list[str] = []
     rows = []
     for h, cid in zip(headers, channel_ids):
-        key = json.dumps(h.layout, sort_keys=True)
+        key = json.dumps({'frame_id': h.layout[0], 'channels': [dict(zip(CHANNEL_FIELDS, c)) for c in h.layout[1]]},
+                         sort_keys=True)
         if key not in layouts:
             layouts.append(key)
         mask = sum(1 << i for i, c in enumerate(h.clipped) if c)
@@ -96,14 +95,26 @@ def parse_index(data: dict[str, str]) -> BlockIndex | None:
     try:
         if int(data['crc32']) != _index_crc(data):
             return None
-        layouts = json.loads(data['layouts'])
+        layouts = _layouts(data['layouts'])
         rows = json.loads(data['blocks'])
-        headers = [BlockHeader(int(t), int(s), int(q), int(f), float(fs), int(n),
-                               tuple(bool(mask >> i & 1) for i in range(int(n_ch))), layouts[int(k)])
+        headers = [BlockHeader(int(t), int(s), int(q), int(f), float(fs), int(n), _clipped(int(mask), int(n_ch)),
+                               layouts[int(k)])
                    for t, s, q, f, fs, n, mask, k, n_ch, _ in rows]
         return BlockIndex(int(data['chunk_offset']), int(data['chunk_crc32']), headers, [int(r[-1]) for r in rows])
     except (KeyError, ValueError, TypeError, IndexError):
         return None
+
+
+@functools.lru_cache(maxsize=64)
+def _layouts(text: str) -> list[tuple]:
+    """The layouts of an index record (the same text in every record of a run: parsed once)."""
+    return [(str(d['frame_id']), tuple(tuple(c[f] for f in CHANNEL_FIELDS) for c in d['channels']))
+            for d in json.loads(text)]
+
+
+@functools.lru_cache(maxsize=1024)
+def _clipped(mask: int, n_ch: int) -> tuple[bool, ...]:
+    return tuple(bool(mask >> i & 1) for i in range(n_ch))
 
 
 class ChunkDecodeError(ValueError):

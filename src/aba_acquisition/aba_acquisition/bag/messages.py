@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import bisect
 import dataclasses
+import operator
 import warnings
 from pathlib import Path
 from typing import Iterable, Iterator
@@ -64,8 +65,8 @@ def _time_ordered(groups: Iterator[tuple[int, int, list[BagMessage]]]) -> Iterat
     latest = 0
     for start, end, messages in groups:
         if pending and start <= latest:
-            merged = sorted(pending + messages, key=_log_time)
-            cut = bisect.bisect_left(merged, start, key=_log_time)      # nothing later starts before `start`
+            merged = sorted(pending + messages, key=_LOG_TIME)
+            cut = bisect.bisect_left(merged, start, key=_LOG_TIME)      # nothing later starts before `start`
             yield from merged[:cut]
             pending, latest = merged[cut:], max(latest, end)
         else:
@@ -74,8 +75,8 @@ def _time_ordered(groups: Iterator[tuple[int, int, list[BagMessage]]]) -> Iterat
     yield from pending
 
 
-def _log_time(m: BagMessage) -> int:
-    return m.log_time_ns
+_LOG_TIME = operator.itemgetter(2)      # BagMessage.log_time_ns
+_SLOW = object()
 
 
 def _read_file(path: Path, wanted: set[str] | None, start_ns: int | None, end_ns: int | None,
@@ -88,15 +89,23 @@ def _read_file(path: Path, wanted: set[str] | None, start_ns: int | None, end_ns
     upgrades: dict[int, SchemaUpgrade | None] = {}       # by channel id
     failed: dict[int, TopicSchemaError] = {}              # unusable schema: the topic is skipped
     undecodable: dict[int, TopicSchemaError] = {}         # single messages skipped
+    as_stored: dict[int, tuple[str, str] | None] = {}     # (topic, type) of channels read as they are; None: unwanted
     for t0, t1, messages in scan_groups(path, state, start_ns, end_ns, views, deferred):
         out = []
         for message in messages:
             cid = message.channel_id
+            known = as_stored.get(cid, _SLOW)
+            if known is not _SLOW:
+                if known is not None:
+                    count += 1
+                    out.append(BagMessage(known[0], known[1], message.log_time, message.data))
+                continue
             channel = state.channels.get(cid)
             if channel is None:     # its channel record was in a damaged chunk
                 state.damage.messages += 1
                 continue
             if wanted is not None and channel.topic not in wanted:
+                as_stored[cid] = None
                 continue
             schema = state.schemas.get(channel.schema_id)
             if cid not in upgrades and cid not in failed:
@@ -109,6 +118,8 @@ def _read_file(path: Path, wanted: set[str] | None, start_ns: int | None, end_ns
                 failed[cid] = dataclasses.replace(failed[cid], messages=failed[cid].messages + 1)
                 continue
             up = upgrades[cid]
+            if up is None:
+                as_stored[cid] = (channel.topic, schema.name if schema else '')
             data = message.data
             try:
                 if up is not None:

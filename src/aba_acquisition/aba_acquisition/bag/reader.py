@@ -28,8 +28,9 @@ from mcap.data_stream import ReadDataStream
 from mcap.opcode import Opcode
 from mcap.records import Channel, ChunkIndex, Message, MessageIndex, Metadata, Schema
 
-from .block_index import BLOCK_INDEX_NAME, DeferredBlock, DeferredChunk, parse_index
+from .block_index import BLOCK_INDEX_NAME, BlockIndex, DeferredBlock, DeferredChunk, parse_index
 from .metadata import read_metadata_yaml
+from .summary import metadata_record, read_summary
 from .types import (MCAP_MAGIC, BagSource, MissingBagFileWarning)
 
 
@@ -173,6 +174,7 @@ def scan_groups(path: Path, state: ScanState, start_ns: int | None = None, end_n
                 opcode, length = struct.unpack_from('<BQ', buf, pos)
                 end = pos + 9 + length
                 records = None
+                after = end     # where the next record is read (past its index for a deferred chunk)
                 framed = opcode in _RECORD_OPCODES and end <= size and not _spans_chunk_start(state, pos, end)
                 if framed and opcode == Opcode.CHUNK:
                     t0, t1 = struct.unpack_from('<QQ', buf, pos + 9)
@@ -180,9 +182,11 @@ def scan_groups(path: Path, state: ScanState, start_ns: int | None = None, end_n
                     if can_skip and outside:
                         state.end_offset = pos = end
                         continue
-                    index = _index_after(buf, pos, end, size, state) if deferred else None
+                    index, index_end = _index_after(buf, pos, end, size, state) if deferred else (None, end)
                     if index is not None:
-                        if crc32(buf[pos:end]) != index.chunk_crc32:
+                        with memoryview(buf)[pos:end] as chunk_bytes:
+                            intact = crc32(chunk_bytes) == index.chunk_crc32
+                        if not intact:
                             _skip(damage, pos, end - pos, len(index.headers))
                             state.end_offset = pos = end
                             counting = False
@@ -191,6 +195,7 @@ def scan_groups(path: Path, state: ScanState, start_ns: int | None = None, end_n
                         records = [Message(channel_id=cid, sequence=0, log_time=h.log_time_ns,
                                            publish_time=h.log_time_ns, data=DeferredBlock(h, chunk, i))  # type: ignore[arg-type]  # the data when asked for
                                    for i, (h, cid) in enumerate(zip(index.headers, index.channel_ids))]
+                        after = index_end
                     else:
                         with memoryview(buf)[pos + 9:end] as body:     # no copy of the compressed chunk
                             records = _chunk_records(body, views)
@@ -238,7 +243,7 @@ def scan_groups(path: Path, state: ScanState, start_ns: int | None = None, end_n
                             group.append(record)
                     else:
                         _keep(record, state)
-                state.end_offset = pos = end
+                state.end_offset = pos = after
                 if group:
                     yield ((t0, t1) if opcode == Opcode.CHUNK else (group[0].log_time,) * 2) + (group,)
                 if opcode in (Opcode.DATA_END, Opcode.FOOTER):
@@ -260,25 +265,25 @@ def _is_block_index(buf: mmap.mmap, pos: int) -> bool:
     return buf[pos + 9:pos + 9 + len(_INDEX_NAME)] == _INDEX_NAME
 
 
-def _index_after(buf: mmap.mmap, pos: int, end: int, size: int, state: ScanState):
-    """The `block_index` record of the chunk at [pos, end), after its message indexes (None: there is
-    none, it is damaged, or names a channel not known yet: the chunk is read as it is)."""
+def _index_after(buf: mmap.mmap, pos: int, end: int, size: int, state: ScanState) -> tuple[BlockIndex | None, int]:
+    """The `block_index` record of the chunk at [pos, end), after its message indexes, and where it
+    ends (None: there is none, it is damaged, or names a channel not known yet: the chunk is read
+    as it is)."""
     q = end
     while q + 9 <= size and buf[q] == Opcode.MESSAGE_INDEX:
         q += 9 + _U64.unpack_from(buf, q + 1)[0]
     if q + 9 > size or buf[q] != Opcode.METADATA or not _is_block_index(buf, q):
-        return None
+        return None, end
     stop = q + 9 + _U64.unpack_from(buf, q + 1)[0]
     if stop > size:
-        return None
+        return None, end
     try:
-        record = Metadata.read(ReadDataStream(io.BytesIO(buf[q + 9:stop])))
-    except Exception:
-        return None
-    index = parse_index(record.metadata)
+        index = parse_index(metadata_record(buf, q + 9, stop)[1])
+    except ValueError:
+        return None, end
     if index is None or index.chunk_offset != pos or not set(index.channel_ids) <= state.channels.keys():
-        return None
-    return index
+        return None, end
+    return index, stop
 
 
 def _deferred_walk(body: memoryview) -> list | None:
@@ -421,13 +426,8 @@ def _indexed_messages(buf: mmap.mmap, state: ScanState, start: int, stop: int) -
 def _load_summary(path: Path, state: ScanState) -> bool:
     """Fill `state` with the schemas, channels and chunk indexes of the file's summary; False
     without one (truncated file, or a damaged summary)."""
-    from mcap.reader import SeekingReader
-    try:
-        with open(path, 'rb') as f:
-            summary = SeekingReader(f).get_summary()
-    except Exception:   # truncated: no footer, no summary
-        return False
-    if summary is None:
+    summary = read_summary(path)
+    if summary is None:     # truncated: no footer, no summary
         return False
     state.schemas.update(summary.schemas)
     state.channels.update(summary.channels)
