@@ -9,6 +9,8 @@ import yaml
 from mcap.records import Channel
 
 from .messages import read_messages
+from .summary import metadata_record
+from .block_index import BLOCK_INDEX_NAME
 from .reader import FileDamage, ScanState, bag_files, scan_file
 from .types import REPAIR_METADATA_NAME, RUN_METADATA_NAME, BagDamageWarning, BagSource, PathLike
 from .writer import BagWriter
@@ -59,6 +61,18 @@ def _channel_qos(channel: Channel) -> list:
     return profiles if isinstance(profiles, list) else []
 
 
+def _metadata(f, indexes) -> dict[str, dict[str, str]]:
+    """The file's metadata records but the ABA chunks' index records (`block_index`), read alone."""
+    out = {}
+    for index in indexes:
+        if index.name != BLOCK_INDEX_NAME:
+            f.seek(index.offset)
+            record = f.read(index.length)
+            name, data = metadata_record(record, 9, len(record))
+            out[name] = data
+    return out
+
+
 def _file_info(path: Path, verify: bool = False) -> tuple[dict[str, TopicInfo], int, int | None, int | None,
                                                          dict[str, dict[str, str]], bool, FileDamage]:
     """(topics, count, start, end, metadata, has_footer, damage) of one file: from its summary when
@@ -78,7 +92,7 @@ def _file_info(path: Path, verify: bool = False) -> tuple[dict[str, TopicInfo], 
                     info = topics.setdefault(channel.topic, TopicInfo(schema.name if schema else '',
                                                                       qos=_channel_qos(channel)))
                     info.count += stats.channel_message_counts.get(cid, 0)
-                metadata = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
+                metadata = _metadata(f, summary.metadata_indexes)
                 empty = stats.message_count == 0
                 return (topics, stats.message_count, None if empty else stats.message_start_time,
                         None if empty else stats.message_end_time, metadata, True, FileDamage(path))
