@@ -83,16 +83,23 @@ def differences(a: list, b: list, tolerance: float) -> list[str]:
 
 
 def stages(bag: Path, register, repeat: int) -> str:
-    """CPU time of reading the localizer's topics, of that plus CDR to records, and of the whole
-    batch path, each alone (best of `repeat`): reading, records and core by difference."""
+    """CPU time of reading the localizer's topics (as the batch path reads them: ABA chunks with an
+    index record left compressed), of that plus CDR to records, and of the whole batch path, each
+    alone (best of `repeat`): reading, records and core by difference; the core includes the
+    decompression of the ABA chunks the windows cut into (counted)."""
     from aba_acquisition.bag import read_messages
+    from aba_acquisition.bag.block_index import DeferredChunk
     from crossing_detector.batch import TOPICS, iter_bag_inputs, localize_bag
     names = [topic for topic, _ in TOPICS.values()]
-    read, _ = cpu_s(lambda: sum(1 for _ in read_messages(bag, topics=names, views=True)), repeat)
+    read, _ = cpu_s(lambda: sum(1 for _ in read_messages(bag, topics=names, views=True, deferred=True)), repeat)
     inputs, _ = cpu_s(lambda: sum(1 for _ in iter_bag_inputs(bag)), repeat)
-    whole, _ = cpu_s(lambda: localize_bag(bag, register), repeat)
+    DeferredChunk.decompressions = 0
+    whole, _ = cpu_s(lambda: localize_bag(bag, register), 1)
+    touched = DeferredChunk.decompressions
+    whole = min(whole, cpu_s(lambda: localize_bag(bag, register), repeat - 1)[0]) if repeat > 1 else whole
+    deferred = f' ({touched} ABA chunks of their own decompressed for windows)' if touched else ''
     return (f'{bag.name}: read {read:.3f} s, + CDR to records {inputs - read:.3f} s, '
-            f'+ localizer core {whole - inputs:.3f} s = {whole:.3f} s')
+            f'+ localizer core {whole - inputs:.3f} s = {whole:.3f} s{deferred}')
 
 
 def profile(fn, top: int) -> str:

@@ -68,23 +68,33 @@ def cdr_layout(kind: str, frame_id_bytes: int) -> np.dtype:
     return np.dtype({'names': names, 'formats': formats, 'offsets': offsets, 'itemsize': CDR_HEADER + pos})
 
 
-def _layout_groups(kind: str, messages: list[bytes | memoryview]) -> list[tuple[np.dtype | None, list[int]]]:
-    """Message indices grouped by CDR layout (None: not a plain little-endian layout)."""
-    by_frame: dict[int, list[int]] = {}
-    for i, cdr in enumerate(messages):
-        frame = struct.unpack_from('<I', cdr, CDR_HEADER + 8)[0] if len(cdr) >= 16 and cdr[1] == 1 else -1
-        by_frame.setdefault(frame, []).append(i)
-    out: list[tuple[np.dtype | None, list[int]]] = []
-    odd: list[int] = by_frame.pop(-1, [])
-    for frame, idx in by_frame.items():
-        dt = cdr_layout(kind, frame)
-        ok = [i for i in idx if len(messages[i]) == dt.itemsize]
-        odd += [i for i in idx if len(messages[i]) != dt.itemsize]
-        if ok:
-            out.append((dt, ok))
-    if odd:
-        out.append((None, sorted(odd)))
-    return out
+def _layout_groups(kind: str, messages: list[bytes | memoryview]
+                   ) -> tuple[bytes, list[tuple[np.dtype | None, np.ndarray]]]:
+    """The messages joined, and their indices grouped by CDR layout (None: not a plain
+    little-endian layout), the header's frame id length of every message read at once."""
+    joined = b''.join(messages)
+    n = len(messages)
+    lengths = np.fromiter(map(len, messages), np.int64, n)
+    starts = np.cumsum(lengths) - lengths
+    u8 = np.frombuffer(joined, np.uint8)
+    frame = np.full(n, -1, np.int64)
+    ok = np.flatnonzero(lengths >= 16)
+    ok = ok[u8[starts[ok] + 1] == 1]                          # encapsulation: CDR little endian
+    at = starts[ok, None] + CDR_HEADER + 8 + np.arange(4)
+    frame[ok] = u8[at].astype(np.int64) @ np.array([1, 1 << 8, 1 << 16, 1 << 24], np.int64)
+    out: list[tuple[np.dtype | None, np.ndarray]] = []
+    odd = np.zeros(n, bool)
+    for f in np.unique(frame[frame >= 0]).tolist():
+        dt = cdr_layout(kind, f)
+        of_frame = frame == f
+        fits = of_frame & (lengths == dt.itemsize)
+        odd |= of_frame & ~fits
+        if fits.any():
+            out.append((dt, np.flatnonzero(fits)))
+    odd |= frame < 0
+    if odd.any():
+        out.append((None, np.flatnonzero(odd)))
+    return joined, out
 
 
 def core_inputs(kind: str, messages: list[bytes | memoryview]) -> list[LocalizerInput | None]:
@@ -92,12 +102,16 @@ def core_inputs(kind: str, messages: list[bytes | memoryview]) -> list[Localizer
     a velocity the core skips), the fields of all messages of a layout read at once; a message of
     another layout goes through the rosbags decoder."""
     out: list[LocalizerInput | None] = [None] * len(messages)
-    for dt, idx in _layout_groups(kind, messages):
+    joined, groups = _layout_groups(kind, messages)
+    for dt, idx in groups:
         if dt is None:
-            for i in idx:
+            for i in idx.tolist():
                 out[i] = to_record(kind, decode(TOPICS[kind][1], bytes(messages[i])))
             continue
-        r = np.frombuffer(b''.join(messages[i] for i in idx), dtype=dt)
+        if len(groups) == 1:        # every message of one layout: read where they are
+            r = np.frombuffer(joined, dtype=dt)
+        else:
+            r = np.frombuffer(b''.join(messages[i] for i in idx.tolist()), dtype=dt)
         stamps = (r['sec'].astype(np.int64) * 1_000_000_000 + r['nanosec'].astype(np.int64)).tolist()
         rows: Iterable[LocalizerInput | None]
         if kind == 'tacho':
@@ -108,8 +122,11 @@ def core_inputs(kind: str, messages: list[bytes | memoryview]) -> list[Localizer
                        r['position_covariance'], r['position_covariance_type'].tolist(), r['status'].tolist())
         else:
             rows = map(velocity_record, stamps, r['linear'][:, 0].tolist(), r['linear'][:, 1].tolist())
-        for i, row in zip(idx, rows):
-            out[i] = row
+        if len(groups) == 1:
+            out = list(rows)
+        else:
+            for i, row in zip(idx.tolist(), rows):
+                out[i] = row
     return out
 
 

@@ -1,5 +1,6 @@
 """Batch localizer over a real MCAP bag: the same passages as the live core fed the same messages."""
 import numpy as np
+import pytest
 
 from aba_acquisition.bag import BagWriter
 from crossing_detector.batch import localize_bag
@@ -8,7 +9,7 @@ from crossing_detector.localizer_input import TOPICS, handle, to_record
 from crossing_detector.localizer_records import TachoInput, VelocityInput
 from crossing_detector.localizer_sim import T0_NS, SimulatedRun, SimConfig, SimCrossing, to_message
 from crossing_detector.register import Register
-from sim_bag import write_run_bag
+from sim_bag import write_old_layout, write_run_bag
 
 ROUTE = SimConfig(segments=((600.0, 0.0),), speed_mps=15.0, accel_mps2=1.5, out_and_back=False,
                   crossings=(SimCrossing(200.0, True, 'right'), SimCrossing(380.0, False, 'left')),
@@ -68,10 +69,12 @@ def test_a_batch_run_freezes_what_was_alive_before_and_still_collects_its_own_ga
     assert gone() is None
 
 
-def test_batch_decoding_equals_the_rosbags_decoder(tmp_path):
+@pytest.mark.parametrize('layout', ['new', 'old'])
+def test_batch_decoding_equals_the_rosbags_decoder(tmp_path, layout):
     """Every record `iter_bag_inputs` gives (input records, lazy ABA blocks) equals the one
     `localizer_input.to_record` makes of the full rosbags decode, also when the layout changes mid-bag (another
-    frame id, another channel set) and for unknown covariance, no fix, non-finite velocity."""
+    frame id, another channel set) and for unknown covariance, no fix, non-finite velocity; in a bag
+    of the new layout (blocks from their index records) and of the old one (blocks from their bytes)."""
     from aba_acquisition.bag import decode, normalize_topic, read_messages
     from aba_acquisition.channels import Block, ChannelInfo
     from aba_acquisition.msg_conv import block_from_msg, block_to_msg
@@ -103,6 +106,8 @@ def test_batch_decoding_equals_the_rosbags_decoder(tmp_path):
             tw.header.stamp = tm.header.stamp
             tw.twist.linear.x, tw.twist.linear.y = (float('nan') if i == 5 else 4.0), 3.0
             w.write(*TOPICS['vel'], tw, t)
+    if layout == 'old':
+        bag = write_old_layout(bag, tmp_path / 'old.mcap')
     kind_of = {normalize_topic(t): k for k, (t, _) in TOPICS.items()}
     full = [(kind_of[m.topic], decode(m.msgtype, m.cdr)) for m in read_messages(bag)]
     fast = list(iter_bag_inputs(bag))
@@ -135,5 +140,6 @@ def test_batch_decoding_equals_the_rosbags_decoder(tmp_path):
             assert rec == ref == VelocityInput(stamp, msg.twist.linear.x, msg.twist.linear.y)
         else:
             assert rec is None and ref is None    # a non-finite velocity is skipped
-    assert lazy == 60 - 3           # a full decode where the layout changed: first, new frame id, new channels
-    assert bool(fast[7 * 4][1].clipped.any())                  # the clipped block
+    # old layout: a full decode where the layout changed (first, new frame id, new channels)
+    assert lazy == (60 if layout == 'new' else 60 - 3)
+    assert bool(next(r for k, r in fast if k == 'aba' and r.sequence == 7).clipped.any())   # the clipped block
