@@ -96,11 +96,10 @@ def parse_index(data: dict[str, str]) -> BlockIndex | None:
         if int(data['crc32']) != _index_crc(data):
             return None
         layouts = _layouts(data['layouts'])
-        rows = json.loads(data['blocks'])
-        headers = [BlockHeader(int(t), int(s), int(q), int(f), float(fs), int(n), _clipped(int(mask), int(n_ch)),
-                               layouts[int(k)])
+        rows = json.loads(data['blocks'])      # the writer's numbers as it wrote them (the CRC says so)
+        headers = [BlockHeader(t, s, q, f, fs, n, _clipped(mask, n_ch), layouts[k])
                    for t, s, q, f, fs, n, mask, k, n_ch, _ in rows]
-        return BlockIndex(int(data['chunk_offset']), int(data['chunk_crc32']), headers, [int(r[-1]) for r in rows])
+        return BlockIndex(int(data['chunk_offset']), int(data['chunk_crc32']), headers, [r[9] for r in rows])
     except (KeyError, ValueError, TypeError, IndexError):
         return None
 
