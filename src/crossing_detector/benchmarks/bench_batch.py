@@ -93,10 +93,10 @@ def stages(bag: Path, register, repeat: int) -> str:
     names = [topic for topic, _ in TOPICS.values()]
     read, _ = cpu_s(lambda: sum(1 for _ in read_messages(bag, topics=names, views=True, deferred=True)), repeat)
     inputs, _ = cpu_s(lambda: sum(1 for _ in iter_bag_inputs(bag)), repeat)
+    whole, _ = cpu_s(lambda: localize_bag(bag, register), repeat)
     DeferredChunk.decompressions = 0
-    whole, _ = cpu_s(lambda: localize_bag(bag, register), 1)
+    localize_bag(bag, register)
     touched = DeferredChunk.decompressions
-    whole = min(whole, cpu_s(lambda: localize_bag(bag, register), repeat - 1)[0]) if repeat > 1 else whole
     deferred = f' ({touched} ABA chunks of their own decompressed for windows)' if touched else ''
     return (f'{bag.name}: read {read:.3f} s, + CDR to records {inputs - read:.3f} s, '
             f'+ localizer core {whole - inputs:.3f} s = {whole:.3f} s{deferred}')
