@@ -11,7 +11,9 @@ A single ``.mcap`` file (no split, no metadata.yaml) is written when the path en
 Every MCAP file has profile ``ros2``, one ``ros2msg`` schema per type holding the full message
 definition with its dependencies, ``cdr`` channels carrying ``offered_qos_profiles`` and
 ``topic_type_hash`` like rosbag2, zstd- or lz4-compressed chunks, and a metadata record
-``aba_run`` naming the run (coach, run id, date, software version, parameters).
+``aba_run`` naming the run (coach, run id, date, software version, parameters). The ABA blocks
+of a span have chunks of their own after the span's other messages, each followed by an index
+record of their headers (`block_index`), so a reader gets the headers without decompressing.
 
 Crash safety: a chunk is written to the file with one unbuffered write as soon as it is full or
 older than ``flush_interval_s``, so a process killed with SIGKILL loses at most the chunk in
@@ -23,8 +25,9 @@ Message types: the rosbags Jazzy typestore plus the suite's own ``aba_msgs`` typ
 from the installed ``.msg`` files (ament index) or from the source tree.
 
 Modules: `types` (names, message types, CDR), `metadata` (run metadata, metadata.yaml),
-`writer` (`BagWriter`), `background` (`BackgroundWriter`), `reader` (`read_messages`, chunk-level
-recovery), `schema` (messages of an older definition upgraded to the installed one), `info`
+`writer` (`BagWriter`), `background` (`BackgroundWriter`), `block_index` (the ABA chunks' index
+records), `summary` (summary and metadata records read with struct), `reader` (records chunk by
+chunk, chunk-level recovery), `messages` (`read_messages`: log-time order, upgrades), `schema` (messages of an older definition upgraded to the installed one), `info`
 (`bag_info`, `repair`), `cli` (``python -m aba_acquisition.bag``).
 """
 from .background import BackgroundWriter, free_disk_bytes, low_disk_error
