@@ -135,13 +135,15 @@ class LazyBlock(Block):
     (`deferred`) from its chunk, decompressed then (`block_index.DeferredBlock`)."""
 
     def __init__(self, channels: tuple[ChannelInfo, ...], n_samples: int, header: tuple, clipped: np.ndarray,
-                 cdr: bytes | None = None, data_offset: int = 0, deferred: DeferredBlock | None = None) -> None:
+                 cdr: bytes | memoryview | None = None, data_offset: int = 0,
+                 deferred: DeferredBlock | None = None) -> None:
         self.sequence, self.first_sample_index, self.sample_rate_hz, self.stamp_ns = header
         self.channels = channels
         self._shape = (len(channels), n_samples)
         self._n = n_samples
         self.clipped = clipped
-        self._cdr, self._offset, self._deferred = cdr, data_offset, deferred
+        self._cdr: bytes | memoryview | None = cdr
+        self._offset, self._deferred = data_offset, deferred
         self._data: np.ndarray | None = None
 
     @property

@@ -27,8 +27,9 @@ from the installed ``.msg`` files (ament index) or from the source tree.
 Modules: `types` (names, message types, CDR), `metadata` (run metadata, metadata.yaml),
 `writer` (`BagWriter`), `background` (`BackgroundWriter`), `block_index` (the ABA chunks' index
 records), `summary` (summary and metadata records read with struct), `reader` (records chunk by
-chunk, chunk-level recovery), `messages` (`read_messages`: log-time order, upgrades), `schema` (messages of an older definition upgraded to the installed one), `info`
-(`bag_info`, `repair`), `cli` (``python -m aba_acquisition.bag``).
+chunk, chunk-level recovery), `messages` (`read_messages`: log-time order, upgrades), `schema`
+(messages of an older definition upgraded to the installed one), `info` (`bag_info`, `repair`),
+`cli` (``python -m aba_acquisition.bag``).
 """
 from .background import BackgroundWriter, free_disk_bytes, low_disk_error
 from .cli import main

@@ -129,7 +129,7 @@ class DeferredChunk:
     decompressions = 0
 
     def __init__(self, path: Path, offset: int, length: int, headers: Sequence[BlockHeader],
-                 walk: Callable[[bytes], list | None]) -> None:
+                 walk: Callable[[memoryview], list | None]) -> None:
         self.path, self.offset, self.length = path, offset, length
         self.log_times = [h.log_time_ns for h in headers]
         self._walk = walk

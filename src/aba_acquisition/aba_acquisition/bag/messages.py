@@ -76,7 +76,6 @@ def _time_ordered(groups: Iterator[tuple[int, int, list[BagMessage]]]) -> Iterat
 
 
 _LOG_TIME = operator.itemgetter(2)      # BagMessage.log_time_ns
-_SLOW = object()
 
 
 def _read_file(path: Path, wanted: set[str] | None, start_ns: int | None, end_ns: int | None,
@@ -94,8 +93,8 @@ def _read_file(path: Path, wanted: set[str] | None, start_ns: int | None, end_ns
         out = []
         for message in messages:
             cid = message.channel_id
-            known = as_stored.get(cid, _SLOW)
-            if known is not _SLOW:
+            if cid in as_stored:
+                known = as_stored[cid]
                 if known is not None:
                     count += 1
                     out.append(BagMessage(known[0], known[1], message.log_time, message.data))

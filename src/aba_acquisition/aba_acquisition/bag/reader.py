@@ -244,8 +244,10 @@ def scan_groups(path: Path, state: ScanState, start_ns: int | None = None, end_n
                     else:
                         _keep(record, state)
                 state.end_offset = pos = after
-                if group:
-                    yield ((t0, t1) if opcode == Opcode.CHUNK else (group[0].log_time,) * 2) + (group,)
+                if group and opcode == Opcode.CHUNK:
+                    yield t0, t1, group
+                elif group:
+                    yield group[0].log_time, group[0].log_time, group
                 if opcode in (Opcode.DATA_END, Opcode.FOOTER):
                     state.data_complete = True
                     state.has_footer = size >= 8 + 9 + 8 and buf[size - 8:size] == MCAP_MAGIC
