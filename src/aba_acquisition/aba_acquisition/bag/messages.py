@@ -76,6 +76,7 @@ def _time_ordered(groups: Iterator[tuple[int, int, list[BagMessage]]]) -> Iterat
 
 
 _LOG_TIME = operator.itemgetter(2)      # BagMessage.log_time_ns
+_new = tuple.__new__                    # a BagMessage without its Python-level __new__ (the hot path)
 
 
 def _read_file(path: Path, wanted: set[str] | None, start_ns: int | None, end_ns: int | None,
@@ -97,7 +98,7 @@ def _read_file(path: Path, wanted: set[str] | None, start_ns: int | None, end_ns
                 known = as_stored[cid]
                 if known is not None:
                     count += 1
-                    out.append(BagMessage(known[0], known[1], message.log_time, message.data))
+                    out.append(_new(BagMessage, (known[0], known[1], message.log_time, message.data)))
                 continue
             channel = state.channels.get(cid)
             if channel is None:     # its channel record was in a damaged chunk

@@ -234,15 +234,15 @@ def scan_groups(path: Path, state: ScanState, start_ns: int | None = None, end_n
                             damage.messages_known = False
                 else:
                     counting = False
-                group = []
-                for record in records or ():
-                    if type(record) is Message:
-                        state.decoded += 1
-                        t = record.log_time
-                        if (start_ns is None or t >= start_ns) and (end_ns is None or t <= end_ns):
-                            group.append(record)
-                    else:
-                        _keep(record, state)
+                group = [r for r in records or () if type(r) is Message]
+                if records and len(group) != len(records):
+                    for record in records:
+                        if type(record) is not Message:
+                            _keep(record, state)
+                state.decoded += len(group)
+                if start_ns is not None or end_ns is not None:
+                    group = [m for m in group if (start_ns is None or m.log_time >= start_ns)
+                             and (end_ns is None or m.log_time <= end_ns)]
                 state.end_offset = pos = after
                 if group and opcode == Opcode.CHUNK:
                     yield t0, t1, group
