@@ -50,9 +50,12 @@ PARAMS = (
     Param('topics', list(topics.RECORDED), 'topics to record (default: all the suite\'s topics)',
           lambda v: len(v) > 0, 'at least one topic'),
     Param('compression', 'zstd', 'MCAP chunk compression', one_of(*bag.COMPRESSIONS), 'zstd, lz4 or none'),
-    Param('chunk_size_kb', 1024, 'uncompressed MCAP chunk size; a SIGKILL loses at most one chunk [kB]',
+    Param('chunk_size_kb', 1024, 'uncompressed MCAP chunk size; a span is written when its messages of one kind '
+          '(ABA blocks, the others) fill it; a SIGKILL loses at most the span in progress [kB]', positive, '> 0'),
+    Param('block_chunk_size_kb', 256, 'uncompressed size of the ABA blocks\' chunks of their own, each with an index '
+          'record of its blocks\' headers (smaller: less decompressed per crossing window, more records) [kB]',
           positive, '> 0'),
-    Param('flush_interval_s', 2.0, 'a chunk older than this is written even if not full [s]', positive, '> 0'),
+    Param('flush_interval_s', 2.0, 'a span older than this is written even if not full [s]', positive, '> 0'),
     Param('split_size_mb', 0.0, 'start a new file above this size, 0 = never [MB]', non_negative, '>= 0'),
     Param('split_duration_s', 0.0, 'start a new file after this log time span, 0 = never [s]',
           non_negative, '>= 0'),
@@ -109,7 +112,8 @@ class RecorderNode(Node):
                                     params_files=[os.path.abspath(f) for f in params_files])
         self.run_id = metadata['run_id']
         writer = bag.BagWriter(output, metadata, reserve_bytes=RESERVE_BYTES, compression=p['compression'],
-                               chunk_size=p['chunk_size_kb'] * 1024, flush_interval_s=p['flush_interval_s'],
+                               chunk_size=p['chunk_size_kb'] * 1024, block_chunk_size=p['block_chunk_size_kb'] * 1024,
+                               flush_interval_s=p['flush_interval_s'],
                                split_size_bytes=int(p['split_size_mb'] * 1e6) or None,
                                split_duration_s=p['split_duration_s'] or None)
         self.background = bag.BackgroundWriter(writer, max_queue_bytes=int(p['max_queue_mb'] * 1e6),

@@ -14,6 +14,7 @@ from mcap_ros2.decoder import DecoderFactory
 from rosbags.highlevel import AnyReader
 
 from aba_acquisition import bag
+from aba_acquisition.bag.block_index import BLOCK_INDEX_NAME, parse_index
 from aba_acquisition.msg_conv import block_to_msg, ns_to_stamp
 from aba_acquisition.qos import EVENT_QOS, STREAM_QOS
 from test_bag import make_block
@@ -88,8 +89,10 @@ def test_recorded_bag_is_decoded_by_rosbags_and_mcap_ros2(ros, tmp_path):
     from aba_msgs.msg import CrossingAssessment, Tacho
     from sensor_msgs.msg import NavSatFix
     out = tmp_path / 'run'
+    params = tmp_path / 'rec.yaml'
+    params.write_text('aba_record:\n  ros__parameters:\n    block_chunk_size_kb: 110\n')   # 1 block per ABA chunk
     proc = start_recorder('-o', str(out), '--coach', 'coach-7', '--run-id', 'r42', '--split-size-mb', '0.5',
-                          '--chunk-size-kb', '256')
+                          '--chunk-size-kb', '256', '--params-file', str(params))
     try:
         pubs = publishers(ros)
         assert ros.spin_until(lambda: all(p.get_subscription_count() >= 1 for p in pubs.values())), \
@@ -122,11 +125,13 @@ def test_recorded_bag_is_decoded_by_rosbags_and_mcap_ros2(ros, tmp_path):
     assert {t: counts.get(t) for t in ('/aba/raw', '/tacho', '/gps/fix', '/crossings/assessment')} == \
         {'/aba/raw': n, '/tacho': n, '/gps/fix': n, '/crossings/assessment': 1}
 
-    mcap_counts, run = {}, None
+    mcap_counts, run, indexes = {}, None, []
     for file in bag.bag_files(out):
         with open(file, 'rb') as stream:
             reader = make_reader(stream, decoder_factories=[DecoderFactory()])
-            run = run or {m.name: m.metadata for m in reader.iter_metadata()}['aba_run']
+            records = list(reader.iter_metadata())
+            run = run or {m.name: m.metadata for m in records}['aba_run']
+            indexes += [parse_index(m.metadata) for m in records if m.name == BLOCK_INDEX_NAME]
             for _, channel, _message, msg in reader.iter_decoded_messages():
                 mcap_counts[channel.topic] = mcap_counts.get(channel.topic, 0) + 1
                 if channel.topic == '/aba/raw':
@@ -134,6 +139,8 @@ def test_recorded_bag_is_decoded_by_rosbags_and_mcap_ros2(ros, tmp_path):
                 elif channel.topic == '/gps/fix':
                     assert msg.header.stamp.sec == 1_700_000_000
     assert mcap_counts == counts
+    # every block in an ABA chunk of its own of at most 110 kB, listed by that chunk's index record
+    assert sum(len(i.headers) for i in indexes) == n and max(len(i.headers) for i in indexes) == 1
     assert run['coach'] == 'coach-7' and run['run_id'] == 'r42' and run['software_version']
 
 
