@@ -65,8 +65,8 @@ rosbag2_bagfile_information:
   custom_data:
     coach: ''
     run_id: sample-short
-    date: '2026-12-15T11:13:48+00:00'
-    software_version: 0.1.0
+    date: '2026-12-15T16:32:14+00:00'
+    software_version: 0.1.0+g3903a3cbfa
     host: vm
-    parameters: '{"inputs": ["/tmp/i21/regen/raw"], "tool": "crossing-batch"}'
+    parameters: '{"inputs": ["raw"], "tool": "crossing-batch"}'
   ros_distro: jazzy
