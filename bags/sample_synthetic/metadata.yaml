@@ -4,9 +4,9 @@ rosbag2_bagfile_information:
   relative_file_paths:
   - sample_synthetic_0.mcap
   duration:
-    nanoseconds: 5867216383
+    nanoseconds: 5845897959
   starting_time:
-    nanoseconds_since_epoch: 1797186802156205147
+    nanoseconds_since_epoch: 1797352365985964255
   message_count: 406
   topics_with_message_count:
   - topic_metadata:
@@ -14,8 +14,8 @@ rosbag2_bagfile_information:
       type: aba_msgs/msg/AbaBlock
       serialization_format: cdr
       offered_qos_profiles:
-      - history: keep_last
-        depth: 200
+      - history: keep_all
+        depth: 10
         reliability: reliable
         durability: volatile
         deadline:
@@ -36,8 +36,8 @@ rosbag2_bagfile_information:
       type: aba_msgs/msg/Tacho
       serialization_format: cdr
       offered_qos_profiles:
-      - history: keep_last
-        depth: 200
+      - history: keep_all
+        depth: 10
         reliability: reliable
         durability: volatile
         deadline:
@@ -58,8 +58,8 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/NavSatFix
       serialization_format: cdr
       offered_qos_profiles:
-      - history: keep_last
-        depth: 200
+      - history: keep_all
+        depth: 10
         reliability: reliable
         durability: volatile
         deadline:
@@ -99,23 +99,27 @@ rosbag2_bagfile_information:
     message_count: 6
   compression_format: ''
   compression_mode: ''
-  relative_file_paths_chunk_compression: zstd
   files:
   - path: sample_synthetic_0.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797186802156205147
+      nanoseconds_since_epoch: 1797352365985964255
     duration:
-      nanoseconds: 5867216383
+      nanoseconds: 5845897959
     message_count: 406
   custom_data:
     coach: synthetic
     run_id: sample_synthetic
-    date: '2026-12-13T18:33:22+00:00'
-    software_version: 0.1.0+g4a2281a196
+    date: '2026-12-15T16:32:45+00:00'
+    software_version: 0.1.0+gfdd2339438
     host: vm
-    parameters: '{"chunk_size_kb": 1024, "coach": "synthetic", "compression": "zstd",
-      "flush_interval_s": 2.0, "max_queue_mb": 64.0, "min_free_disk_mb": 500.0, "output":
-      "/work/main/bags/sample_synthetic", "run_id": "sample_synthetic", "split_duration_s":
-      0.0, "split_size_mb": 0.0, "topics": ["aba/raw", "tacho", "gps/fix", "/diagnostics"]}'
+    parameters: '{"block_chunk_size_kb": 256, "chunk_size_kb": 1024, "coach": "synthetic",
+      "compression": "zstd", "flush_interval_s": 2.0, "max_queue_mb": 64.0, "min_free_disk_mb":
+      500.0, "output": "/work/main/bags/sample_synthetic", "retention_max_days": 0.0,
+      "retention_max_gb": 0.0, "retention_min_free_mb": 0.0, "run_id": "sample_synthetic",
+      "split_duration_s": 0.0, "split_size_mb": 0.0, "topics": ["aba/raw", "tacho",
+      "gps/fix", "/diagnostics"]}'
     recorder: aba-record
+    params_files: '[]'
+    clock_check: '{"level": "STALE", "offset_s": null, "max_abs_offset_s": 0.0, "samples":
+      0, "warn_s": 0.05, "error_s": 1.0}'
   ros_distro: jazzy
