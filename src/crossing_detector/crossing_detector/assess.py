@@ -146,9 +146,15 @@ def sawp_curves(aba: np.ndarray, fs_hz: float, config: DetectorConfig = DEFAULT_
     return out[0], out[1]
 
 
+def sawp_band1(aba: np.ndarray, fs_hz: float, config: DetectorConfig = DEFAULT_CONFIG) -> np.ndarray:
+    """Raw SAWP in band 1 alone: the same values as `sawp_curves(...)[0]` (both bands set the FFT
+    length and the blocks' margins), at about half the cost."""
+    return _sawp_of(aba, fs_hz, config, (config.band1_hz,))[0]
+
+
 def _sawp_of(aba: np.ndarray, fs_hz: float, config: DetectorConfig, bands: tuple) -> np.ndarray:
     x = _sawp.validate_signal(aba, fs_hz, config.bands_hz, config.dj)
-    out = _sawp.sawp_blocked(x, float(fs_hz), bands, config.dj, dtype='float32')
+    out = _sawp.sawp_blocked(x, float(fs_hz), bands, config.dj, dtype='float32', plan_bands_hz=config.bands_hz)
     if not np.isfinite(out).all():
         raise ValueError('SAWP is not finite (the window overflows the wavelet transform)')
     return out
@@ -236,9 +242,9 @@ def locate_impact(aba: np.ndarray, fs_hz: float, config: DetectorConfig = DEFAUL
     sample from the nose tip and where the impact is expected, which also judges rivals), or on
     the window's own distance `axis` (no rival), or without either the largest crest (speed and
     direction unknown); `impact_onset` places the impact in it (issue 16).
-    `band1`: the window's SAWP[band1] if the caller has it already (`sawp_curves(aba)[0]`)."""
-    if band1 is None:       # band 1 alone: the same values as `sawp_curves`, at half the cost
-        band1 = _sawp_of(aba, fs_hz, config, (config.band1_hz,))[0]
+    `band1`: the window's SAWP[band1] if the caller has it already (`sawp_band1(aba)`)."""
+    if band1 is None:
+        band1 = sawp_band1(aba, fs_hz, config)
     elif band1.shape != np.shape(aba):
         raise ValueError(f'band1 has {band1.size} values for a window of {np.size(aba)} samples')
     lo, hi = _search_range(search, band1.size)

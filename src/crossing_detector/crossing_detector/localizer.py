@@ -47,8 +47,8 @@ from .window import AbaRing
 GPS_AFTER_ODOMETER_NS = 150_000_000   # > half the span of `OdometerHistory.rate_mps`
 MAX_QUEUED = 20_000          # bound of the reorder queue (a stream stamped far ahead cannot grow it)
 def _impact_tools() -> tuple[Callable[..., tuple[int, bool]], Callable, Callable[..., int]]:
-    from .assess import locate_impact, sawp_crest, sawp_curves   # imported here: the detector core is heavier
-    return locate_impact, sawp_curves, sawp_crest
+    from .assess import locate_impact, sawp_band1, sawp_crest   # imported here: the detector core is heavier
+    return locate_impact, sawp_band1, sawp_crest
 
 
 class Localizer:
@@ -69,7 +69,7 @@ class Localizer:
                                  config.max_heading_error_deg, config.rearm_m, config.position_sigma_limit_m)
         self.ring = AbaRing(config.buffer_s)
         self.stats = LocalizerStats()
-        self._locate_impact, self._sawp_curves, self._sawp_crest = _impact_tools()
+        self._locate_impact, self._sawp_band1, self._sawp_crest = _impact_tools()
         self._pending: list[Pending] = []
         self.last_passage: Passage | None = None
         self._stream_ns = 0                   # latest stamp seen on any input
@@ -422,7 +422,7 @@ class Localizer:
             if search.size >= 2:
                 s_lo, s_hi = int(search[0]), int(search[-1]) + 1
                 try:
-                    band1 = self._sawp_curves(cut.data, fs)[0]
+                    band1 = self._sawp_band1(cut.data, fs)
                     median = float(np.median(band1))
                     prior = ImpactPrior(xs, expected, math.hypot(sigma, cfg.impact_feedback_sigma_m),  # + its spread
                                         cfg.min_impact_contrast * median)

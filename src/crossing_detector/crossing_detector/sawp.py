@@ -138,25 +138,35 @@ def _interp_kernel(decimation: int, dtype_name: str) -> np.ndarray:
     return h
 
 
+def _band_plan(band_hz: Band, dj: float, fs_hz: float) -> tuple[np.ndarray, np.ndarray, int]:
+    s = band_scales_s(band_hz, dj)
+    f_lo, f_hi = _cwt.spectral_support_hz(s, FAST_EPS)
+    return s, sawp_weights(s, dj, fs_hz), _cwt.decimation_for(fs_hz, f_hi - f_lo, FAST_OVERSAMPLING)
+
+
 @functools.lru_cache(maxsize=8)
-def fast_plan(n: int, fs_hz: float, bands_hz: tuple[Band, ...], dj: float):
-    """(nfft, [(scales, weights, decimation), ...]) for windows of n samples."""
-    bands = []
-    for band in bands_hz:
-        s = band_scales_s(band, dj)
-        f_lo, f_hi = _cwt.spectral_support_hz(s, FAST_EPS)
-        dec = _cwt.decimation_for(fs_hz, f_hi - f_lo, FAST_OVERSAMPLING)
-        bands.append((s, sawp_weights(s, dj, fs_hz), dec))
-    nfft = _cwt.fft_length(n, fs_hz, max(b[0].max() for b in bands), multiple_of=max(b[2] for b in bands))
+def fast_plan(n: int, fs_hz: float, bands_hz: tuple[Band, ...], dj: float,
+              plan_bands_hz: tuple[Band, ...] | None = None):
+    """(nfft, [(scales, weights, decimation), ...] of `bands_hz`) for windows of n samples. The FFT
+    length is set by `plan_bands_hz` (default `bands_hz`): a subset of the bands planned with all
+    of them gives the same values as all of them."""
+    bands = [_band_plan(b, dj, fs_hz) for b in bands_hz]
+    planned = bands if plan_bands_hz is None else [_band_plan(b, dj, fs_hz) for b in plan_bands_hz]
+    nfft = _cwt.fft_length(n, fs_hz, max(b[0].max() for b in planned), multiple_of=max(b[2] for b in planned))
     return nfft, bands
 
 
+def _bands_key(bands_hz: Sequence[Band] | None) -> tuple[Band, ...] | None:
+    return None if bands_hz is None else tuple((float(b[0]), float(b[1])) for b in bands_hz)
+
+
 def sawp_fast(x: np.ndarray, fs_hz: float, bands_hz: Sequence[Band], dj: float,
-              dtype: str = 'float64') -> np.ndarray:
-    """SAWP per band from the decimated CWT, interpolated to every sample, shape (len(bands), len(x))."""
+              dtype: str = 'float64', plan_bands_hz: Sequence[Band] | None = None) -> np.ndarray:
+    """SAWP per band from the decimated CWT, interpolated to every sample, shape (len(bands), len(x));
+    `plan_bands_hz`: the bands that set the FFT length (see `fast_plan`)."""
     x = np.asarray(x, dtype=dtype)
     n = x.size
-    nfft, bands = fast_plan(n, float(fs_hz), tuple(tuple(b) for b in bands_hz), float(dj))
+    nfft, bands = fast_plan(n, float(fs_hz), _bands_key(bands_hz), float(dj), _bands_key(plan_bands_hz))
     spec = _cwt.spectrum(x, nfft)
     out = np.empty((len(bands), n), dtype=dtype)
     half = INTERP_TAPS // 2
@@ -176,8 +186,10 @@ def sawp_fast(x: np.ndarray, fs_hz: float, bands_hz: Sequence[Band], dj: float,
 
 
 def sawp_blocked(x: np.ndarray, fs_hz: float, bands_hz: Sequence[Band], dj: float,
-                 block_samples: int = DEFAULT_BLOCK_SAMPLES, dtype: str = 'float64') -> np.ndarray:
-    """`sawp_fast` over blocks of `block_samples` with margins of the longest wavelet support.
+                 block_samples: int = DEFAULT_BLOCK_SAMPLES, dtype: str = 'float64',
+                 plan_bands_hz: Sequence[Band] | None = None) -> np.ndarray:
+    """`sawp_fast` over blocks of `block_samples` with margins of the longest wavelet support (of
+    `plan_bands_hz`, default `bands_hz`, as `sawp_fast`'s FFT length).
 
     Each block is transformed together with `margin` samples of its neighbours and only its own
     samples are kept, so the result equals the one-shot transform of the whole recording (to the
@@ -187,12 +199,12 @@ def sawp_blocked(x: np.ndarray, fs_hz: float, bands_hz: Sequence[Band], dj: floa
         raise ValueError(f'block_samples must be positive, got {block_samples}')
     n = len(x)
     if n <= block_samples:
-        return sawp_fast(x, fs_hz, bands_hz, dj, dtype)
-    s_max = max(band_scales_s(b, dj).max() for b in bands_hz)
+        return sawp_fast(x, fs_hz, bands_hz, dj, dtype, plan_bands_hz)
+    s_max = max(band_scales_s(b, dj).max() for b in (bands_hz if plan_bands_hz is None else plan_bands_hz))
     margin = _cwt.wavelet_half_support_samples(s_max, fs_hz)
     out = np.empty((len(bands_hz), n), dtype=np.float32 if dtype == 'float32' else np.float64)
     for a in range(0, n, block_samples):
         b = min(a + block_samples, n)
         lo, hi = max(a - margin, 0), min(b + margin, n)
-        out[:, a:b] = sawp_fast(x[lo:hi], fs_hz, bands_hz, dj, dtype)[:, a - lo:b - lo]
+        out[:, a:b] = sawp_fast(x[lo:hi], fs_hz, bands_hz, dj, dtype, plan_bands_hz)[:, a - lo:b - lo]
     return out

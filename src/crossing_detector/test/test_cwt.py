@@ -4,7 +4,7 @@ import pycwt
 import pytest
 
 from crossing_detector import cwt, sawp
-from crossing_detector.assess import DetectorConfig, sawp_curves
+from crossing_detector.assess import DetectorConfig, sawp_band1, sawp_curves
 from test_cwt_synth import FS_HZ, window
 
 CFG = DetectorConfig()
@@ -86,6 +86,16 @@ def test_other_sample_rates_and_odd_lengths(passage):
         ref = pycwt_sawp(x, fs, BANDS[0], CFG.dj)
         fast = sawp.sawp_fast(x, fs, [BANDS[0]], CFG.dj)[0]
         assert np.abs(fast - ref).max() / ref.max() < 5e-3
+
+
+@pytest.mark.parametrize('bands', [BANDS, ((460.0, 650.0), (230.0, 350.0)), ((230.0, 350.0), (40.0, 80.0))])
+@pytest.mark.parametrize('n', [7001, 90001])
+def test_band1_alone_is_band1_of_both_bands(bands, n):
+    """The localizer's band-1-only SAWP equals band 1 of `sawp_curves` bit for bit, whichever band
+    sets the FFT length and the blocks' margins (the lower one; n = 90001 runs in blocks)."""
+    config = DetectorConfig(band1_hz=bands[0], band2_hz=bands[1])
+    x = window(n=n, seed=7)
+    np.testing.assert_array_equal(sawp_band1(x, FS_HZ, config), sawp_curves(x, FS_HZ, config)[0])
 
 
 @pytest.mark.parametrize('block', [4096, 10000, 33333])
