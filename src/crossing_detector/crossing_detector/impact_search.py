@@ -35,7 +35,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.ndimage import uniform_filter1d
 from scipy.signal import find_peaks
 
 #: SAWP grows like V^2 (a dip's impact velocity and force grow like V; SAWP is their square);
@@ -114,12 +113,22 @@ class CrestChoice:
     rival: bool         # a distinct crest elsewhere is not clearly out-ranked
 
 
-def speed_mps(distance_m: np.ndarray, fs_hz: float) -> np.ndarray:
-    """Speed at every sample from the distance per sample, averaged over SPEED_SPAN_S."""
-    n = max(1, int(round(SPEED_SPAN_S * fs_hz)) | 1)
-    v = np.abs(np.gradient(np.asarray(distance_m, dtype=np.float64))) * fs_hz if np.size(distance_m) > 1 \
-        else np.zeros(np.size(distance_m))
-    return np.maximum(uniform_filter1d(v, n, mode='nearest'), MIN_SPEED_MPS)
+def speed_mps(distance_m: np.ndarray, fs_hz: float, at: np.ndarray | None = None) -> np.ndarray:
+    """Speed at every sample (or at the samples `at` only) from the distance per sample: |central
+    difference| x fs averaged over SPEED_SPAN_S centred on the sample, the ends continued flat
+    (the `uniform_filter1d(mode='nearest')` of the gradient, evaluated only where asked)."""
+    x = np.asarray(distance_m, dtype=np.float64)
+    at = np.arange(x.size) if at is None else np.asarray(at, dtype=np.int64)
+    if x.size < 2 or at.size == 0:
+        return np.full(at.shape, MIN_SPEED_MPS)
+    half = max(1, int(round(SPEED_SPAN_S * fs_hz)) | 1) // 2
+    first, last = int(at.min()), int(at.max())
+    a, b = max(first - half - 1, 0), min(last + half + 2, x.size)   # the gradient's span, one sample more
+    v = np.abs(np.gradient(x[a:b])) * fs_hz
+    w = v[np.clip(np.arange(first - half, last + half + 1), 0, x.size - 1) - a]
+    c = np.concatenate(([0.0], np.cumsum(w)))
+    k = at - first
+    return np.maximum((c[k + 2 * half + 1] - c[k]) / (2 * half + 1), MIN_SPEED_MPS)
 
 
 def _distinct(b1: np.ndarray, i: int, j: int) -> bool:
@@ -151,7 +160,7 @@ def _crests(b1: np.ndarray, lo: int, hi: int, fs_hz: float, axis: LandingAxis | 
         k = int(np.argmax(height))
         return _Crests(peaks, height, impact, k, k)
     x = np.asarray(axis.distance_m, dtype=np.float64)
-    score = height / speed_mps(x, fs_hz)[peaks] ** SPEED_EXPONENT
+    score = height / speed_mps(x, fs_hz, peaks) ** SPEED_EXPONENT
     k = int(np.argmax(score))
     best = int(peaks[k])
     # toward the tip from the best crest: facing toward smaller distances (earlier)
