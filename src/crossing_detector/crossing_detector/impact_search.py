@@ -124,7 +124,11 @@ def speed_mps(distance_m: np.ndarray, fs_hz: float, at: np.ndarray | None = None
     half = max(1, int(round(SPEED_SPAN_S * fs_hz)) | 1) // 2
     first, last = int(at.min()), int(at.max())
     a, b = max(first - half - 1, 0), min(last + half + 2, x.size)   # the gradient's span, one sample more
-    v = np.abs(np.gradient(x[a:b])) * fs_hz
+    seg = x[a:b]
+    v = np.empty(seg.size)                           # np.gradient's, without its generality
+    v[1:-1] = (seg[2:] - seg[:-2]) / 2.0
+    v[0], v[-1] = seg[1] - seg[0], seg[-1] - seg[-2]
+    v = np.abs(v) * fs_hz
     w = v[np.clip(np.arange(first - half, last + half + 1), 0, x.size - 1) - a]
     c = np.concatenate(([0.0], np.cumsum(w)))
     k = at - first
@@ -166,11 +170,10 @@ def _crests(b1: np.ndarray, lo: int, hi: int, fs_hz: float, axis: LandingAxis | 
     # toward the tip from the best crest: facing toward smaller distances (earlier)
     toward = -1.0 if axis.facing else 1.0
     ahead = (x[peaks] - x[best]) * toward
-    landing, ahead_best = k, 0.0
-    for i, p in enumerate(peaks):
-        if 0 < ahead[i] <= CLUSTER_M and ahead[i] > ahead_best and score[i] >= LANDING_FRACTION * score[k] \
-                and impact[i] and _distinct(b1, int(p), best):
-            landing, ahead_best = i, float(ahead[i])
+    near = np.flatnonzero((ahead > 0) & (ahead <= CLUSTER_M) & (score >= LANDING_FRACTION * score[k]) & impact)
+    # the farthest toward the tip that is distinct from the best (the first of equals)
+    farthest = near[np.argsort(-ahead[near], kind='stable')]
+    landing = next((int(i) for i in farthest if _distinct(b1, int(peaks[i]), best)), k)
     return _Crests(peaks, score, impact, k, landing)
 
 
@@ -194,6 +197,5 @@ def choose_crest(b1: np.ndarray, lo: int, hi: int, fs_hz: float, prior: ImpactPr
     odds = score * np.exp(-0.5 * z * z)
     own = np.abs(x[peaks] - x[best]) <= CLUSTER_M         # the chosen crossing's crests
     chosen = max(odds[c.best], odds[c.landing])
-    rival = any(odds[i] >= RIVAL_RATIO * chosen and c.impact[i] and not own[i] and _distinct(b1, int(p), best)
-                for i, p in enumerate(peaks))
+    rival = any(_distinct(b1, int(p), best) for p in peaks[(odds >= RIVAL_RATIO * chosen) & c.impact & ~own])
     return CrestChoice(int(peaks[c.landing]), bool(rival))

@@ -3,9 +3,11 @@ a weld run over faster than the nose, a nose-slope irregularity beyond the landi
 after an impact, and a rival crest that is not clearly out-ranked."""
 import numpy as np
 import pytest
+from scipy.ndimage import uniform_filter1d
 
 from crossing_detector.assess import find_impact, locate_impact, sawp_curves
-from crossing_detector.impact_search import ImpactPrior, LandingAxis, choose_crest, landing_crest, speed_mps
+from crossing_detector.impact_search import (MIN_SPEED_MPS, SPEED_SPAN_S, ImpactPrior, LandingAxis, choose_crest,
+                                             landing_crest, speed_mps)
 
 FS_HZ = 25600.0
 
@@ -33,6 +35,22 @@ def sample_at(x: np.ndarray, at_m: float) -> int:
 def noise(n: int, seed: int, level: float = 0.5) -> np.ndarray:
     return np.random.default_rng(seed).normal(0.0, level, n)
 
+
+
+@pytest.mark.parametrize('fs_hz', [FS_HZ, 8000.0, 50.0])
+def test_speed_at_some_samples_is_the_running_mean_of_the_gradient(fs_hz):
+    """The speed at chosen samples (the crests), at the ends too, is the centred running mean of
+    |gradient| over SPEED_SPAN_S with the ends continued flat, as over the whole window."""
+    x = braking_run(2.5, 0.2, 3.0, nose_at_m=1.0)[::int(FS_HZ // fs_hz)]
+    size = max(1, int(round(SPEED_SPAN_S * fs_hz)) | 1)
+    ref = np.maximum(uniform_filter1d(np.abs(np.gradient(x)) * fs_hz, size, mode='nearest'), MIN_SPEED_MPS)
+    at = np.array([0, 1, 7, x.size // 3, x.size // 2, x.size - 2, x.size - 1])
+    # both running sums round differently: within 1e-10 over 57,000 samples
+    np.testing.assert_allclose(speed_mps(x, fs_hz, at), ref[at], rtol=1e-10)
+    np.testing.assert_allclose(speed_mps(x, fs_hz), ref, rtol=1e-10)
+    assert ref.min() == MIN_SPEED_MPS < ref.max()                  # the floor and real speeds both seen
+    assert speed_mps(x, fs_hz, np.array([], dtype=np.int64)).size == 0
+    np.testing.assert_array_equal(speed_mps(x[:1], fs_hz), [MIN_SPEED_MPS])
 
 @pytest.mark.parametrize('seed', [1, 2, 3])
 def test_a_weld_run_over_faster_does_not_outrank_the_low_speed_nose_impact(seed):
