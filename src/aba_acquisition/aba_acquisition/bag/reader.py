@@ -386,10 +386,12 @@ _DECOMPRESS = {'zstd': _zstd, 'lz4': _lz4, '': lambda packed, size: bytes(packed
 
 def _resume_offset(buf: mmap.mmap, pos: int, size: int, state: ScanState) -> int | None:
     """Where reading resumes after record framing was lost at `pos`: the next chunk the summary
-    lists, else the next offset holding a chunk record whose CRC matches; None if there is none."""
+    lists, else the next offset holding a chunk record whose CRC matches; None if there is none
+    (also when the damaged record is the DataEnd record itself: reading there again would never end)."""
     if state.chunk_indexes:
         i = bisect.bisect_right(state.chunk_starts, pos)
-        return state.chunk_starts[i] if i < len(state.chunk_starts) else state.data_end_offset
+        resume = state.chunk_starts[i] if i < len(state.chunk_starts) else state.data_end_offset
+        return resume if resume is not None and resume > pos else None
     search = pos + 1
     while True:
         found = buf.find(bytes([Opcode.CHUNK]), search, size - _CHUNK_HEADER.size)

@@ -9,7 +9,9 @@ import struct
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from isal.isal_zlib import crc32
 from mcap.data_stream import ReadDataStream
+from mcap.exceptions import McapError
 from mcap.opcode import Opcode
 from mcap.records import Channel, ChunkIndex, Schema, Statistics
 
@@ -31,7 +33,8 @@ class Summary:
 
 def read_summary(path: Path) -> Summary | None:
     """The schemas, channels, chunk indexes (their message index offsets left out) and statistics
-    of a file's summary section; None without a footer or a summary, or if it is damaged."""
+    of a file's summary section; None without a footer or a summary, or if it is damaged (its
+    CRC in the footer, when the writer computed one, does not match, or it does not parse)."""
     try:
         with open(path, 'rb') as f:
             size = f.seek(0, os.SEEK_END)
@@ -40,16 +43,19 @@ def read_summary(path: Path) -> Summary | None:
                 return None
             f.seek(size - tail)
             footer = f.read(tail)
-            opcode, _, start, offsets_start, _ = _FOOTER.unpack_from(footer)
-            if opcode != Opcode.FOOTER or footer[_FOOTER.size:] != MCAP_MAGIC or not start:
+            opcode, _, start, offsets_start, crc = _FOOTER.unpack_from(footer)
+            if opcode != Opcode.FOOTER or footer[_FOOTER.size:] != MCAP_MAGIC or not 8 <= start < size - tail:
                 return None
-            stop = offsets_start or size - tail
             f.seek(start)
-            data = f.read(stop - start)
+            section = f.read(size - tail - start)
     except OSError:
         return None
-    if len(data) != stop - start:
+    if crc and crc32(section + footer[:_FOOTER.size - 4]) != crc:    # the footer's CRC of the summary
         return None
+    stop = offsets_start or size - tail
+    if not start <= stop <= size - tail:
+        return None
+    data = section[:stop - start]
     out = Summary()
     pos = 0
     try:
@@ -70,7 +76,7 @@ def read_summary(path: Path) -> Summary | None:
                     out.channels[channel.id] = channel
                 else:
                     out.statistics = Statistics.read(stream)
-    except (struct.error, ValueError, UnicodeDecodeError, EOFError):
+    except (struct.error, ValueError, UnicodeDecodeError, EOFError, McapError):
         return None
     return out
 
