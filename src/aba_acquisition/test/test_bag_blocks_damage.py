@@ -156,3 +156,31 @@ def test_every_writer_option_reads_the_same_in_every_reader(tmp_path, compressio
     theirs, rosbags = _independent(path)
     assert sorted(eager) == theirs == rosbags
     assert len(eager) == 5 * ((topics != 'no aba') + (topics != 'aba only'))
+
+
+@pytest.mark.parametrize('field', ['sequence', 'first_sample_index', 'samples_per_channel', 'stamp_ns'])
+def test_an_index_that_disagrees_with_its_chunk_is_an_error_not_misplaced_samples(tmp_path, monkeypatch, field):
+    """A writer bug that indexes a block with a header its message does not carry: the eager
+    reader (which never uses the index) reads the bag as it is; the deferred reader, which places
+    the samples by the index header, raises `ChunkDecodeError` when the chunk is decompressed
+    instead of handing out samples under the wrong sequence or sample index."""
+    from aba_acquisition.bag import writer as writer_module
+    from aba_acquisition.bag.block_index import ChunkDecodeError, block_header
+
+    def wrong(cdr, log_time_ns):
+        h = block_header(cdr, log_time_ns)
+        return h._replace(**{field: getattr(h, field) + 1}) if h.sequence == 4 else h
+
+    monkeypatch.setattr(writer_module, 'block_header', wrong)
+    path = _write(tmp_path / 'run.mcap')
+    monkeypatch.undo()
+    eager, _, _ = _read(path, False)
+    assert eager == sorted(_independent(path)[0], key=lambda m: m[1])
+    lazy = [m for m in bag.read_messages(path, deferred=True) if isinstance(m.cdr, DeferredBlock)]
+    assert len(lazy) == N_BLOCKS
+    for m in lazy:
+        if (m.log_time_ns - T0) // BLOCK_NS in (3, 4, 5):
+            with pytest.raises(ChunkDecodeError):      # the chunk of blocks 3-5
+                m.cdr.cdr()
+        else:
+            assert bytes(m.cdr.cdr()) == next(b for t, lt, b in eager if lt == m.log_time_ns)

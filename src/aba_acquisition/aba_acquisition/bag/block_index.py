@@ -25,6 +25,7 @@ from __future__ import annotations
 import functools
 import json
 import os
+import struct
 import zlib
 from dataclasses import dataclass
 from pathlib import Path
@@ -34,6 +35,7 @@ from .types import decode
 
 BLOCK_INDEX_NAME = 'aba_block_index'
 BLOCK_TYPE = 'aba_msgs/msg/AbaBlock'
+_U32 = struct.Struct('<I')
 CHANNEL_FIELDS = ('name', 'unit', 'axle', 'side', 'axis', 'offset_from_gps_m', 'range_mps2')
 
 
@@ -117,7 +119,8 @@ def _clipped(mask: int, n_ch: int) -> tuple[bool, ...]:
 
 
 class ChunkDecodeError(ValueError):
-    """A deferred chunk passed its CRC but its messages are not the ones its index lists."""
+    """A deferred chunk passed its CRC but its messages are not the ones its index lists (their
+    count, log times, stamps, sequences, first samples, rates or sample counts differ)."""
 
 
 class DeferredChunk:
@@ -131,7 +134,7 @@ class DeferredChunk:
     def __init__(self, path: Path, offset: int, length: int, headers: Sequence[BlockHeader],
                  walk: Callable[[memoryview], list | None]) -> None:
         self.path, self.offset, self.length = path, offset, length
-        self.log_times = [h.log_time_ns for h in headers]
+        self.headers = headers
         self._walk = walk
         self._data: list | None = None
 
@@ -146,11 +149,32 @@ class DeferredChunk:
             DeferredChunk.decompressions += 1
             records = self._walk(memoryview(raw)[9:]) if len(raw) == self.length else None
             found = [r for r in records or () if hasattr(r, 'log_time')]
-            if records is None or [r.log_time for r in found] != self.log_times:
+            if records is None or len(found) != len(self.headers) or \
+                    not all(_agrees(h, r.log_time, r.data) for h, r in zip(self.headers, found)):
                 raise ChunkDecodeError(f'{self.path}: the ABA chunk at byte {self.offset} passed its CRC but does '
                                        f'not hold the blocks its index record lists')
             self._data = [r.data for r in found]
         return self._data
+
+
+_STAMP = struct.Struct('<iI')
+_FIXED = struct.Struct('<QQdI')      # sequence, first_sample_index, sample_rate_hz, samples_per_channel
+
+
+def _agrees(h: BlockHeader, log_time_ns: int, cdr: memoryview) -> bool:
+    """Does a block's CDR carry the stamp, sequence, first sample, rate and sample count its index
+    header lists (the header is what a deferred reader places the samples by)? Read with `struct`
+    from a little-endian message, else through the decoder."""
+    try:
+        if cdr[1] != 1:
+            return block_header(cdr, log_time_ns)[:6] == h[:6]
+        sec, nsec = _STAMP.unpack_from(cdr, 4)
+        pos = 12 + _U32.unpack_from(cdr, 12)[0]
+        fixed = _FIXED.unpack_from(cdr, 4 + pos + -pos % 8)
+    except (struct.error, IndexError, ValueError):
+        return False
+    return log_time_ns == h.log_time_ns and sec * 1_000_000_000 + nsec == h.stamp_ns and \
+        fixed == (h.sequence, h.first_sample_index, h.sample_rate_hz, h.samples_per_channel)
 
 
 class DeferredBlock:
