@@ -1,12 +1,13 @@
 """The batch path over bags whose ABA blocks have chunks of their own (`aba_acquisition.bag.block_index`):
 the passages of the older layout, chunks decompressed only for windows, a damaged chunk flagged."""
 import dataclasses
+import warnings
 
 import numpy as np
 import pytest
 from mcap.reader import make_reader
 
-from aba_acquisition.bag import CorruptBagWarning
+from aba_acquisition.bag import CorruptBagWarning, TruncatedBagWarning
 from aba_acquisition.bag.block_index import BLOCK_INDEX_NAME, DeferredChunk, parse_index
 from crossing_detector.batch import iter_bag_passages, localize_bag
 from crossing_detector.localizer import LocalizerConfig
@@ -101,3 +102,25 @@ def test_a_damaged_aba_chunk_flags_the_windows_it_cuts_into_and_is_counted(bags,
             assert 'missing_samples' not in b.flags and b.flags == a.flags
     assert hit >= 1
 
+
+
+def test_a_bag_cut_anywhere_reports_no_healthy_passage_it_could_not_read_whole(bags, tmp_path):
+    """The new-layout bag cut at 8 places across the file (the last inside the summary): every
+    passage found is either one of the intact bag's, unchanged, or flagged (e.g. `truncated`);
+    never one that looks healthy with samples it did not have; the cut warned and reported."""
+    sc, new, _ = bags
+    register = Register(sc.crossings)
+    clean = localize_bag(new, register)
+    data = new.read_bytes()
+    cut = tmp_path / 'cut.mcap'
+    for at in np.linspace(len(data) * 0.2, len(data) - 200, 8).astype(int).tolist():
+        cut.write_bytes(data[:at])
+        damage = []
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter('always')
+            got = list(iter_bag_passages(cut, register, damage=damage))
+        if not damage:      # cut inside the summary: the data section is whole, nothing lost or warned
+            assert not caught and len(got) == len(clean) and all(map(same, clean, got)), at
+        assert bool(damage) == any(issubclass(w.category, TruncatedBagWarning) for w in caught), at
+        for b in got:
+            assert b.flags or any(same(a, b) for a in clean), (at, b.crossing_id, b.channel_name)
