@@ -184,3 +184,39 @@ def test_an_index_that_disagrees_with_its_chunk_is_an_error_not_misplaced_sample
                 m.cdr.cdr()
         else:
             assert bytes(m.cdr.cdr()) == next(b for t, lt, b in eager if lt == m.log_time_ns)
+
+
+def test_a_split_run_with_a_sequence_reset_and_a_channel_set_change_reads_the_same_everywhere(tmp_path):
+    """A directory bag split by duration, its ABA restarting (sequence and sample index back to 0)
+    and going from 8 to 4 channels: the deferred headers are the blocks' own, and mcap and
+    rosbags read the same messages as both of our modes."""
+    from aba_acquisition.bag.block_index import block_header
+    from aba_acquisition.channels import Block
+    path = tmp_path / 'run'
+    with bag.BagWriter(path, bag.run_metadata(coach='c', run_id='r'), split_duration_s=0.25,
+                       block_chunk_size=150_000) as writer:
+        for i in range(10):
+            b = make_block(i)
+            if i >= 5:      # a restart with half the channels
+                b = Block(i - 5, (i - 5) * 3200, b.sample_rate_hz, b.stamp_ns, b.channels[:4], b.data[:4])
+            t = T0 + i * BLOCK_NS
+            writer.write('aba/raw', 'aba_msgs/msg/AbaBlock', block_to_msg(b), t)
+            writer.write('tacho', 'aba_msgs/msg/Tacho', tacho(i), t + 1)
+    files = bag.bag_files(path)
+    assert len(files) > 1
+    with warnings.catch_warnings():
+        warnings.simplefilter('error')
+        eager = list(bag.read_messages(path))
+        lazy = list(bag.read_messages(path, deferred=True))
+    assert [(m.topic, m.log_time_ns) for m in lazy] == [(m.topic, m.log_time_ns) for m in eager]
+    deferred = [m for m in lazy if isinstance(m.cdr, DeferredBlock)]
+    assert len(deferred) >= 5
+    by_time = {m.log_time_ns: m.cdr for m in eager}
+    for m in deferred:
+        assert m.cdr.header == block_header(by_time[m.log_time_ns], m.log_time_ns)
+        assert bytes(m.cdr.cdr()) == bytes(by_time[m.log_time_ns])
+    ours = sorted((m.topic, m.log_time_ns, bytes(m.cdr)) for m in eager)
+    mcap_all = sorted(x for f in files for x in _independent(f)[0])
+    with AnyReader([path], default_typestore=bag.typestore()) as r:
+        rosbags = sorted((c.topic, t, bytes(raw)) for c, t, raw in r.messages())
+    assert ours == mcap_all == rosbags and len(ours) == 20
