@@ -32,16 +32,22 @@ def indexes(path):
     return sorted((i.chunk_offset, i) for i in found)
 
 
-def test_independent_readers_see_the_same_topics_and_messages(run):
-    ours = sorted((m.topic, m.log_time_ns, bytes(m.cdr)) for m in bag.read_messages(run))
-    with open(run, 'rb') as f:
+def independent(path):
+    """(topic, log time, bytes) of every message as mcap and as rosbags read them, each sorted."""
+    with open(path, 'rb') as f:
         reader = make_reader(f)
         channels = reader.get_summary().channels
         theirs = sorted((channels[m.channel_id].topic, m.log_time, bytes(m.data))
                         for _, _, m in reader.iter_messages(log_time_order=False))
-    with AnyReader([run], default_typestore=bag.typestore()) as r:
+    with AnyReader([path], default_typestore=bag.typestore()) as r:
         rosbags = sorted((c.topic, t, bytes(raw)) for c, t, raw in r.messages())
-        assert {c.topic for c in r.connections} == {'/aba/raw', '/tacho', '/gps/fix'}
+    return theirs, rosbags
+
+
+def test_independent_readers_see_the_same_topics_and_messages(run):
+    ours = sorted((m.topic, m.log_time_ns, bytes(m.cdr)) for m in bag.read_messages(run))
+    theirs, rosbags = independent(run)
+    assert {t for t, _, _ in rosbags} == {'/aba/raw', '/tacho', '/gps/fix'}
     assert ours == theirs == rosbags and len(ours) == 3 * N_BLOCKS
     info = bag.bag_info(run)
     assert set(info.metadata) == {'aba_run'} and info.topics['/aba/raw'].count == N_BLOCKS

@@ -17,6 +17,7 @@ from aba_acquisition import bag
 from aba_acquisition.bag.block_index import DeferredBlock
 from aba_acquisition.msg_conv import block_to_msg
 from test_bag import BLOCK_NS, T0, make_block, tacho
+from test_bag_blocks import independent
 
 N_BLOCKS = 9
 
@@ -129,18 +130,6 @@ def test_a_byte_flipped_anywhere_garbles_nothing_and_what_is_lost_is_reported(ru
                 assert d.messages >= len(full) - len(got), (at, d.messages, len(full) - len(got))
 
 
-def _independent(path):
-    """(topic, log time, bytes) of every message as mcap and rosbags read them, sorted."""
-    with open(path, 'rb') as f:
-        reader = make_reader(f)
-        channels = reader.get_summary().channels
-        theirs = sorted((channels[m.channel_id].topic, m.log_time, bytes(m.data))
-                        for _, _, m in reader.iter_messages(log_time_order=False))
-    with AnyReader([path], default_typestore=bag.typestore()) as r:
-        rosbags = sorted((c.topic, t, bytes(raw)) for c, t, raw in r.messages())
-    return theirs, rosbags
-
-
 @pytest.mark.parametrize('compression', ['none', 'lz4', 'zstd'])
 @pytest.mark.parametrize('block_chunk_size', [1, 64 << 20])
 @pytest.mark.parametrize('topics', ['both', 'aba only', 'no aba'])
@@ -153,7 +142,7 @@ def test_every_writer_option_reads_the_same_in_every_reader(tmp_path, compressio
         lazy, _, _ = _read(path, True)
     assert lazy == eager
     assert [lt for _, lt, _ in eager] == sorted(lt for _, lt, _ in eager)
-    theirs, rosbags = _independent(path)
+    theirs, rosbags = independent(path)
     assert sorted(eager) == theirs == rosbags
     assert len(eager) == 5 * ((topics != 'no aba') + (topics != 'aba only'))
 
@@ -175,7 +164,7 @@ def test_an_index_that_disagrees_with_its_chunk_is_an_error_not_misplaced_sample
     path = _write(tmp_path / 'run.mcap')
     monkeypatch.undo()
     eager, _, _ = _read(path, False)
-    assert eager == sorted(_independent(path)[0], key=lambda m: m[1])
+    assert eager == sorted(independent(path)[0], key=lambda m: m[1])
     lazy = [m for m in bag.read_messages(path, deferred=True) if isinstance(m.cdr, DeferredBlock)]
     assert len(lazy) == N_BLOCKS
     for m in lazy:
@@ -216,7 +205,7 @@ def test_a_split_run_with_a_sequence_reset_and_a_channel_set_change_reads_the_sa
         assert m.cdr.header == block_header(by_time[m.log_time_ns], m.log_time_ns)
         assert bytes(m.cdr.cdr()) == bytes(by_time[m.log_time_ns])
     ours = sorted((m.topic, m.log_time_ns, bytes(m.cdr)) for m in eager)
-    mcap_all = sorted(x for f in files for x in _independent(f)[0])
+    mcap_all = sorted(x for f in files for x in independent(f)[0])
     with AnyReader([path], default_typestore=bag.typestore()) as r:
         rosbags = sorted((c.topic, t, bytes(raw)) for c, t, raw in r.messages())
     assert ours == mcap_all == rosbags and len(ours) == 20
