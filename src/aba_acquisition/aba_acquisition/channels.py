@@ -57,6 +57,11 @@ def channels_from_lists(names: Sequence[str], axles: Sequence[int], sides: Seque
                  for n, a, s, x, o, r in zip(names, axles, sides, axes, offsets_from_gps_m, ranges_mps2))
 
 
+class SamplesUnavailable(ValueError):
+    """A block whose header is known but whose samples cannot be read any more (e.g. its bag chunk
+    fails to decode when a window first needs it): a consumer counts its samples as missing."""
+
+
 @dataclass
 class Block:
     """All channels over one block of samples; `data` is (n_channels, n_samples) float32 in m/s^2."""

@@ -14,6 +14,7 @@ from mcap.records import Chunk, Message
 from rosbags.highlevel import AnyReader
 
 from aba_acquisition import bag
+from aba_acquisition.bag import CorruptBagWarning
 from aba_acquisition.bag.block_index import DeferredBlock
 from aba_acquisition.msg_conv import block_to_msg
 from test_bag import BLOCK_NS, T0, make_block, tacho
@@ -167,12 +168,14 @@ def test_an_index_that_disagrees_with_its_chunk_is_an_error_not_misplaced_sample
     assert eager == sorted(independent(path)[0], key=lambda m: m[1])
     lazy = [m for m in bag.read_messages(path, deferred=True) if isinstance(m.cdr, DeferredBlock)]
     assert len(lazy) == N_BLOCKS
-    for m in lazy:
-        if (m.log_time_ns - T0) // BLOCK_NS in (3, 4, 5):
-            with pytest.raises(ChunkDecodeError):      # the chunk of blocks 3-5
-                m.cdr.cdr()
-        else:
-            assert bytes(m.cdr.cdr()) == next(b for t, lt, b in eager if lt == m.log_time_ns)
+    with pytest.warns(CorruptBagWarning, match='count as missing samples') as warned:
+        for m in lazy:
+            if (m.log_time_ns - T0) // BLOCK_NS in (3, 4, 5):
+                with pytest.raises(ChunkDecodeError):      # the chunk of blocks 3-5, on every access
+                    m.cdr.cdr()
+            else:
+                assert bytes(m.cdr.cdr()) == next(b for t, lt, b in eager if lt == m.log_time_ns)
+    assert len(warned) == 1                                 # warned once, for its one chunk
 
 
 def test_a_split_run_with_a_sequence_reset_and_a_channel_set_change_reads_the_same_everywhere(tmp_path):

@@ -20,7 +20,7 @@ from typing import Callable
 
 import numpy as np
 
-from aba_acquisition.channels import Block, ChannelInfo
+from aba_acquisition.channels import Block, ChannelInfo, SamplesUnavailable
 
 
 @dataclass
@@ -192,7 +192,11 @@ class AbaRing:
             ch = self._channel_row(b.channels, channel_name)
             if ch < 0:
                 continue
-            data[lo - start_index:hi - start_index] = b.data[ch, lo - b.first_sample_index:hi - b.first_sample_index]
+            try:
+                samples = b.data
+            except SamplesUnavailable:      # header known, samples lost: counted missing (flagged)
+                continue
+            data[lo - start_index:hi - start_index] = samples[ch, lo - b.first_sample_index:hi - b.first_sample_index]
             have[lo - start_index:hi - start_index] = True
             clipped = clipped or bool(b.clipped[ch])
         return Cut(data=data, missing=int(n - have.sum()), clipped=clipped)

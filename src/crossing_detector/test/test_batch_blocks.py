@@ -124,3 +124,29 @@ def test_a_bag_cut_anywhere_reports_no_healthy_passage_it_could_not_read_whole(b
         assert bool(damage) == any(issubclass(w.category, TruncatedBagWarning) for w in caught), at
         for b in got:
             assert b.flags or any(same(a, b) for a in clean), (at, b.crossing_id, b.channel_name)
+
+
+def test_a_chunk_whose_blocks_are_not_its_index_ones_flags_the_windows_and_stops_nothing(bags, tmp_path, monkeypatch):
+    """A writer bug that indexes every block with a sequence its message does not carry: the chunk
+    passes its CRC, so the lie is found only when a window first needs the chunk. The run goes on:
+    the chunk warns once, its blocks' samples count as missing, and every window that needed them is
+    flagged `missing_samples` (never assessed healthy); nothing is raised."""
+    from aba_acquisition.bag import writer as writer_module
+    from aba_acquisition.bag.block_index import block_header
+    sc, new, _ = bags
+
+    def lying(cdr, log_time_ns):
+        h = block_header(cdr, log_time_ns)
+        return h._replace(sequence=h.sequence + 1)
+
+    monkeypatch.setattr(writer_module, 'block_header', lying)
+    bad = write_run_bag(sc, tmp_path / 'lying.mcap', 'zstd')
+    monkeypatch.undo()
+    register = Register(sc.crossings)
+    clean = localize_bag(new, register, LocalizerConfig(run_id='r'))
+    with pytest.warns(CorruptBagWarning, match='count as missing samples'):
+        got = localize_bag(bad, register, LocalizerConfig(run_id='r'))
+    assert len(got) == len(clean) == 4
+    for a, b in zip(clean, got):
+        assert (a.crossing_id, a.channel_name, a.wheel) == (b.crossing_id, b.channel_name, b.wheel)
+        assert 'missing_samples' in b.flags and 'missing_samples' not in a.flags

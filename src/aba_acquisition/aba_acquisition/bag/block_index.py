@@ -26,12 +26,14 @@ import functools
 import json
 import os
 import struct
+import warnings
 import zlib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, NamedTuple, Sequence
 
-from .types import decode
+from ..channels import SamplesUnavailable
+from .types import CorruptBagWarning, decode
 
 BLOCK_INDEX_NAME = 'aba_block_index'
 BLOCK_TYPE = 'aba_msgs/msg/AbaBlock'
@@ -118,9 +120,10 @@ def _clipped(mask: int, n_ch: int) -> tuple[bool, ...]:
     return tuple(bool(mask >> i & 1) for i in range(n_ch))
 
 
-class ChunkDecodeError(ValueError):
+class ChunkDecodeError(SamplesUnavailable):
     """A deferred chunk passed its CRC but its messages are not the ones its index lists (their
-    count, log times, stamps, sequences, first samples, rates or sample counts differ)."""
+    count, log times, stamps, sequences, first samples, rates or sample counts differ), or it cannot
+    be read from its file any more; warned once (`CorruptBagWarning`), raised on every access."""
 
 
 class DeferredChunk:
@@ -137,24 +140,40 @@ class DeferredChunk:
         self.headers = headers
         self._walk = walk
         self._data: list | None = None
+        self._error: ChunkDecodeError | None = None
 
     def messages(self) -> list:
-        """The message data of the chunk, in index order (ChunkDecodeError: not the indexed ones)."""
+        """The message data of the chunk, in index order (ChunkDecodeError: not the indexed ones,
+        or the file cannot be read; the first failure warns, every later call raises it again)."""
+        if self._error is not None:
+            raise self._error
         if self._data is None:
+            try:
+                self._data = self._read()
+            except ChunkDecodeError as exc:
+                self._error = exc
+                warnings.warn(f'{exc}: its {len(self.headers)} blocks count as missing samples',
+                              CorruptBagWarning, stacklevel=2)
+                raise
+        return self._data
+
+    def _read(self) -> list:
+        try:
             fd = os.open(self.path, os.O_RDONLY)
             try:
                 raw = os.pread(fd, self.length, self.offset)
             finally:
                 os.close(fd)
-            DeferredChunk.decompressions += 1
-            records = self._walk(memoryview(raw)[9:]) if len(raw) == self.length else None
-            found = [r for r in records or () if hasattr(r, 'log_time')]
-            if records is None or len(found) != len(self.headers) or \
-                    not all(_agrees(h, r.log_time, r.data) for h, r in zip(self.headers, found)):
-                raise ChunkDecodeError(f'{self.path}: the ABA chunk at byte {self.offset} passed its CRC but does '
-                                       f'not hold the blocks its index record lists')
-            self._data = [r.data for r in found]
-        return self._data
+        except OSError as exc:
+            raise ChunkDecodeError(f'{self.path}: the ABA chunk at byte {self.offset} cannot be read ({exc})') from exc
+        DeferredChunk.decompressions += 1
+        records = self._walk(memoryview(raw)[9:]) if len(raw) == self.length else None
+        found = [r for r in records or () if hasattr(r, 'log_time')]
+        if records is None or len(found) != len(self.headers) or \
+                not all(_agrees(h, r.log_time, r.data) for h, r in zip(self.headers, found)):
+            raise ChunkDecodeError(f'{self.path}: the ABA chunk at byte {self.offset} passed its CRC but does '
+                                   f'not hold the blocks its index record lists')
+        return [r.data for r in found]
 
 
 _STAMP = struct.Struct('<iI')
