@@ -231,6 +231,7 @@ def parse_args(argv: list[str]) -> tuple[dict[str, Any], list[str]]:
     ap.add_argument('--topics', nargs='+', help='topics to record (default: all the suite\'s topics)')
     ap.add_argument('--compression', choices=sorted(bag.COMPRESSIONS))
     ap.add_argument('--chunk-size-kb', type=int)
+    ap.add_argument('--block-chunk-size-kb', type=int)
     ap.add_argument('--split-size-mb', type=float)
     ap.add_argument('--split-duration-s', type=float)
     ap.add_argument('--min-free-disk-mb', type=float)

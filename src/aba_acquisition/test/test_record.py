@@ -182,3 +182,13 @@ def test_bad_options_fail_clearly(tmp_path):
     r = subprocess.run(['aba-record', '-o', str(tmp_path / 'x'), '--params-file', str(params)],
                        capture_output=True, text=True, timeout=30)
     assert r.returncode == 2 and 'split_size_mb' in r.stderr
+
+
+def test_command_line_options_become_parameter_overrides_and_ros_args_pass_through():
+    """Every option given (and only those) overrides its parameter of the same name; --params-file
+    and --ros-args go to the node."""
+    from aba_acquisition.record_node import parse_args
+    overrides, ros_args = parse_args(['-o', 'run', '--block-chunk-size-kb', '64', '--chunk-size-kb', '512',
+                                      '--params-file', 'p.yaml', '--ros-args', '-p', 'coach:=c1'])
+    assert overrides == {'output': 'run', 'block_chunk_size_kb': 64, 'chunk_size_kb': 512}
+    assert ros_args == ['--ros-args', '-p', 'coach:=c1', '--params-file', 'p.yaml']
