@@ -3,16 +3,21 @@ the batch input path gives the passages of the per-message path; SQLite with 1 a
 a real PostgreSQL server (started here) with 2 workers give the same wheel and crossing histories
 (verdicts per run, states over runs); reprocessing adds nothing; a bag that is not one, a damaged
 bag, a register that does not match and unreachable services are reported per run or as one-line
-errors while the rest of the archive is processed; `diff` lists what a version changed."""
+errors while the rest of the archive is processed; `diff` lists what a version changed. The
+archive mixes the bag layouts: short-2.mcap is rewritten as the recorder wrote bags before ABA
+blocks had chunks of their own."""
 import re
 import shutil
 import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / 'src' / 'crossing_detector' / 'test'))
+from sim_bag import write_old_layout  # noqa: E402  (the detector tests' old-layout writer)
 SCENARIO = ROOT / 'src' / 'crossing_sim_bridge' / 'config' / 'scenario_short.yaml'
 CALIBRATION = ROOT / 'bags' / 'sample_short_calibration.yaml'
 RUNS = 3
@@ -20,7 +25,7 @@ RUNS = 3
 
 @pytest.fixture(scope='module')
 def archive(tmp_path_factory):
-    """coachA/short-1 (rosbag2 dir), coachA/short-2.mcap, coachB/short-3 and the register."""
+    """coachA/short-1 (rosbag2 dir), coachA/short-2.mcap (old layout), coachB/short-3 and the register."""
     tmp = tmp_path_factory.mktemp('fleet')
     bags = []
     for i in range(1, RUNS + 1):
@@ -31,8 +36,25 @@ def archive(tmp_path_factory):
         bag.parent.mkdir(parents=True, exist_ok=True)
         subprocess.run(['crossing-sim', 'route', str(scenario), '--bag', str(bag), '--register', str(tmp / 'reg.csv'),
                         '--cache-dir', str(tmp / 'cache')], check=True, capture_output=True, timeout=600)
+        if i == 2:
+            write_old_layout(bag, bag.with_suffix('.old'))
+            bag.with_suffix('.old').replace(bag)
         bags.append(bag)
     return tmp, bags
+
+
+def test_the_archive_mixes_both_bag_layouts(archive):
+    """What the agreement tests below run over: short-2 without ABA index records (older bags),
+    the others with them."""
+    from mcap.reader import make_reader
+    from aba_acquisition.bag.block_index import BLOCK_INDEX_NAME
+    _, bags = archive
+
+    def indexed(bag):
+        files = [bag] if bag.suffix == '.mcap' else sorted(bag.glob('*.mcap'))
+        with open(files[0], 'rb') as f:
+            return any(m.name == BLOCK_INDEX_NAME for m in make_reader(f).iter_metadata())
+    assert [indexed(b) for b in bags] == [True, False, True]
 
 
 def fleet(*args, timeout=600):
