@@ -28,7 +28,7 @@ from typing import Iterable, Iterator, Mapping
 import numpy as np
 
 from aba_acquisition.bag import decode, normalize_topic, read_messages
-from aba_acquisition.bag.block_index import DeferredBlock
+from aba_acquisition.bag.block_index import FIXED, STAMP, DeferredBlock, fixed_at
 from aba_acquisition.channels import Block, ChannelInfo
 from aba_acquisition.msg_conv import block_from_msg
 
@@ -183,9 +183,6 @@ class _AbaTemplate:
         self.key = b''.join(self.cut(self.cdr))
 
 
-_ABA_FIXED = struct.Struct('<QQdI')
-
-
 class AbaDecoder:
     """AbaBlock CDR -> `LazyBlock` when the message has the layout of the previous full decode
     (same length, frame id and channel descriptions), else a full rosbags decode."""
@@ -196,9 +193,9 @@ class AbaDecoder:
     def __call__(self, cdr: bytes) -> Block:
         t = self._t
         if t is not None and len(cdr) == t.length and b''.join(t.cut(cdr)) == t.key:
-            seq, first, fs, n = _ABA_FIXED.unpack_from(cdr, t.fixed_at)
+            seq, first, fs, n = FIXED.unpack_from(cdr, t.fixed_at)
             if n == t.block.n_samples:
-                sec, nsec = struct.unpack_from('<iI', cdr, CDR_HEADER)
+                sec, nsec = STAMP.unpack_from(cdr, CDR_HEADER)
                 n_ch = len(t.block.channels)
                 clipped = np.frombuffer(cdr, dtype=bool, count=n_ch, offset=len(cdr) - n_ch).copy()
                 return LazyBlock(t.block.channels, n, (seq, first, fs, sec * 1_000_000_000 + nsec), clipped,
@@ -212,23 +209,21 @@ class AbaDecoder:
         """The layout of `cdr` (None if it is not the plain layout of `block`): where the fixed
         fields and the samples are, and which bytes carry the frame id and the channel
         descriptions (CDR padding bytes are not compared: serializers leave them undefined)."""
-        frame_len = struct.unpack_from('<I', cdr, CDR_HEADER + 8)[0]
-        pos = 12 + frame_len
-        pos += -pos % 8
-        fixed_at = CDR_HEADER + pos
         n_ch, n = block.data.shape
-        data_at = len(cdr) - n_ch - 4 - 4 * n_ch * n
+        data_at = _samples_at(cdr, n_ch, n)
+        if data_at < 0:
+            return None
+        frame_len = struct.unpack_from('<I', cdr, CDR_HEADER + 8)[0]
+        at = fixed_at(cdr)
         try:
             ranges = [(CDR_HEADER + 8, CDR_HEADER + 12 + frame_len)] + _channel_ranges(
-                cdr, fixed_at + _ABA_FIXED.size - CDR_HEADER, n_ch)
+                cdr, at + FIXED.size - CDR_HEADER, n_ch)
         except struct.error:
             return None
-        if cdr[1] != 1 or data_at <= fixed_at or ranges[-1][1] > data_at or \
-                struct.unpack_from('<I', cdr, data_at - 4)[0] != n_ch * n or \
-                _ABA_FIXED.unpack_from(cdr, fixed_at)[3] != n or \
+        if data_at <= at or ranges[-1][1] > data_at or FIXED.unpack_from(cdr, at)[3] != n or \
                 not np.array_equal(np.frombuffer(cdr, '<f4', n_ch * n, data_at).reshape(n_ch, n), block.data):
             return None
-        return _AbaTemplate(block, len(cdr), fixed_at, _merged(ranges), data_at, cdr)
+        return _AbaTemplate(block, len(cdr), at, _merged(ranges), data_at, cdr)
 
 
 def _samples_at(cdr: bytes | memoryview, n_ch: int, n: int) -> int:

@@ -176,8 +176,15 @@ class DeferredChunk:
         return [r.data for r in found]
 
 
-_STAMP = struct.Struct('<iI')
-_FIXED = struct.Struct('<QQdI')      # sequence, first_sample_index, sample_rate_hz, samples_per_channel
+STAMP = struct.Struct('<iI')         # header.stamp sec, nanosec, right after the 4-byte CDR header
+FIXED = struct.Struct('<QQdI')       # sequence, first_sample_index, sample_rate_hz, samples_per_channel
+
+
+def fixed_at(cdr: bytes | memoryview) -> int:
+    """Offset of the `FIXED` fields in a little-endian AbaBlock CDR message: after the encapsulation
+    header (4 bytes), the stamp (8) and the frame id string (4 + its length), aligned to 8 in the body."""
+    pos = 12 + _U32.unpack_from(cdr, 12)[0]
+    return 4 + pos + -pos % 8
 
 
 def _agrees(h: BlockHeader, log_time_ns: int, cdr: memoryview) -> bool:
@@ -187,9 +194,8 @@ def _agrees(h: BlockHeader, log_time_ns: int, cdr: memoryview) -> bool:
     try:
         if cdr[1] != 1:
             return block_header(cdr, log_time_ns)[:6] == h[:6]
-        sec, nsec = _STAMP.unpack_from(cdr, 4)
-        pos = 12 + _U32.unpack_from(cdr, 12)[0]
-        fixed = _FIXED.unpack_from(cdr, 4 + pos + -pos % 8)
+        sec, nsec = STAMP.unpack_from(cdr, 4)
+        fixed = FIXED.unpack_from(cdr, fixed_at(cdr))
     except (struct.error, IndexError, ValueError):
         return False
     return log_time_ns == h.log_time_ns and sec * 1_000_000_000 + nsec == h.stamp_ns and \
