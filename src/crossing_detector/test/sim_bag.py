@@ -4,9 +4,10 @@ from crossing_detector.localizer_input import TOPICS
 from crossing_detector.localizer_sim import T0_NS, to_message
 
 
-def write_run_bag(sc, path, compression: str = 'zstd', kinds=('aba', 'tacho', 'fix', 'vel')):
-    """Every event of `sc` of the given input kinds, logged at its stamp (not before the run start)."""
-    with BagWriter(path, compression=compression) as w:
+def write_run_bag(sc, path, compression: str = 'zstd', kinds=('aba', 'tacho', 'fix', 'vel'), **writer_options):
+    """Every event of `sc` of the given input kinds, logged at its stamp (not before the run start);
+    `writer_options` go to `BagWriter` (e.g. `split_size_bytes` for a directory bag)."""
+    with BagWriter(path, compression=compression, **writer_options) as w:
         for ev in sc.events():
             kind, msg = to_message(ev)
             if kind in kinds:
