@@ -55,6 +55,9 @@ PARAMS = (
     Param('block_chunk_size_kb', 256, 'uncompressed size of the ABA blocks\' chunks of their own, each with an index '
           'record of its blocks\' headers (smaller: less decompressed per crossing window, more records) [kB]',
           positive, '> 0'),
+    Param('block_compression', 'none', 'compression of the ABA blocks\' chunks (none: float samples shrink by '
+          'only ~8 % with zstd, and the batch path decompresses a crossing window\'s chunks at ~0.75 GB/s)',
+          one_of(*bag.COMPRESSIONS), 'zstd, lz4 or none'),
     Param('flush_interval_s', 2.0, 'a span older than this is written even if not full [s]', positive, '> 0'),
     Param('split_size_mb', 0.0, 'start a new file above this size, 0 = never [MB]', non_negative, '>= 0'),
     Param('split_duration_s', 0.0, 'start a new file after this log time span, 0 = never [s]',
@@ -113,6 +116,7 @@ class RecorderNode(Node):
         self.run_id = metadata['run_id']
         writer = bag.BagWriter(output, metadata, reserve_bytes=RESERVE_BYTES, compression=p['compression'],
                                chunk_size=p['chunk_size_kb'] * 1024, block_chunk_size=p['block_chunk_size_kb'] * 1024,
+                               block_compression=p['block_compression'],
                                flush_interval_s=p['flush_interval_s'],
                                split_size_bytes=int(p['split_size_mb'] * 1e6) or None,
                                split_duration_s=p['split_duration_s'] or None)
@@ -232,6 +236,7 @@ def parse_args(argv: list[str]) -> tuple[dict[str, Any], list[str]]:
     ap.add_argument('--compression', choices=sorted(bag.COMPRESSIONS))
     ap.add_argument('--chunk-size-kb', type=int)
     ap.add_argument('--block-chunk-size-kb', type=int)
+    ap.add_argument('--block-compression', choices=sorted(bag.COMPRESSIONS))
     ap.add_argument('--split-size-mb', type=float)
     ap.add_argument('--split-duration-s', type=float)
     ap.add_argument('--min-free-disk-mb', type=float)

@@ -1,6 +1,7 @@
 """ABA blocks in chunks of their own with an index record (`bag.block_index`): what independent
 readers see, the headers without decompressing, damage, truncation, and the order messages come in."""
 import struct
+import warnings
 
 import numpy as np
 import pytest
@@ -8,7 +9,8 @@ from mcap.reader import make_reader
 from rosbags.highlevel import AnyReader
 
 from aba_acquisition import bag
-from aba_acquisition.bag.block_index import BLOCK_INDEX_NAME, DeferredBlock, DeferredChunk, parse_index
+from aba_acquisition.bag.block_index import (BLOCK_INDEX_NAME, ChunkDecodeError, DeferredBlock, DeferredChunk,
+                                             parse_index)
 from aba_acquisition.cli_play import paced
 from aba_acquisition.msg_conv import block_from_msg, block_to_msg
 from test_bag import make_block, write_run
@@ -88,22 +90,41 @@ def test_deferred_reading_decompresses_only_the_chunks_asked_for(run):
     assert DeferredChunk.decompressions == N_BLOCKS // 3
 
 
-def test_a_damaged_aba_chunk_is_skipped_and_counted_without_decompressing(run, tmp_path):
+def test_a_damaged_aba_chunk_is_counted_when_read_and_never_decompressed(run, tmp_path):
+    """Eager reading skips a damaged ABA chunk while scanning; deferred reading does not look at it
+    until a block's samples are asked for: then every block of that chunk raises `ChunkDecodeError`
+    (warned once), the chunk is counted in the `FileDamage` given to `read_messages`, and it is
+    never decompressed; the other chunks' blocks are intact."""
     offset, index = indexes(run)[2]
     data = bytearray(run.read_bytes())
-    data[offset + 9 + 80] ^= 0xFF                     # inside the compressed records
+    data[offset + 9 + 80] ^= 0xFF                     # inside the chunk's records
     bad = tmp_path / 'bad.mcap'
     bad.write_bytes(bytes(data))
-    for deferred in (True, False):
-        DeferredChunk.decompressions = 0
-        damage = []
-        with pytest.warns(bag.CorruptBagWarning):
-            got = list(bag.read_messages(bad, damage=damage, deferred=deferred))
-        assert DeferredChunk.decompressions == 0
-        assert damage[0].chunks == 1 and damage[0].messages == len(index.headers) == 3 and damage[0].messages_known
-        lost = {h.log_time_ns for h in index.headers}
-        assert [m.log_time_ns for m in got if m.topic == '/aba/raw'] == \
-               [m.log_time_ns for m in bag.read_messages(run, ['aba/raw']) if m.log_time_ns not in lost]
+    full = {m.log_time_ns: bytes(m.cdr) for m in bag.read_messages(run, ['aba/raw'])}
+    lost = {h.log_time_ns for h in index.headers}
+
+    damage = []
+    with pytest.warns(bag.CorruptBagWarning):
+        got = list(bag.read_messages(bad, damage=damage))
+    assert damage[0].chunks == 1 and damage[0].messages == len(index.headers) == 3 and damage[0].messages_known
+    assert [m.log_time_ns for m in got if m.topic == '/aba/raw'] == sorted(set(full) - lost)
+
+    DeferredChunk.decompressions = 0
+    damage = []
+    with warnings.catch_warnings():
+        warnings.simplefilter('error')                # nothing read yet: nothing known to be lost
+        blocks = [m for m in bag.read_messages(bad, damage=damage, deferred=True) if isinstance(m.cdr, DeferredBlock)]
+    assert damage == [] and [m.log_time_ns for m in blocks] == sorted(full)
+    with pytest.warns(bag.CorruptBagWarning, match='damaged') as warned:
+        for m in blocks:
+            if m.log_time_ns in lost:
+                with pytest.raises(ChunkDecodeError):
+                    m.cdr.cdr()
+            else:
+                assert bytes(m.cdr.cdr()) == full[m.log_time_ns]
+    assert len(warned) == 1 and DeferredChunk.decompressions == N_BLOCKS // 3 - 1
+    assert len(damage) == 1 and damage[0].chunks == 1 and damage[0].offsets == [offset]
+    assert damage[0].messages == 3 and damage[0].messages_known
 
 
 def test_a_damaged_index_record_is_not_used_and_its_chunk_read_as_it_is(run, tmp_path):

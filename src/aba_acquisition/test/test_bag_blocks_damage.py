@@ -15,7 +15,7 @@ from rosbags.highlevel import AnyReader
 
 from aba_acquisition import bag
 from aba_acquisition.bag import CorruptBagWarning
-from aba_acquisition.bag.block_index import DeferredBlock
+from aba_acquisition.bag.block_index import ChunkDecodeError, DeferredBlock
 from aba_acquisition.msg_conv import block_to_msg
 from test_bag import BLOCK_NS, T0, make_block, tacho
 from test_bag_blocks import independent
@@ -53,12 +53,17 @@ def _records(data: bytes):
 
 
 def _read(path, deferred):
-    """(topic, log time, bytes) of every message, the damage reported, the warnings' categories."""
+    """(topic, log time, bytes) of every message whose bytes can be read, the damage reported, the
+    warnings' categories."""
     damage = []
+    got = []
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter('always')
-        got = [(m.topic, m.log_time_ns, bytes(m.cdr.cdr() if isinstance(m.cdr, DeferredBlock) else m.cdr))
-               for m in bag.read_messages(path, damage=damage, deferred=deferred)]
+        for m in bag.read_messages(path, damage=damage, deferred=deferred):
+            try:
+                got.append((m.topic, m.log_time_ns, bytes(m.cdr.cdr() if isinstance(m.cdr, DeferredBlock) else m.cdr)))
+            except ChunkDecodeError:    # a damaged deferred chunk, found when read: its blocks lost (counted)
+                pass
     return got, damage, {w.category for w in caught}
 
 
@@ -132,11 +137,13 @@ def test_a_byte_flipped_anywhere_garbles_nothing_and_what_is_lost_is_reported(ru
 
 
 @pytest.mark.parametrize('compression', ['none', 'lz4', 'zstd'])
+@pytest.mark.parametrize('block_compression', ['none', 'lz4', 'zstd'])
 @pytest.mark.parametrize('block_chunk_size', [1, 64 << 20])
 @pytest.mark.parametrize('topics', ['both', 'aba only', 'no aba'])
-def test_every_writer_option_reads_the_same_in_every_reader(tmp_path, compression, block_chunk_size, topics):
+def test_every_writer_option_reads_the_same_in_every_reader(tmp_path, compression, block_compression,
+                                                            block_chunk_size, topics):
     path = _write(tmp_path / 'run.mcap', n_blocks=5, aba=topics != 'no aba', small=topics != 'aba only',
-                  compression=compression, block_chunk_size=block_chunk_size)
+                  compression=compression, block_chunk_size=block_chunk_size, block_compression=block_compression)
     with warnings.catch_warnings():
         warnings.simplefilter('error')          # an intact bag: not one warning
         eager, _, _ = _read(path, False)
@@ -146,6 +153,14 @@ def test_every_writer_option_reads_the_same_in_every_reader(tmp_path, compressio
     theirs, rosbags = independent(path)
     assert sorted(eager) == theirs == rosbags
     assert len(eager) == 5 * ((topics != 'no aba') + (topics != 'aba only'))
+    with open(path, 'rb') as f:       # each kind of chunk compressed as asked (MCAP names it per chunk)
+        summary = make_reader(f).get_summary()
+    aba_id = {c.topic: c.id for c in summary.channels.values()}.get('/aba/raw')
+    names = {'none': '', 'lz4': 'lz4', 'zstd': 'zstd'}
+    expected = {(True, names[block_compression])} if topics != 'no aba' else set()
+    if topics != 'aba only':
+        expected.add((False, names[compression]))
+    assert {(set(c.message_index_offsets) == {aba_id}, c.compression) for c in summary.chunk_indexes} == expected
 
 
 @pytest.mark.parametrize('field', ['sequence', 'first_sample_index', 'samples_per_channel', 'stamp_ns'])
@@ -155,7 +170,7 @@ def test_an_index_that_disagrees_with_its_chunk_is_an_error_not_misplaced_sample
     the samples by the index header, raises `ChunkDecodeError` when the chunk is decompressed
     instead of handing out samples under the wrong sequence or sample index."""
     from aba_acquisition.bag import writer as writer_module
-    from aba_acquisition.bag.block_index import ChunkDecodeError, block_header
+    from aba_acquisition.bag.block_index import block_header
 
     def wrong(cdr, log_time_ns):
         h = block_header(cdr, log_time_ns)

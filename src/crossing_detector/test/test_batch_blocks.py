@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from mcap.reader import make_reader
 
-from aba_acquisition.bag import CorruptBagWarning, TruncatedBagWarning
+from aba_acquisition.bag import CorruptBagWarning, TruncatedBagWarning, bag_info
 from aba_acquisition.bag.block_index import BLOCK_INDEX_NAME, DeferredChunk, parse_index
 from crossing_detector.batch import iter_bag_passages, localize_bag
 from crossing_detector.localizer import LocalizerConfig
@@ -101,6 +101,31 @@ def test_a_damaged_aba_chunk_flags_the_windows_it_cuts_into_and_is_counted(bags,
         else:       # (the gap moves the other passages' fused positions by a few mm: not compared exactly)
             assert 'missing_samples' not in b.flags and b.flags == a.flags
     assert hit >= 1
+
+
+def test_a_damaged_aba_chunk_no_window_needs_changes_nothing_and_verify_finds_it(bags, tmp_path):
+    """The batch path checks an ABA chunk's CRC only when a window opens it: a damaged chunk away
+    from every crossing is not read, so the passages are bit-identical and the run reports no damage;
+    `bag_info(verify=True)` (`bag info --verify`) reads every chunk and reports it."""
+    sc, new, _ = bags
+    register = Register(sc.crossings)
+    clean = localize_bag(new, register, LocalizerConfig(run_id='r'))
+    windows = [(min(h.first_sample_index for h in i.headers), max(h.first_sample_index + h.samples_per_channel
+                                                                   for h in i.headers)) for _, i in aba_chunks(new)]
+    far = [k for k, (lo, hi) in enumerate(windows)
+           if all(hi + 50_000 < p.first_sample_index or p.first_sample_index + p.aba.size + 50_000 < lo for p in clean)]
+    offset, _ = aba_chunks(new)[far[len(far) // 2]]
+    data = bytearray(new.read_bytes())
+    data[offset + 9 + 100] ^= 0x5A
+    bad = tmp_path / 'bad_far.mcap'
+    bad.write_bytes(bytes(data))
+    damage = []
+    with warnings.catch_warnings():
+        warnings.simplefilter('error')
+        got = list(iter_bag_passages(bad, register, LocalizerConfig(run_id='r'), damage=damage))
+    assert damage == [] and len(got) == len(clean) and all(same(a, b) for a, b in zip(clean, got))
+    verified = bag_info(bad, verify=True)
+    assert len(verified.damage) == 1 and verified.damage[0].offsets == [offset]
 
 
 

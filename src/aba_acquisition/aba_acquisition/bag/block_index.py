@@ -15,22 +15,26 @@ their own, written right after the chunk of the other messages of the same span,
 
 A metadata record, not a message: independent readers (mcap, rosbags, ros2 bag) list it among the
 file's metadata and read the same topics and messages as before. A reader of this package
-(`read_messages(deferred=True)`) takes every block's header from the record and decompresses the
-chunk only when a block's samples are asked for (`DeferredBlock.cdr`); the CRC of the compressed
-chunk is checked while scanning, so a damaged chunk is skipped and counted like any other damaged
-chunk (its blocks are missing: the localizer's ring sees the gap) without decompressing it.
+(`read_messages(deferred=True)`) takes every block's header from the record and reads the chunk
+only when a block's samples are asked for (`DeferredBlock.cdr`): then the CRC of the chunk record
+is checked, and a damaged chunk raises `ChunkDecodeError` (its blocks count as missing samples:
+the localizer flags the windows cutting into them) and is counted in the file's `FileDamage`. A
+damaged chunk no one asks for costs nothing and changes no result; `bag info --verify` checks
+every chunk.
 """
 from __future__ import annotations
 
 import functools
 import json
-import os
+import mmap
 import struct
 import warnings
 import zlib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, NamedTuple, Sequence
+
+from isal.isal_zlib import crc32
 
 from ..channels import SamplesUnavailable
 from .types import CorruptBagWarning, decode
@@ -121,30 +125,33 @@ def _clipped(mask: int, n_ch: int) -> tuple[bool, ...]:
 
 
 class ChunkDecodeError(SamplesUnavailable):
-    """A deferred chunk passed its CRC but its messages are not the ones its index lists (their
-    count, log times, stamps, sequences, first samples, rates or sample counts differ), or it cannot
-    be read from its file any more; warned once (`CorruptBagWarning`), raised on every access."""
+    """A deferred chunk does not match the CRC its index record gives, does not decompress, or its
+    messages are not the ones its index lists (their count, log times, stamps, sequences, first
+    samples, rates or sample counts differ); warned once (`CorruptBagWarning`), raised on every access."""
 
 
 class DeferredChunk:
-    """One indexed chunk of a file, decompressed on the first `messages()` call (and kept).
+    """One indexed chunk of a mapped file: its CRC checked and its records decompressed on the first
+    `messages()` call (and kept). `lost` is told of a chunk that fails then (the reader counts it
+    in its `FileDamage`).
 
     `decompressions` counts the decompressions of every deferred chunk of the process (tests and
     benchmarks check what a run decompressed)."""
 
     decompressions = 0
 
-    def __init__(self, path: Path, offset: int, length: int, headers: Sequence[BlockHeader],
-                 walk: Callable[[memoryview], list | None]) -> None:
-        self.path, self.offset, self.length = path, offset, length
+    def __init__(self, buf: mmap.mmap | bytes, path: Path, offset: int, length: int, chunk_crc32: int,
+                 headers: Sequence[BlockHeader], walk: Callable[[memoryview], list | None],
+                 lost: Callable[[DeferredChunk], None] | None = None) -> None:
+        self.buf, self.path, self.offset, self.length, self.chunk_crc32 = buf, path, offset, length, chunk_crc32
         self.headers = headers
-        self._walk = walk
+        self._walk, self._lost = walk, lost
         self._data: list | None = None
         self._error: ChunkDecodeError | None = None
 
     def messages(self) -> list:
-        """The message data of the chunk, in index order (ChunkDecodeError: not the indexed ones,
-        or the file cannot be read; the first failure warns, every later call raises it again)."""
+        """The message data of the chunk, in index order (ChunkDecodeError: damaged, or not the
+        indexed blocks; the first failure warns, every later call raises it again)."""
         if self._error is not None:
             raise self._error
         if self._data is None:
@@ -152,22 +159,20 @@ class DeferredChunk:
                 self._data = self._read()
             except ChunkDecodeError as exc:
                 self._error = exc
+                if self._lost is not None:
+                    self._lost(self)
                 warnings.warn(f'{exc}: its {len(self.headers)} blocks count as missing samples',
                               CorruptBagWarning, stacklevel=2)
                 raise
         return self._data
 
     def _read(self) -> list:
-        try:
-            fd = os.open(self.path, os.O_RDONLY)
-            try:
-                raw = os.pread(fd, self.length, self.offset)
-            finally:
-                os.close(fd)
-        except OSError as exc:
-            raise ChunkDecodeError(f'{self.path}: the ABA chunk at byte {self.offset} cannot be read ({exc})') from exc
+        record = memoryview(self.buf)[self.offset:self.offset + self.length]
+        if crc32(record) != self.chunk_crc32:
+            raise ChunkDecodeError(f'{self.path}: the ABA chunk at byte {self.offset} is damaged (its CRC does '
+                                   f'not match its index record)')
         DeferredChunk.decompressions += 1
-        records = self._walk(memoryview(raw)[9:]) if len(raw) == self.length else None
+        records = self._walk(record[9:])
         found = [r for r in records or () if hasattr(r, 'log_time')]
         if records is None or len(found) != len(self.headers) or \
                 not all(_agrees(h, r.log_time, r.data) for h, r in zip(self.headers, found)):

@@ -85,6 +85,12 @@ def _read_file(path: Path, wanted: set[str] | None, start_ns: int | None, end_ns
     """(first, last log time, messages) per chunk of one file (see `read_messages`)."""
     state = ScanState(path)
     assert state.damage is not None   # ScanState.__post_init__ sets it
+
+    def report() -> None:       # the file's damage into `damage`, once (also for a deferred chunk
+        if damage is not None and all(d is not state.damage for d in damage):     # found damaged later)
+            damage.append(state.damage)
+
+    state.report = report
     count = 0
     upgrades: dict[int, SchemaUpgrade | None] = {}       # by channel id
     failed: dict[int, TopicSchemaError] = {}              # unusable schema: the topic is skipped
@@ -141,8 +147,7 @@ def _read_file(path: Path, wanted: set[str] | None, start_ns: int | None, end_ns
     if state.damage.damaged or not state.data_complete:
         if state.damage.truncated_at is None and not state.data_complete:
             state.damage.truncated_at = state.end_offset
-        if damage is not None:
-            damage.append(state.damage)
+        report()
         _warn_damage(state, count)
 
 

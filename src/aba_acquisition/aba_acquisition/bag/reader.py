@@ -10,6 +10,7 @@ record (killed recording, cut copy) is read up to its last complete chunk (`Trun
 from __future__ import annotations
 
 import bisect
+import functools
 import io
 import mmap
 import os
@@ -19,7 +20,7 @@ import threading
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any, Callable, Iterator
 
 import lz4.frame
 import zstandard
@@ -131,6 +132,8 @@ class ScanState:
     summary_message_count: int | None = None                        # the summary's statistics, if any
     decoded: int = 0                                                # messages read from intact records
     damage: FileDamage | None = None
+    lost_late: int = 0                      # blocks of deferred chunks found damaged when first read
+    report: Callable[[], None] | None = None    # called when that happens (the damage may be new)
 
     def __post_init__(self) -> None:
         if self.damage is None:
@@ -154,8 +157,10 @@ def scan_groups(path: Path, state: ScanState, start_ns: int | None = None, end_n
                 views: bool = False, deferred: bool = False) -> Iterator[tuple[int, int, list[Message]]]:
     """`scan_file`'s messages chunk by chunk: (first log time, last log time, messages) of each
     chunk (or message record outside a chunk). `deferred`: an indexed ABA chunk (`block_index`)
-    whose compressed bytes match its index's CRC is not decompressed: its messages' data are
-    `DeferredBlock`s; one that does not match is skipped as damaged."""
+    is neither checked nor decompressed: its messages' data are `DeferredBlock`s, their times
+    and headers from the index record (its own CRC checked); the chunk's CRC is checked when a
+    block's samples are first asked for, a damaged one then counted in `state.damage`
+    (`_lost_late`). The file stays mapped while a deferred chunk refers to it."""
     size = path.stat().st_size
     has_summary = _load_summary(path, state)
     can_skip = (start_ns is not None or end_ns is not None) and has_summary
@@ -167,7 +172,9 @@ def scan_groups(path: Path, state: ScanState, start_ns: int | None = None, end_n
         if size <= 8 + 9:
             damage.truncated_at = 8 if size > 8 else None
             return
-        with mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ) as buf:
+        buf = mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ)
+        kept = False        # a deferred chunk refers to `buf`: it stays open until they are gone
+        try:
             pos = 8
             counting = False    # the message index records after a skipped chunk count its messages
             while pos + 9 <= size:
@@ -184,14 +191,11 @@ def scan_groups(path: Path, state: ScanState, start_ns: int | None = None, end_n
                         continue
                     index, index_end = _index_after(buf, pos, end, size, state) if deferred else (None, end)
                     if index is not None:
-                        with memoryview(buf)[pos:end] as chunk_bytes:
-                            intact = crc32(chunk_bytes) == index.chunk_crc32
-                        if not intact:
-                            _skip(damage, pos, end - pos, len(index.headers))
-                            state.end_offset = pos = end
-                            counting = False
-                            continue
-                        chunk = DeferredChunk(path, pos, end - pos, index.headers, _deferred_walk)
+                        chunk = DeferredChunk(buf, path, pos, end - pos, index.chunk_crc32, index.headers,
+                                              _deferred_walk, functools.partial(_lost_late, state))
+                        kept = True
+                        t0 = min(h.log_time_ns for h in index.headers)      # the index's (checked) times
+                        t1 = max(h.log_time_ns for h in index.headers)
                         records = [Message(channel_id=cid, sequence=0, log_time=h.log_time_ns,
                                            publish_time=h.log_time_ns, data=DeferredBlock(h, chunk, i))  # type: ignore[arg-type]  # the data when asked for
                                    for i, (h, cid) in enumerate(zip(index.headers, index.channel_ids))]
@@ -255,8 +259,21 @@ def scan_groups(path: Path, state: ScanState, start_ns: int | None = None, end_n
             else:
                 if pos < size:
                     damage.truncated_at = pos
+        finally:
+            if not kept:
+                buf.close()
     if damage.corrupt and state.summary_message_count is not None and not can_skip:
-        damage.messages, damage.messages_known = state.summary_message_count - state.decoded, True
+        damage.messages = state.summary_message_count - state.decoded + state.lost_late
+        damage.messages_known = True
+
+
+def _lost_late(state: ScanState, chunk: DeferredChunk) -> None:
+    """A deferred chunk found damaged when first read: counted like a chunk skipped while scanning."""
+    assert state.damage is not None   # ScanState.__post_init__ sets it
+    _skip(state.damage, chunk.offset, chunk.length, len(chunk.headers))
+    state.lost_late += len(chunk.headers)
+    if state.report is not None:
+        state.report()
 
 
 _INDEX_NAME = struct.pack('<I', len(BLOCK_INDEX_NAME)) + BLOCK_INDEX_NAME.encode()
@@ -283,13 +300,14 @@ def _index_after(buf: mmap.mmap, pos: int, end: int, size: int, state: ScanState
         index = parse_index(metadata_record(buf, q + 9, stop)[1])
     except ValueError:
         return None, end
-    if index is None or index.chunk_offset != pos or not set(index.channel_ids) <= state.channels.keys():
+    if index is None or index.chunk_offset != pos or not index.headers or \
+            not set(index.channel_ids) <= state.channels.keys():
         return None, end
     return index, stop
 
 
 def _deferred_walk(body: memoryview) -> list | None:
-    return _chunk_records(body, views=True)
+    return _chunk_records(body, views=True, in_place=True)
 
 
 def _spans_chunk_start(state: ScanState, pos: int, end: int) -> bool:
@@ -325,22 +343,28 @@ def _skip(damage: FileDamage, offset: int, nbytes: int, messages: int | None, ch
         damage.messages += messages
 
 
-def _chunk_records(body: bytes | memoryview, views: bool = False) -> list | None:
+def _chunk_records(body: bytes | memoryview, views: bool = False, in_place: bool = False) -> list | None:
     """The records of one chunk record body; None when it is damaged (CRC, compression, framing).
 
     The chunk is decompressed once and its records are walked with `struct` over the buffer
     (the mcap library's `breakup_chunk` reads each field through a stream object, most of the
     cost of reading a bag); a message's data is a slice of the decompressed chunk (`views`: a
-    memoryview slice, no copy)."""
+    memoryview slice, no copy). `in_place`: an uncompressed chunk's records are read where they
+    are in `body` (not copied; `body` must outlive the messages, e.g. a mapped file kept open)."""
     try:
         _, _, size, crc, name_len = _CHUNK_FIXED.unpack_from(body, 0)
         at = _CHUNK_FIXED.size + name_len
         compression = bytes(body[_CHUNK_FIXED.size:at]).decode()
         (records_len,) = _U64.unpack_from(body, at)
-        with memoryview(body)[at + 8:at + 8 + records_len] as packed:   # released even on interrupt
-            if len(packed) != records_len:
+        if in_place and not compression:
+            data = memoryview(body)[at + 8:at + 8 + records_len]
+            if len(data) != records_len:
                 return None
-            data = _DECOMPRESS[compression](packed, size)
+        else:
+            with memoryview(body)[at + 8:at + 8 + records_len] as packed:   # released even on interrupt
+                if len(packed) != records_len:
+                    return None
+                data = _DECOMPRESS[compression](packed, size)
         if crc and crc32(data) != crc:  # crc 0: written without one, decoding must do
             return None
         return _walk_records(memoryview(data).toreadonly() if views else data)

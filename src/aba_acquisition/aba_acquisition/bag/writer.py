@@ -2,7 +2,9 @@
 
 The messages of a span (`chunk_size` bytes of one kind or `flush_interval_s`) are written
 together: first one chunk of every message but the ABA blocks, then the ABA blocks in chunks
-of their own (at most `block_chunk_size` bytes each), each followed by its index record
+of their own (at most `block_chunk_size` bytes each, compressed with `block_compression`:
+none by default, float samples shrink by only ~8 % and a reader decompressing the chunks of
+its crossing windows pays zstd's ~0.75 GB/s for that), each followed by its index record
 (`block_index`): a reader gets every block's header without decompressing its chunk.
 """
 from __future__ import annotations
@@ -64,17 +66,19 @@ class BagWriter:
     every file's ``aba_run`` record and into metadata.yaml's custom_data. `qos` maps a topic to
     its offered QoS profile dicts (`qos_profile_dict`); a topic not in it gets the suite table's publisher
     profile (`aba_acquisition.topics`), any other topic reliable, depth 10. ABA blocks go into
-    chunks of their own of at most `block_chunk_size` bytes (uncompressed), each with its index
-    record (module docstring).
+    chunks of their own of at most `block_chunk_size` bytes (uncompressed), compressed with
+    `block_compression` (the other chunks with `compression`), each with its index record
+    (module docstring).
     """
 
     def __init__(self, path: PathLike, metadata: Mapping[str, Any] | None = None, compression: str = 'zstd',
                  chunk_size: int = 1 << 20, split_size_bytes: int | None = None,
                  split_duration_s: float | None = None, flush_interval_s: float = 2.0,
                  qos: Mapping[str, Sequence[Mapping]] | None = None, reserve_bytes: int = 0,
-                 block_chunk_size: int = 256 << 10) -> None:
-        if compression not in COMPRESSIONS:
-            raise ValueError(f'compression must be one of {sorted(COMPRESSIONS)}, got {compression!r}')
+                 block_chunk_size: int = 256 << 10, block_compression: str = 'none') -> None:
+        for name, value in (('compression', compression), ('block_compression', block_compression)):
+            if value not in COMPRESSIONS:
+                raise ValueError(f'{name} must be one of {sorted(COMPRESSIONS)}, got {value!r}')
         if chunk_size <= 0 or flush_interval_s <= 0 or block_chunk_size <= 0:
             raise ValueError('chunk_size, block_chunk_size and flush_interval_s must be > 0')
         if split_size_bytes is not None and split_size_bytes <= 0:
@@ -91,6 +95,7 @@ class BagWriter:
         self.compression = compression
         self.chunk_size = int(chunk_size)
         self.block_chunk_size = min(int(block_chunk_size), self.chunk_size)
+        self.block_compression = block_compression
         self.split_size_bytes = split_size_bytes
         self.split_duration_ns = None if split_duration_s is None else int(split_duration_s * 1e9)
         self.flush_interval_s = flush_interval_s
@@ -197,9 +202,10 @@ class BagWriter:
         start = self._stream.tell()
         self._stream.capture = []
         try:
-            for p in group:
-                self._to_writer(p)
-            self._writer.flush()
+            with _chunk_compression(self._writer, self.block_compression):   # also a chunk mcap splits off
+                for p in group:
+                    self._to_writer(p)
+                self._writer.flush()
             written = b''.join(self._stream.capture)
         finally:
             self._stream.capture = None
@@ -407,6 +413,20 @@ def _header(cdr: bytes, log_time_ns: int) -> BlockHeader | None:
         return block_header(cdr, log_time_ns)
     except Exception:
         return None
+
+
+@contextmanager
+def _chunk_compression(writer: Writer, compression: str):
+    """The chunks `writer` finishes meanwhile compressed with `compression` (mcap's Writer takes
+    one compression for the file and reads it when it finishes a chunk; MCAP itself names the
+    compression per chunk, and every reader goes by that)."""
+    attribute = '_Writer__compression'      # mcap.writer.Writer's private field (mcap pinned, requirements.lock)
+    before = getattr(writer, attribute)
+    setattr(writer, attribute, COMPRESSIONS[compression])
+    try:
+        yield
+    finally:
+        setattr(writer, attribute, before)
 
 
 def _single_chunk_end(written: bytes) -> int | None:
