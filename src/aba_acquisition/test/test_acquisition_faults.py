@@ -14,7 +14,7 @@ import pytest
 from mcap.reader import make_reader
 
 from aba_acquisition import bag, nmea
-from aba_acquisition.bag.reader import _chunk_records
+from aba_acquisition.bag.reader import RawMessage, _chunk_records
 from test_bag import T0, tacho, write_run
 
 GARBAGE_BYTES = 4096
@@ -96,7 +96,7 @@ def test_chunk_parser_gives_the_mcap_librarys_records(tmp_path):
     """`_chunk_records` (own struct walk over the decompressed chunk) against mcap's
     `breakup_chunk`, on zstd, lz4 and uncompressed chunks: the same records, field by field."""
     from mcap.data_stream import ReadDataStream
-    from mcap.records import Chunk
+    from mcap.records import Chunk, Message
     from mcap.stream_reader import breakup_chunk
     for compression in ('zstd', 'lz4', 'none'):
         path = tmp_path / f'{compression}.mcap'
@@ -108,10 +108,11 @@ def test_chunk_parser_gives_the_mcap_librarys_records(tmp_path):
         for c in indexes:
             body = data[c.chunk_start_offset + 9:c.chunk_start_offset + c.chunk_length]
             want = breakup_chunk(Chunk.read(ReadDataStream(io.BytesIO(body))), validate_crc=True)
-            for views in (False, True):
-                got = _chunk_records(body, views)
-                assert [type(r) for r in got] == [type(r) for r in want]
-                assert [{k: bytes(v) if isinstance(v, memoryview) else v for k, v in vars(r).items()}
+            for views, in_place in ((False, False), (True, False), (True, True)):
+                got = _chunk_records(body, views, in_place)
+                assert [type(r) for r in got] == [RawMessage if type(r) is Message else type(r) for r in want]
+                assert [{k: bytes(v) if isinstance(v, memoryview) else v
+                         for k, v in (r._asdict() if isinstance(r, RawMessage) else vars(r)).items()}
                         for r in got] == [vars(r) for r in want]
             bad = bytearray(body)
             bad[-100] ^= 0xFF                   # one flipped bit pattern in the records: CRC (or zstd) fails

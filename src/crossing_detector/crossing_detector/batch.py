@@ -235,18 +235,24 @@ def _samples_at(cdr: bytes | memoryview, n_ch: int, n: int) -> int:
 
 
 class DeferredBlocks:
-    """`block_index.DeferredBlock` -> `LazyBlock` (the channel descriptions shared per layout)."""
+    """`block_index.DeferredBlock` -> `LazyBlock` (the channel descriptions shared per layout, the
+    clipped flags per value: read-only arrays)."""
 
     def __init__(self) -> None:
         self._channels: dict[tuple, tuple[ChannelInfo, ...]] = {}
+        self._clipped: dict[tuple[bool, ...], np.ndarray] = {}
 
     def __call__(self, d: DeferredBlock) -> LazyBlock:
         h = d.header
         channels = self._channels.get(h.layout)
         if channels is None:
             channels = self._channels[h.layout] = tuple(ChannelInfo(*c) for c in h.layout[1])
+        clipped = self._clipped.get(h.clipped)
+        if clipped is None:
+            clipped = self._clipped[h.clipped] = np.array(h.clipped, dtype=bool)
+            clipped.flags.writeable = False
         return LazyBlock(channels, h.samples_per_channel, (h.sequence, h.first_sample_index, h.sample_rate_hz,
-                                                           h.stamp_ns), np.array(h.clipped, dtype=bool), deferred=d)
+                                                           h.stamp_ns), clipped, deferred=d)
 
 
 def _merged(ranges: list[tuple[int, int]]) -> tuple[tuple[int, int], ...]:

@@ -105,11 +105,14 @@ def parse_index(data: dict[str, str]) -> BlockIndex | None:
             return None
         layouts = _layouts(data['layouts'])
         rows = json.loads(data['blocks'])      # the writer's numbers as it wrote them (the CRC says so)
-        headers = [BlockHeader(t, s, q, f, fs, n, _clipped(mask, n_ch), layouts[k])
+        headers = [_header((t, s, q, f, fs, n, _clipped(mask, n_ch), layouts[k]))
                    for t, s, q, f, fs, n, mask, k, n_ch, _ in rows]
         return BlockIndex(int(data['chunk_offset']), int(data['chunk_crc32']), headers, [r[9] for r in rows])
     except (KeyError, ValueError, TypeError, IndexError):
         return None
+
+
+_header = functools.partial(tuple.__new__, BlockHeader)     # without NamedTuple's Python-level __new__
 
 
 @functools.lru_cache(maxsize=64)

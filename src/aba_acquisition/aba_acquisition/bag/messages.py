@@ -97,6 +97,12 @@ def _read_file(path: Path, wanted: set[str] | None, start_ns: int | None, end_ns
     undecodable: dict[int, TopicSchemaError] = {}         # single messages skipped
     as_stored: dict[int, tuple[str, str] | None] = {}     # (topic, type) of channels read as they are; None: unwanted
     for t0, t1, messages in scan_groups(path, state, start_ns, end_ns, views, deferred):
+        if as_stored.keys() >= {m[0] for m in messages}:    # every channel read as stored: one step each
+            out = [_new(BagMessage, (*known, m[2], m[4])) for m in messages if (known := as_stored[m[0]]) is not None]
+            count += len(out)
+            if out:
+                yield t0, t1, out
+            continue
         out = []
         for message in messages:
             cid = message.channel_id

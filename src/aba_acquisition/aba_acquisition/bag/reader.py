@@ -20,7 +20,7 @@ import threading
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Iterator
+from typing import Any, Callable, Iterator, NamedTuple
 
 import lz4.frame
 import zstandard
@@ -79,6 +79,19 @@ _RECORD_HEAD = struct.Struct('<BQ')          # opcode, length
 _MESSAGE_HEAD = struct.Struct('<HIQQ')       # channel id, sequence, log time, publish time (22 bytes)
 _READ_RECORDS: dict[int, Any] = {Opcode.SCHEMA: Schema, Opcode.CHANNEL: Channel, Opcode.MESSAGE: Message,
                                  Opcode.METADATA: Metadata}
+
+
+class RawMessage(NamedTuple):
+    """A message record as read: the fields of mcap's `Message`, made without its Python-level
+    ``__init__`` (~1 us each, for every message of a bag)."""
+    channel_id: int
+    sequence: int
+    log_time: int
+    publish_time: int
+    data: Any       # bytes, a memoryview into its chunk (`views`), or a `DeferredBlock`
+
+
+_raw = functools.partial(tuple.__new__, RawMessage)
 
 
 @dataclass
@@ -141,7 +154,7 @@ class ScanState:
 
 
 def scan_file(path: Path, state: ScanState, start_ns: int | None = None,
-              end_ns: int | None = None, views: bool = False) -> Iterator[Message]:
+              end_ns: int | None = None, views: bool = False) -> Iterator[RawMessage]:
     """Messages of one MCAP file in file order, skipping damaged chunks (see the module docstring).
 
     A record is used only when all its bytes are in the file; a chunk only when it decompresses
@@ -154,7 +167,7 @@ def scan_file(path: Path, state: ScanState, start_ns: int | None = None,
 
 
 def scan_groups(path: Path, state: ScanState, start_ns: int | None = None, end_ns: int | None = None,
-                views: bool = False, deferred: bool = False) -> Iterator[tuple[int, int, list[Message]]]:
+                views: bool = False, deferred: bool = False) -> Iterator[tuple[int, int, list[RawMessage]]]:
     """`scan_file`'s messages chunk by chunk: (first log time, last log time, messages) of each
     chunk (or message record outside a chunk). `deferred`: an indexed ABA chunk (`block_index`)
     is neither checked nor decompressed: its messages' data are `DeferredBlock`s, their times
@@ -196,8 +209,7 @@ def scan_groups(path: Path, state: ScanState, start_ns: int | None = None, end_n
                         kept = True
                         t0 = min(h.log_time_ns for h in index.headers)      # the index's (checked) times
                         t1 = max(h.log_time_ns for h in index.headers)
-                        records = [Message(channel_id=cid, sequence=0, log_time=h.log_time_ns,
-                                           publish_time=h.log_time_ns, data=DeferredBlock(h, chunk, i))  # type: ignore[arg-type]  # the data when asked for
+                        records = [_raw((cid, 0, h.log_time_ns, h.log_time_ns, DeferredBlock(h, chunk, i)))
                                    for i, (h, cid) in enumerate(zip(index.headers, index.channel_ids))]
                         after = index_end
                     else:
@@ -212,7 +224,7 @@ def scan_groups(path: Path, state: ScanState, start_ns: int | None = None, end_n
                 elif framed and opcode in _READ_RECORDS:
                     try:
                         stream = ReadDataStream(io.BytesIO(buf[pos + 9:end]))
-                        records = [Message.read(stream, length) if opcode == Opcode.MESSAGE
+                        records = [_raw_message(Message.read(stream, length)) if opcode == Opcode.MESSAGE
                                    else _READ_RECORDS[opcode].read(stream)]
                     except Exception:   # garbage that happened to look like a record header
                         framed = False
@@ -238,10 +250,10 @@ def scan_groups(path: Path, state: ScanState, start_ns: int | None = None, end_n
                             damage.messages_known = False
                 else:
                     counting = False
-                group = [r for r in records or () if type(r) is Message]
+                group = [r for r in records or () if type(r) is RawMessage]
                 if records and len(group) != len(records):
                     for record in records:
-                        if type(record) is not Message:
+                        if type(record) is not RawMessage:
                             _keep(record, state)
                 state.decoded += len(group)
                 if start_ns is not None or end_ns is not None:
@@ -308,6 +320,10 @@ def _index_after(buf: mmap.mmap, pos: int, end: int, size: int, state: ScanState
 
 def _deferred_walk(body: memoryview) -> list | None:
     return _chunk_records(body, views=True, in_place=True)
+
+
+def _raw_message(m: Message) -> RawMessage:
+    return RawMessage(m.channel_id, m.sequence, m.log_time, m.publish_time, m.data)
 
 
 def _spans_chunk_start(state: ScanState, pos: int, end: int) -> bool:
@@ -383,9 +399,7 @@ def _walk_records(data: bytes | memoryview) -> list | None:
         if pos > n:
             return None
         if opcode == Opcode.MESSAGE:
-            channel_id, sequence, log_time, publish_time = msg(data, start)
-            out.append(Message(channel_id=channel_id, sequence=sequence, log_time=log_time,
-                               publish_time=publish_time, data=data[start + 22:pos]))  # type: ignore[arg-type]  # a memoryview with views
+            out.append(_raw((*msg(data, start), data[start + 22:pos])))
         elif opcode in (Opcode.SCHEMA, Opcode.CHANNEL):
             out.append(_READ_RECORDS[opcode].read(ReadDataStream(io.BytesIO(bytes(data[start:pos])))))
     return out
