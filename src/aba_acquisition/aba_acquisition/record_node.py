@@ -55,9 +55,10 @@ PARAMS = (
     Param('block_chunk_size_kb', 256, 'uncompressed size of the ABA blocks\' chunks of their own, each with an index '
           'record of its blocks\' headers (smaller: less decompressed per crossing window, more records) [kB]',
           positive, '> 0'),
-    Param('block_compression', 'none', 'compression of the ABA blocks\' chunks (none: float samples shrink by '
-          'only ~8 % with zstd, and the batch path decompresses a crossing window\'s chunks at ~0.75 GB/s)',
-          one_of(*bag.COMPRESSIONS), 'zstd, lz4 or none'),
+    Param('block_compression', '', 'compression of the ABA blocks\' chunks, "" = as `compression`; zstd shrinks '
+          '16-bit ADC samples to ~52 %, 24-bit or noise-like ones to ~92 %; none: the batch path reads a crossing '
+          'window\'s chunks in place instead of decompressing them (~0.9 GB/s)', one_of('', *bag.COMPRESSIONS),
+          '"", zstd, lz4 or none'),
     Param('flush_interval_s', 2.0, 'a span older than this is written even if not full [s]', positive, '> 0'),
     Param('split_size_mb', 0.0, 'start a new file above this size, 0 = never [MB]', non_negative, '>= 0'),
     Param('split_duration_s', 0.0, 'start a new file after this log time span, 0 = never [s]',
@@ -116,7 +117,7 @@ class RecorderNode(Node):
         self.run_id = metadata['run_id']
         writer = bag.BagWriter(output, metadata, reserve_bytes=RESERVE_BYTES, compression=p['compression'],
                                chunk_size=p['chunk_size_kb'] * 1024, block_chunk_size=p['block_chunk_size_kb'] * 1024,
-                               block_compression=p['block_compression'],
+                               block_compression=p['block_compression'] or None,
                                flush_interval_s=p['flush_interval_s'],
                                split_size_bytes=int(p['split_size_mb'] * 1e6) or None,
                                split_duration_s=p['split_duration_s'] or None)

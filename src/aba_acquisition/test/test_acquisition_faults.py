@@ -94,7 +94,8 @@ def test_corrupt_chunks_are_skipped_and_counted(clean_bag, tmp_path, fraction, k
 
 def test_chunk_parser_gives_the_mcap_librarys_records(tmp_path):
     """`_chunk_records` (own struct walk over the decompressed chunk) against mcap's
-    `breakup_chunk`, on zstd, lz4 and uncompressed chunks: the same records, field by field."""
+    `breakup_chunk`, on zstd, lz4 and uncompressed chunks (also read in place): the same records,
+    field by field."""
     from mcap.data_stream import ReadDataStream
     from mcap.records import Chunk, Message
     from mcap.stream_reader import breakup_chunk

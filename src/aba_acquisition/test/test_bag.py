@@ -96,7 +96,7 @@ def test_file_format_profile_schema_compression_and_run_metadata(tmp_path):
         text = schema.data.decode()
         assert 'MSG: std_msgs/Header' in text and 'MSG: builtin_interfaces/Time' in text
         assert 'MSG: aba_msgs/AbaChannel' in text and 'float32[] data' in text
-        assert {c.compression for c in summary.chunk_indexes} == {'lz4', ''}    # the ABA chunks: none by default
+        assert {c.compression for c in summary.chunk_indexes} == {'lz4'}
         channel = next(c for c in summary.channels.values() if c.topic == '/aba/raw')
         assert 'reliability: reliable' in channel.metadata['offered_qos_profiles']
         assert channel.metadata['topic_type_hash'].startswith('RIHS01_')
@@ -126,7 +126,7 @@ def test_an_interrupt_while_reading_reaches_the_caller_as_itself(tmp_path, monke
     from aba_acquisition.bag import reader
     write_run(tmp_path / 'run', chunk_size=150_000)
     with open(tmp_path / 'run' / 'run_0.mcap', 'rb') as f:
-        n_chunks = sum(c.compression == 'zstd' for c in make_reader(f).get_summary().chunk_indexes)   # not the ABA ones
+        n_chunks = len(make_reader(f).get_summary().chunk_indexes)
     calls = []
 
     def interrupted(packed, size):

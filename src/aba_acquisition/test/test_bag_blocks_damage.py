@@ -37,9 +37,10 @@ def _write(path, n_blocks=N_BLOCKS, aba=True, small=True, **kwargs):
     return path
 
 
-@pytest.fixture(scope='module')
-def run(tmp_path_factory):
-    return _write(tmp_path_factory.mktemp('damage') / 'run.mcap')
+@pytest.fixture(scope='module', params=['zstd', 'none'])
+def run(tmp_path_factory, request):
+    """The test bag, its ABA chunks compressed or not (an uncompressed one is read in place)."""
+    return _write(tmp_path_factory.mktemp('damage') / 'run.mcap', block_compression=request.param)
 
 
 def _records(data: bytes):

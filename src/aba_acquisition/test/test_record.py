@@ -90,7 +90,8 @@ def test_recorded_bag_is_decoded_by_rosbags_and_mcap_ros2(ros, tmp_path):
     from sensor_msgs.msg import NavSatFix
     out = tmp_path / 'run'
     params = tmp_path / 'rec.yaml'
-    params.write_text('aba_record:\n  ros__parameters:\n    block_chunk_size_kb: 110\n')   # 1 block per ABA chunk
+    params.write_text('aba_record:\n  ros__parameters:\n    block_chunk_size_kb: 110\n'   # 1 block per ABA chunk
+                      '    block_compression: lz4\n')
     proc = start_recorder('-o', str(out), '--coach', 'coach-7', '--run-id', 'r42', '--split-size-mb', '0.5',
                           '--chunk-size-kb', '256', '--params-file', str(params))
     try:
@@ -125,13 +126,16 @@ def test_recorded_bag_is_decoded_by_rosbags_and_mcap_ros2(ros, tmp_path):
     assert {t: counts.get(t) for t in ('/aba/raw', '/tacho', '/gps/fix', '/crossings/assessment')} == \
         {'/aba/raw': n, '/tacho': n, '/gps/fix': n, '/crossings/assessment': 1}
 
-    mcap_counts, run, indexes = {}, None, []
+    mcap_counts, run, indexes, compressions = {}, None, [], set()
     for file in bag.bag_files(out):
         with open(file, 'rb') as stream:
             reader = make_reader(stream, decoder_factories=[DecoderFactory()])
             records = list(reader.iter_metadata())
             run = run or {m.name: m.metadata for m in records}['aba_run']
-            indexes += [parse_index(m.metadata) for m in records if m.name == BLOCK_INDEX_NAME]
+            found = [parse_index(m.metadata) for m in records if m.name == BLOCK_INDEX_NAME]
+            indexes += found
+            compressions |= {(c.chunk_start_offset in {i.chunk_offset for i in found}, c.compression)
+                             for c in reader.get_summary().chunk_indexes}
             for _, channel, _message, msg in reader.iter_decoded_messages():
                 mcap_counts[channel.topic] = mcap_counts.get(channel.topic, 0) + 1
                 if channel.topic == '/aba/raw':
@@ -141,6 +145,7 @@ def test_recorded_bag_is_decoded_by_rosbags_and_mcap_ros2(ros, tmp_path):
     assert mcap_counts == counts
     # every block in an ABA chunk of its own of at most 110 kB, listed by that chunk's index record
     assert sum(len(i.headers) for i in indexes) == n and max(len(i.headers) for i in indexes) == 1
+    assert compressions == {(True, 'lz4'), (False, 'zstd')}      # block_compression, compression (default)
     assert run['coach'] == 'coach-7' and run['run_id'] == 'r42' and run['software_version']
 
 
@@ -189,6 +194,7 @@ def test_command_line_options_become_parameter_overrides_and_ros_args_pass_throu
     and --ros-args go to the node."""
     from aba_acquisition.record_node import parse_args
     overrides, ros_args = parse_args(['-o', 'run', '--block-chunk-size-kb', '64', '--chunk-size-kb', '512',
-                                      '--params-file', 'p.yaml', '--ros-args', '-p', 'coach:=c1'])
-    assert overrides == {'output': 'run', 'block_chunk_size_kb': 64, 'chunk_size_kb': 512}
+                                      '--block-compression', 'zstd', '--params-file', 'p.yaml',
+                                      '--ros-args', '-p', 'coach:=c1'])
+    assert overrides == {'output': 'run', 'block_chunk_size_kb': 64, 'chunk_size_kb': 512, 'block_compression': 'zstd'}
     assert ros_args == ['--ros-args', '-p', 'coach:=c1', '--params-file', 'p.yaml']

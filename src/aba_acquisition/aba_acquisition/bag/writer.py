@@ -2,10 +2,9 @@
 
 The messages of a span (`chunk_size` bytes of one kind or `flush_interval_s`) are written
 together: first one chunk of every message but the ABA blocks, then the ABA blocks in chunks
-of their own (at most `block_chunk_size` bytes each, compressed with `block_compression`:
-none by default, float samples shrink by only ~8 % and a reader decompressing the chunks of
-its crossing windows pays zstd's ~0.75 GB/s for that), each followed by its index record
-(`block_index`): a reader gets every block's header without decompressing its chunk.
+of their own (at most `block_chunk_size` bytes each, compressed with `block_compression`),
+each followed by its index record (`block_index`): a reader gets every block's header without
+decompressing its chunk.
 """
 from __future__ import annotations
 
@@ -67,7 +66,7 @@ class BagWriter:
     its offered QoS profile dicts (`qos_profile_dict`); a topic not in it gets the suite table's publisher
     profile (`aba_acquisition.topics`), any other topic reliable, depth 10. ABA blocks go into
     chunks of their own of at most `block_chunk_size` bytes (uncompressed), compressed with
-    `block_compression` (the other chunks with `compression`), each with its index record
+    `block_compression` (None: `compression`, as the other chunks), each with its index record
     (module docstring).
     """
 
@@ -75,7 +74,8 @@ class BagWriter:
                  chunk_size: int = 1 << 20, split_size_bytes: int | None = None,
                  split_duration_s: float | None = None, flush_interval_s: float = 2.0,
                  qos: Mapping[str, Sequence[Mapping]] | None = None, reserve_bytes: int = 0,
-                 block_chunk_size: int = 256 << 10, block_compression: str = 'none') -> None:
+                 block_chunk_size: int = 256 << 10, block_compression: str | None = None) -> None:
+        block_compression = block_compression or compression
         for name, value in (('compression', compression), ('block_compression', block_compression)):
             if value not in COMPRESSIONS:
                 raise ValueError(f'{name} must be one of {sorted(COMPRESSIONS)}, got {value!r}')
