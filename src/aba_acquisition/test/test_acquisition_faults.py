@@ -14,7 +14,7 @@ import pytest
 from mcap.reader import make_reader
 
 from aba_acquisition import bag, nmea
-from aba_acquisition.bag.reader import RawMessage, _chunk_records
+from aba_acquisition.bag.chunks import RawMessage, chunk_records
 from test_bag import T0, tacho, write_run
 
 GARBAGE_BYTES = 4096
@@ -38,7 +38,7 @@ def chunks_of(path):
     out = []
     for c in indexes:
         body = data[c.chunk_start_offset + 9:c.chunk_start_offset + c.chunk_length]
-        out.append((c, [(r.log_time, r.data) for r in _chunk_records(body) if hasattr(r, 'log_time')]))
+        out.append((c, [(r.log_time, r.data) for r in chunk_records(body) if hasattr(r, 'log_time')]))
     return out
 
 
@@ -93,7 +93,7 @@ def test_corrupt_chunks_are_skipped_and_counted(clean_bag, tmp_path, fraction, k
 
 
 def test_chunk_parser_gives_the_mcap_librarys_records(tmp_path):
-    """`_chunk_records` (own struct walk over the decompressed chunk) against mcap's
+    """`chunk_records` (own struct walk over the decompressed chunk) against mcap's
     `breakup_chunk`, on zstd, lz4 and uncompressed chunks (also read in place): the same records,
     field by field."""
     from mcap.data_stream import ReadDataStream
@@ -110,14 +110,14 @@ def test_chunk_parser_gives_the_mcap_librarys_records(tmp_path):
             body = data[c.chunk_start_offset + 9:c.chunk_start_offset + c.chunk_length]
             want = breakup_chunk(Chunk.read(ReadDataStream(io.BytesIO(body))), validate_crc=True)
             for views, in_place in ((False, False), (True, False), (True, True)):
-                got = _chunk_records(body, views, in_place)
+                got = chunk_records(body, views, in_place)
                 assert [type(r) for r in got] == [RawMessage if type(r) is Message else type(r) for r in want]
                 assert [{k: bytes(v) if isinstance(v, memoryview) else v
                          for k, v in (r._asdict() if isinstance(r, RawMessage) else vars(r)).items()}
                         for r in got] == [vars(r) for r in want]
             bad = bytearray(body)
             bad[-100] ^= 0xFF                   # one flipped bit pattern in the records: CRC (or zstd) fails
-            assert _chunk_records(bytes(bad)) is None
+            assert chunk_records(bytes(bad)) is None
 
 
 def test_views_read_the_same_bytes_from_a_damaged_bag(clean_bag, tmp_path):

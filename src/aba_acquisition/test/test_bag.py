@@ -123,7 +123,7 @@ def test_decode_gives_numpy_arrays_and_filters_by_topic_and_time(tmp_path, chunk
 def test_an_interrupt_while_reading_reaches_the_caller_as_itself(tmp_path, monkeypatch):
     """Ctrl-C inside a chunk's decompression: the caller gets its KeyboardInterrupt, not a
     BufferError from closing the memory map while the traceback still holds a view into it."""
-    from aba_acquisition.bag import reader
+    from aba_acquisition.bag import chunks
     write_run(tmp_path / 'run', chunk_size=150_000)
     with open(tmp_path / 'run' / 'run_0.mcap', 'rb') as f:
         n_chunks = len(make_reader(f).get_summary().chunk_indexes)
@@ -133,9 +133,9 @@ def test_an_interrupt_while_reading_reaches_the_caller_as_itself(tmp_path, monke
         calls.append(len(packed))
         if len(calls) == n_chunks:
             raise KeyboardInterrupt
-        return reader._zstd(packed, size)
+        return chunks._zstd(packed, size)
 
-    monkeypatch.setitem(reader._DECOMPRESS, 'zstd', interrupted)
+    monkeypatch.setitem(chunks._DECOMPRESS, 'zstd', interrupted)
     got = []
     with pytest.raises(KeyboardInterrupt):
         for m in bag.read_messages(tmp_path / 'run'):

@@ -85,10 +85,11 @@ def _read_file(path: Path, wanted: set[str] | None, start_ns: int | None, end_ns
     """(first, last log time, messages) per chunk of one file (see `read_messages`)."""
     state = ScanState(path)
     assert state.damage is not None   # ScanState.__post_init__ sets it
+    file_damage = state.damage
 
     def report() -> None:       # the file's damage into `damage`, once (also for a deferred chunk
-        if damage is not None and all(d is not state.damage for d in damage):     # found damaged later)
-            damage.append(state.damage)
+        if damage is not None and all(d is not file_damage for d in damage):     # found damaged later)
+            damage.append(file_damage)
 
     state.report = report
     count = 0

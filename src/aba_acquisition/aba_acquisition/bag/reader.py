@@ -16,20 +16,17 @@ import mmap
 import os
 import re
 import struct
-import threading
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Iterator, NamedTuple
+from typing import Any, Callable, Iterator
 
-import lz4.frame
-import zstandard
-from isal.isal_zlib import crc32     # zlib's CRC-32 with ISA-L's carry-less multiply: ~6x faster
 from mcap.data_stream import ReadDataStream
 from mcap.opcode import Opcode
 from mcap.records import Channel, ChunkIndex, Message, MessageIndex, Metadata, Schema
 
 from .block_index import BLOCK_INDEX_NAME, BlockIndex, DeferredBlock, DeferredChunk, parse_index
+from .chunks import RawMessage, chunk_records, new_raw, raw_message
 from .metadata import read_metadata_yaml
 from .summary import metadata_record, read_summary
 from .types import (MCAP_MAGIC, BagSource, MissingBagFileWarning)
@@ -73,25 +70,9 @@ def _split_index(path: Path) -> tuple[int, str]:
 
 _RECORD_OPCODES = frozenset(int(op) for op in Opcode)
 _CHUNK_HEADER = struct.Struct('<BQQQQI')     # opcode, length, start, end, uncompressed size, crc
-_CHUNK_FIXED = struct.Struct('<QQQII')       # chunk body: start, end, uncompressed size, crc, compression length
 _U64 = struct.Struct('<Q')
-_RECORD_HEAD = struct.Struct('<BQ')          # opcode, length
-_MESSAGE_HEAD = struct.Struct('<HIQQ')       # channel id, sequence, log time, publish time (22 bytes)
 _READ_RECORDS: dict[int, Any] = {Opcode.SCHEMA: Schema, Opcode.CHANNEL: Channel, Opcode.MESSAGE: Message,
                                  Opcode.METADATA: Metadata}
-
-
-class RawMessage(NamedTuple):
-    """A message record as read: the fields of mcap's `Message`, made without its Python-level
-    ``__init__`` (~1 us each, for every message of a bag)."""
-    channel_id: int
-    sequence: int
-    log_time: int
-    publish_time: int
-    data: Any       # bytes, a memoryview into its chunk (`views`), or a `DeferredBlock`
-
-
-_raw = functools.partial(tuple.__new__, RawMessage)
 
 
 @dataclass
@@ -209,12 +190,12 @@ def scan_groups(path: Path, state: ScanState, start_ns: int | None = None, end_n
                         kept = True
                         t0 = min(h.log_time_ns for h in index.headers)      # the index's (checked) times
                         t1 = max(h.log_time_ns for h in index.headers)
-                        records = [_raw((cid, 0, h.log_time_ns, h.log_time_ns, DeferredBlock(h, chunk, i)))
+                        records = [new_raw((cid, 0, h.log_time_ns, h.log_time_ns, DeferredBlock(h, chunk, i)))
                                    for i, (h, cid) in enumerate(zip(index.headers, index.channel_ids))]
                         after = index_end
                     else:
                         with memoryview(buf)[pos + 9:end] as body:     # no copy of the compressed chunk
-                            records = _chunk_records(body, views)
+                            records = chunk_records(body, views)
                     # a damaged chunk's length is trusted only if a record (or the end) follows it
                     framed = records is not None or _record_starts(buf, end, size, state)
                 elif framed and opcode == Opcode.METADATA and _is_block_index(buf, pos):
@@ -224,7 +205,7 @@ def scan_groups(path: Path, state: ScanState, start_ns: int | None = None, end_n
                 elif framed and opcode in _READ_RECORDS:
                     try:
                         stream = ReadDataStream(io.BytesIO(buf[pos + 9:end]))
-                        records = [_raw_message(Message.read(stream, length)) if opcode == Opcode.MESSAGE
+                        records = [raw_message(Message.read(stream, length)) if opcode == Opcode.MESSAGE
                                    else _READ_RECORDS[opcode].read(stream)]
                     except Exception:   # garbage that happened to look like a record header
                         framed = False
@@ -319,11 +300,7 @@ def _index_after(buf: mmap.mmap, pos: int, end: int, size: int, state: ScanState
 
 
 def _deferred_walk(body: memoryview) -> list | None:
-    return _chunk_records(body, views=True, in_place=True)
-
-
-def _raw_message(m: Message) -> RawMessage:
-    return RawMessage(m.channel_id, m.sequence, m.log_time, m.publish_time, m.data)
+    return chunk_records(body, views=True, in_place=True)
 
 
 def _spans_chunk_start(state: ScanState, pos: int, end: int) -> bool:
@@ -359,69 +336,6 @@ def _skip(damage: FileDamage, offset: int, nbytes: int, messages: int | None, ch
         damage.messages += messages
 
 
-def _chunk_records(body: bytes | memoryview, views: bool = False, in_place: bool = False) -> list | None:
-    """The records of one chunk record body; None when it is damaged (CRC, compression, framing).
-
-    The chunk is decompressed once and its records are walked with `struct` over the buffer
-    (the mcap library's `breakup_chunk` reads each field through a stream object, most of the
-    cost of reading a bag); a message's data is a slice of the decompressed chunk (`views`: a
-    memoryview slice, no copy). `in_place`: an uncompressed chunk's records are read where they
-    are in `body` (not copied; `body` must outlive the messages, e.g. a mapped file kept open)."""
-    try:
-        _, _, size, crc, name_len = _CHUNK_FIXED.unpack_from(body, 0)
-        at = _CHUNK_FIXED.size + name_len
-        compression = bytes(body[_CHUNK_FIXED.size:at]).decode()
-        (records_len,) = _U64.unpack_from(body, at)
-        if in_place and not compression:
-            data = memoryview(body)[at + 8:at + 8 + records_len]
-            if len(data) != records_len:
-                return None
-        else:
-            with memoryview(body)[at + 8:at + 8 + records_len] as packed:   # released even on interrupt
-                if len(packed) != records_len:
-                    return None
-                data = _DECOMPRESS[compression](packed, size)
-        if crc and crc32(data) != crc:  # crc 0: written without one, decoding must do
-            return None
-        return _walk_records(memoryview(data).toreadonly() if views else data)
-    except Exception:
-        return None
-
-
-def _walk_records(data: bytes | memoryview) -> list | None:
-    """Schema, channel and message records of a decompressed chunk (None: broken framing)."""
-    out: list = []
-    pos, n = 0, len(data)
-    head, msg = _RECORD_HEAD.unpack_from, _MESSAGE_HEAD.unpack_from
-    while pos < n:
-        opcode, length = head(data, pos)
-        start, pos = pos + 9, pos + 9 + length
-        if pos > n:
-            return None
-        if opcode == Opcode.MESSAGE:
-            out.append(_raw((*msg(data, start), data[start + 22:pos])))
-        elif opcode in (Opcode.SCHEMA, Opcode.CHANNEL):
-            out.append(_READ_RECORDS[opcode].read(ReadDataStream(io.BytesIO(bytes(data[start:pos])))))
-    return out
-
-
-_ZSTD = threading.local()   # one decompressor per thread, reused for every chunk (it is not thread-safe)
-
-
-def _zstd(packed: bytes, size: int) -> bytes:
-    d = getattr(_ZSTD, 'd', None)
-    if d is None:
-        d = _ZSTD.d = zstandard.ZstdDecompressor()
-    return d.decompress(packed, max_output_size=size)
-
-
-def _lz4(packed: bytes, size: int) -> bytes:
-    return lz4.frame.decompress(packed)
-
-
-_DECOMPRESS = {'zstd': _zstd, 'lz4': _lz4, '': lambda packed, size: bytes(packed)}
-
-
 def _resume_offset(buf: mmap.mmap, pos: int, size: int, state: ScanState) -> int | None:
     """Where reading resumes after record framing was lost at `pos`: the next chunk the summary
     lists, else the next offset holding a chunk record whose CRC matches; None if there is none
@@ -437,7 +351,7 @@ def _resume_offset(buf: mmap.mmap, pos: int, size: int, state: ScanState) -> int
             return None
         _, length, t0, t1, _, crc = _CHUNK_HEADER.unpack_from(buf, found)
         end = found + 9 + length
-        if crc and t0 <= t1 and end <= size and _chunk_records(buf[found + 9:end]) is not None:
+        if crc and t0 <= t1 and end <= size and chunk_records(buf[found + 9:end]) is not None:
             return found
         search = found + 1
 
