@@ -6,6 +6,8 @@ destroyed the record framing, reading resumes at the next intact chunk (from the
 when it has one, else found by searching for a chunk record whose CRC matches). What was skipped
 is reported per file (`FileDamage`) and in a `CorruptBagWarning`; a file that ends inside a
 record (killed recording, cut copy) is read up to its last complete chunk (`TruncatedBagWarning`).
+An indexed ABA chunk read `deferred` is checked when its samples are first asked for
+(`block_index.DeferredChunk`), and counted then if damaged.
 """
 from __future__ import annotations
 
