@@ -85,12 +85,25 @@ def _read_file(path: Path, wanted: set[str] | None, start_ns: int | None, end_ns
     """(first, last log time, messages) per chunk of one file (see `read_messages`)."""
     state = ScanState(path)
     assert state.damage is not None   # ScanState.__post_init__ sets it
+    file_damage = state.damage
+
+    def report() -> None:       # the file's damage into `damage`, once (also for a deferred chunk
+        if damage is not None and all(d is not file_damage for d in damage):     # found damaged later)
+            damage.append(file_damage)
+
+    state.report = report
     count = 0
     upgrades: dict[int, SchemaUpgrade | None] = {}       # by channel id
     failed: dict[int, TopicSchemaError] = {}              # unusable schema: the topic is skipped
     undecodable: dict[int, TopicSchemaError] = {}         # single messages skipped
     as_stored: dict[int, tuple[str, str] | None] = {}     # (topic, type) of channels read as they are; None: unwanted
     for t0, t1, messages in scan_groups(path, state, start_ns, end_ns, views, deferred):
+        if as_stored.keys() >= {m[0] for m in messages}:    # every channel read as stored: one step each
+            out = [_new(BagMessage, (*known, m[2], m[4])) for m in messages if (known := as_stored[m[0]]) is not None]
+            count += len(out)
+            if out:
+                yield t0, t1, out
+            continue
         out = []
         for message in messages:
             cid = message.channel_id
@@ -141,8 +154,7 @@ def _read_file(path: Path, wanted: set[str] | None, start_ns: int | None, end_ns
     if state.damage.damaged or not state.data_complete:
         if state.damage.truncated_at is None and not state.data_complete:
             state.damage.truncated_at = state.end_offset
-        if damage is not None:
-            damage.append(state.damage)
+        report()
         _warn_damage(state, count)
 
 

@@ -6,29 +6,29 @@ destroyed the record framing, reading resumes at the next intact chunk (from the
 when it has one, else found by searching for a chunk record whose CRC matches). What was skipped
 is reported per file (`FileDamage`) and in a `CorruptBagWarning`; a file that ends inside a
 record (killed recording, cut copy) is read up to its last complete chunk (`TruncatedBagWarning`).
+An indexed ABA chunk read `deferred` is checked when its samples are first asked for
+(`block_index.DeferredChunk`), and counted then if damaged.
 """
 from __future__ import annotations
 
 import bisect
+import functools
 import io
 import mmap
 import os
 import re
 import struct
-import threading
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any, Callable, Iterator
 
-import lz4.frame
-import zstandard
-from isal.isal_zlib import crc32     # zlib's CRC-32 with ISA-L's carry-less multiply: ~6x faster
 from mcap.data_stream import ReadDataStream
 from mcap.opcode import Opcode
 from mcap.records import Channel, ChunkIndex, Message, MessageIndex, Metadata, Schema
 
 from .block_index import BLOCK_INDEX_NAME, BlockIndex, DeferredBlock, DeferredChunk, parse_index
+from .chunks import RawMessage, chunk_records, new_raw, raw_message
 from .metadata import read_metadata_yaml
 from .summary import metadata_record, read_summary
 from .types import (MCAP_MAGIC, BagSource, MissingBagFileWarning)
@@ -72,10 +72,7 @@ def _split_index(path: Path) -> tuple[int, str]:
 
 _RECORD_OPCODES = frozenset(int(op) for op in Opcode)
 _CHUNK_HEADER = struct.Struct('<BQQQQI')     # opcode, length, start, end, uncompressed size, crc
-_CHUNK_FIXED = struct.Struct('<QQQII')       # chunk body: start, end, uncompressed size, crc, compression length
 _U64 = struct.Struct('<Q')
-_RECORD_HEAD = struct.Struct('<BQ')          # opcode, length
-_MESSAGE_HEAD = struct.Struct('<HIQQ')       # channel id, sequence, log time, publish time (22 bytes)
 _READ_RECORDS: dict[int, Any] = {Opcode.SCHEMA: Schema, Opcode.CHANNEL: Channel, Opcode.MESSAGE: Message,
                                  Opcode.METADATA: Metadata}
 
@@ -131,6 +128,8 @@ class ScanState:
     summary_message_count: int | None = None                        # the summary's statistics, if any
     decoded: int = 0                                                # messages read from intact records
     damage: FileDamage | None = None
+    lost_late: int = 0                      # blocks of deferred chunks found damaged when first read
+    report: Callable[[], None] | None = None    # called when that happens (the damage may be new)
 
     def __post_init__(self) -> None:
         if self.damage is None:
@@ -138,7 +137,7 @@ class ScanState:
 
 
 def scan_file(path: Path, state: ScanState, start_ns: int | None = None,
-              end_ns: int | None = None, views: bool = False) -> Iterator[Message]:
+              end_ns: int | None = None, views: bool = False) -> Iterator[RawMessage]:
     """Messages of one MCAP file in file order, skipping damaged chunks (see the module docstring).
 
     A record is used only when all its bytes are in the file; a chunk only when it decompresses
@@ -151,11 +150,13 @@ def scan_file(path: Path, state: ScanState, start_ns: int | None = None,
 
 
 def scan_groups(path: Path, state: ScanState, start_ns: int | None = None, end_ns: int | None = None,
-                views: bool = False, deferred: bool = False) -> Iterator[tuple[int, int, list[Message]]]:
+                views: bool = False, deferred: bool = False) -> Iterator[tuple[int, int, list[RawMessage]]]:
     """`scan_file`'s messages chunk by chunk: (first log time, last log time, messages) of each
     chunk (or message record outside a chunk). `deferred`: an indexed ABA chunk (`block_index`)
-    whose compressed bytes match its index's CRC is not decompressed: its messages' data are
-    `DeferredBlock`s; one that does not match is skipped as damaged."""
+    is neither checked nor decompressed: its messages' data are `DeferredBlock`s, their times
+    and headers from the index record (its own CRC checked); the chunk's CRC is checked when a
+    block's samples are first asked for, a damaged one then counted in `state.damage`
+    (`_lost_late`). The file stays mapped while a deferred chunk refers to it."""
     size = path.stat().st_size
     has_summary = _load_summary(path, state)
     can_skip = (start_ns is not None or end_ns is not None) and has_summary
@@ -167,7 +168,9 @@ def scan_groups(path: Path, state: ScanState, start_ns: int | None = None, end_n
         if size <= 8 + 9:
             damage.truncated_at = 8 if size > 8 else None
             return
-        with mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ) as buf:
+        buf = mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ)
+        kept = False        # a deferred chunk refers to `buf`: it stays open until they are gone
+        try:
             pos = 8
             counting = False    # the message index records after a skipped chunk count its messages
             while pos + 9 <= size:
@@ -184,21 +187,17 @@ def scan_groups(path: Path, state: ScanState, start_ns: int | None = None, end_n
                         continue
                     index, index_end = _index_after(buf, pos, end, size, state) if deferred else (None, end)
                     if index is not None:
-                        with memoryview(buf)[pos:end] as chunk_bytes:
-                            intact = crc32(chunk_bytes) == index.chunk_crc32
-                        if not intact:
-                            _skip(damage, pos, end - pos, len(index.headers))
-                            state.end_offset = pos = end
-                            counting = False
-                            continue
-                        chunk = DeferredChunk(path, pos, end - pos, index.headers, _deferred_walk)
-                        records = [Message(channel_id=cid, sequence=0, log_time=h.log_time_ns,
-                                           publish_time=h.log_time_ns, data=DeferredBlock(h, chunk, i))  # type: ignore[arg-type]  # the data when asked for
+                        chunk = DeferredChunk(buf, path, pos, end - pos, index.chunk_crc32, index.headers,
+                                              _deferred_walk, functools.partial(_lost_late, state))
+                        kept = True
+                        t0 = min(h.log_time_ns for h in index.headers)      # the index's (checked) times
+                        t1 = max(h.log_time_ns for h in index.headers)
+                        records = [new_raw((cid, 0, h.log_time_ns, h.log_time_ns, DeferredBlock(h, chunk, i)))
                                    for i, (h, cid) in enumerate(zip(index.headers, index.channel_ids))]
                         after = index_end
                     else:
                         with memoryview(buf)[pos + 9:end] as body:     # no copy of the compressed chunk
-                            records = _chunk_records(body, views)
+                            records = chunk_records(body, views)
                     # a damaged chunk's length is trusted only if a record (or the end) follows it
                     framed = records is not None or _record_starts(buf, end, size, state)
                 elif framed and opcode == Opcode.METADATA and _is_block_index(buf, pos):
@@ -208,7 +207,7 @@ def scan_groups(path: Path, state: ScanState, start_ns: int | None = None, end_n
                 elif framed and opcode in _READ_RECORDS:
                     try:
                         stream = ReadDataStream(io.BytesIO(buf[pos + 9:end]))
-                        records = [Message.read(stream, length) if opcode == Opcode.MESSAGE
+                        records = [raw_message(Message.read(stream, length)) if opcode == Opcode.MESSAGE
                                    else _READ_RECORDS[opcode].read(stream)]
                     except Exception:   # garbage that happened to look like a record header
                         framed = False
@@ -234,10 +233,10 @@ def scan_groups(path: Path, state: ScanState, start_ns: int | None = None, end_n
                             damage.messages_known = False
                 else:
                     counting = False
-                group = [r for r in records or () if type(r) is Message]
+                group = [r for r in records or () if type(r) is RawMessage]
                 if records and len(group) != len(records):
                     for record in records:
-                        if type(record) is not Message:
+                        if type(record) is not RawMessage:
                             _keep(record, state)
                 state.decoded += len(group)
                 if start_ns is not None or end_ns is not None:
@@ -255,8 +254,21 @@ def scan_groups(path: Path, state: ScanState, start_ns: int | None = None, end_n
             else:
                 if pos < size:
                     damage.truncated_at = pos
+        finally:
+            if not kept:
+                buf.close()
     if damage.corrupt and state.summary_message_count is not None and not can_skip:
-        damage.messages, damage.messages_known = state.summary_message_count - state.decoded, True
+        damage.messages = state.summary_message_count - state.decoded + state.lost_late
+        damage.messages_known = True
+
+
+def _lost_late(state: ScanState, chunk: DeferredChunk) -> None:
+    """A deferred chunk found damaged when first read: counted like a chunk skipped while scanning."""
+    assert state.damage is not None   # ScanState.__post_init__ sets it
+    _skip(state.damage, chunk.offset, chunk.length, len(chunk.headers))
+    state.lost_late += len(chunk.headers)
+    if state.report is not None:
+        state.report()
 
 
 _INDEX_NAME = struct.pack('<I', len(BLOCK_INDEX_NAME)) + BLOCK_INDEX_NAME.encode()
@@ -283,13 +295,14 @@ def _index_after(buf: mmap.mmap, pos: int, end: int, size: int, state: ScanState
         index = parse_index(metadata_record(buf, q + 9, stop)[1])
     except ValueError:
         return None, end
-    if index is None or index.chunk_offset != pos or not set(index.channel_ids) <= state.channels.keys():
+    if index is None or index.chunk_offset != pos or not index.headers or \
+            not set(index.channel_ids) <= state.channels.keys():
         return None, end
     return index, stop
 
 
 def _deferred_walk(body: memoryview) -> list | None:
-    return _chunk_records(body, views=True)
+    return chunk_records(body, views=True, in_place=True)
 
 
 def _spans_chunk_start(state: ScanState, pos: int, end: int) -> bool:
@@ -325,65 +338,6 @@ def _skip(damage: FileDamage, offset: int, nbytes: int, messages: int | None, ch
         damage.messages += messages
 
 
-def _chunk_records(body: bytes | memoryview, views: bool = False) -> list | None:
-    """The records of one chunk record body; None when it is damaged (CRC, compression, framing).
-
-    The chunk is decompressed once and its records are walked with `struct` over the buffer
-    (the mcap library's `breakup_chunk` reads each field through a stream object, most of the
-    cost of reading a bag); a message's data is a slice of the decompressed chunk (`views`: a
-    memoryview slice, no copy)."""
-    try:
-        _, _, size, crc, name_len = _CHUNK_FIXED.unpack_from(body, 0)
-        at = _CHUNK_FIXED.size + name_len
-        compression = bytes(body[_CHUNK_FIXED.size:at]).decode()
-        (records_len,) = _U64.unpack_from(body, at)
-        with memoryview(body)[at + 8:at + 8 + records_len] as packed:   # released even on interrupt
-            if len(packed) != records_len:
-                return None
-            data = _DECOMPRESS[compression](packed, size)
-        if crc and crc32(data) != crc:  # crc 0: written without one, decoding must do
-            return None
-        return _walk_records(memoryview(data).toreadonly() if views else data)
-    except Exception:
-        return None
-
-
-def _walk_records(data: bytes | memoryview) -> list | None:
-    """Schema, channel and message records of a decompressed chunk (None: broken framing)."""
-    out: list = []
-    pos, n = 0, len(data)
-    head, msg = _RECORD_HEAD.unpack_from, _MESSAGE_HEAD.unpack_from
-    while pos < n:
-        opcode, length = head(data, pos)
-        start, pos = pos + 9, pos + 9 + length
-        if pos > n:
-            return None
-        if opcode == Opcode.MESSAGE:
-            channel_id, sequence, log_time, publish_time = msg(data, start)
-            out.append(Message(channel_id=channel_id, sequence=sequence, log_time=log_time,
-                               publish_time=publish_time, data=data[start + 22:pos]))  # type: ignore[arg-type]  # a memoryview with views
-        elif opcode in (Opcode.SCHEMA, Opcode.CHANNEL):
-            out.append(_READ_RECORDS[opcode].read(ReadDataStream(io.BytesIO(bytes(data[start:pos])))))
-    return out
-
-
-_ZSTD = threading.local()   # one decompressor per thread, reused for every chunk (it is not thread-safe)
-
-
-def _zstd(packed: bytes, size: int) -> bytes:
-    d = getattr(_ZSTD, 'd', None)
-    if d is None:
-        d = _ZSTD.d = zstandard.ZstdDecompressor()
-    return d.decompress(packed, max_output_size=size)
-
-
-def _lz4(packed: bytes, size: int) -> bytes:
-    return lz4.frame.decompress(packed)
-
-
-_DECOMPRESS = {'zstd': _zstd, 'lz4': _lz4, '': lambda packed, size: bytes(packed)}
-
-
 def _resume_offset(buf: mmap.mmap, pos: int, size: int, state: ScanState) -> int | None:
     """Where reading resumes after record framing was lost at `pos`: the next chunk the summary
     lists, else the next offset holding a chunk record whose CRC matches; None if there is none
@@ -399,7 +353,7 @@ def _resume_offset(buf: mmap.mmap, pos: int, size: int, state: ScanState) -> int
             return None
         _, length, t0, t1, _, crc = _CHUNK_HEADER.unpack_from(buf, found)
         end = found + 9 + length
-        if crc and t0 <= t1 and end <= size and _chunk_records(buf[found + 9:end]) is not None:
+        if crc and t0 <= t1 and end <= size and chunk_records(buf[found + 9:end]) is not None:
             return found
         search = found + 1
 
