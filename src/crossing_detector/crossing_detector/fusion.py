@@ -54,9 +54,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.stats import chi2
 
-from . import fusion_kernel
+from . import fusion_kernel, fusion_update_kernel
 from .fusion_config import DEFAULT_FUSION_CONFIG, FusionConfig
-from .fusion_kernel import BE, BN, E, KAPPA, N, NS, PSI, SCALE
+from .fusion_kernel import BE, BN, E, N, NS, PSI, SCALE
 from .fusion_recovery import RecoveryState, beyond_own_gate, is_step, reset_heading, reset_position
 from .geodesy import en_heading_rad, wrap_angle
 from .odometer_history import OdometerHistory
@@ -107,6 +107,8 @@ class PositionFilter:
         self.bias_ns = 0                      # stamp the GPS bias estimate refers to
         self.gate2 = chi2.ppf(config.gate_probability, 2)   # chi-square gate of a 2-D update (a fix)
         self._gate1 = chi2.ppf(config.gate_probability, 1)
+        self._wide_gate2 = config.step_gate_factor ** 2 * self.gate2   # a fix beyond it re-initialises in effect
+        self._correlated = config.fix_error_correlation_s != 0          # the fixes' error has a bias part
         self._heading_var_per_m = config.heading_noise_rad_per_sqrt_m ** 2   # of the odometer step
         self._unseen_var_scale = 2.0 * (0.5 / config.min_curve_radius_m) ** 2 * config.curvature_length_m
 
@@ -165,32 +167,32 @@ class PositionFilter:
             return 'ignored'
         if not self.initialized:
             return self._try_initialize(t_ns, z, R)
-        self.recovery.last_fix = (int(t_ns), z, R)
-        R_white, R_bias = self._split(R)
-        self._propagate_bias(t_ns, R_bias)
-        h, H = self.fix_model(t_ns)
-        y = z - h
-        d2 = self._update(y, H, R_white, self.gate2, gate_R=R)
-        if d2 is None:
+        t_ns = int(t_ns)
+        self.recovery.last_fix = (t_ns, z, R)
+        y, H, R_white = np.empty(2), np.empty((2, NS)), np.empty((2, 2))
+        cfg = self.config
+        d2 = fusion_update_kernel.fix_update(
+            self.x, self.P, z, R, self._correlated, self._bias_decay(t_ns), cfg.fix_white_fraction,
+            self.lag_m(t_ns), self.distance_scale, self.source != 'gps', self.gate2, y, H, R_white)
+        if d2 < 0:
             self.recovery.last_innovation = (y, R_white, self.P.copy())
             self.slack_m = self.unobserved_m = 0.0
             self.stats.fixes_accepted += 1
             self.recovery.consecutive_rejects = 0
             # a fix accepted only because the state was that uncertain (the first after an outage)
             # re-initialises in effect: heading and curvature are confirmed by the fixes after it
-            wide = beyond_own_gate(y, R, self.config.step_gate_factor ** 2 * self.gate2)
+            wide = beyond_own_gate(y, R, self._wide_gate2)
             self.recovery.since_reset = 0 if wide else self.recovery.since_reset + 1
-            self.last_fix_ns = int(t_ns)
+            self.last_fix_ns = t_ns
             return 'accepted'
         self.stats.fixes_rejected += 1
-        cfg = self.config
         if self.recovery.consecutive_rejects == 0:
-            self.recovery.streak_start_ns = int(t_ns)
+            self.recovery.streak_start_ns = t_ns
             self.recovery.streak_step = is_step(self, y, H, R_white, d2)
             self.stats.jumps += self.recovery.streak_step
         self.recovery.consecutive_rejects += 1
         if self.recovery.streak_step:
-            due = (int(t_ns) - self.recovery.streak_start_ns) * 1e-9 >= cfg.max_gps_jump_s
+            due = (t_ns - self.recovery.streak_start_ns) * 1e-9 >= cfg.max_gps_jump_s
         else:
             due = self.recovery.consecutive_rejects >= cfg.max_consecutive_rejects
         if due:
@@ -211,13 +213,13 @@ class PositionFilter:
         sigma = cfg.course_sigma_mps / speed
         course = en_heading_rad(v_east_mps, v_north_mps)
         turn = self.distance_scale * self.lag_m(t_ns)     # heading at the course's stamp: back along a curve
-        motion_heading = self.x[PSI] - self.x[KAPPA] * turn + (0.0 if self.motion_sign > 0 else math.pi)
-        y = np.array([wrap_angle(course - motion_heading)])
-        H = np.zeros((1, NS))
-        H[0, PSI], H[0, KAPPA] = 1.0, -turn
-        ok = self._update(y, H, np.array([[sigma ** 2]]), self._gate1) is None
+        rate = abs(self.history.rate_mps(t_ns)) if cfg.use_gps_speed and self.source != 'gps' else 0.0
+        x_agreed, P_agreed = np.empty(NS), np.empty((NS, NS))
+        ok = fusion_update_kernel.velocity_update(
+            self.x, self.P, course, sigma ** 2, turn, self.motion_sign < 0, self._gate1,
+            rate if rate > cfg.min_course_speed_mps else 0.0, speed, cfg.course_sigma_mps ** 2, x_agreed, P_agreed)
         if ok:
-            self.recovery.course_agreed = (int(t_ns), self.x.copy(), self.P.copy(), self.odometer_m, self.bias_ns)
+            self.recovery.course_agreed = (int(t_ns), x_agreed, P_agreed, self.odometer_m, self.bias_ns)
         elif self.recovery.course_rejects == 0:
             self.recovery.first_course_reject_ns = int(t_ns)
         self.recovery.course_rejects = 0 if ok else self.recovery.course_rejects + 1
@@ -225,13 +227,6 @@ class PositionFilter:
         if self.recovery.course_rejects >= cfg.course_reset_count:
             reset_heading(self, t_ns, course, sigma)
             return 'reset'
-        if ok and self.config.use_gps_speed and self.source != 'gps':
-            rate = abs(self.history.rate_mps(t_ns))
-            if rate > self.config.min_course_speed_mps:
-                Hs = np.zeros((1, NS))
-                Hs[0, SCALE] = rate
-                self._update(np.array([speed - self.x[SCALE] * rate]), Hs,
-                             np.array([[self.config.course_sigma_mps ** 2]]), self._gate1)
         if ok:
             self.stats.courses_accepted += 1
             return 'accepted'
@@ -340,16 +335,9 @@ class PositionFilter:
 
     def fix_model(self, t_ns: int) -> tuple[np.ndarray, np.ndarray]:
         """A fix taken at `t_ns` as the state predicts it (antenna back along the odometer lag,
-        plus the GPS bias) and its measurement matrix."""
-        lag = self.lag_m(t_ns)
-        s, c = math.sin(self.x[PSI]), math.cos(self.x[PSI])
-        k = self.distance_scale
-        h = np.array([self.x[E] - k * lag * s + self.x[BE], self.x[N] - k * lag * c + self.x[BN]])
-        H = np.zeros((2, NS))
-        H[0, E] = H[1, N] = H[0, BE] = H[1, BN] = 1.0
-        H[0, PSI], H[1, PSI] = -k * lag * c, k * lag * s
-        if self.source != 'gps':
-            H[0, SCALE], H[1, SCALE] = -lag * s, -lag * c
+        plus the GPS bias) and its measurement matrix (`fusion_update_kernel.fix_model`)."""
+        h, H = np.empty(2), np.empty((2, NS))
+        fusion_update_kernel.fix_model(self.x, self.lag_m(t_ns), self.distance_scale, self.source != 'gps', h, H)
         return h, H
 
     def lag_m(self, t_ns: int) -> float:
@@ -396,11 +384,10 @@ class PositionFilter:
         return 'initialized'
 
     def _split(self, R: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """A fix covariance as (white part, correlated part); all white without correlation."""
-        if self.config.fix_error_correlation_s == 0:
-            return R, np.zeros((2, 2))
-        w = self.config.fix_white_fraction
-        return w * R, (1.0 - w) * R
+        """A fix covariance as (white part, correlated part) (`fusion_update_kernel.split`)."""
+        R_white, R_bias = np.empty((2, 2)), np.empty((2, 2))
+        fusion_update_kernel.split(R, self._correlated, self.config.fix_white_fraction, R_white, R_bias)
+        return R_white, R_bias
 
     def set_position(self, z: np.ndarray, R: np.ndarray) -> None:
         """Position := a fix (error = bias + white), bias estimate 0; other correlations dropped."""
@@ -415,14 +402,13 @@ class PositionFilter:
         self.P[bias, bias] = R_bias
         self.P[pos, bias] = self.P[bias, pos] = -R_bias
 
-    def _propagate_bias(self, t_ns: int, R_bias: np.ndarray) -> None:
-        """Gauss-Markov step of the GPS bias from the previous fix to this one."""
+    def _bias_decay(self, t_ns: int) -> float:
+        """The Gauss-Markov factor of the GPS bias from the previous fix to this one (the bias
+        stamp moved on)."""
         tau = self.config.fix_error_correlation_s
-        dt = max(0.0, (int(t_ns) - self.bias_ns) * 1e-9)
-        self.bias_ns = max(self.bias_ns, int(t_ns))
-        if tau == 0:
-            return
-        fusion_kernel.decay_bias(self.x, self.P, math.exp(-dt / tau), R_bias)
+        dt = max(0.0, (t_ns - self.bias_ns) * 1e-9)
+        self.bias_ns = max(self.bias_ns, t_ns)
+        return math.exp(-dt / tau) if tau else 1.0
 
     def _predict(self, dd: float) -> None:
         """The odometer step (`fusion_kernel.predict`: midpoint arc, its noise, the slack)."""

@@ -194,7 +194,7 @@ class Localizer:
             self._passed_before_fix()
         self._place_retraced(before)
 
-    def _place_retraced(self, before: tuple[float, float, float] | None) -> None:
+    def _place_retraced(self, before: tuple[float, float, bool] | None) -> None:
         """After a GPS update: the crossings found by re-tracing the track after a large correction
         (`retrace.Retracer`) wait for their ABA like fired ones, placed from the smoothed state at
         their nose tip; never fed back (the landmark would be carried over the re-traced arc)."""

@@ -166,6 +166,8 @@ class Retracer:
         self.max_heading_error_rad = math.radians(max_heading_error_deg)
         self.rearm_m = rearm_m
         self.sigma_limit_m = sigma_limit_m
+        # `_above_limit`'s trace bounds, a margin far above the projection's rounding either side
+        self._limit2_below, self._limit2_above = sigma_limit_m ** 2 * (1 - 1e-6), sigma_limit_m ** 2 * (1 + 1e-6)
         self._scratch = PositionFilter(filter_config)
         self._good: GoodState | None = None
         self._corrected = False
@@ -175,24 +177,34 @@ class Retracer:
         """A passage the trigger fired or the localizer placed (never produced twice)."""
         self._fired.append((int(stamp_ns), float(odometer_m), trig.index, trig.direction))
 
-    @staticmethod
-    def _sigma_m(f: PositionFilter) -> float:
-        return max(f.sigmas_along_left_m(f.motion_heading_rad))
+    def _above_limit(self, f: PositionFilter) -> bool:
+        """Is the position sigma of `f` (the larger of along and across the running direction)
+        above `sigma_limit_m`? Its square lies between half the trace of the position covariance
+        (the two variances' sum) and the trace: decided from the trace unless that is near the
+        limit, else projected (`sigmas_along_left_m`)."""
+        item = f.P.item
+        trace = item(0, 0) + item(1, 1)
+        if trace < self._limit2_below:
+            return False
+        if 0.5 * trace > self._limit2_above:
+            return True
+        return max(f.sigmas_along_left_m(f.motion_heading_rad)) > self.sigma_limit_m
 
-    def before(self, f: PositionFilter) -> tuple[float, float, float] | None:
-        """What `after` compares with, taken just before a GPS update: (east, north, sigma)."""
-        return (f.x.item(E), f.x.item(N), self._sigma_m(f)) if f.initialized else None
+    def before(self, f: PositionFilter) -> tuple[float, float, bool] | None:
+        """What `after` compares with, taken just before a GPS update: (east, north, sigma above
+        the limit)."""
+        return (f.x.item(E), f.x.item(N), self._above_limit(f)) if f.initialized else None
 
-    def after(self, f: PositionFilter, before: tuple[float, float, float] | None, trigger: PassageTrigger,
+    def after(self, f: PositionFilter, before: tuple[float, float, bool] | None, trigger: PassageTrigger,
               trigger_m: Callable[[], float]) -> list[Retraced]:
         """After a GPS update: the crossings found by re-tracing, if it is due (else none);
         `trigger_m()`: the trigger distance now (asked only for a re-trace)."""
         if not f.initialized or f.state_ns is None:
             return []
-        if before is not None and (before[2] > self.sigma_limit_m or
+        if before is not None and (before[2] or
                                    math.hypot(f.x.item(E) - before[0], f.x.item(N) - before[1]) > self.rearm_m):
             self._corrected = True
-        if not f.trusted or self._sigma_m(f) > self.sigma_limit_m:
+        if not f.trusted or self._above_limit(f):
             return []
         now = GoodState(f.x.copy(), f.P.copy(), f.odometer_m, int(f.state_ns), f.source)
         out = self._retrace(self._good, now, f, trigger, trigger_m()) if self._corrected and self._good else []
