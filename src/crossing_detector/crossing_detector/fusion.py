@@ -109,6 +109,7 @@ class PositionFilter:
         self._gate1 = chi2.ppf(config.gate_probability, 1)
         self._wide_gate2 = config.step_gate_factor ** 2 * self.gate2   # a fix beyond it re-initialises in effect
         self._correlated = config.fix_error_correlation_s != 0          # the fixes' error has a bias part
+        self._min_fix_var = config.min_fix_sigma_m ** 2
         self._heading_var_per_m = config.heading_noise_rad_per_sqrt_m ** 2   # of the odometer step
         self._unseen_var_scale = 2.0 * (0.5 / config.min_curve_radius_m) ** 2 * config.curvature_length_m
 
@@ -324,14 +325,12 @@ class PositionFilter:
     def _fix_covariance(self, cov_en: np.ndarray | None) -> np.ndarray:
         """The fix covariance symmetrised, its smaller eigenvalue raised to `min_fix_sigma_m`^2
         (the 2x2 eigenvalue in closed form: LAPACK's call overhead is most of its cost here)."""
-        cfg = self.config
-        a, b, c, d = np.asarray(cov_en, dtype=float).ravel().tolist() if cov_en is not None else (math.nan,) * 4
+        (a, b), (c, d) = ((math.nan,) * 2,) * 2 if cov_en is None else np.asarray(cov_en, dtype=float).tolist()
         if not math.isfinite(a + b + c + d) or a + d <= 0:
-            return np.eye(2) * cfg.default_fix_sigma_m ** 2
+            return np.eye(2) * self.config.default_fix_sigma_m ** 2
         off = 0.5 * (b + c)
-        smallest = 0.5 * (a + d) - math.hypot(0.5 * (a - d), off)
-        raise_by = max(0.0, cfg.min_fix_sigma_m ** 2 - smallest)
-        return np.array([[a + raise_by, off], [off, d + raise_by]])
+        raise_by = max(0.0, self._min_fix_var - (0.5 * (a + d) - math.hypot(0.5 * (a - d), off)))
+        return np.array((a + raise_by, off, off, d + raise_by)).reshape(2, 2)
 
     def fix_model(self, t_ns: int) -> tuple[np.ndarray, np.ndarray]:
         """A fix taken at `t_ns` as the state predicts it (antenna back along the odometer lag,
