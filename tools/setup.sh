@@ -45,4 +45,6 @@ else
 fi
 
 # the filter's compiled steps: loaded from the cache when it is current, else compiled now
-PYTHONPATH="$ROOT/src/crossing_detector${PYTHONPATH:+:$PYTHONPATH}" "$VENV/bin/python" -m crossing_detector.fusion_kernel
+for kernel in fusion_kernel fusion_update_kernel; do
+  PYTHONPATH="$ROOT/src/crossing_detector${PYTHONPATH:+:$PYTHONPATH}" "$VENV/bin/python" -m "crossing_detector.$kernel"
+done

@@ -110,6 +110,7 @@ class PositionFilter:
         self._wide_gate2 = config.step_gate_factor ** 2 * self.gate2   # a fix beyond it re-initialises in effect
         self._correlated = config.fix_error_correlation_s != 0          # the fixes' error has a bias part
         self._min_fix_var = config.min_fix_sigma_m ** 2
+        self._speed_var_m2ps2 = config.course_sigma_mps ** 2         # of a GPS speed
         self._heading_var_per_m = config.heading_noise_rad_per_sqrt_m ** 2   # of the odometer step
         self._unseen_var_scale = 2.0 * (0.5 / config.min_curve_radius_m) ** 2 * config.curvature_length_m
 
@@ -163,39 +164,38 @@ class PositionFilter:
         Returns 'initialized', 'accepted', 'rejected', 'reset' or 'waiting' (heading not yet known)."""
         z = np.array([east_m, north_m], dtype=float)
         R = self._fix_covariance(cov_en)
-        if not (math.isfinite(z[0]) and math.isfinite(z[1])):
+        if not (math.isfinite(east_m) and math.isfinite(north_m)):
             self.stats.fixes_ignored += 1
             return 'ignored'
         if not self.initialized:
             return self._try_initialize(t_ns, z, R)
-        t_ns = int(t_ns)
-        self.recovery.last_fix = (t_ns, z, R)
+        t_ns, recovery = int(t_ns), self.recovery
+        recovery.last_fix = (t_ns, z, R)
         y, H, R_white = np.empty(2), np.empty((2, NS)), np.empty((2, 2))
         cfg = self.config
         d2 = fusion_update_kernel.fix_update(
             self.x, self.P, z, R, self._correlated, self._bias_decay(t_ns), cfg.fix_white_fraction,
             self.lag_m(t_ns), self.distance_scale, self.source != 'gps', self.gate2, y, H, R_white)
         if d2 < 0:
-            self.recovery.last_innovation = (y, R_white, self.P.copy())
+            recovery.last_innovation = (y, R_white, self.P.copy())
             self.slack_m = self.unobserved_m = 0.0
             self.stats.fixes_accepted += 1
-            self.recovery.consecutive_rejects = 0
+            recovery.consecutive_rejects = 0
             # a fix accepted only because the state was that uncertain (the first after an outage)
             # re-initialises in effect: heading and curvature are confirmed by the fixes after it
-            wide = beyond_own_gate(y, R, self._wide_gate2)
-            self.recovery.since_reset = 0 if wide else self.recovery.since_reset + 1
+            recovery.since_reset = 0 if beyond_own_gate(y, R, self._wide_gate2) else recovery.since_reset + 1
             self.last_fix_ns = t_ns
             return 'accepted'
         self.stats.fixes_rejected += 1
-        if self.recovery.consecutive_rejects == 0:
-            self.recovery.streak_start_ns = t_ns
-            self.recovery.streak_step = is_step(self, y, H, R_white, d2)
-            self.stats.jumps += self.recovery.streak_step
-        self.recovery.consecutive_rejects += 1
-        if self.recovery.streak_step:
-            due = (t_ns - self.recovery.streak_start_ns) * 1e-9 >= cfg.max_gps_jump_s
+        if recovery.consecutive_rejects == 0:
+            recovery.streak_start_ns = t_ns
+            recovery.streak_step = is_step(self, y, H, R_white, d2)
+            self.stats.jumps += recovery.streak_step
+        recovery.consecutive_rejects += 1
+        if recovery.streak_step:
+            due = (t_ns - recovery.streak_start_ns) * 1e-9 >= cfg.max_gps_jump_s
         else:
-            due = self.recovery.consecutive_rejects >= cfg.max_consecutive_rejects
+            due = recovery.consecutive_rejects >= cfg.max_consecutive_rejects
         if due:
             reset_position(self, t_ns, z, R)
             return 'reset'
@@ -218,19 +218,20 @@ class PositionFilter:
         x_agreed, P_agreed = np.empty(NS), np.empty((NS, NS))
         ok = fusion_update_kernel.velocity_update(
             self.x, self.P, course, sigma ** 2, turn, self.motion_sign < 0, self._gate1,
-            rate if rate > cfg.min_course_speed_mps else 0.0, speed, cfg.course_sigma_mps ** 2, x_agreed, P_agreed)
+            rate if rate > cfg.min_course_speed_mps else 0.0, speed, self._speed_var_m2ps2, x_agreed, P_agreed)
+        recovery = self.recovery
         if ok:
-            self.recovery.course_agreed = (int(t_ns), x_agreed, P_agreed, self.odometer_m, self.bias_ns)
-        elif self.recovery.course_rejects == 0:
-            self.recovery.first_course_reject_ns = int(t_ns)
-        self.recovery.course_rejects = 0 if ok else self.recovery.course_rejects + 1
-        self.unobserved_m = 0.0 if ok else self.unobserved_m
-        if self.recovery.course_rejects >= cfg.course_reset_count:
-            reset_heading(self, t_ns, course, sigma)
-            return 'reset'
-        if ok:
+            recovery.course_agreed = (int(t_ns), x_agreed, P_agreed, self.odometer_m, self.bias_ns)
+            recovery.course_rejects = 0
+            self.unobserved_m = 0.0
             self.stats.courses_accepted += 1
             return 'accepted'
+        if recovery.course_rejects == 0:
+            recovery.first_course_reject_ns = int(t_ns)
+        recovery.course_rejects += 1
+        if recovery.course_rejects >= cfg.course_reset_count:
+            reset_heading(self, t_ns, course, sigma)
+            return 'reset'
         self.stats.courses_rejected += 1
         return 'rejected'
 
