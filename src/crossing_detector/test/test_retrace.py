@@ -196,3 +196,31 @@ def test_a_tunnel_over_a_tight_curve_loses_no_passage_in_the_localizer_core():
             assert abs(origin_error_m(sc, p)) < 3.0 * p.position_sigma_m
         if p.complete:
             assert abs(origin_error_m(sc, p)) < 0.05
+
+
+def test_the_sigma_limit_test_from_the_trace_is_the_projected_one():
+    """`Retracer._above_limit` (decided from the trace of the position covariance unless it is
+    near the limit) says what the projection along and across the running direction says, for
+    random covariances from far below to far above the limit, and on both sides of it exactly."""
+    f = PositionFilter()
+    f.initialized = True
+    limit = 2.0
+    retracer = Retracer(register([500.0]), f.config, 5.0, 30.0, 30.0, limit)
+    rng = np.random.default_rng(13)
+    seen = set()
+    for _ in range(3000):
+        A = rng.normal(size=(2, 2)) * rng.choice([0.1, 1.0, 1.5, 2.0, 3.0])
+        f.P = np.eye(NS)
+        f.P[:2, :2] = A @ A.T
+        f.x[PSI] = rng.uniform(-math.pi, math.pi)
+        f.motion_sign = int(rng.choice([1, -1]))
+        want = max(f.sigmas_along_left_m(f.motion_heading_rad)) > limit
+        assert retracer._above_limit(f) == want
+        seen.add(want)
+    assert seen == {True, False}
+    # just below and just above the limit, the larger sigma along the running direction
+    f.x[PSI], f.motion_sign = 0.3, 1
+    u, v = np.array([math.sin(0.3), math.cos(0.3)]), np.array([-math.cos(0.3), math.sin(0.3)])
+    for sigma_m, want in ((limit * (1 - 1e-9), False), (limit * (1 + 1e-9), True)):
+        f.P[:2, :2] = sigma_m ** 2 * np.outer(u, u) + 0.5 * np.outer(v, v)
+        assert retracer._above_limit(f) == want
