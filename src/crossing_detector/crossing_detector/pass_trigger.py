@@ -19,20 +19,10 @@ from aba_acquisition.channels import ChannelInfo
 from .fusion_config import DEFAULT_FUSION_CONFIG
 from .geodesy import LocalPlane, heading_unit
 from .register import Register
+from . import trigger_kernel
+from .trigger_kernel import MAX_WIDENED_HEADING_RAD, TriggerState, gate_limits  # noqa: F401 (re-exported)
 
 _FLIP = {'left': 'right', 'right': 'left'}
-
-
-#: the heading gate widened with the heading sigma stops here (beyond it "along the route" means little)
-MAX_WIDENED_HEADING_RAD = math.radians(80.0)
-
-
-def gate_limits(lateral_tolerance_m: float, max_heading_error_rad: float, lateral_sigma_m: float,
-                heading_sigma_rad: float) -> tuple[float, float]:
-    """The abeam and heading gates of a passage, widened to 3 sigma of the position: (largest
-    lateral offset [m], smallest |cos| of the angle between motion and through route)."""
-    heading = min(max(max_heading_error_rad, 3.0 * heading_sigma_rad), MAX_WIDENED_HEADING_RAD)
-    return max(lateral_tolerance_m, 3.0 * lateral_sigma_m), math.cos(heading)
 
 
 def nose_side_running(nose_side: str, direction: str) -> str:
@@ -119,33 +109,18 @@ class PassageTrigger:
         self.lateral_tolerance_m = lateral_tolerance_m
         self.max_heading_error_rad = math.radians(max_heading_error_deg)
         self.rearm_m = rearm_m
-        self._armed: dict[int, tuple[str, float]] = {}   # crossing index -> (direction approached in, along)
-        self._quiet: dict[int, str] = {}      # crossing index -> direction it fired for
-        self._en = geometry.en.tolist()
+        # candidates, armed and quiet crossings: arrays, so that the compiled tacho step runs it
+        self.state = TriggerState(geometry.en, geometry.unit, rearm_m, self.lateral_tolerance_m,
+                                  self.max_heading_error_rad, self.CANDIDATE_MARGIN_M)
         self._unit = geometry.unit.tolist()
-        self._centre: tuple[float, float] | None = None   # where the candidate set was built
-        self._radius_m = 0.0
-        self._candidates: list[int] = []
-        self._frames: list[tuple[int, float, float, float, float]] = []   # (index, east, north, unit) of each
+        self._en = geometry.en.tolist()
 
     def _near_candidates(self, east_m: float, north_m: float, reach_m: float) -> list[int]:
-        """Crossings that can be within `reach_m` of the antenna: those within a radius of where
-        the set was built; every other crossing is farther than `reach_m` (triangle inequality)."""
-        c = self._centre
-        if c is None or math.hypot(east_m - c[0], north_m - c[1]) + reach_m > self._radius_m:
-            self._centre = (east_m, north_m)
-            self._radius_m = reach_m + self.CANDIDATE_MARGIN_M
-            d = np.hypot(self.geometry.en[:, 0] - east_m, self.geometry.en[:, 1] - north_m)
-            self._candidates = [int(i) for i in np.flatnonzero(d <= self._radius_m)]    # ascending
-            self._frames = [(i, *self._en[i], *self._unit[i]) for i in self._candidates]
-        return self._candidates
-
-    def _reach_m(self, trigger_m: float, lateral_sigma_m: float) -> float:
-        """Farthest a crossing can be from the antenna and still be armed or fire: `rearm_m` +
-        `trigger_m` along its route and the (sigma-widened) lateral tolerance abeam. Dead reckoning
-        through a long tunnel on a curve can put the estimate tens of metres to the side; those
-        crossings must stay candidates, to be fired and flagged rather than silently lost."""
-        return math.hypot(self.rearm_m + trigger_m, max(self.lateral_tolerance_m, 3.0 * lateral_sigma_m))
+        """Crossings that can be within `reach_m` of the antenna (`trigger_kernel.near_candidates`)."""
+        st = self.state
+        n = trigger_kernel.near_candidates(st.frames, st.meta_i, st.meta_f, st.lists, float(east_m), float(north_m),
+                                           float(reach_m))
+        return st.lists[trigger_kernel.CAND, :n].tolist()
 
     def passed_behind(self, antenna_en, motion_heading_rad: float, travelled_m: float, trigger_m: float,
                       lateral_sigma_m: float, heading_sigma_rad: float,
@@ -176,12 +151,12 @@ class PassageTrigger:
 
     def mark_passed(self, trig: Triggered) -> None:
         """A passage produced elsewhere (placed back, re-traced): `step` does not fire it again."""
-        self._quiet[trig.index] = trig.direction
-        self._armed.pop(trig.index, None)
+        st = self.state
+        trigger_kernel.mark_passed(st.lists, st.dirs, st.meta_i, trig.index, _CODE[trig.direction])
 
     def quiet_for(self, index: int) -> str | None:
         """The direction crossing `index` fired for and is quiet in, if any."""
-        return self._quiet.get(index)
+        return _DIRECTION.get(self.state.dirs.item(trigger_kernel.QUIET_DIR, index))
 
     CURVE_SLACK_RAD = math.radians(2.0)   # register heading, transition curves
 
@@ -213,46 +188,21 @@ class PassageTrigger:
              lateral_sigma_m: float = 0.0, heading_sigma_rad: float = 0.0,
              reversal_fire_m: float = math.inf) -> list[Triggered]:
         """The along-track, lateral and heading test (`RegisterPlane.frame`) for the crossings
-        within reach only, in scalar arithmetic. At a reversal of the coach (the caller passes a
+        within reach only (`trigger_kernel.step`). At a reversal of the coach (the caller passes a
         finite `reversal_fire_m` at that step only) a crossing armed for the old direction, abeam,
         fires `on_reversal` if the antenna was at least `reversal_fire_m` past its nose tip (the
         wheels ran over it before the trigger line); otherwise, and always when the direction of
-        a crossing flips for another reason, it is dropped. No crossing within reach and nothing
-        armed or quiet (most steps far from a crossing): nothing to test."""
-        east, north = float(antenna_en[0]), float(antenna_en[1])
-        armed, quiet = self._armed, self._quiet
-        if not (self._near_candidates(east, north, self._reach_m(trigger_m, lateral_sigma_m)) or armed or quiet):
-            return []
-        reach = self.rearm_m + trigger_m
-        mx, my = math.sin(motion_heading_rad), math.cos(motion_heading_rad)
-        tol, min_cos = gate_limits(self.lateral_tolerance_m, self.max_heading_error_rad, lateral_sigma_m,
-                                   heading_sigma_rad)
-        near: dict[int, tuple[str, float, bool]] = {}      # index -> (direction, along, abeam), ascending
-        for i, e, n, ux, uy in self._frames:
-            dx, dy = east - e, north - n
-            along = dx * ux + dy * uy              # facing; trailing: the other way (the same |along|)
-            if abs(along) <= reach:
-                cos_dir = ux * mx + uy * my
-                abeam = abs(-dx * uy + dy * ux) <= tol and abs(cos_dir) >= min_cos
-                near[i] = ('facing', along, abeam) if cos_dir >= 0 else ('trailing', -along, abeam)
-        if quiet:
-            for i in list(quiet):
-                if i not in near or near[i][0] != quiet[i]:
-                    del quiet[i]
-        out: list[Triggered] = []
-        if armed:
-            for i in list(armed):            # out of reach, or its direction flipped
-                if i not in near or near[i][0] != armed[i][0]:
-                    direction, along = armed.pop(i)
-                    if i in near and near[i][2] and along >= reversal_fire_m:
-                        out.append(Triggered(i, direction, on_reversal=True))
-        for i, (direction, along, abeam) in near.items():
-            if i in quiet:
-                continue
-            if along < trigger_m:
-                armed[i] = (direction, along)
-            elif abeam and armed.get(i, ('',))[0] == direction:
-                del armed[i]
-                quiet[i] = direction
-                out.append(Triggered(i, direction))
-        return out
+        a crossing flips for another reason, it is dropped. Fires of a reversal come first, in the
+        order their crossings were armed, then new fires in register order."""
+        n = trigger_kernel.step(*self.state.arrays(), float(antenna_en[0]), float(antenna_en[1]),
+                                float(motion_heading_rad), float(trigger_m), float(lateral_sigma_m),
+                                float(heading_sigma_rad), float(reversal_fire_m))
+        return self.fired(n)
+
+    def fired(self, n: int) -> list[Triggered]:
+        """The first `n` rows the compiled step wrote (`trigger_kernel.step`, `tacho_kernel.step`)."""
+        return [Triggered(i, _DIRECTION[d], bool(back)) for i, d, back in self.state.fired[:n].tolist()] if n else []
+
+
+_CODE = {'facing': 1, 'trailing': -1}
+_DIRECTION = {1: 'facing', -1: 'trailing'}
