@@ -55,8 +55,10 @@ import numpy as np
 from scipy.stats import chi2
 
 from . import fusion_kernel
+from . import tacho_kernel as tk
 from .fusion_config import DEFAULT_FUSION_CONFIG, FusionConfig
 from .fusion_kernel import BE, BN, E, KAPPA, N, NS, PSI, SCALE
+from .fusion_kernel import sigma_along_m as _sigma_along_m
 from .fusion_recovery import RecoveryState, beyond_own_gate, is_step, reset_heading, reset_position
 from .geodesy import en_heading_rad, wrap_angle
 from .odometer_history import OdometerHistory
@@ -75,13 +77,6 @@ class FilterStats:
     out_of_order_odometer: int = 0
 
 
-def _sigma_along_m(ee: float, en: float, nn: float, heading_rad: float) -> float:
-    """1-sigma of a position covariance ((ee, en), (en, nn)) [m^2] along a heading."""
-    e, n = math.sin(heading_rad), math.cos(heading_rad)
-    var = ee * e * e + 2.0 * en * e * n + nn * n * n
-    return math.sqrt(0.0 if var < 0.0 else var)
-
-
 class PositionFilter:
     """The EKF above; feed `odometer`, `fix` and `velocity` in (roughly) stamp order."""
 
@@ -92,23 +87,26 @@ class PositionFilter:
         self.initialized = False
         self.history = OdometerHistory(config.history_size)
         self.stats = FilterStats()
-        self.motion_sign = 1                  # +1 coach running forward, -1 in reverse
         self.source: str | None = None        # 'tacho' | 'gps': what drives the odometer
         self.last_fix_ns: int | None = None   # stamp of the latest accepted fix
-        self.state_ns: int | None = None      # stamp the state refers to
-        self._d_state: float | None = None    # odometer reading the state refers to
-        self._odo_m = 0.0                     # signed cumulative odometer
-        self._last_raw_m: float | None = None
+        # the odometer's scalars in arrays (`tacho_kernel` updates them; the properties below read
+        # them): last raw reading, cumulative odometer, the reading the state refers to, slack,
+        # distance unobserved; the running direction and the state's stamp
+        self._s = np.zeros(7)
+        self._si = np.array([1, 0, 0], dtype=np.int64)
+        self._k = np.zeros(8)
+        self._k[[tk.K_CURVATURE_LENGTH, tk.K_ODO_NOISE, tk.K_GPS_ODO_NOISE, tk.K_LATERAL_NOISE, tk.K_HEADING_VAR,
+                 tk.K_UNSEEN_SCALE, tk.K_CURVATURE_SIGMA, tk.K_SCALE_NOISE]] = [
+            config.curvature_length_m, config.odometer_noise_m_per_sqrt_m, config.gps_odometer_noise_m_per_sqrt_m,
+            config.lateral_noise_m_per_sqrt_m, config.heading_noise_rad_per_sqrt_m ** 2,
+            2.0 * (0.5 / config.min_curve_radius_m) ** 2 * config.curvature_length_m,
+            config.curvature_sigma_per_m, config.scale_noise_per_sqrt_m]
         self._anchor: tuple[int, float, float, float] | None = None  # (t, e, n, odo) for heading init
         self._pending_course: tuple[int, float, float] | None = None  # (t, course, speed) before init
         self.recovery = RecoveryState(since_reset=config.trust_after_fixes)   # `fusion_recovery`'s memory
-        self.slack_m = 0.0                    # coherent along-track error bound since the last fix
-        self.unobserved_m = 0.0               # distance run since the last accepted fix or course
         self.bias_ns = 0                      # stamp the GPS bias estimate refers to
         self.gate2 = chi2.ppf(config.gate_probability, 2)   # chi-square gate of a 2-D update (a fix)
         self._gate1 = chi2.ppf(config.gate_probability, 1)
-        self._heading_var_per_m = config.heading_noise_rad_per_sqrt_m ** 2   # of the odometer step
-        self._unseen_var_scale = 2.0 * (0.5 / config.min_curve_radius_m) ** 2 * config.curvature_length_m
 
     # ---- inputs -------------------------------------------------------------------------------
     def odometer(self, t_ns: int, distance_m: float, direction: int = 0,
@@ -121,39 +119,24 @@ class PositionFilter:
         ``source='gps'``: distance integrated from GPS speed while the tachometer is silent; it is
         not scaled by the odometer scale and has its own, larger noise. A change of source starts
         a new baseline (no jump)."""
+        self.use_source(source)
+        history = self.history
+        code = tk.odometer(self.x, self.P, *history.kernel_arrays(), self._s, self._si, self._k, int(t_ns),
+                           float(distance_m), int(direction), math.nan if speed_mps is None else float(speed_mps),
+                           source != 'gps', self.initialized)
+        if code & tk.OUT_OF_ORDER:
+            self.stats.out_of_order_odometer += 1
+
+    def use_source(self, source: str) -> None:
+        """What drives the odometer from now on; a change starts a new baseline (no jump)."""
         if source != self.source:
             self.source = source
-            self._last_raw_m = None
-        distance_m, last_raw = float(distance_m), self._last_raw_m
-        delta = 0.0 if last_raw is None else distance_m - last_raw
-        known = direction == 1 or direction == -1
-        if known:
-            delta = abs(delta) * direction
-        sign = direction if known else (1 if delta >= 0 else -1)
-        if speed_mps is not None and math.isfinite(speed_mps):
-            self.history.speed_mps = abs(float(speed_mps)) * sign
-        history = self.history
-        if last_raw is None:
-            self._last_raw_m = distance_m
-            if not len(history) or t_ns > history.latest[0]:
-                history.append(int(t_ns), self._odo_m)
-            return
-        latest_ns = history.latest[0]
-        if t_ns <= latest_ns:
-            if t_ns < latest_ns or distance_m != last_raw:
-                self.stats.out_of_order_odometer += 1
-            return                                  # same edge again (stand-still): nothing new
-        self._last_raw_m = distance_m
-        if delta:
-            self.motion_sign = 1 if delta > 0 else -1
-        self._odo_m += delta
-        history.append(int(t_ns), self._odo_m)
-        if self.initialized:
-            if self._d_state is None:
-                self._d_state = self._odo_m
-            self._predict(self._odo_m - self._d_state)
-            self._d_state = self._odo_m
-            self.state_ns = int(t_ns)
+            self._s[tk.S_HAS_RAW] = 0.0
+
+    def kernel_arrays(self) -> tuple[np.ndarray, ...]:
+        """The arrays `tacho_kernel.step` runs an odometer reading on, after `x` and `P` (which
+        a reset may replace): the history's, the scalars, the constants."""
+        return (*self.history.kernel_arrays(), self._s, self._si, self._k)
 
     def fix(self, t_ns: int, east_m: float, north_m: float, cov_en: np.ndarray | None) -> str:
         """A GPS fix in the local plane with its 2x2 (east, north) covariance [m^2] (None: unknown).
@@ -265,6 +248,53 @@ class PositionFilter:
     def dead_reckon(self, dd: float) -> None:
         """The odometer prediction alone over `dd` odometer metres (negative: back along the track)."""
         self._predict(dd)
+
+    # ---- the odometer's scalars (`tacho_kernel`'s arrays) -------------------------------------
+    @property
+    def motion_sign(self) -> int:
+        """+1 coach running forward, -1 in reverse."""
+        return self._si.item(tk.I_SIGN)
+
+    @property
+    def state_ns(self) -> int | None:
+        """Stamp the state refers to."""
+        return self._si.item(tk.I_STATE_NS) if self._si.item(tk.I_HAS_STATE_NS) else None
+
+    @state_ns.setter
+    def state_ns(self, value: int | None) -> None:
+        self._si[tk.I_STATE_NS], self._si[tk.I_HAS_STATE_NS] = (0, 0) if value is None else (int(value), 1)
+
+    @property
+    def slack_m(self) -> float:
+        """Coherent along-track error bound since the last fix."""
+        return self._s.item(tk.S_SLACK)
+
+    @slack_m.setter
+    def slack_m(self, value: float) -> None:
+        self._s[tk.S_SLACK] = value
+
+    @property
+    def unobserved_m(self) -> float:
+        """Distance run since the last accepted fix or course."""
+        return self._s.item(tk.S_UNOBSERVED)
+
+    @unobserved_m.setter
+    def unobserved_m(self, value: float) -> None:
+        self._s[tk.S_UNOBSERVED] = value
+
+    @property
+    def _odo_m(self) -> float:
+        """Signed cumulative odometer."""
+        return self._s.item(tk.S_ODO)
+
+    @property
+    def _d_state(self) -> float | None:
+        """Odometer reading the state refers to."""
+        return self._s.item(tk.S_D_STATE) if self._s.item(tk.S_HAS_D_STATE) else None
+
+    @_d_state.setter
+    def _d_state(self, value: float | None) -> None:
+        self._s[tk.S_D_STATE], self._s[tk.S_HAS_D_STATE] = (0.0, 0.0) if value is None else (value, 1.0)
 
     # ---- outputs ------------------------------------------------------------------------------
     @property
@@ -425,25 +455,9 @@ class PositionFilter:
         fusion_kernel.decay_bias(self.x, self.P, math.exp(-dt / tau), R_bias)
 
     def _predict(self, dd: float) -> None:
-        """The odometer step (`fusion_kernel.predict`: midpoint arc, its noise, the slack)."""
-        if dd == 0.0:
-            return
-        cfg = self.config
-        scaled = self.source != 'gps'             # GPS-speed distance is not the wheel's
-        noise = cfg.odometer_noise_m_per_sqrt_m if scaled else cfg.gps_odometer_noise_m_per_sqrt_m
-        a = abs((self.x.item(SCALE) if scaled else 1.0) * dd)   # track run (the kernel's |s|)
-        self.slack_m = fusion_kernel.predict(
-            self.x, self.P, float(dd), scaled, self.slack_m, cfg.curvature_length_m, noise,
-            cfg.lateral_noise_m_per_sqrt_m, self._heading_var_per_m * a + self._unseen_curve_var(a),
-            cfg.curvature_sigma_per_m, cfg.scale_noise_per_sqrt_m)
-
-    def _unseen_curve_var(self, a: float) -> float:
-        """Heading variance of `a` more metres of track no fix or course has seen: a curvature of up
-        to 1/`min_curve_radius_m` (2 sigma, Gauss-Markov over `curvature_length_m`) integrated."""
-        ell = self.config.curvature_length_m
-        L0 = self.unobserved_m
-        self.unobserved_m = L1 = L0 + a
-        return self._unseen_var_scale * (L1 - L0 + ell * (math.exp(-L1 / ell) - math.exp(-L0 / ell)))
+        """The odometer step (`tacho_kernel.dead_reckon`: `fusion_kernel.predict`'s midpoint arc,
+        its noise, the slack, the heading noise of unseen curves)."""
+        tk.dead_reckon(self.x, self.P, self._s, self._k, float(dd), self.source != 'gps')
 
     def _update(self, y: np.ndarray, H: np.ndarray, R: np.ndarray, gate2: float,
                 gate_R: np.ndarray | None = None) -> float | None:

@@ -24,6 +24,16 @@ NS = 7
 _wrap = njit(cache=True)(wrap_angle)
 
 
+def sigma_along_m(ee: float, en: float, nn: float, heading_rad: float) -> float:
+    """1-sigma of a position covariance ((ee, en), (en, nn)) [m^2] along a heading."""
+    e, n = math.sin(heading_rad), math.cos(heading_rad)
+    var = ee * e * e + 2.0 * en * e * n + nn * n * n
+    return math.sqrt(0.0 if var < 0.0 else var)
+
+
+sigma_along_compiled = njit(cache=True)(sigma_along_m)   # the same source, for `tacho_kernel`
+
+
 @njit(cache=True)
 def _mul(A: np.ndarray, B: np.ndarray) -> np.ndarray:
     """A B (zero entries of A skipped: the transition and measurement matrices are sparse)."""
@@ -178,3 +188,4 @@ def warm_up() -> None:
 
 if __name__ == '__main__':
     warm_up()
+    from . import tacho_kernel, trigger_kernel   # noqa: F401 (compiled, or loaded from the cache, on import)

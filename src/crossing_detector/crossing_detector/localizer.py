@@ -42,6 +42,7 @@ from .passage import Passage
 from .pass_trigger import RegisterPlane, PassageTrigger, nose_channels, wheel_positions_m
 from .register import Register
 from .retrace import Retracer
+from . import tacho_kernel as tk
 from .window import AbaRing
 
 GPS_AFTER_ODOMETER_NS = 150_000_000   # > half the span of `OdometerHistory.rate_mps`
@@ -83,8 +84,12 @@ class Localizer:
         self._tacho_still = False             # the latest tacho reading processed said stand-still
         self._gps_odo_m = 0.0                 # distance integrated from GPS speed (no tacho)
         self._last_vel_ns: int | None = None
-        self._behind_key: tuple | None = None
-        self._behind_m = 0.0
+        self._lk = np.zeros(7)                # the trigger distance's constants (`tacho_kernel`)
+        self._lk[[tk.L_WINDOW_AFTER, tk.L_SEARCH_SIGMAS, tk.L_MIN_SEARCH, tk.L_MAX_SEARCH, tk.L_OFFSET_FACING]] = [
+            config.window_after_m, config.search_sigmas, config.min_search_m, config.max_search_m,
+            config.impact_offset_facing_m]
+        self._lk_channels: tuple = ()         # the ring's channels `_lk` was set for
+        self._step_arrays = (*self.filter.kernel_arrays(), *self.trigger.state.arrays(), self._lk)
         self._queue = InputQueue(len(INPUT_KINDS), int(config.stream_silence_s * 1e9), MAX_QUEUED)
 
     # ---- inputs -------------------------------------------------------------------------------
@@ -143,22 +148,25 @@ class Localizer:
         self._stream_ns = max(self._stream_ns, r.stamp_ns)
         self._tacho_seen_ns = self._stream_ns
         self._tacho_still = r.speed_mps == 0.0
-        self.filter.odometer(r.stamp_ns, r.distance_m, r.direction, r.speed_mps)
-        return self._after_odometer(r.stamp_ns)
+        return self._odometer_step(r.stamp_ns, r.distance_m, r.direction, r.speed_mps, 'tacho')
 
-    def _after_odometer(self, stamp_ns: int) -> list[Passage]:
+    def _odometer_step(self, stamp_ns: int, distance_m: float, direction: int, speed_mps: float | None,
+                       source: str) -> list[Passage]:
+        """One odometer reading in one compiled call (`tacho_kernel.step`: the filter's odometer and
+        prediction, the trigger distance, `PassageTrigger.step`); a passage fired waits for its ABA."""
         f = self.filter
-        turned = f.motion_sign != self._motion_sign      # a reversal: at the previous odometer edge
-        if turned:
+        if source != f.source:
+            f.use_source(source)
+        code = tk.step(f.x, f.P, *self._step_arrays, stamp_ns, float(distance_m), direction,
+                       math.nan if speed_mps is None else float(speed_mps), source != 'gps', f.initialized,
+                       self._motion_sign)
+        if code & tk.OUT_OF_ORDER:
+            f.stats.out_of_order_odometer += 1
+        if code & tk.TURNED:                 # a reversal: at the previous odometer edge
             self._motion_sign, self._prev_turn_ns, self._turn_ns = f.motion_sign, self._turn_ns, self._odo_ns
         self._odo_ns = int(stamp_ns)
-        if not f.initialized:
-            return []
-        heading = f.motion_heading_rad
-        sigma_m, sigma_lat = f.sigmas_along_left_m(heading)
         out: list[Passage] = []
-        for trig in self.trigger.step(f.x, heading, self._trigger_m(sigma_m), sigma_lat, f.heading_sigma_rad,
-                                      self._reversal_fire_m() if turned else math.inf):
+        for trig in self.trigger.fired(code // tk.FIRED):
             if len(self._pending) >= max(8, len(self.register)):   # bounded: emit, never drop
                 out.extend(self._extract(self._pending.pop(0)))
             back = trig.on_reversal
@@ -166,14 +174,7 @@ class Localizer:
                                           f.position_en, f.P.copy(), f.odometer_m, f.distance_scale, f.trusted,
                                           since_ns=self._since_ns(back), until_ns=self._turn_ns if back else None))
             self.retracer.fired(stamp_ns, f.odometer_m, trig)
-        return out + self._emit_ready(stamp_ns) if self._pending else out
-
-    def _reversal_fire_m(self) -> float:
-        """A crossing armed when the coach turns back fires if the antenna was this far past its
-        nose tip: the last wheel of the old running direction past the impact and the shortest search."""
-        pos = wheel_positions_m([c for c in self.ring.channels if c.axis == 'vertical'], -self.filter.motion_sign)
-        behind = -min(pos.values()) if pos else 0.0
-        return behind + max(self.config.impact_offset_facing_m, 0.0) + self.config.min_search_m
+        return out + self._emit_ready(stamp_ns) if self._pending and f.initialized else out
 
     def _since_ns(self, before_turn: bool) -> int:
         """Where a window's samples start: the reversal before the latest (a passage of the run
@@ -248,11 +249,16 @@ class Localizer:
             course = math.atan2(v_east_mps, v_north_mps)
             sign = 1 if math.cos(course - f.heading_rad) >= 0 else -1
         self._gps_odo_m += sign * speed * min((stamp_ns - last) * 1e-9, 1.0)
-        f.odometer(stamp_ns, self._gps_odo_m, sign, speed, source='gps')
-        return self._after_odometer(stamp_ns)
+        return self._odometer_step(stamp_ns, self._gps_odo_m, sign, speed, 'gps')
 
     def _block(self, block: Block) -> list[Passage]:
         self.ring.push(block)
+        if self.ring.channels != self._lk_channels:    # the rearmost vertical channel behind the antenna
+            self._lk_channels = self.ring.channels
+            vertical = [c for c in self._lk_channels if c.axis == 'vertical']
+            for row, sign in ((tk.L_BEHIND_FORWARD, 1), (tk.L_BEHIND_BACK, -1)):
+                pos = wheel_positions_m(vertical, sign)
+                self._lk[row] = -min(pos.values()) if pos else 0.0
         f = self.filter
         if len(f.history) and f.source == 'tacho':
             # stand-still: no tacho edge since the latest, so the blocks after it (less a stretch at
@@ -297,21 +303,13 @@ class Localizer:
         }
 
     # ---- internals ----------------------------------------------------------------------------
-    def _half_width_m(self, sigma_m: float) -> float:
-        c = self.config
-        return float(min(max(c.search_sigmas * sigma_m, c.min_search_m), c.max_search_m))
-
     def _trigger_m(self, sigma_along_m: float | None = None) -> float:
         """Antenna distance past a nose tip when the last wheel has run window + search margin, for
         the position sigma `sigma_along_m` along the running direction (None: the filter's now)."""
         f = self.filter
         if sigma_along_m is None:
             sigma_along_m = f.sigma_along_m(f.motion_heading_rad)
-        key = (self.ring.channels, f.motion_sign)
-        if key != self._behind_key:            # the rearmost vertical channel behind the antenna
-            pos = wheel_positions_m([c for c in key[0] if c.axis == 'vertical'], f.motion_sign)
-            self._behind_key, self._behind_m = key, (-min(pos.values()) if pos else 0.0)
-        return self.config.window_after_m + self._half_width_m(sigma_along_m) + self._behind_m
+        return tk.trigger_distance_m(self._lk, sigma_along_m, f.motion_sign)
 
     def _emit_ready(self, now_ns: int) -> list[Passage]:
         out: list[Passage] = []
@@ -339,7 +337,7 @@ class Localizer:
         heading = self.geometry.heading_rad[pend.trig.index] + (0.0 if direction == 'facing' else math.pi)
         x_now = self.geometry.along_of(pend.trig.index, pend.position_en, direction)
         sigma = math.hypot(f.sigma_along_m(heading, pend.P), math.sqrt(max(pend.P[SCALE, SCALE], 0.0)) * abs(x_now))
-        hw = self._half_width_m(sigma)
+        hw = tk.search_half_width_m(self._lk, sigma)
         k, c, d_now = pend.distance_scale, pend.motion_sign, pend.odometer_m
         expected = cfg.impact_offset_facing_m if direction == 'facing' else cfg.impact_offset_trailing_m
         positions = wheel_positions_m([ch for ch, _ in channels], c)

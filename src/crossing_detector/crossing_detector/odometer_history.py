@@ -2,7 +2,11 @@
 measurements and the along-track position of every buffered ABA sample, thesis 5.2.1)."""
 from __future__ import annotations
 
+import math
+
 import numpy as np
+
+from . import tacho_kernel
 
 
 class OdometerHistory:
@@ -17,29 +21,37 @@ class OdometerHistory:
         self._t = np.zeros(2 * size, dtype=np.int64)
         self._d = np.zeros(2 * size, dtype=np.float64)
         self._tf = np.zeros(2 * size, dtype=np.float64)   # _t as float64
-        self._lo = 0              # first valid entry
-        self._hi = 0              # next write position
-        self._latest: tuple[int, float] = (0, 0.0)
-        self.speed_mps: float | None = None   # latest reported signed speed (extrapolation)
+        self._ix = np.array([0, 0, size], dtype=np.int64)  # first valid entry, next write position, size
+        self._f = np.array([math.nan])                     # latest reported signed speed (NaN: none)
+
+    def kernel_arrays(self) -> tuple[np.ndarray, ...]:
+        """The arrays `tacho_kernel` appends to (stamps, distances, stamps as float64, indices, speed)."""
+        return self._t, self._d, self._tf, self._ix, self._f
+
+    @property
+    def _lo(self) -> int:
+        return self._ix.item(0)
+
+    @property
+    def _hi(self) -> int:
+        return self._ix.item(1)
+
+    @property
+    def speed_mps(self) -> float | None:
+        """Latest reported signed speed (extrapolation after the latest sample), None if none."""
+        v = self._f.item(0)
+        return None if math.isnan(v) else v
+
+    @speed_mps.setter
+    def speed_mps(self, value: float | None) -> None:
+        self._f[0] = math.nan if value is None else value
 
     def __len__(self) -> int:
-        return self._hi - self._lo
+        ix = self._ix
+        return ix.item(1) - ix.item(0)
 
     def append(self, t_ns: int, d_m: float) -> None:
-        if self._hi == self._t.size:                 # full: keep the newest size - 1 at the front
-            keep = self.size - 1
-            self._t[:keep] = self._t[self._hi - keep:self._hi]
-            self._d[:keep] = self._d[self._hi - keep:self._hi]
-            self._tf[:keep] = self._tf[self._hi - keep:self._hi]
-            self._lo, self._hi = 0, keep
-        hi = self._hi
-        self._t[hi] = t_ns
-        self._tf[hi] = t_ns              # correctly rounded, as NumPy's int64 -> float64 cast
-        self._d[hi] = d_m
-        self._hi = hi = hi + 1
-        if hi - self.size > self._lo:
-            self._lo = hi - self.size
-        self._latest = (int(t_ns), float(d_m))
+        tacho_kernel.history_append(self._t, self._d, self._tf, self._ix, int(t_ns), float(d_m))
 
     def arrays(self) -> tuple[np.ndarray, np.ndarray]:
         """(stamps_ns, distances_m) in time order (read-only views, valid until the next append)."""
@@ -49,20 +61,15 @@ class OdometerHistory:
 
     @property
     def latest(self) -> tuple[int, float]:
-        return self._latest
+        """The newest (stamp_ns, distance_m), (0, 0.0) before the first."""
+        hi = self._ix.item(1)
+        return (self._t.item(hi - 1), self._d.item(hi - 1)) if hi else (0, 0.0)
 
     def rate_mps(self, t_ns: int | None = None, span_ns: int = 200_000_000) -> float:
         """Signed odometer rate over `span_ns` centred on `t_ns` as far as the history reaches
-        (default: ending at the latest sample)."""
-        if self._hi - self._lo < 2:
-            return 0.0
-        first, last = self._t.item(self._lo), self._latest[0]
-        t1 = last if t_ns is None else min(int(t_ns) + span_ns // 2, last)
-        t0 = max(t1 - span_ns, first)
-        if t1 <= t0:
-            return 0.0
-        # both ends inside the history: `distance_at_one` interpolates (it never extrapolates here)
-        return (self.distance_at_one(t1) - self.distance_at_one(t0)) / ((t1 - t0) * 1e-9)
+        (default: ending at the latest sample; `tacho_kernel.history_rate_mps`)."""
+        return tacho_kernel.history_rate_mps(self._tf, self._t, self._d, self._ix, t_ns is not None,
+                                             0 if t_ns is None else int(t_ns), span_ns)
 
     def distance_at(self, t_ns) -> np.ndarray:
         """Odometer at the given stamps: interpolated inside the history, extrapolated with the
@@ -80,24 +87,10 @@ class OdometerHistory:
 
     def distance_at_one(self, t_ns: int) -> float:
         """`distance_at` of one stamp, in scalar arithmetic (a GPS measurement's latency): the
-        same value, np.interp's formula on the same float64 stamps, without its array overhead."""
-        lo, hi = self._lo, self._hi
-        if hi == lo:
+        same value, np.interp's formula on the same float64 stamps (`tacho_kernel.history_at`)."""
+        if self._ix.item(1) == self._ix.item(0):
             raise ValueError('no odometer data yet')
-        t_last, d_last = self._latest
-        if t_ns > t_last:
-            rate = self.rate_mps() if self.speed_mps is None else self.speed_mps
-            return d_last + rate * (t_ns - t_last) * 1e-9
-        tf, d = self._tf, self._d
-        x = float(t_ns)
-        j = lo + int(tf[lo:hi].searchsorted(x, 'right')) - 1      # tf[j] <= x < tf[j + 1]
-        if j < lo:
-            return d.item(lo)
-        x0, d0 = tf.item(j), d.item(j)
-        if j == hi - 1 or x0 == x:
-            return d0
-        x1, d1 = tf.item(j + 1), d.item(j + 1)
-        return (d1 - d0) / (x1 - x0) * (x - x0) + d0
+        return tacho_kernel.history_at(self._tf, self._t, self._d, self._ix, self._f, int(t_ns))
 
     def time_at(self, distance_m: float) -> int:
         """Stamp at which the odometer read `distance_m` (a run in one direction: the history is

@@ -26,6 +26,7 @@ CAND, ARMED, QUIET = range(3)
 # dirs rows / vals rows
 ARMED_DIR, QUIET_DIR, NEAR_DIR, NEAR_ABEAM = range(4)
 ARMED_ALONG, NEAR_ALONG = range(2)
+_V, _M, _IV, _IM = 'float64[::1]', 'float64[:, ::1]', 'int64[::1]', 'int64[:, ::1]'
 
 
 class TriggerState:
@@ -63,7 +64,7 @@ def gate_limits(lateral_tolerance_m: float, max_heading_error_rad: float, latera
 _gate_limits = njit(cache=True)(gate_limits)
 
 
-@njit(cache=True)
+@njit(f'int64({_M}, {_IV}, {_V}, {_IM}, float64, float64, float64)', cache=True)
 def near_candidates(frames, meta_i, meta_f, lists, east_m: float, north_m: float, reach_m: float) -> int:
     """The crossings that can be within `reach_m` of the antenna (`lists[CAND, :n]`, ascending; n
     returned): the set is rebuilt, with `MARGIN` to spare, when the antenna has moved so far from
@@ -95,7 +96,7 @@ def _remove(lists, meta_i, row: int, count: int, i: int) -> None:
     meta_i[count] = j
 
 
-@njit(cache=True)
+@njit(f'void({_IM}, {_IM}, {_IV}, int64, int64)', cache=True)
 def mark_passed(lists, dirs, meta_i, i: int, direction: int) -> None:
     """Crossing `i` quiet for `direction` and no longer armed (a passage produced elsewhere)."""
     if dirs[QUIET_DIR, i] == 0:
@@ -107,7 +108,7 @@ def mark_passed(lists, dirs, meta_i, i: int, direction: int) -> None:
         _remove(lists, meta_i, ARMED, N_ARMED, i)
 
 
-@njit(cache=True)
+@njit(f'int64({_M}, {_IV}, {_V}, {_IM}, {_IM}, {_M}, {_IM}, ' + ', '.join(['float64'] * 7) + ')', cache=True)
 def step(frames, meta_i, meta_f, lists, dirs, vals, fired, east_m: float, north_m: float,
          motion_heading_rad: float, trigger_m: float, lateral_sigma_m: float, heading_sigma_rad: float,
          reversal_fire_m: float) -> int:
