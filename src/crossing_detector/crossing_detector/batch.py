@@ -19,6 +19,7 @@ messages (test_localizer_batch compares both paths on a simulated run).
 from __future__ import annotations
 
 import gc
+import itertools
 import struct
 from dataclasses import dataclass
 from operator import itemgetter
@@ -346,9 +347,9 @@ def iter_bag_passages(bag_path: str | Path, register: Register,
     bag is appended to `damage` (`aba_acquisition.bag.FileDamage`)."""
     freeze_long_lived()
     core = Localizer(register, config)
-    for _, record in iter_bag_inputs(bag_path, topics, damage):
-        if record is not None:
-            yield from core.feed(record)
+    records = iter_bag_inputs(bag_path, topics, damage)
+    while batch := [r for _, r in itertools.islice(records, BATCH_MESSAGES)]:
+        yield from core.feed_all(batch)       # passages in order, found a batch of records at a time
     yield from core.flush()
 
 

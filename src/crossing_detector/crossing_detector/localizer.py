@@ -37,7 +37,7 @@ from .impact_search import ImpactPrior
 from .input_queue import InputQueue
 from .localizer_config import DEFAULT_LOCALIZER_CONFIG, LocalizerConfig
 from .localizer_records import FixInput, LocalizerInput, TachoInput, VelocityInput
-from .localizer_state import FLAGS, INFO_FLAGS, INPUT_KINDS, LocalizerStats, Pending
+from .localizer_state import FLAGS, INFO_FLAGS, INPUT_KINDS, LocalizerStats, Pending, status
 from .passage import Passage
 from .pass_trigger import RegisterPlane, PassageTrigger, nose_channels, wheel_positions_m
 from .register import Register
@@ -99,28 +99,34 @@ class Localizer:
     # see the odometer around them.
     def feed(self, record: LocalizerInput) -> list[Passage]:
         """One input record (`localizer_records`); returns the passages it finished."""
-        kind = type(record)
-        if kind is TachoInput:
-            key, rank = record.stamp_ns, 0
-            if record.stamp_ns > self._tacho_key_ns:
-                self._tacho_key_ns = record.stamp_ns
-        elif kind is FixInput:
-            key, rank = record.stamp_ns + GPS_AFTER_ODOMETER_NS, 1
-        elif kind is VelocityInput:
-            key, rank = record.stamp_ns + GPS_AFTER_ODOMETER_NS, 2
-        elif isinstance(record, Block):
-            key, rank = record.stamp_ns + int(round(record.n_samples * 1e9 / record.sample_rate_hz)), 3
-        else:
-            raise TypeError(f'not a localizer input record: {record!r}')
-        self.stats.inputs[INPUT_KINDS[rank]] += 1
-        return self._process(self._queue.push(int(key), rank, record))
+        if record is None:
+            raise TypeError('not a localizer input record: None')
+        return self.feed_all((record,))
 
     def feed_all(self, records: Iterable[LocalizerInput | None]) -> list[Passage]:
         """`feed` for each record (None: skipped); returns the passages they finished."""
         out: list[Passage] = []
-        for r in records:
-            if r is not None:
-                out += self.feed(r)
+        push, counts = self._queue.push, self.stats.inputs
+        for record in records:
+            kind = type(record)
+            if kind is TachoInput:
+                key, rank = record.stamp_ns, 0
+                if key > self._tacho_key_ns:
+                    self._tacho_key_ns = key
+            elif kind is FixInput:
+                key, rank = record.stamp_ns + GPS_AFTER_ODOMETER_NS, 1
+            elif kind is VelocityInput:
+                key, rank = record.stamp_ns + GPS_AFTER_ODOMETER_NS, 2
+            elif isinstance(record, Block):
+                key, rank = record.stamp_ns + int(round(record.n_samples * 1e9 / record.sample_rate_hz)), 3
+            elif record is None:
+                continue
+            else:
+                raise TypeError(f'not a localizer input record: {record!r}')
+            counts[INPUT_KINDS[rank]] += 1
+            released = push(int(key), rank, record)
+            if released:
+                out += self._process(released)
         return out
 
     def flush(self) -> list[Passage]:
@@ -164,9 +170,14 @@ class Localizer:
             f.stats.out_of_order_odometer += 1
         if code & tk.TURNED:                 # a reversal: at the previous odometer edge
             self._motion_sign, self._prev_turn_ns, self._turn_ns = f.motion_sign, self._turn_ns, self._odo_ns
-        self._odo_ns = int(stamp_ns)
-        out: list[Passage] = []
-        for trig in self.trigger.fired(code // tk.FIRED):
+        self._odo_ns = stamp_ns
+        out = self._fired(code // tk.FIRED, stamp_ns) if code >= tk.FIRED else []
+        return out + self._emit_ready(stamp_ns) if self._pending and f.initialized else out
+
+    def _fired(self, n: int, stamp_ns: int) -> list[Passage]:
+        """The `n` passages the step fired wait for their ABA (`Pending`, the state now)."""
+        f, out = self.filter, []
+        for trig in self.trigger.fired(n):
             if len(self._pending) >= max(8, len(self.register)):   # bounded: emit, never drop
                 out.extend(self._extract(self._pending.pop(0)))
             back = trig.on_reversal
@@ -174,7 +185,7 @@ class Localizer:
                                           f.position_en, f.P.copy(), f.odometer_m, f.distance_scale, f.trusted,
                                           since_ns=self._since_ns(back), until_ns=self._turn_ns if back else None))
             self.retracer.fired(stamp_ns, f.odometer_m, trig)
-        return out + self._emit_ready(stamp_ns) if self._pending and f.initialized else out
+        return out
 
     def _since_ns(self, before_turn: bool) -> int:
         """Where a window's samples start: the reversal before the latest (a passage of the run
@@ -273,34 +284,8 @@ class Localizer:
 
     # ---- status -------------------------------------------------------------------------------
     def status(self) -> dict[str, Any]:
-        f = self.filter
-        return {
-            'initialized': f.initialized,
-            'outage_s': f.outage_s(),
-            'position_sigma_m': f.sigma_along_m(f.motion_heading_rad) if f.initialized else math.inf,
-            'odometer_scale': f.scale if f.initialized else math.nan,
-            'odometer_source': f.source or 'none',
-            'fixes_accepted': f.stats.fixes_accepted,
-            'fixes_rejected': f.stats.fixes_rejected,
-            'fixes_no_fix': self.stats.fixes_no_fix,
-            'filter_resets': f.stats.resets,
-            'heading_resets': f.stats.heading_resets,
-            'gps_jumps': f.stats.jumps,
-            'position_trusted': f.trusted,
-            'passages': self.stats.passages,
-            'incomplete_passages': self.stats.incomplete,
-            'passed_without_aba': self.stats.without_aba,
-            'passed_without_nose_channel': self.stats.no_nose_channel,
-            'passed_before_fix': self.stats.before_fix,
-            'passed_retraced': self.stats.retraced,
-            'impact_feedback_updates': self.stats.feedback,
-            'pending': len(self._pending),
-            'aba_gaps': self.ring.gaps,
-            'aba_standstill_dropped_s': self.ring.dropped_samples / self.ring.sample_rate_hz if len(self.ring) else 0.0,
-            'register_crossings': len(self.register),
-            'register_warnings': len(self.register.warnings),
-            **{f'inputs_{kind}': n for kind, n in self.stats.inputs.items()},
-        }
+        """The counters and the filter's state (`localizer_state.status`)."""
+        return status(self)
 
     # ---- internals ----------------------------------------------------------------------------
     def _trigger_m(self, sigma_along_m: float | None = None) -> float:
