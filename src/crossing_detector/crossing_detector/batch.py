@@ -19,7 +19,6 @@ messages (test_localizer_batch compares both paths on a simulated run).
 from __future__ import annotations
 
 import gc
-import itertools
 import struct
 from dataclasses import dataclass
 from operator import itemgetter
@@ -296,33 +295,38 @@ def iter_bag_inputs(bag_path: str | Path, topics: Mapping[str, str] | None = Non
     """(kind, record) of every localizer input in the bag's order: a `LazyBlock`/`Block` for 'aba',
     the `core_inputs` record for 'tacho', 'fix', 'vel' (None: skipped); what the reader skipped in a damaged bag is
     appended to `damage` (`aba_acquisition.bag.FileDamage`)."""
+    for batch in _input_batches(bag_path, topics, damage):
+        yield from batch
+
+
+def _input_batches(bag_path: str | Path, topics: Mapping[str, str] | None,
+                   damage: list | None) -> Iterator[list[tuple[str, LocalizerInput | None]]]:
+    """`iter_bag_inputs`, `BATCH_MESSAGES` at a time (the small messages decoded together)."""
     names = {kind: normalize_topic((topics or {}).get(kind, default)) for kind, (default, _) in TOPICS.items()}
     kind_of = {topic: kind for kind, topic in names.items()}
     aba = AbaDecoder()
     deferred = DeferredBlocks()
     batch: list[tuple[str, bytes]] = []
 
-    def flush() -> Iterator[tuple[str, LocalizerInput | None]]:
+    def decode() -> list[tuple[str, LocalizerInput | None]]:
+        out: list = [None] * len(batch)
         small: dict[str, list[int]] = {}
-        for i, (kind, _) in enumerate(batch):
-            if kind != 'aba':
-                small.setdefault(kind, []).append(i)
-        decoded: dict[int, LocalizerInput | None] = {}
-        for kind, idx in small.items():
-            for i, rec in zip(idx, core_inputs(kind, [batch[i][1] for i in idx])):
-                decoded[i] = rec
         for i, (kind, cdr) in enumerate(batch):
             if kind == 'aba':
-                yield kind, deferred(cdr) if type(cdr) is DeferredBlock else aba(cdr)
+                out[i] = kind, deferred(cdr) if type(cdr) is DeferredBlock else aba(cdr)
             else:
-                yield kind, decoded[i]
+                small.setdefault(kind, []).append(i)
+        for kind, idx in small.items():
+            for i, rec in zip(idx, core_inputs(kind, [batch[i][1] for i in idx])):
+                out[i] = kind, rec
         batch.clear()
+        return out
 
     for m in read_messages(bag_path, topics=list(kind_of), damage=damage, views=True, deferred=True):
         batch.append((kind_of[m.topic], m.cdr))
         if len(batch) >= BATCH_MESSAGES:
-            yield from flush()
-    yield from flush()
+            yield decode()
+    yield decode()
 
 
 _FROZEN = False      # `freeze_long_lived` ran in this process
@@ -347,9 +351,8 @@ def iter_bag_passages(bag_path: str | Path, register: Register,
     bag is appended to `damage` (`aba_acquisition.bag.FileDamage`)."""
     freeze_long_lived()
     core = Localizer(register, config)
-    records = iter_bag_inputs(bag_path, topics, damage)
-    while batch := [r for _, r in itertools.islice(records, BATCH_MESSAGES)]:
-        yield from core.feed_all(batch)       # passages in order, found a batch of records at a time
+    for batch in _input_batches(bag_path, topics, damage):
+        yield from core.feed_all([r for _, r in batch])   # passages in order, a batch of records at a time
     yield from core.flush()
 
 
