@@ -50,6 +50,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from scipy.stats import chi2
@@ -75,6 +76,27 @@ class FilterStats:
     heading_resets: int = 0         # heading re-initialised from the GPS course
     jumps: int = 0                  # runs of rejected fixes that started as a step (GPS jump)
     out_of_order_odometer: int = 0
+
+
+class _Slot:
+    """A scalar of the filter kept in one of its arrays (``_s`` floats, ``_si`` integers: where
+    `tacho_kernel` updates it); with `has` the index of its "is set" flag (unset: None)."""
+
+    def __init__(self, array: str, index: int, doc: str, has: int | None = None) -> None:
+        self.array, self.index, self.has, self.__doc__ = array, index, has, doc
+
+    def __get__(self, f: PositionFilter | None, owner: type | None = None) -> Any:
+        if f is None:
+            return self
+        a = getattr(f, self.array)
+        return a.item(self.index) if self.has is None or a.item(self.has) else None
+
+    def __set__(self, f: PositionFilter, value: Any) -> None:
+        a = getattr(f, self.array)
+        if self.has is None:
+            a[self.index] = value
+        else:
+            a[self.index], a[self.has] = (0, 0) if value is None else (value, 1)
 
 
 class PositionFilter:
@@ -255,46 +277,11 @@ class PositionFilter:
         """+1 coach running forward, -1 in reverse."""
         return self._si.item(tk.I_SIGN)
 
-    @property
-    def state_ns(self) -> int | None:
-        """Stamp the state refers to."""
-        return self._si.item(tk.I_STATE_NS) if self._si.item(tk.I_HAS_STATE_NS) else None
-
-    @state_ns.setter
-    def state_ns(self, value: int | None) -> None:
-        self._si[tk.I_STATE_NS], self._si[tk.I_HAS_STATE_NS] = (0, 0) if value is None else (int(value), 1)
-
-    @property
-    def slack_m(self) -> float:
-        """Coherent along-track error bound since the last fix."""
-        return self._s.item(tk.S_SLACK)
-
-    @slack_m.setter
-    def slack_m(self, value: float) -> None:
-        self._s[tk.S_SLACK] = value
-
-    @property
-    def unobserved_m(self) -> float:
-        """Distance run since the last accepted fix or course."""
-        return self._s.item(tk.S_UNOBSERVED)
-
-    @unobserved_m.setter
-    def unobserved_m(self, value: float) -> None:
-        self._s[tk.S_UNOBSERVED] = value
-
-    @property
-    def _odo_m(self) -> float:
-        """Signed cumulative odometer."""
-        return self._s.item(tk.S_ODO)
-
-    @property
-    def _d_state(self) -> float | None:
-        """Odometer reading the state refers to."""
-        return self._s.item(tk.S_D_STATE) if self._s.item(tk.S_HAS_D_STATE) else None
-
-    @_d_state.setter
-    def _d_state(self, value: float | None) -> None:
-        self._s[tk.S_D_STATE], self._s[tk.S_HAS_D_STATE] = (0.0, 0.0) if value is None else (value, 1.0)
+    state_ns = _Slot('_si', tk.I_STATE_NS, 'Stamp the state refers to.', tk.I_HAS_STATE_NS)
+    slack_m = _Slot('_s', tk.S_SLACK, 'Coherent along-track error bound since the last fix.')
+    unobserved_m = _Slot('_s', tk.S_UNOBSERVED, 'Distance run since the last accepted fix or course.')
+    _odo_m = _Slot('_s', tk.S_ODO, 'Signed cumulative odometer.')
+    _d_state = _Slot('_s', tk.S_D_STATE, 'Odometer reading the state refers to.', tk.S_HAS_D_STATE)
 
     # ---- outputs ------------------------------------------------------------------------------
     @property
