@@ -155,10 +155,12 @@ class PositionFilter:
             self.source = source
             self._s[tk.S_HAS_RAW] = 0.0
 
-    def kernel_arrays(self) -> tuple[np.ndarray, ...]:
-        """The arrays `tacho_kernel.step` runs an odometer reading on, after `x` and `P` (which
-        a reset may replace): the history's, the scalars, the constants."""
-        return (*self.history.kernel_arrays(), self._s, self._si, self._k)
+    def kernel_slots(self) -> list[tuple[object, str]]:
+        """The arrays `tacho_kernel.step` runs an odometer reading on besides `x` and `P` (which a
+        reset may replace), as (owner, attribute) for `tacho_kernel.pack`: the history's, the
+        scalars, the constants."""
+        h = self.history
+        return [(h, '_t'), (h, '_d'), (h, '_tf'), (h, '_ix'), (h, '_f'), (self, '_s'), (self, '_si'), (self, '_k')]
 
     def fix(self, t_ns: int, east_m: float, north_m: float, cov_en: np.ndarray | None) -> str:
         """A GPS fix in the local plane with its 2x2 (east, north) covariance [m^2] (None: unknown).

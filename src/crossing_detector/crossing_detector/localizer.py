@@ -89,7 +89,8 @@ class Localizer:
             config.window_after_m, config.search_sigmas, config.min_search_m, config.max_search_m,
             config.impact_offset_facing_m]
         self._lk_channels: tuple = ()         # the ring's channels `_lk` was set for
-        self._step_arrays = (*self.filter.kernel_arrays(), *self.trigger.state.arrays(), self._lk)
+        # the step's arrays in two buffers (`tacho_kernel.pack`: one argument each)
+        self._step_buffers = tk.pack([*self.filter.kernel_slots(), *self.trigger.state.slots(), (self, '_lk')])
         self._queue = InputQueue(len(INPUT_KINDS), int(config.stream_silence_s * 1e9), MAX_QUEUED)
 
     # ---- inputs -------------------------------------------------------------------------------
@@ -163,7 +164,7 @@ class Localizer:
         f = self.filter
         if source != f.source:
             f.use_source(source)
-        code = tk.step(f.x, f.P, *self._step_arrays, stamp_ns, float(distance_m), direction,
+        code = tk.step(f.x, f.P, *self._step_buffers, stamp_ns, float(distance_m), direction,
                        math.nan if speed_mps is None else float(speed_mps), source != 'gps', f.initialized,
                        self._motion_sign)
         if code & tk.OUT_OF_ORDER:

@@ -35,8 +35,7 @@ L_WINDOW_AFTER, L_SEARCH_SIGMAS, L_MIN_SEARCH, L_MAX_SEARCH, L_BEHIND_FORWARD, L
 OUT_OF_ORDER, TURNED, FIRED = 1, 2, 4
 _V, _M, _IV, _IM = 'float64[::1]', 'float64[:, ::1]', 'int64[::1]', 'int64[:, ::1]'
 _HISTORY = f'{_IV}, {_V}, {_V}, {_IV}, {_V}'          # OdometerHistory.kernel_arrays()
-_FILTER = f'{_V}, {_M}, {_HISTORY}, {_V}, {_IV}, {_V}'    # x, P, PositionFilter.kernel_arrays()
-_TRIGGER = f'{_M}, {_IV}, {_V}, {_IM}, {_IM}, {_M}, {_IM}'   # trigger_kernel.TriggerState.arrays()
+_FILTER = f'{_V}, {_M}, {_HISTORY}, {_V}, {_IV}, {_V}'    # x, P, the history's, the filter's s, si, k
 
 
 @njit(f'void({_IV}, {_V}, {_V}, {_IV}, int64, float64)', cache=True)
@@ -184,11 +183,11 @@ def reversal_fire_m(lk: np.ndarray, motion_sign: int) -> float:
     return behind + max(lk[L_OFFSET_FACING], 0.0) + lk[L_MIN_SEARCH]
 
 
-@njit(f'int64({_FILTER}, {_TRIGGER}, {_V}, int64, float64, int64, float64, boolean, boolean, int64)', cache=True)
-def step(x, P, t, d, tf, ix, hf, s, si, k, frames, meta_i, meta_f, lists, dirs, vals, fired, lk,
+@njit(cache=True)
+def _step(x, P, t, d, tf, ix, hf, s, si, k, frames, meta_i, meta_f, lists, dirs, vals, fired, lk,
          t_ns: int, distance_m: float, direction: int, speed_mps: float, scaled: bool, initialized: bool,
          prev_sign: int) -> int:
-    """One odometer reading: `odometer`, then (filter initialised) the running direction's heading,
+    """`step` on the unpacked arrays: `odometer`, then (filter initialised) the running direction's heading,
     the position sigma along and across it, the trigger distance and `trigger_kernel.step`.
     `prev_sign`: the running direction before (a change: TURNED, and armed crossings may fire on
     the reversal). Returns OUT_OF_ORDER | TURNED | FIRED x the rows of `fired` written."""
@@ -208,3 +207,55 @@ def step(x, P, t, d, tf, ix, hf, s, si, k, frames, meta_i, meta_f, lists, dirs, 
     n = trigger_step(frames, meta_i, meta_f, lists, dirs, vals, fired, x[0], x[1], heading,
                      trigger_distance_m(lk, sigma_m, sign), sigma_lat, heading_sigma, fire_m)
     return code + FIRED * n
+
+
+# `pack`'s order of the step's arrays: the history's (`OdometerHistory.kernel_arrays`), the filter's
+# scalars and constants, the trigger's (`TriggerState.arrays`), the trigger distance's constants
+STEP_ARRAYS = 16
+
+
+def pack(slots: list[tuple[object, str]]) -> tuple[np.ndarray, np.ndarray]:
+    """The step's arrays (`STEP_ARRAYS` ``getattr(owner, name)``, in `step`'s order) moved into one
+    float64 and one int64 buffer, each attribute rebound to its view there (same shape and values,
+    contiguous), so that `step` takes two arguments, not sixteen: numba unboxes every array
+    argument of every call (~0.1 us each). The int64 buffer starts with (offset, rows, columns)
+    per array."""
+    assert len(slots) == STEP_ARRAYS
+    arrays = [getattr(owner, name) for owner, name in slots]
+    sizes = {np.float64: 0, np.int64: 3 * len(arrays)}
+    head = []
+    for a in arrays:
+        kind = np.float64 if a.dtype == np.float64 else np.int64
+        assert a.dtype == kind and a.ndim in (1, 2)
+        head += [sizes[kind], a.shape[0], a.shape[1] if a.ndim == 2 else 1]
+        sizes[kind] += a.size
+    fbuf, ibuf = np.zeros(sizes[np.float64]), np.zeros(sizes[np.int64], np.int64)
+    ibuf[:len(head)] = head
+    for (owner, name), a, k in zip(slots, arrays, range(len(arrays))):
+        o = head[3 * k]
+        view = (fbuf if a.dtype == np.float64 else ibuf)[o:o + a.size].reshape(a.shape)
+        view[...] = a
+        setattr(owner, name, view)
+    return fbuf, ibuf
+
+
+@njit(cache=True)
+def _v(buf, ibuf, k: int):
+    o = ibuf[3 * k]
+    return buf[o:o + ibuf[3 * k + 1] * ibuf[3 * k + 2]]
+
+
+@njit(cache=True)
+def _m(buf, ibuf, k: int):
+    return _v(buf, ibuf, k).reshape((ibuf[3 * k + 1], ibuf[3 * k + 2]))
+
+
+@njit(f'int64({_V}, {_M}, {_V}, {_IV}, int64, float64, int64, float64, boolean, boolean, int64)', cache=True)
+def step(x, P, fbuf, ibuf, t_ns: int, distance_m: float, direction: int, speed_mps: float, scaled: bool,
+         initialized: bool, prev_sign: int) -> int:
+    """One odometer reading (`_step`) on the filter's `x`, `P` and the arrays `pack` laid out in
+    `fbuf`, `ibuf`. Returns OUT_OF_ORDER | TURNED | FIRED x the rows of the trigger's `fired` written."""
+    f, i = fbuf, ibuf
+    return _step(x, P, _v(i, i, 0), _v(f, i, 1), _v(f, i, 2), _v(i, i, 3), _v(f, i, 4), _v(f, i, 5), _v(i, i, 6),
+                 _v(f, i, 7), _m(f, i, 8), _v(i, i, 9), _v(f, i, 10), _m(i, i, 11), _m(i, i, 12), _m(f, i, 13),
+                 _m(i, i, 14), _v(f, i, 15), t_ns, distance_m, direction, speed_mps, scaled, initialized, prev_sign)

@@ -44,9 +44,15 @@ class TriggerState:
         self.vals = np.zeros((2, n), np.float64)
         self.fired = np.zeros((max(n, 1), 3), np.int64)
 
+    NAMES = ('frames', 'meta_i', 'meta_f', 'lists', 'dirs', 'vals', 'fired')
+
     def arrays(self) -> tuple[np.ndarray, ...]:
         """The arguments of `step` before the per-step values."""
         return self.frames, self.meta_i, self.meta_f, self.lists, self.dirs, self.vals, self.fired
+
+    def slots(self) -> list[tuple[object, str]]:
+        """The same as (owner, attribute) for `tacho_kernel.pack`."""
+        return [(self, name) for name in self.NAMES]
 
 
 #: the heading gate widened with the heading sigma stops here (beyond it "along the route" means little)

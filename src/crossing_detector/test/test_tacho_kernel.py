@@ -219,8 +219,9 @@ def test_the_compiled_odometer_is_the_python_odometer(seed):
 
 
 def test_the_whole_step_is_the_filter_then_the_trigger():
-    """`tacho_kernel.step` in one call = `PositionFilter.odometer`, then `PassageTrigger.step` on the
-    filter's heading, sigmas and trigger distance (the Python API), reading by reading."""
+    """`tacho_kernel.step` in one call (its arrays packed into two buffers) = `PositionFilter.odometer`,
+    then `PassageTrigger.step` on the filter's heading, sigmas and trigger distance (the Python API),
+    reading by reading."""
     rng = np.random.default_rng(6)
     reg, plane = _register(rng, 12)
     geometry = RegisterPlane(reg, plane)
@@ -232,13 +233,16 @@ def test_the_whole_step_is_the_filter_then_the_trigger():
         f.x[:3] = [geometry.en[0, 0] - 50.0, geometry.en[0, 1], 1.2]
         pairs.append((f, PassageTrigger(geometry, 5.0, 30.0, 30.0)))
     (fa, ta), (fb, tb) = pairs
-    arrays = (*fa.kernel_arrays(), *ta.state.arrays(), lk)
+    holder = type('Holder', (), {})()
+    holder.lk = lk
+    buffers = tk.pack([*fa.kernel_slots(), *ta.state.slots(), (holder, 'lk')])
+    assert holder.lk.base is buffers[0] and fa.history._t.base is buffers[1]    # rebound to views, not copies
     t, d, sign, fired = 1_700_000_000_000_000_000, 0.0, 1, 0
     for k in range(3000):
         t += 20_000_000
         direction = -1 if 1200 <= k < 1500 else 1
         d += 0.4
-        code = tk.step(fa.x, fa.P, *arrays, t, d, direction, 15.0, True, True, sign)
+        code = tk.step(fa.x, fa.P, *buffers, t, d, direction, 15.0, True, True, sign)
         fb.odometer(t, d, direction, 15.0)
         turned = fb.motion_sign != sign
         h = fb.motion_heading_rad
