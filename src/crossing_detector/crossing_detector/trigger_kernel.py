@@ -48,7 +48,7 @@ class TriggerState:
 
     def arrays(self) -> tuple[np.ndarray, ...]:
         """The arguments of `step` before the per-step values."""
-        return self.frames, self.meta_i, self.meta_f, self.lists, self.dirs, self.vals, self.fired
+        return tuple(getattr(self, name) for name in self.NAMES)
 
     def slots(self) -> list[tuple[object, str]]:
         """The same as (owner, attribute) for `tacho_kernel.pack`."""
