@@ -109,6 +109,8 @@ class Localizer:
         out: list[Passage] = []
         push, counts = self._queue.push, self.stats.inputs
         for record in records:
+            if record is None:
+                continue
             kind = type(record)
             if kind is TachoInput:
                 key, rank = record.stamp_ns, 0
@@ -120,8 +122,6 @@ class Localizer:
                 key, rank = record.stamp_ns + GPS_AFTER_ODOMETER_NS, 2
             elif isinstance(record, Block):
                 key, rank = record.stamp_ns + int(round(record.n_samples * 1e9 / record.sample_rate_hz)), 3
-            elif record is None:
-                continue
             else:
                 raise TypeError(f'not a localizer input record: {record!r}')
             counts[INPUT_KINDS[rank]] += 1

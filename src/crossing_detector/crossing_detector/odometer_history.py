@@ -24,7 +24,7 @@ class OdometerHistory:
         self._ix = np.array([0, 0, size], dtype=np.int64)  # first valid entry, next write position, size
         self._f = np.array([math.nan])                     # latest reported signed speed (NaN: none)
 
-    def kernel_arrays(self) -> tuple[np.ndarray, ...]:
+    def kernel_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """The arrays `tacho_kernel` appends to (stamps, distances, stamps as float64, indices, speed)."""
         return self._t, self._d, self._tf, self._ix, self._f
 

@@ -46,9 +46,9 @@ class TriggerState:
 
     NAMES = ('frames', 'meta_i', 'meta_f', 'lists', 'dirs', 'vals', 'fired')
 
-    def arrays(self) -> tuple[np.ndarray, ...]:
-        """The arguments of `step` before the per-step values."""
-        return tuple(getattr(self, name) for name in self.NAMES)
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The arguments of `step` before the per-step values (`NAMES`)."""
+        return self.frames, self.meta_i, self.meta_f, self.lists, self.dirs, self.vals, self.fired
 
     def slots(self) -> list[tuple[object, str]]:
         """The same as (owner, attribute) for `tacho_kernel.pack`."""

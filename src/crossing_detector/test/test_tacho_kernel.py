@@ -108,7 +108,7 @@ def test_the_compiled_trigger_step_is_the_python_step(seed):
         u = heading_unit(h)
         start = geometry.en[i] - 60.0 * u + rng.normal(0.0, 3.0, 2)
         x, sign = 0.0, 1.0
-        for k in range(160):
+        for _ in range(160):
             x += sign * rng.uniform(0.5, 1.5)
             turned = rng.random() < 0.02
             if turned:
