@@ -140,7 +140,7 @@ class PositionFilter:
 
         ``source='gps'``: distance integrated from GPS speed while the tachometer is silent; it is
         not scaled by the odometer scale and has its own, larger noise. A change of source starts
-        a new baseline (no jump)."""
+        a new baseline (no jump). Compiled: `tacho_kernel.odometer`."""
         self.use_source(source)
         history = self.history
         code = tk.odometer(self.x, self.P, *history.kernel_arrays(), self._s, self._si, self._k, int(t_ns),
@@ -159,8 +159,7 @@ class PositionFilter:
         """The arrays `tacho_kernel.step` runs an odometer reading on besides `x` and `P` (which a
         reset may replace), as (owner, attribute) for `tacho_kernel.pack`: the history's, the
         scalars, the constants."""
-        h = self.history
-        return [(h, '_t'), (h, '_d'), (h, '_tf'), (h, '_ix'), (h, '_f'), (self, '_s'), (self, '_si'), (self, '_k')]
+        return [*self.history.kernel_slots(), (self, '_s'), (self, '_si'), (self, '_k')]
 
     def fix(self, t_ns: int, east_m: float, north_m: float, cov_en: np.ndarray | None) -> str:
         """A GPS fix in the local plane with its 2x2 (east, north) covariance [m^2] (None: unknown).

@@ -28,6 +28,10 @@ class OdometerHistory:
         """The arrays `tacho_kernel` appends to (stamps, distances, stamps as float64, indices, speed)."""
         return self._t, self._d, self._tf, self._ix, self._f
 
+    def kernel_slots(self) -> list[tuple[object, str]]:
+        """The same as (owner, attribute), for `tacho_kernel.pack` (which rebinds them to views)."""
+        return [(self, name) for name in ('_t', '_d', '_tf', '_ix', '_f')]
+
     @property
     def _lo(self) -> int:
         return self._ix.item(0)
