@@ -73,23 +73,25 @@ class AbaRing:
 
     def push(self, block: Block) -> None:
         self._index = None
-        if self._blocks:
-            last = self._blocks[-1]
-            if block.first_sample_index < last.end_sample_index or \
-                    block.sample_rate_hz != last.sample_rate_hz:
+        blocks = self._blocks
+        if blocks:
+            last = blocks[-1]
+            first, last_end = block.first_sample_index, last.end_sample_index
+            if first < last_end or block.sample_rate_hz != last.sample_rate_hz:
                 self.restarts += 1
-                self._blocks.clear()
+                blocks.clear()
                 self._dropped.clear()
                 self._samples = 0
-            elif block.first_sample_index > last.end_sample_index:
+            elif first > last_end:
                 self.gaps += 1
-        self._blocks.append(block)
+        blocks.append(block)
         self._samples += block.n_samples
         capacity = int(self.capacity_s * block.sample_rate_hz)
-        while len(self._blocks) > 1 and self._samples - self._blocks[0].n_samples >= capacity:
-            self._samples -= self._blocks.popleft().n_samples
-        while self._dropped and self._dropped[0][1] <= self.start_index:
-            self._dropped.popleft()
+        while len(blocks) > 1 and self._samples - blocks[0].n_samples >= capacity:
+            self._samples -= blocks.popleft().n_samples
+        dropped = self._dropped
+        while dropped and dropped[0][1] <= blocks[0].first_sample_index:
+            dropped.popleft()
 
     def drop_between(self, after_ns: int, before_ns: int) -> int:
         """Drop the buffered blocks lying entirely in the open interval (`after_ns`, `before_ns`)
