@@ -35,7 +35,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.signal import find_peaks
+from numba import njit, types
 
 #: SAWP grows like V^2 (a dip's impact velocity and force grow like V; SAWP is their square);
 #: the thesis's trailing band-1 growth (+127-165 % for 28 -> 36 km/h, 4.3.2) is steeper (V^3.5):
@@ -117,27 +117,62 @@ def speed_mps(distance_m: np.ndarray, fs_hz: float, at: np.ndarray | None = None
     """Speed at every sample (or at the samples `at` only) from the distance per sample: |central
     difference| x fs averaged over SPEED_SPAN_S centred on the sample, the ends continued flat
     (the `uniform_filter1d(mode='nearest')` of the gradient, evaluated only where asked)."""
-    x = np.asarray(distance_m, dtype=np.float64)
+    x = np.ascontiguousarray(distance_m, dtype=np.float64)
     at = np.arange(x.size) if at is None else np.asarray(at, dtype=np.int64)
     if x.size < 2 or at.size == 0:
         return np.full(at.shape, MIN_SPEED_MPS)
-    half = max(1, int(round(SPEED_SPAN_S * fs_hz)) | 1) // 2
-    first, last = int(at.min()), int(at.max())
-    a, b = max(first - half - 1, 0), min(last + half + 2, x.size)   # the gradient's span, one sample more
-    seg = x[a:b]
-    v = np.empty(seg.size)                           # np.gradient's, without its generality
-    v[1:-1] = (seg[2:] - seg[:-2]) / 2.0
-    v[0], v[-1] = seg[1] - seg[0], seg[-1] - seg[-2]
-    v = np.abs(v) * fs_hz
-    w = v[np.clip(np.arange(first - half, last + half + 1), 0, x.size - 1) - a]
-    c = np.concatenate(([0.0], np.cumsum(w)))
-    k = at - first
-    return np.maximum((c[k + 2 * half + 1] - c[k]) / (2 * half + 1), MIN_SPEED_MPS)
+    return _speed_at(x, float(fs_hz), _speed_half(fs_hz), np.ascontiguousarray(at))
 
 
+def _speed_half(fs_hz: float) -> int:
+    """Half the odd length of the SPEED_SPAN_S running mean [samples]."""
+    return max(1, int(round(SPEED_SPAN_S * fs_hz)) | 1) // 2
+
+
+# compiled for these argument types when the module is imported (from the cache after the first
+# time, ~0.3 s; `tools/setup.sh` imports it once), so a node never stalls on its first window
+_F32, _F64, _I64 = types.float32[::1], types.float64[::1], types.int64[::1]
+
+
+@njit([(_F64, types.float64, types.int64, _I64)], cache=True)
+def _speed_at(x: np.ndarray, fs_hz: float, half: int, at: np.ndarray) -> np.ndarray:
+    """`speed_mps` at the samples `at` (x: 2 or more samples): np.gradient's central differences,
+    |.| x fs, summed left to right from the first sample's window as np.cumsum does, so the
+    result is NumPy's running mean bit for bit."""
+    n = x.size
+    first, last = at.min(), at.max()
+    a = max(first - half - 1, 0)
+    b = min(last + half + 2, n)
+    v = np.empty(b - a)
+    for i in range(1, b - a - 1):
+        v[i] = abs((x[a + i + 1] - x[a + i - 1]) / 2.0) * fs_hz
+    v[0] = abs(x[a + 1] - x[a]) * fs_hz
+    v[b - a - 1] = abs(x[b - 1] - x[b - 2]) * fs_hz
+    span = last - first + 2 * half + 1
+    c = np.empty(span + 1)
+    c[0] = 0.0
+    for i in range(span):
+        c[i + 1] = c[i] + v[min(max(first - half + i, 0), n - 1) - a]
+    out = np.empty(at.size)
+    for i in range(at.size):
+        k = at[i] - first
+        out[i] = max((c[k + 2 * half + 1] - c[k]) / (2 * half + 1), MIN_SPEED_MPS)
+    return out
+
+
+@njit(cache=True)
 def _distinct(b1: np.ndarray, i: int, j: int) -> bool:
     lo, hi = (i, j) if i < j else (j, i)
     return float(b1[lo:hi + 1].min()) <= DISTINCT_VALLEY * min(float(b1[i]), float(b1[j]))
+
+
+@njit([(b, _I64, types.int64) for b in (_F32, _F64)], cache=True)
+def _any_distinct(b1: np.ndarray, crests: np.ndarray, best: int) -> bool:
+    """Whether any of `crests` is a distinct impact from the crest `best`."""
+    for c in crests:
+        if _distinct(b1, c, best):
+            return True
+    return False
 
 
 @dataclass(frozen=True)
@@ -155,26 +190,74 @@ def _crests(b1: np.ndarray, lo: int, hi: int, fs_hz: float, axis: LandingAxis | 
     SAWP[band1] has no crest there."""
     if axis is not None and np.shape(axis.distance_m) != b1.shape:
         raise ValueError(f'landing axis has {np.size(axis.distance_m)} distances for a window of {b1.size} samples')
-    peaks = find_peaks(b1[lo:hi])[0] + lo
-    if peaks.size == 0:
-        return None
-    height = b1[peaks].astype(np.float64)
-    impact = height >= max(min_crest, NOISE_CRESTS * float(np.median(height)))
-    if axis is None:                    # speed taken as constant: the largest crest
+    x = np.zeros(0) if axis is None else np.ascontiguousarray(axis.distance_m, dtype=np.float64)
+    peaks, score, impact, best, landing = _crest_rules(
+        _contiguous(b1), int(lo), int(hi), float(fs_hz), _speed_half(fs_hz), x,
+        axis is not None, axis is not None and axis.facing, float(min_crest))
+    return None if peaks.size == 0 else _Crests(peaks, score, impact, best, landing)
+
+
+def _contiguous(b1: np.ndarray) -> np.ndarray:
+    """SAWP[band1] as the compiled rules take it: contiguous float32 or float64 (other types as float64)."""
+    b1 = np.asarray(b1)
+    return np.ascontiguousarray(b1 if b1.dtype in (np.float32, np.float64) else b1.astype(np.float64))
+
+
+@njit(cache=True)
+def _local_maxima(y: np.ndarray) -> np.ndarray:
+    """`scipy.signal.find_peaks(y)[0]`: every local maximum, a plateau's at its middle (its
+    `_local_maxima_1d`, the same comparisons)."""
+    out = np.empty(y.size // 2 + 1, np.int64)
+    m, i, i_max = 0, 1, y.size - 1
+    while i < i_max:
+        if y[i - 1] < y[i]:
+            ahead = i + 1
+            while ahead < i_max and y[ahead] == y[i]:
+                ahead += 1
+            if y[ahead] < y[i]:
+                out[m] = (i + ahead - 1) // 2
+                m += 1
+                i = ahead
+        i += 1
+    return out[:m]
+
+
+@njit([(b, types.int64, types.int64, types.float64, types.int64, _F64, types.boolean, types.boolean, types.float64)
+       for b in (_F32, _F64)], cache=True)
+def _crest_rules(b1: np.ndarray, lo: int, hi: int, fs_hz: float, half: int, x: np.ndarray, has_axis: bool,
+                 facing: bool, min_crest: float):
+    """`_crests`' rules compiled (NumPy's call overhead was most of their cost): (peaks, score,
+    impact, best, landing), peaks empty if there is no crest. The arithmetic is NumPy's
+    (`np.median`'s middle values, `** 2` as a square, first of equal maxima), so the choice is."""
+    peaks = _local_maxima(b1[lo:hi]) + lo
+    m = peaks.size
+    height = np.empty(m)
+    for i in range(m):
+        height[i] = float(b1[peaks[i]])
+    if m == 0:
+        return peaks, height, np.zeros(0, np.bool_), 0, 0
+    srt = np.sort(height)
+    median = srt[m // 2] if m % 2 else (srt[m // 2 - 1] + srt[m // 2]) / 2
+    impact = height >= max(min_crest, NOISE_CRESTS * median)
+    if not has_axis:                    # speed taken as constant: the largest crest
         k = int(np.argmax(height))
-        return _Crests(peaks, height, impact, k, k)
-    x = np.asarray(axis.distance_m, dtype=np.float64)
-    score = height / speed_mps(x, fs_hz, peaks) ** SPEED_EXPONENT
+        return peaks, height, impact, k, k
+    speed = _speed_at(x, fs_hz, half, peaks) if x.size >= 2 else np.full(m, MIN_SPEED_MPS)
+    score = np.empty(m)
+    for i in range(m):
+        score[i] = height[i] / speed[i] ** SPEED_EXPONENT
     k = int(np.argmax(score))
-    best = int(peaks[k])
-    # toward the tip from the best crest: facing toward smaller distances (earlier)
-    toward = -1.0 if axis.facing else 1.0
-    ahead = (x[peaks] - x[best]) * toward
-    near = np.flatnonzero((ahead > 0) & (ahead <= CLUSTER_M) & (score >= LANDING_FRACTION * score[k]) & impact)
-    # the farthest toward the tip that is distinct from the best (the first of equals)
-    farthest = near[np.argsort(-ahead[near], kind='stable')]
-    landing = next((int(i) for i in farthest if _distinct(b1, int(peaks[i]), best)), k)
-    return _Crests(peaks, score, impact, k, landing)
+    best = peaks[k]
+    # toward the tip from the best crest: facing toward smaller distances (earlier); the landing is
+    # the farthest there that is distinct from the best (the first of equals)
+    toward = -1.0 if facing else 1.0
+    landing, farthest = k, 0.0
+    for i in range(m):
+        ahead = (x[peaks[i]] - x[best]) * toward
+        if (ahead > 0 and ahead <= CLUSTER_M and score[i] >= LANDING_FRACTION * score[k] and impact[i]
+                and ahead > farthest and _distinct(b1, peaks[i], best)):
+            landing, farthest = i, ahead
+    return peaks, score, impact, k, landing
 
 
 def landing_crest(b1: np.ndarray, lo: int, hi: int, fs_hz: float, axis: LandingAxis | None) -> int:
@@ -197,5 +280,5 @@ def choose_crest(b1: np.ndarray, lo: int, hi: int, fs_hz: float, prior: ImpactPr
     odds = score * np.exp(-0.5 * z * z)
     own = np.abs(x[peaks] - x[best]) <= CLUSTER_M         # the chosen crossing's crests
     chosen = max(odds[c.best], odds[c.landing])
-    rival = any(_distinct(b1, int(p), best) for p in peaks[(odds >= RIVAL_RATIO * chosen) & c.impact & ~own])
+    rival = _any_distinct(_contiguous(b1), peaks[(odds >= RIVAL_RATIO * chosen) & c.impact & ~own], best)
     return CrestChoice(int(peaks[c.landing]), bool(rival))

@@ -125,3 +125,66 @@ def test_a_weld_the_signal_prefers_but_the_prior_rules_out_is_flagged():
     aba = burst(x.size, weld, 60.0 * v[weld]) + burst(x.size, nose, 50.0 * v[nose]) + noise(x.size, 7)
     b1 = sawp_curves(aba, FS_HZ)[0]
     assert locate_impact(aba, FS_HZ, band1=b1, prior=ImpactPrior(x, 0.25, 1.26))[1]
+
+
+def _crests_numpy(b1, lo, hi, fs_hz, x, facing, min_crest):
+    """The crest rules written with NumPy and SciPy (find_peaks, np.median, the gradient's
+    running mean by uniform_filter1d, a stable sort toward the tip): the oracle of the compiled ones."""
+    from crossing_detector.impact_search import CLUSTER_M, DISTINCT_VALLEY, LANDING_FRACTION, NOISE_CRESTS
+    from scipy.signal import find_peaks
+    peaks = find_peaks(b1[lo:hi])[0] + lo
+    if peaks.size == 0:
+        return None
+    height = b1[peaks].astype(np.float64)
+    impact = height >= max(min_crest, NOISE_CRESTS * float(np.median(height)))
+    if x is None:
+        k = int(np.argmax(height))
+        return peaks, height, impact, k, k
+    size = max(1, int(round(SPEED_SPAN_S * fs_hz)) | 1)
+    speed = np.maximum(uniform_filter1d(np.abs(np.gradient(x)) * fs_hz, size, mode='nearest'), MIN_SPEED_MPS)[peaks]
+    score = height / speed ** 2
+    k = int(np.argmax(score))
+    ahead = (x[peaks] - x[peaks[k]]) * (-1.0 if facing else 1.0)
+    near = np.flatnonzero((ahead > 0) & (ahead <= CLUSTER_M) & (score >= LANDING_FRACTION * score[k]) & impact)
+
+    def distinct(i, j):
+        a, b = min(i, j), max(i, j)
+        return b1[a:b + 1].min() <= DISTINCT_VALLEY * min(float(b1[i]), float(b1[j]))
+    landing = next((int(i) for i in near[np.argsort(-ahead[near], kind='stable')] if distinct(peaks[i], peaks[k])), k)
+    return peaks, score, impact, k, landing
+
+
+@pytest.mark.parametrize('seed', range(12))
+def test_the_compiled_crest_rules_choose_as_the_numpy_rules(seed):
+    """`_crests` (compiled) against the same rules in NumPy/SciPy on generated SAWP curves: bursts
+    at random places over noise, quantised so that plateaus and equal crests occur, on distance
+    axes that brake, stand still, reverse or have no axis; crests, median test, choice of the best
+    and of the landing equal (the speed-normalised scores to 1e-9: the running means' sums round
+    in a different order)."""
+    from crossing_detector.impact_search import _crests
+    rng = np.random.default_rng(seed)
+    for _ in range(15):
+        n = int(rng.integers(300, 6000))
+        aba = noise(n, int(rng.integers(1 << 30)), float(rng.uniform(0.05, 1.0)))
+        for at in rng.integers(0, n, int(rng.integers(0, 6))):
+            aba += burst(n, int(at), float(rng.uniform(5, 200)), tau_s=float(rng.uniform(0.001, 0.01)))
+        b1 = np.abs(aba).astype(np.float32)
+        if rng.random() < 0.5:                                  # plateaus and equal crests
+            b1 = (np.round(b1 * 4) / 4).astype(np.float32)
+        v = np.clip(rng.normal(3.0, 2.0) + np.cumsum(rng.normal(0, 0.02, n)), -2.0, None)
+        v[rng.integers(0, n):][:int(rng.integers(0, n // 3 + 1))] = 0.0    # a stand-still
+        x = np.cumsum(v) / FS_HZ - float(rng.uniform(0, 1))
+        lo = int(rng.integers(0, n // 2))
+        hi = int(rng.integers(lo + 1, n + 1))
+        facing, min_crest = bool(rng.random() < 0.5), float(rng.choice([0.0, np.median(b1) * 4]))
+        for axis_x in (x, None):
+            axis = None if axis_x is None else LandingAxis(axis_x, facing)
+            got, want = _crests(b1, lo, hi, FS_HZ, axis, min_crest), _crests_numpy(b1, lo, hi, FS_HZ, axis_x, facing,
+                                                                                 min_crest)
+            if want is None:
+                assert got is None
+                continue
+            np.testing.assert_array_equal(got.peaks, want[0])
+            np.testing.assert_allclose(got.score, want[1], rtol=1e-9)
+            np.testing.assert_array_equal(got.impact, want[2])
+            assert (got.best, got.landing) == want[3:]
