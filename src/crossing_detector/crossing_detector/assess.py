@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from scipy.ndimage import uniform_filter1d
+from numba import njit, types
 
 from . import rules
 from . import sawp as _sawp
@@ -189,14 +189,6 @@ def _odd(n: float) -> int:
     return max(1, int(round(n)) | 1)
 
 
-def _first_major_peak(y: np.ndarray, fraction: float) -> int:
-    """Index of the first local maximum of y reaching `fraction` of its largest value."""
-    top = y.max()
-    inner = y[1:-1]
-    major = np.flatnonzero((inner >= fraction * top) & (inner > y[:-2]) & (inner >= y[2:]))
-    return int(major[0]) + 1 if major.size else int(np.argmax(y))
-
-
 def impact_onset(aba: np.ndarray, fs_hz: float, crest: int, config: DetectorConfig = DEFAULT_CONFIG) -> int:
     """The impact whose SAWP[band1] crest is at `crest`: the first major peak of |ABA| in
     IMPACT_BAND_HZ within the crest's lag bound before it (thesis 4.3.1 Fig. 4.7, 5.3.1 Fig. 5.9:
@@ -217,11 +209,41 @@ def impact_onset(aba: np.ndarray, fs_hz: float, crest: int, config: DetectorConf
     a, b = max(0, lo - margin), min(x.size, hi + margin)
     if hi - lo < 3:
         return crest
-    seg = x[a:b].astype(np.float64)
-    # centred running means over odd lengths (zero phase), the ends continued flat
-    high = seg - uniform_filter1d(seg, n_hp, mode='nearest')
-    y = np.abs(uniform_filter1d(high, n_lp, mode='nearest'))[lo - a:hi - a]
-    return lo + _first_major_peak(y, IMPACT_PEAK_FRACTION) if y.max() > 0 else crest
+    j = _first_major_peak(np.ascontiguousarray(x[a:b], dtype=np.float64), n_hp, n_lp, lo - a, hi - a,
+                          IMPACT_PEAK_FRACTION)
+    return crest if j < 0 else lo + j
+
+
+@njit(cache=True)
+def _running_mean(x: np.ndarray, size: int) -> np.ndarray:
+    """`scipy.ndimage.uniform_filter1d(x, size, mode='nearest')` (centred, odd size, the ends
+    continued flat), as SciPy computes it: a running sum, each value divided by the size."""
+    n, s1 = x.size, size // 2
+    out = np.empty(n)
+    total = 0.0
+    for i in range(-s1, size - s1):
+        total += x[min(max(i, 0), n - 1)]
+    out[0] = total / size
+    for i in range(1, n):
+        total += x[min(i + size - s1 - 1, n - 1)] - x[max(i - s1 - 1, 0)]
+        out[i] = total / size
+    return out
+
+
+# compiled when the module is imported (from the cache after the first time)
+@njit([(types.float64[::1], types.int64, types.int64, types.int64, types.int64, types.float64)], cache=True)
+def _first_major_peak(seg: np.ndarray, n_hp: int, n_lp: int, lo: int, hi: int, fraction: float) -> int:
+    """Index in [lo, hi) of the first local maximum of the band-passed |seg| (minus its running mean
+    over `n_hp`, then its running mean over `n_lp`: zero phase) reaching `fraction` of its largest
+    value there, relative to lo; its largest if none is; -1 if it is 0 throughout."""
+    y = np.abs(_running_mean(seg - _running_mean(seg, n_hp), n_lp)[lo:hi])
+    top = y.max()
+    if not top > 0:
+        return -1
+    for i in range(1, y.size - 1):
+        if y[i] >= fraction * top and y[i] > y[i - 1] and y[i] >= y[i + 1]:
+            return i
+    return int(np.argmax(y))
 
 
 def find_impact(aba: np.ndarray, fs_hz: float, config: DetectorConfig = DEFAULT_CONFIG,

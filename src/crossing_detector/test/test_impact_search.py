@@ -188,3 +188,55 @@ def test_the_compiled_crest_rules_choose_as_the_numpy_rules(seed):
             np.testing.assert_allclose(got.score, want[1], rtol=1e-9)
             np.testing.assert_array_equal(got.impact, want[2])
             assert (got.best, got.landing) == want[3:]
+
+
+def test_the_compiled_running_mean_is_scipys_bit_for_bit():
+    """`assess._running_mean` (the impact onset's zero-phase boxcar, compiled) equals SciPy's
+    `uniform_filter1d(mode='nearest')` exactly: windows shorter and longer than the signal, data
+    spanning 10 orders of magnitude (the running sum's rounding is SciPy's)."""
+    from crossing_detector.assess import _running_mean
+    rng = np.random.default_rng(8)
+    for _ in range(300):
+        n, size = int(rng.integers(1, 2000)), int(rng.integers(0, 300)) | 1
+        x = rng.normal(0.0, 10.0 ** rng.uniform(-5, 5), n) * np.where(rng.random(n) < 0.01, 1e6, 1.0)
+        np.testing.assert_array_equal(_running_mean(x, size), uniform_filter1d(x, size, mode='nearest'))
+
+
+def _onset_numpy(aba, fs_hz, crest):
+    """`impact_onset` written with SciPy's uniform_filter1d: the oracle of the compiled one."""
+    from crossing_detector.assess import IMPACT_BAND_HZ, IMPACT_PEAK_FRACTION, _odd, crest_lag_bound_samples
+    lag = crest_lag_bound_samples(fs_hz)
+    n_hp, n_lp = _odd(fs_hz / IMPACT_BAND_HZ[0]), _odd(fs_hz / IMPACT_BAND_HZ[1])
+    lo, hi = max(0, crest - lag), min(aba.size, crest + 1)
+    margin = n_hp // 2 + n_lp // 2 + 1
+    a, b = max(0, lo - margin), min(aba.size, hi + margin)
+    if hi - lo < 3:
+        return crest
+    seg = aba[a:b].astype(np.float64)
+    y = np.abs(uniform_filter1d(seg - uniform_filter1d(seg, n_hp, mode='nearest'), n_lp, mode='nearest'))[lo - a:hi - a]
+    if not y.max() > 0:
+        return crest
+    inner = y[1:-1]
+    major = np.flatnonzero((inner >= IMPACT_PEAK_FRACTION * y.max()) & (inner > y[:-2]) & (inner >= y[2:]))
+    return lo + (int(major[0]) + 1 if major.size else int(np.argmax(y)))
+
+
+@pytest.mark.parametrize('fs_hz', [FS_HZ, 8000.0])
+def test_the_compiled_impact_onset_is_the_scipy_one(fs_hz):
+    """`impact_onset` (compiled) against the same steps with SciPy on generated windows: bursts
+    of several sizes over noise, crests anywhere (the window's ends included), flat zero windows."""
+    from crossing_detector.assess import impact_onset
+    rng = np.random.default_rng(int(fs_hz))
+    moved = 0
+    for _ in range(120):
+        n = int(rng.integers(50, 4000))
+        aba = noise(n, int(rng.integers(1 << 30)), float(rng.uniform(0.01, 1.0))).astype(np.float32)
+        for at in rng.integers(0, n, int(rng.integers(0, 4))):
+            aba += burst(n, int(at), float(rng.uniform(1, 100))).astype(np.float32)
+        if rng.random() < 0.05:
+            aba[:] = 0.0
+        for crest in (0, 1, n - 1, *rng.integers(0, n, 6)):
+            want = _onset_numpy(aba, fs_hz, int(crest))
+            assert impact_onset(aba, fs_hz, int(crest)) == want
+            moved += want != crest
+    assert moved > 100                              # the onsets are before their crests, not the crests
