@@ -46,4 +46,4 @@ fi
 
 # the filter's and the crest rules' compiled steps: loaded from the cache when it is current, else compiled now
 PYTHONPATH="$ROOT/src/crossing_detector${PYTHONPATH:+:$PYTHONPATH}" "$VENV/bin/python" -m crossing_detector.fusion_kernel
-PYTHONPATH="$ROOT/src/crossing_detector${PYTHONPATH:+:$PYTHONPATH}" "$VENV/bin/python" -c 'import crossing_detector.impact_search'
+PYTHONPATH="$ROOT/src/crossing_detector${PYTHONPATH:+:$PYTHONPATH}" "$VENV/bin/python" -c 'import crossing_detector.assess'

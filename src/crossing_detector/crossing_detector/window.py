@@ -14,11 +14,13 @@ from __future__ import annotations
 
 import bisect
 import itertools
+import math
 from collections import deque
 from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
+from numba import njit, types
 
 from aba_acquisition.channels import Block, ChannelInfo, SamplesUnavailable
 
@@ -219,25 +221,74 @@ class AbaRing:
         if not self._blocks:
             return 0, 0
         first, t = self.stamps()
-        if np.any(np.diff(t) < 0):                                 # stamps went back: no shortcut
+        grid = _span_grid(first, t, self.end_index, np.array(knots_ns, dtype=np.int64), float(self.sample_rate_hz))
+        if grid.size == 0:                                         # stamps went back: no shortcut
             return self.start_index, self.end_index
-        last = np.append(first[1:] - 1, self.end_index - 1)       # segment b: [first[b], last[b]]
-        fs = self.sample_rate_hz
-        knots = np.asarray(knots_ns, dtype=np.int64)
-        knots = knots[(knots >= t[0]) & (knots <= t[-1] + (last[-1] - first[-1] + 1) * 1e9 / fs)]
-        parts = [first, last]
-        seg = np.searchsorted(t, knots, side='right') - 1
-        for s_ in (seg, np.maximum(seg - 1, 0)):                  # and the previous block (stamp jitter)
-            near = first[s_] + np.floor((knots - t[s_]) * fs / 1e9).astype(np.int64)
-            parts += [np.clip(near + d, first[s_], last[s_]) for d in (-1, 0, 1, 2)]
-        grid = np.sort(np.concatenate(parts))
-        grid = grid[np.concatenate(([True], grid[1:] != grid[:-1]))]      # np.unique, without its hashing
-        xg = x_of_stamp(self.stamp_of(grid))
-        if grid.size == 1:
-            hit = np.array([xg[0] >= lo - margin and xg[0] <= hi + margin])
-            return (int(grid[0]), int(grid[0]) + 1) if hit[0] else (self.start_index, self.start_index)
-        a, b = xg[:-1], xg[1:]
-        hit = np.flatnonzero((np.minimum(a, b) - margin <= hi) & (np.maximum(a, b) + margin >= lo))
-        if hit.size == 0:
-            return self.start_index, self.start_index
-        return int(grid[hit[0]]), int(grid[hit[-1] + 1]) + 1
+        xg = np.ascontiguousarray(x_of_stamp(self.stamp_of(grid)), dtype=np.float64)
+        i0, i1 = _span_hit(grid, xg, float(lo), float(hi), float(margin))
+        return (i0, i1) if i1 > i0 else (self.start_index, self.start_index)
+
+
+_HELD = types.Array(types.int64, 1, 'C', readonly=True)           # `AbaRing.stamps`' arrays
+
+
+@njit([(types.int64[::1], types.float64[::1], types.float64, types.float64, types.float64)], cache=True)
+def _span_hit(grid: np.ndarray, xg: np.ndarray, lo: float, hi: float, margin: float) -> tuple[int, int]:
+    """From the first to past the last grid step whose `xg` reaches ``[lo, hi]`` (within
+    `margin`; a one-point grid: that point), ``(0, 0)`` if none does."""
+    if grid.size == 1:
+        return (grid[0], grid[0] + 1) if xg[0] >= lo - margin and xg[0] <= hi + margin else (0, 0)
+    i0 = i1 = -1
+    for i in range(grid.size - 1):
+        if min(xg[i], xg[i + 1]) - margin <= hi and max(xg[i], xg[i + 1]) + margin >= lo:
+            i1 = i
+            if i0 < 0:
+                i0 = i
+    return (grid[i0], grid[i1 + 1] + 1) if i0 >= 0 else (0, 0)
+
+
+@njit([(_HELD, _HELD, types.int64, types.int64[::1], types.float64)], cache=True)
+def _span_grid(first: np.ndarray, t: np.ndarray, end_index: int, knots: np.ndarray, fs: float) -> np.ndarray:
+    """`span_where`'s grid, ascending and unique: the first and last sample of every block
+    (`first`, stamps `t`, the last ending before `end_index`) and the samples -1..+2 around each
+    knot inside the ring, in the block it falls into and in the one before (stamp jitter).
+    Built block by block (a block's points lie within it), so only a block's few are sorted.
+    Empty if the stamps go back somewhere (the grid does not bound `x` then)."""
+    nb = first.size
+    for b in range(1, nb):
+        if t[b] < t[b - 1]:
+            return np.empty(0, np.int64)
+    last = np.empty(nb, np.int64)
+    last[:-1] = first[1:] - 1
+    last[-1] = end_index - 1
+    t_end = t[-1] + (last[-1] - first[-1] + 1) * 1e9 / fs
+    inside = np.sort(knots[(knots >= t[0]) & (knots <= t_end)])
+    seg = np.searchsorted(t, inside, side='right') - 1            # ascending with the knots
+    out = np.empty(2 * nb + 8 * inside.size, np.int64)
+    buf = np.empty(2 + 8 * inside.size, np.int64)
+    n_out = j0 = 0
+    for b in range(nb):
+        buf[0] = first[b]
+        m = 1
+        while j0 < inside.size and seg[j0] < b:
+            j0 += 1
+        j = j0
+        while j < inside.size and seg[j] <= b + 1:                # knots in this block or the next
+            near = first[b] + np.int64(math.floor((inside[j] - t[b]) * fs / 1e9))
+            for d in range(-1, 3):
+                buf[m] = min(max(near + d, first[b]), last[b])
+                m += 1
+            j += 1
+        buf[m] = last[b]
+        m += 1
+        for i in range(1, m):                                    # insertion sort: nearly ascending
+            v, k = buf[i], i
+            while k > 0 and buf[k - 1] > v:
+                buf[k] = buf[k - 1]
+                k -= 1
+            buf[k] = v
+        for i in range(m):
+            if n_out == 0 or buf[i] != out[n_out - 1]:
+                out[n_out] = buf[i]
+                n_out += 1
+    return out[:n_out]

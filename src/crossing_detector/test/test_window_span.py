@@ -109,3 +109,33 @@ def test_the_block_index_follows_every_change_of_the_ring():
         newest = blocks[-1]
         cut = ring.cut(CH[0].name, newest.first_sample_index, newest.end_sample_index)
         assert cut.missing == 0 and cut.data.tolist() == data[0].tolist()
+
+
+def test_the_compiled_grid_is_the_numpy_grid():
+    """`window._span_grid` (compiled) against the grid written with NumPy: block edges and the
+    samples -1..+2 around every knot inside the ring, in its block and the one before, sorted and
+    unique; blocks of 1 to 3,000 samples with gaps and stamp jitter, knots before, inside and after
+    the ring and on its first and last samples' stamps, stamps near 2^60 ns."""
+    from crossing_detector.window import _span_grid
+    rng = np.random.default_rng(11)
+    for _ in range(200):
+        fs = float(rng.choice([2560.0, 25600.0, 333.3]))
+        nb = int(rng.integers(1, 80))
+        sizes = rng.integers(1, 3000, nb)
+        first = np.cumsum(np.concatenate(([0], sizes[:-1] + rng.integers(0, 3, nb - 1) * rng.integers(0, 500, nb - 1))))
+        t0 = int(rng.choice([0, 1_000_000_000, 1 << 60]))
+        t = np.maximum.accumulate(t0 + (first * 1e9 / fs).astype(np.int64) + rng.integers(-50_000_000, 50_000_000, nb))
+        end_index = int(first[-1] + sizes[-1])
+        knots = np.sort(rng.integers(t[0] - 10**9, t[-1] + 3 * 10**9, int(rng.integers(0, 900))))
+        end_ns = int(t[-1] + (end_index - first[-1]) * 1e9 / fs)       # just after the last sample
+        knots = np.sort(np.concatenate((knots, [t[0], t[0] - 1, end_ns - 1, end_ns, end_ns + 1],
+                                        rng.choice(t, 3), end_ns - rng.integers(0, int(2e9 / fs), 3))))
+        first.flags.writeable = t.flags.writeable = False
+        last = np.append(first[1:] - 1, end_index - 1)
+        k = knots[(knots >= t[0]) & (knots <= t[-1] + (last[-1] - first[-1] + 1) * 1e9 / fs)]
+        seg = np.searchsorted(t, k, side='right') - 1
+        parts = [first, last]
+        for s in (seg, np.maximum(seg - 1, 0)):
+            near = first[s] + np.floor((k - t[s]) * fs / 1e9).astype(np.int64)
+            parts += [np.clip(near + d, first[s], last[s]) for d in (-1, 0, 1, 2)]
+        np.testing.assert_array_equal(_span_grid(first, t, end_index, knots, fs), np.unique(np.concatenate(parts)))
