@@ -155,7 +155,7 @@ def sawp_band1(aba: np.ndarray, fs_hz: float, config: DetectorConfig = DEFAULT_C
 def _sawp_of(aba: np.ndarray, fs_hz: float, config: DetectorConfig, bands: tuple) -> np.ndarray:
     x = _sawp.validate_signal(aba, fs_hz, config.bands_hz, config.dj)
     out = _sawp.sawp_blocked(x, float(fs_hz), bands, config.dj, dtype='float32', plan_bands_hz=config.bands_hz)
-    if not np.isfinite(out).all():
+    if not math.isfinite(float(out.sum())) and not np.isfinite(out).all():     # the count only if the sum is not
         raise ValueError('SAWP is not finite (the window overflows the wavelet transform)')
     return out
 

@@ -89,7 +89,7 @@ def validate_signal(x, fs_hz: float, bands_hz: Sequence[Band], dj: float) -> np.
         bad = int(np.count_nonzero(~np.isfinite(arr)))
         raise ValueError(f'ABA window contains {bad} NaN/inf samples' if bad else
                          'ABA window values are too large to sum (overflow)')
-    peak = float(np.max(np.abs(arr)))
+    peak = max(float(arr.max()), -float(arr.min()))     # max |x| without its temporary
     if peak > MAX_ABA_MPS2:
         raise ValueError(f'ABA window has samples up to {peak:.3g} m/s^2, beyond any accelerometer '
                          f'(limit {MAX_ABA_MPS2:g} m/s^2): corrupt data or wrong unit')
@@ -138,10 +138,15 @@ def _interp_kernel(decimation: int, dtype_name: str) -> np.ndarray:
     return h
 
 
+@functools.lru_cache(maxsize=16)
 def _band_plan(band_hz: Band, dj: float, fs_hz: float) -> tuple[np.ndarray, np.ndarray, int]:
+    """(scales, weights, decimation) of a band: the same for every window length (`fast_plan`
+    misses on each new length)."""
     s = band_scales_s(band_hz, dj)
     f_lo, f_hi = _cwt.spectral_support_hz(s, FAST_EPS)
-    return s, sawp_weights(s, dj, fs_hz), _cwt.decimation_for(fs_hz, f_hi - f_lo, FAST_OVERSAMPLING)
+    w = sawp_weights(s, dj, fs_hz)
+    s.flags.writeable = w.flags.writeable = False
+    return s, w, _cwt.decimation_for(fs_hz, f_hi - f_lo, FAST_OVERSAMPLING)
 
 
 @functools.lru_cache(maxsize=8)

@@ -180,15 +180,16 @@ class AbaRing:
     def _cut(self, channel_name: str, start_index: int, stop_index: int) -> Cut:
         n = max(0, stop_index - start_index)
         data = np.zeros(n, dtype=np.float32)
-        have = np.zeros(n, dtype=bool)
+        have = 0                            # samples copied (the blocks do not overlap)
         clipped = False
         # the blocks are in sample order without overlap (`push` clears the ring on a restart):
         # start at the last one beginning at or before the cut, stop at the first one after it
         first = bisect.bisect_right(self._block_index()[0], start_index) - 1
         for b in itertools.islice(self._blocks, max(first, 0), None):
-            if b.first_sample_index >= stop_index:
+            b0 = b.first_sample_index
+            if b0 >= stop_index:
                 break
-            lo, hi = max(start_index, b.first_sample_index), min(stop_index, b.end_sample_index)
+            lo, hi = max(start_index, b0), min(stop_index, b.end_sample_index)
             if lo >= hi:
                 continue
             ch = self._channel_row(b.channels, channel_name)
@@ -198,10 +199,10 @@ class AbaRing:
                 samples = b.data
             except SamplesUnavailable:      # header known, samples lost: counted missing (flagged)
                 continue
-            data[lo - start_index:hi - start_index] = samples[ch, lo - b.first_sample_index:hi - b.first_sample_index]
-            have[lo - start_index:hi - start_index] = True
+            data[lo - start_index:hi - start_index] = samples[ch, lo - b0:hi - b0]
+            have += hi - lo
             clipped = clipped or bool(b.clipped[ch])
-        return Cut(data=data, missing=int(n - have.sum()), clipped=clipped)
+        return Cut(data=data, missing=n - have, clipped=clipped)
 
     def _channel_row(self, channels: tuple[ChannelInfo, ...], name: str) -> int:
         """Row of channel `name` in a block with these `channels`, -1 if it has none such (the
