@@ -18,7 +18,6 @@ import numbers
 from typing import Sequence
 
 import numpy as np
-from numpy.lib.stride_tricks import sliding_window_view
 
 from . import cwt as _cwt
 
@@ -180,7 +179,8 @@ def sawp_fast(x: np.ndarray, fs_hz: float, bands_hz: Sequence[Band], dj: float,
         power = np.einsum('j,jm->m', weights.astype(dtype), w.real ** 2 + w.imag ** 2)   # eq. 5.2, coarse grid
         rows = -(-n // dec)
         ext = power.take(np.arange(1 - half, rows + half), mode='wrap')    # the padded period is periodic
-        taps = sliding_window_view(ext, INTERP_TAPS)
+        # its INTERP_TAPS-long windows, one per row (sliding_window_view's view, without its checks)
+        taps = np.ndarray((rows, INTERP_TAPS), ext.dtype, ext, strides=(ext.strides[0],) * 2)
         fine = np.empty((rows, dec), dtype=dtype)
         kernel = _interp_kernel(dec, dtype)
         chunk = max(BLAS_SINGLE_THREAD_MNK // (INTERP_TAPS * dec), 1)
