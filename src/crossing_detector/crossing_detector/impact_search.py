@@ -166,11 +166,16 @@ def _distinct(b1: np.ndarray, i: int, j: int) -> bool:
     return float(b1[lo:hi + 1].min()) <= DISTINCT_VALLEY * min(float(b1[i]), float(b1[j]))
 
 
-@njit([(b, _I64, types.int64) for b in (_F32, _F64)], cache=True)
-def _any_distinct(b1: np.ndarray, crests: np.ndarray, best: int) -> bool:
-    """Whether any of `crests` is a distinct impact from the crest `best`."""
-    for c in crests:
-        if _distinct(b1, c, best):
+@njit([(b, _I64, _F64, _F64, types.boolean[::1], types.int64, types.int64) for b in (_F32, _F64)], cache=True)
+def _rival(b1: np.ndarray, peaks: np.ndarray, x: np.ndarray, odds: np.ndarray, impact: np.ndarray, best: int,
+           landing: int) -> bool:
+    """Whether an impact crest outside the chosen crossing (farther than CLUSTER_M from its best
+    crest `peaks[best]`) has odds of RIVAL_RATIO of the chosen ones and is distinct from it."""
+    top = peaks[best]
+    chosen = max(odds[best], odds[landing])
+    for i in range(peaks.size):
+        if (odds[i] >= RIVAL_RATIO * chosen and impact[i] and not abs(x[peaks[i]] - x[top]) <= CLUSTER_M
+                and _distinct(b1, peaks[i], top)):
             return True
     return False
 
@@ -274,11 +279,8 @@ def choose_crest(b1: np.ndarray, lo: int, hi: int, fs_hz: float, prior: ImpactPr
     c = _crests(b1, lo, hi, fs_hz, prior.axis, prior.min_crest)
     if c is None:                       # monotone in the range: its edge (the caller flags it)
         return CrestChoice(lo + int(np.argmax(b1[lo:hi])), False)
-    x = np.asarray(prior.distance_m, dtype=np.float64)
-    peaks, score, best = c.peaks, c.score, int(c.peaks[c.best])
-    z = (x[peaks] - prior.expected_m) / prior.sigma_m
-    odds = score * np.exp(-0.5 * z * z)
-    own = np.abs(x[peaks] - x[best]) <= CLUSTER_M         # the chosen crossing's crests
-    chosen = max(odds[c.best], odds[c.landing])
-    rival = _any_distinct(_contiguous(b1), peaks[(odds >= RIVAL_RATIO * chosen) & c.impact & ~own], best)
-    return CrestChoice(int(peaks[c.landing]), bool(rival))
+    x = np.ascontiguousarray(prior.distance_m, dtype=np.float64)
+    z = (x[c.peaks] - prior.expected_m) / prior.sigma_m
+    odds = c.score * np.exp(-0.5 * z * z)                 # NumPy's exp (its SIMD one may differ from libm's)
+    rival = _rival(_contiguous(b1), c.peaks, x, odds, c.impact, c.best, c.landing)
+    return CrestChoice(int(c.peaks[c.landing]), bool(rival))

@@ -154,26 +154,43 @@ def _crests_numpy(b1, lo, hi, fs_hz, x, facing, min_crest):
     return peaks, score, impact, k, landing
 
 
-@pytest.mark.parametrize('seed', range(12))
-def test_the_compiled_crest_rules_choose_as_the_numpy_rules(seed):
+def _rival_numpy(b1, x, prior, peaks, score, impact, best, landing):
+    """`choose_crest`'s rival test in NumPy: a distinct impact crest beyond CLUSTER_M of the best
+    whose prior-weighted score reaches RIVAL_RATIO of the chosen crossing's."""
+    from crossing_detector.impact_search import CLUSTER_M, DISTINCT_VALLEY, RIVAL_RATIO
+    z = (x[peaks] - prior.expected_m) / prior.sigma_m
+    odds = score * np.exp(-0.5 * z * z)
+    own = np.abs(x[peaks] - x[peaks[best]]) <= CLUSTER_M
+    chosen = max(odds[best], odds[landing])
+    top = peaks[best]
+    return any(b1[min(p, top):max(p, top) + 1].min() <= DISTINCT_VALLEY * min(float(b1[p]), float(b1[top]))
+               for p in peaks[(odds >= RIVAL_RATIO * chosen) & impact & ~own])
+
+
+def test_the_compiled_crest_rules_choose_as_the_numpy_rules():
     """`_crests` (compiled) against the same rules in NumPy/SciPy on generated SAWP curves: bursts
     at random places over noise, quantised so that plateaus and equal crests occur, on distance
     axes that brake, stand still, reverse or have no axis; crests, median test, choice of the best
     and of the landing equal (the speed-normalised scores to 1e-9: the running means' sums round
-    in a different order)."""
+    in a different order), and with a prior on the axis the rival test."""
     from crossing_detector.impact_search import _crests
-    rng = np.random.default_rng(seed)
-    for _ in range(15):
+    rng = np.random.default_rng(12)
+    rivals = 0
+    for _ in range(180):
         n = int(rng.integers(300, 6000))
-        aba = noise(n, int(rng.integers(1 << 30)), float(rng.uniform(0.05, 1.0)))
-        for at in rng.integers(0, n, int(rng.integers(0, 6))):
-            aba += burst(n, int(at), float(rng.uniform(5, 200)), tau_s=float(rng.uniform(0.001, 0.01)))
-        b1 = np.abs(aba).astype(np.float32)
-        if rng.random() < 0.5:                                  # plateaus and equal crests
-            b1 = (np.round(b1 * 4) / 4).astype(np.float32)
-        v = np.clip(rng.normal(3.0, 2.0) + np.cumsum(rng.normal(0, 0.02, n)), -2.0, None)
+        v = np.clip(rng.normal(3.0, 2.0) * rng.choice([1.0, 5.0]) + np.cumsum(rng.normal(0, 0.02, n)), -2.0, None)
         v[rng.integers(0, n):][:int(rng.integers(0, n // 3 + 1))] = 0.0    # a stand-still
         x = np.cumsum(v) / FS_HZ - float(rng.uniform(0, 1))
+        aba = noise(n, int(rng.integers(1 << 30)), float(rng.uniform(0.05, 1.0)))
+        at = list(rng.integers(0, n, int(rng.integers(0, 6))))
+        far = np.flatnonzero(np.abs(x - x[0]) > 0.4)
+        if far.size:                                            # two impacts 0.4 m or more apart
+            at += [0 + int(rng.integers(0, 50)), int(rng.choice(far))]
+        for i in at:
+            aba += burst(n, int(i), float(rng.uniform(5, 200)), tau_s=float(rng.uniform(0.001, 0.01)))
+        b1 = np.abs(aba).astype(np.float32) if rng.random() < 0.5 else sawp_curves(aba, FS_HZ)[0]
+        if rng.random() < 0.5:                                  # plateaus and equal crests
+            b1 = (np.round(b1 * 4 / b1.max()) * b1.max() / 4).astype(np.float32)
         lo = int(rng.integers(0, n // 2))
         hi = int(rng.integers(lo + 1, n + 1))
         facing, min_crest = bool(rng.random() < 0.5), float(rng.choice([0.0, np.median(b1) * 4]))
@@ -188,6 +205,19 @@ def test_the_compiled_crest_rules_choose_as_the_numpy_rules(seed):
             np.testing.assert_allclose(got.score, want[1], rtol=1e-9)
             np.testing.assert_array_equal(got.impact, want[2])
             assert (got.best, got.landing) == want[3:]
+            if axis is None:
+                continue
+            impacts = want[0][want[2]]
+            on = np.concatenate((rng.choice(impacts, min(3, impacts.size), replace=False), rng.choice(want[0], 2)))
+            for at in on:                                           # priors on impact crests and on any
+                expected = float(x[at])
+                prior = ImpactPrior(x, expected, float(rng.uniform(0.05, 3.0)), min_crest)
+                want = _crests_numpy(b1, lo, hi, FS_HZ, x, expected >= 0, min_crest)     # the prior's direction
+                rival = _rival_numpy(b1, x, prior, *want)
+                choice = choose_crest(b1, lo, hi, FS_HZ, prior)
+                assert (choice.crest, choice.rival) == (int(want[0][want[4]]), rival)
+                rivals += rival
+    assert rivals >= 10                             # rivals found and not found
 
 
 def test_the_compiled_running_mean_is_scipys_bit_for_bit():
