@@ -270,3 +270,34 @@ def test_the_compiled_impact_onset_is_the_scipy_one(fs_hz):
             assert impact_onset(aba, fs_hz, int(crest)) == want
             moved += want != crest
     assert moved > 100                              # the onsets are before their crests, not the crests
+
+
+def _crest_curve(x, crests, bridge=None):
+    """A SAWP-like curve on the distances x: narrow crests (position [m], height) over 0.5, small
+    ripples beyond 1.4 m (they set the median crest height, so the crests are impacts), and
+    optionally a shelf at `bridge[2]` between the positions bridge[0] and bridge[1] (no valley)."""
+    y = 0.5 + 0.25 * (x > 1.4) * (1.0 + np.sin(2 * np.pi * x / 0.05))
+    for at, h in crests:
+        y = np.maximum(y, h * np.exp(-0.5 * ((x - at) / 0.01) ** 2))
+    if bridge is not None:
+        y = np.where((x > bridge[0]) & (x < bridge[1]), np.maximum(y, bridge[2]), y)
+    return y.astype(np.float32)
+
+
+def test_a_rival_must_be_distinct_and_is_judged_against_the_landings_odds():
+    """Two rules of the rival test, on constructed curves (constant speed): a crest 0.7 m away as
+    likely as the chosen one is a rival only if SAWP falls between them (no rival across a shelf
+    at 8 of 9); and a crest is measured against the better of the best crest's and the landing's
+    odds (here the landing's, 6 against 4.1, so odds of 2.55 are no rival)."""
+    x = np.linspace(0.0, 2.0, 4000)
+    n = x.size
+    shelf = _crest_curve(x, [(0.5, 10.0), (1.2, 9.0)], bridge=(0.5, 1.2, 8.0))
+    valley = _crest_curve(x, [(0.5, 10.0), (1.2, 9.0)])
+    prior = ImpactPrior(x, 0.5, 3.0)
+    for b1, rival in ((shelf, False), (valley, True)):
+        choice = choose_crest(b1, 0, n, FS_HZ, prior)
+        assert abs(x[choice.crest] - 0.5) < 0.001 and choice.rival == rival
+    # best at 0.6 m, the landing 0.2 m toward the tip (facing: before it), a crest at 0.25 m
+    b1 = _crest_curve(x, [(0.6, 10.0), (0.4, 6.0), (0.25, 4.2)])
+    choice = choose_crest(b1, 0, n, FS_HZ, ImpactPrior(x, 0.4, 0.15))
+    assert abs(x[choice.crest] - 0.4) < 0.001 and not choice.rival
