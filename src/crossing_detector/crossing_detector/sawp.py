@@ -18,7 +18,6 @@ import numbers
 from typing import Sequence
 
 import numpy as np
-from numpy.lib.stride_tricks import sliding_window_view
 
 from . import cwt as _cwt
 
@@ -89,7 +88,7 @@ def validate_signal(x, fs_hz: float, bands_hz: Sequence[Band], dj: float) -> np.
         bad = int(np.count_nonzero(~np.isfinite(arr)))
         raise ValueError(f'ABA window contains {bad} NaN/inf samples' if bad else
                          'ABA window values are too large to sum (overflow)')
-    peak = float(np.max(np.abs(arr)))
+    peak = max(float(arr.max()), -float(arr.min()))     # max |x| without its temporary
     if peak > MAX_ABA_MPS2:
         raise ValueError(f'ABA window has samples up to {peak:.3g} m/s^2, beyond any accelerometer '
                          f'(limit {MAX_ABA_MPS2:g} m/s^2): corrupt data or wrong unit')
@@ -138,10 +137,15 @@ def _interp_kernel(decimation: int, dtype_name: str) -> np.ndarray:
     return h
 
 
+@functools.lru_cache(maxsize=16)
 def _band_plan(band_hz: Band, dj: float, fs_hz: float) -> tuple[np.ndarray, np.ndarray, int]:
+    """(scales, weights, decimation) of a band: the same for every window length (`fast_plan`
+    misses on each new length)."""
     s = band_scales_s(band_hz, dj)
     f_lo, f_hi = _cwt.spectral_support_hz(s, FAST_EPS)
-    return s, sawp_weights(s, dj, fs_hz), _cwt.decimation_for(fs_hz, f_hi - f_lo, FAST_OVERSAMPLING)
+    w = sawp_weights(s, dj, fs_hz)
+    s.flags.writeable = w.flags.writeable = False
+    return s, w, _cwt.decimation_for(fs_hz, f_hi - f_lo, FAST_OVERSAMPLING)
 
 
 @functools.lru_cache(maxsize=8)
@@ -175,7 +179,8 @@ def sawp_fast(x: np.ndarray, fs_hz: float, bands_hz: Sequence[Band], dj: float,
         power = np.einsum('j,jm->m', weights.astype(dtype), w.real ** 2 + w.imag ** 2)   # eq. 5.2, coarse grid
         rows = -(-n // dec)
         ext = power.take(np.arange(1 - half, rows + half), mode='wrap')    # the padded period is periodic
-        taps = sliding_window_view(ext, INTERP_TAPS)
+        # its INTERP_TAPS-long windows, one per row (sliding_window_view's view, without its checks)
+        taps = np.ndarray((rows, INTERP_TAPS), ext.dtype, ext, strides=(ext.strides[0],) * 2)
         fine = np.empty((rows, dec), dtype=dtype)
         kernel = _interp_kernel(dec, dtype)
         chunk = max(BLAS_SINGLE_THREAD_MNK // (INTERP_TAPS * dec), 1)

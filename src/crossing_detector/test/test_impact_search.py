@@ -125,3 +125,179 @@ def test_a_weld_the_signal_prefers_but_the_prior_rules_out_is_flagged():
     aba = burst(x.size, weld, 60.0 * v[weld]) + burst(x.size, nose, 50.0 * v[nose]) + noise(x.size, 7)
     b1 = sawp_curves(aba, FS_HZ)[0]
     assert locate_impact(aba, FS_HZ, band1=b1, prior=ImpactPrior(x, 0.25, 1.26))[1]
+
+
+def _crests_numpy(b1, lo, hi, fs_hz, x, facing, min_crest):
+    """The crest rules written with NumPy and SciPy (find_peaks, np.median, the gradient's
+    running mean by uniform_filter1d, a stable sort toward the tip): the oracle of the compiled ones."""
+    from crossing_detector.impact_search import CLUSTER_M, DISTINCT_VALLEY, LANDING_FRACTION, NOISE_CRESTS
+    from scipy.signal import find_peaks
+    peaks = find_peaks(b1[lo:hi])[0] + lo
+    if peaks.size == 0:
+        return None
+    height = b1[peaks].astype(np.float64)
+    impact = height >= max(min_crest, NOISE_CRESTS * float(np.median(height)))
+    if x is None:
+        k = int(np.argmax(height))
+        return peaks, height, impact, k, k
+    size = max(1, int(round(SPEED_SPAN_S * fs_hz)) | 1)
+    speed = np.maximum(uniform_filter1d(np.abs(np.gradient(x)) * fs_hz, size, mode='nearest'), MIN_SPEED_MPS)[peaks]
+    score = height / speed ** 2
+    k = int(np.argmax(score))
+    ahead = (x[peaks] - x[peaks[k]]) * (-1.0 if facing else 1.0)
+    near = np.flatnonzero((ahead > 0) & (ahead <= CLUSTER_M) & (score >= LANDING_FRACTION * score[k]) & impact)
+
+    def distinct(i, j):
+        a, b = min(i, j), max(i, j)
+        return b1[a:b + 1].min() <= DISTINCT_VALLEY * min(float(b1[i]), float(b1[j]))
+    landing = next((int(i) for i in near[np.argsort(-ahead[near], kind='stable')] if distinct(peaks[i], peaks[k])), k)
+    return peaks, score, impact, k, landing
+
+
+def _rival_numpy(b1, x, prior, peaks, score, impact, best, landing):
+    """`choose_crest`'s rival test in NumPy: a distinct impact crest beyond CLUSTER_M of the best
+    whose prior-weighted score reaches RIVAL_RATIO of the chosen crossing's."""
+    from crossing_detector.impact_search import CLUSTER_M, DISTINCT_VALLEY, RIVAL_RATIO
+    z = (x[peaks] - prior.expected_m) / prior.sigma_m
+    odds = score * np.exp(-0.5 * z * z)
+    own = np.abs(x[peaks] - x[peaks[best]]) <= CLUSTER_M
+    chosen = max(odds[best], odds[landing])
+    top = peaks[best]
+    return any(b1[min(p, top):max(p, top) + 1].min() <= DISTINCT_VALLEY * min(float(b1[p]), float(b1[top]))
+               for p in peaks[(odds >= RIVAL_RATIO * chosen) & impact & ~own])
+
+
+def test_the_compiled_crest_rules_choose_as_the_numpy_rules():
+    """`_crests` (compiled) against the same rules in NumPy/SciPy on generated SAWP curves: bursts
+    at random places over noise, quantised so that plateaus and equal crests occur, on distance
+    axes that brake, stand still, reverse or have no axis; crests, median test, choice of the best
+    and of the landing equal (the speed-normalised scores to 1e-9: the running means' sums round
+    in a different order), and with a prior on the axis the rival test."""
+    from crossing_detector.impact_search import _crests
+    rng = np.random.default_rng(12)
+    rivals = 0
+    for _ in range(180):
+        n = int(rng.integers(300, 6000))
+        v = np.clip(rng.normal(3.0, 2.0) * rng.choice([1.0, 5.0]) + np.cumsum(rng.normal(0, 0.02, n)), -2.0, None)
+        v[rng.integers(0, n):][:int(rng.integers(0, n // 3 + 1))] = 0.0    # a stand-still
+        x = np.cumsum(v) / FS_HZ - float(rng.uniform(0, 1))
+        aba = noise(n, int(rng.integers(1 << 30)), float(rng.uniform(0.05, 1.0)))
+        at = list(rng.integers(0, n, int(rng.integers(0, 6))))
+        far = np.flatnonzero(np.abs(x - x[0]) > 0.4)
+        if far.size:                                            # two impacts 0.4 m or more apart
+            at += [0 + int(rng.integers(0, 50)), int(rng.choice(far))]
+        for i in at:
+            aba += burst(n, int(i), float(rng.uniform(5, 200)), tau_s=float(rng.uniform(0.001, 0.01)))
+        b1 = np.abs(aba).astype(np.float32) if rng.random() < 0.5 else sawp_curves(aba, FS_HZ)[0]
+        if rng.random() < 0.5:                                  # plateaus and equal crests
+            b1 = (np.round(b1 * 4 / b1.max()) * b1.max() / 4).astype(np.float32)
+        lo = int(rng.integers(0, n // 2))
+        hi = int(rng.integers(lo + 1, n + 1))
+        facing, min_crest = bool(rng.random() < 0.5), float(rng.choice([0.0, np.median(b1) * 4]))
+        for axis_x in (x, None):
+            axis = None if axis_x is None else LandingAxis(axis_x, facing)
+            got, want = _crests(b1, lo, hi, FS_HZ, axis, min_crest), _crests_numpy(b1, lo, hi, FS_HZ, axis_x, facing,
+                                                                                 min_crest)
+            if want is None:
+                assert got is None
+                continue
+            np.testing.assert_array_equal(got.peaks, want[0])
+            np.testing.assert_allclose(got.score, want[1], rtol=1e-9)
+            np.testing.assert_array_equal(got.impact, want[2])
+            assert (got.best, got.landing) == want[3:]
+            if axis is None:
+                continue
+            impacts = want[0][want[2]]
+            on = np.concatenate((rng.choice(impacts, min(3, impacts.size), replace=False), rng.choice(want[0], 2)))
+            for at in on:                                           # priors on impact crests and on any
+                expected = float(x[at])
+                prior = ImpactPrior(x, expected, float(rng.uniform(0.05, 3.0)), min_crest)
+                want = _crests_numpy(b1, lo, hi, FS_HZ, x, expected >= 0, min_crest)     # the prior's direction
+                rival = _rival_numpy(b1, x, prior, *want)
+                choice = choose_crest(b1, lo, hi, FS_HZ, prior)
+                assert (choice.crest, choice.rival) == (int(want[0][want[4]]), rival)
+                rivals += rival
+    assert rivals >= 10                             # rivals found and not found
+
+
+def test_the_compiled_running_mean_is_scipys_bit_for_bit():
+    """`assess._running_mean` (the impact onset's zero-phase boxcar, compiled) equals SciPy's
+    `uniform_filter1d(mode='nearest')` exactly: windows shorter and longer than the signal, data
+    spanning 10 orders of magnitude (the running sum's rounding is SciPy's)."""
+    from crossing_detector.assess import _running_mean
+    rng = np.random.default_rng(8)
+    for _ in range(300):
+        n, size = int(rng.integers(1, 2000)), int(rng.integers(0, 300)) | 1
+        x = rng.normal(0.0, 10.0 ** rng.uniform(-5, 5), n) * np.where(rng.random(n) < 0.01, 1e6, 1.0)
+        np.testing.assert_array_equal(_running_mean(x, size), uniform_filter1d(x, size, mode='nearest'))
+
+
+def _onset_numpy(aba, fs_hz, crest):
+    """`impact_onset` written with SciPy's uniform_filter1d: the oracle of the compiled one."""
+    from crossing_detector.assess import IMPACT_BAND_HZ, IMPACT_PEAK_FRACTION, _odd, crest_lag_bound_samples
+    lag = crest_lag_bound_samples(fs_hz)
+    n_hp, n_lp = _odd(fs_hz / IMPACT_BAND_HZ[0]), _odd(fs_hz / IMPACT_BAND_HZ[1])
+    lo, hi = max(0, crest - lag), min(aba.size, crest + 1)
+    margin = n_hp // 2 + n_lp // 2 + 1
+    a, b = max(0, lo - margin), min(aba.size, hi + margin)
+    if hi - lo < 3:
+        return crest
+    seg = aba[a:b].astype(np.float64)
+    y = np.abs(uniform_filter1d(seg - uniform_filter1d(seg, n_hp, mode='nearest'), n_lp, mode='nearest'))[lo - a:hi - a]
+    if not y.max() > 0:
+        return crest
+    inner = y[1:-1]
+    major = np.flatnonzero((inner >= IMPACT_PEAK_FRACTION * y.max()) & (inner > y[:-2]) & (inner >= y[2:]))
+    return lo + (int(major[0]) + 1 if major.size else int(np.argmax(y)))
+
+
+@pytest.mark.parametrize('fs_hz', [FS_HZ, 8000.0])
+def test_the_compiled_impact_onset_is_the_scipy_one(fs_hz):
+    """`impact_onset` (compiled) against the same steps with SciPy on generated windows: bursts
+    of several sizes over noise, crests anywhere (the window's ends included), flat zero windows."""
+    from crossing_detector.assess import impact_onset
+    rng = np.random.default_rng(int(fs_hz))
+    moved = 0
+    for _ in range(120):
+        n = int(rng.integers(50, 4000))
+        aba = noise(n, int(rng.integers(1 << 30)), float(rng.uniform(0.01, 1.0))).astype(np.float32)
+        for at in rng.integers(0, n, int(rng.integers(0, 4))):
+            aba += burst(n, int(at), float(rng.uniform(1, 100))).astype(np.float32)
+        if rng.random() < 0.05:
+            aba[:] = 0.0
+        for crest in (0, 1, n - 1, *rng.integers(0, n, 6)):
+            want = _onset_numpy(aba, fs_hz, int(crest))
+            assert impact_onset(aba, fs_hz, int(crest)) == want
+            moved += want != crest
+    assert moved > 100                              # the onsets are before their crests, not the crests
+
+
+def _crest_curve(x, crests, bridge=None):
+    """A SAWP-like curve on the distances x: narrow crests (position [m], height) over 0.5, small
+    ripples beyond 1.4 m (they set the median crest height, so the crests are impacts), and
+    optionally a shelf at `bridge[2]` between the positions bridge[0] and bridge[1] (no valley)."""
+    y = 0.5 + 0.25 * (x > 1.4) * (1.0 + np.sin(2 * np.pi * x / 0.05))
+    for at, h in crests:
+        y = np.maximum(y, h * np.exp(-0.5 * ((x - at) / 0.01) ** 2))
+    if bridge is not None:
+        y = np.where((x > bridge[0]) & (x < bridge[1]), np.maximum(y, bridge[2]), y)
+    return y.astype(np.float32)
+
+
+def test_a_rival_must_be_distinct_and_is_judged_against_the_landings_odds():
+    """Two rules of the rival test, on constructed curves (constant speed): a crest 0.7 m away as
+    likely as the chosen one is a rival only if SAWP falls between them (no rival across a shelf
+    at 8 of 9); and a crest is measured against the better of the best crest's and the landing's
+    odds (here the landing's, 6 against 4.1, so odds of 2.55 are no rival)."""
+    x = np.linspace(0.0, 2.0, 4000)
+    n = x.size
+    shelf = _crest_curve(x, [(0.5, 10.0), (1.2, 9.0)], bridge=(0.5, 1.2, 8.0))
+    valley = _crest_curve(x, [(0.5, 10.0), (1.2, 9.0)])
+    prior = ImpactPrior(x, 0.5, 3.0)
+    for b1, rival in ((shelf, False), (valley, True)):
+        choice = choose_crest(b1, 0, n, FS_HZ, prior)
+        assert abs(x[choice.crest] - 0.5) < 0.001 and choice.rival == rival
+    # best at 0.6 m, the landing 0.2 m toward the tip (facing: before it), a crest at 0.25 m
+    b1 = _crest_curve(x, [(0.6, 10.0), (0.4, 6.0), (0.25, 4.2)])
+    choice = choose_crest(b1, 0, n, FS_HZ, ImpactPrior(x, 0.4, 0.15))
+    assert abs(x[choice.crest] - 0.4) < 0.001 and not choice.rival
