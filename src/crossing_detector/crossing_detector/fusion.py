@@ -270,11 +270,7 @@ class PositionFilter:
         self._predict(dd)
 
     # ---- the odometer's scalars (`tacho_kernel`'s arrays) -------------------------------------
-    @property
-    def motion_sign(self) -> int:
-        """+1 coach running forward, -1 in reverse."""
-        return self._si.item(tk.I_SIGN)
-
+    motion_sign = _Slot('_si', tk.I_SIGN, '+1 coach running forward, -1 in reverse.')
     state_ns = _Slot('_si', tk.I_STATE_NS, 'Stamp the state refers to.', tk.I_HAS_STATE_NS)
     slack_m = _Slot('_s', tk.S_SLACK, 'Coherent along-track error bound since the last fix.')
     unobserved_m = _Slot('_s', tk.S_UNOBSERVED, 'Distance run since the last accepted fix or course.')
