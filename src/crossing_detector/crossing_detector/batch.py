@@ -301,36 +301,41 @@ def iter_bag_inputs(bag_path: str | Path, topics: Mapping[str, str] | None = Non
     """(kind, record) of every localizer input in the bag's order: a `LazyBlock`/`Block` for 'aba',
     the `core_inputs` record for 'tacho', 'fix', 'vel' (None: skipped); what the reader skipped in a damaged bag is
     appended to `damage` (`aba_acquisition.bag.FileDamage`)."""
-    for batch in _input_batches(bag_path, topics, damage):
-        yield from batch
+    for kinds, records in _input_batches(bag_path, topics, damage):
+        yield from zip(kinds, records)
 
 
-def _input_batches(bag_path: str | Path, topics: Mapping[str, str] | None,
-                   damage: list | None) -> Iterator[list[tuple[str, LocalizerInput | None]]]:
-    """`iter_bag_inputs`, `BATCH_MESSAGES` at a time (the small messages decoded together)."""
+def _input_batches(bag_path: str | Path, topics: Mapping[str, str] | None, damage: list | None
+                   ) -> Iterator[tuple[list[str], list[LocalizerInput | None]]]:
+    """`iter_bag_inputs`, `BATCH_MESSAGES` at a time (the small messages decoded together) as
+    (kinds, records): two lists, no tuple per message (fewer objects for the cyclic GC)."""
     names = {kind: normalize_topic((topics or {}).get(kind, default)) for kind, (default, _) in TOPICS.items()}
     kind_of = {topic: kind for kind, topic in names.items()}
     aba = AbaDecoder()
     deferred = DeferredBlocks()
-    batch: list[tuple[str, bytes]] = []
+    kinds: list[str] = []
+    cdrs: list = []
 
-    def decode() -> list[tuple[str, LocalizerInput | None]]:
-        out: list = [None] * len(batch)
+    def decode() -> tuple[list[str], list[LocalizerInput | None]]:
+        out: list = [None] * len(kinds)
         small: dict[str, list[int]] = {}
-        for i, (kind, cdr) in enumerate(batch):
+        for i, (kind, cdr) in enumerate(zip(kinds, cdrs)):
             if kind == 'aba':
-                out[i] = kind, deferred(cdr) if type(cdr) is DeferredBlock else aba(cdr)
+                out[i] = deferred(cdr) if type(cdr) is DeferredBlock else aba(cdr)
             else:
                 small.setdefault(kind, []).append(i)
         for kind, idx in small.items():
-            for i, rec in zip(idx, core_inputs(kind, [batch[i][1] for i in idx])):
-                out[i] = kind, rec
-        batch.clear()
-        return out
+            for i, rec in zip(idx, core_inputs(kind, [cdrs[i] for i in idx])):
+                out[i] = rec
+        done = kinds.copy()
+        kinds.clear()
+        cdrs.clear()
+        return done, out
 
     for m in read_messages(bag_path, topics=list(kind_of), damage=damage, views=True, deferred=True):
-        batch.append((kind_of[m.topic], m.cdr))
-        if len(batch) >= BATCH_MESSAGES:
+        kinds.append(kind_of[m.topic])
+        cdrs.append(m.cdr)
+        if len(kinds) >= BATCH_MESSAGES:
             yield decode()
     yield decode()
 
@@ -357,8 +362,8 @@ def iter_bag_passages(bag_path: str | Path, register: Register,
     bag is appended to `damage` (`aba_acquisition.bag.FileDamage`)."""
     freeze_long_lived()
     core = Localizer(register, config)
-    for batch in _input_batches(bag_path, topics, damage):
-        yield from core.feed_all([r for _, r in batch])   # passages in order, a batch of records at a time
+    for _, records in _input_batches(bag_path, topics, damage):
+        yield from core.feed_all(records)   # passages in order, a batch of records at a time
     yield from core.flush()
 
 
