@@ -8,9 +8,21 @@ Headings are degrees clockwise from north; in the plane, a heading h is the unit
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 
 import numpy as np
 from pyproj import Transformer
+
+
+@lru_cache(maxsize=32)
+def _transformers(lat0_deg: float, lon0_deg: float) -> tuple[Transformer, Transformer]:
+    """(to the plane, back) of an origin. Creating a pair costs ~20 ms (PROJ's database), a third
+    of a short run's batch time; a fleet worker reuses the pair for every run of one register.
+    pyproj's Transformer is thread-safe (pyproj >= 3.1)."""
+    proj = (f'+proj=tmerc +lat_0={lat0_deg!r} +lon_0={lon0_deg!r} +k=1 +x_0=0 +y_0=0 '
+            '+ellps=WGS84 +units=m +no_defs')
+    return (Transformer.from_crs('EPSG:4326', proj, always_xy=True),
+            Transformer.from_crs(proj, 'EPSG:4326', always_xy=True))
 
 
 class LocalPlane:
@@ -19,10 +31,7 @@ class LocalPlane:
     def __init__(self, lat0_deg: float, lon0_deg: float) -> None:
         self.lat0_deg = float(lat0_deg)
         self.lon0_deg = float(lon0_deg)
-        proj = (f'+proj=tmerc +lat_0={self.lat0_deg!r} +lon_0={self.lon0_deg!r} +k=1 +x_0=0 +y_0=0 '
-                '+ellps=WGS84 +units=m +no_defs')
-        self._fwd = Transformer.from_crs('EPSG:4326', proj, always_xy=True)
-        self._inv = Transformer.from_crs(proj, 'EPSG:4326', always_xy=True)
+        self._fwd, self._inv = _transformers(self.lat0_deg, self.lon0_deg)
 
     def to_en(self, lat_deg, lon_deg):
         """(east_m, north_m) of points given in degrees (scalars or arrays)."""

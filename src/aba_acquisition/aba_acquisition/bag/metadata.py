@@ -92,11 +92,14 @@ def write_metadata_yaml(bag_dir: Path, files: Sequence[FileStats], topics: Mappi
 
 
 
+_SAFE_LOADER = getattr(yaml, 'CSafeLoader', yaml.SafeLoader)   # libyaml's: ~10 ms less per bag read
+
+
 def read_metadata_yaml(path: Path) -> dict[str, Any]:
     """The ``rosbag2_bagfile_information`` map of a bag directory's metadata.yaml; ValueError (one
     line) when the file is not YAML, not rosbag2 metadata, or lists no file names."""
     try:
-        data = yaml.safe_load(path.read_bytes())
+        data = yaml.load(path.read_bytes(), Loader=_SAFE_LOADER)
     except yaml.YAMLError as exc:
         mark = getattr(exc, 'problem_mark', None)
         where = f' (line {mark.line + 1})' if mark is not None else ''
