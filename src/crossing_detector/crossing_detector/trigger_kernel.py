@@ -120,16 +120,15 @@ def step(frames, meta_i, meta_f, lists, dirs, vals, fired, east_m: float, north_
          reversal_fire_m: float) -> int:
     """`PassageTrigger.step` on the arrays: returns how many rows of `fired` it wrote. The reach:
     the farthest a crossing can be from the antenna and still be armed or fire, `rearm_m` +
-    `trigger_m` along its route and the (sigma-widened) lateral tolerance abeam (dead reckoning
+    `trigger_m` along its route and the sigma-widened lateral tolerance abeam (`gate_limits`; dead reckoning
     through a long tunnel on a curve can put the estimate tens of metres to the side; those
     crossings must stay candidates, to be fired and flagged rather than silently lost)."""
-    reach_m = math.hypot(meta_f[REARM] + trigger_m, max(meta_f[LATERAL_TOL], 3.0 * lateral_sigma_m))
-    n_cand = near_candidates(frames, meta_i, meta_f, lists, east_m, north_m, reach_m)
+    reach = meta_f[REARM] + trigger_m
+    tol, min_cos = _gate_limits(meta_f[LATERAL_TOL], meta_f[MAX_HEADING], lateral_sigma_m, heading_sigma_rad)
+    n_cand = near_candidates(frames, meta_i, meta_f, lists, east_m, north_m, math.hypot(reach, tol))
     if n_cand == 0 and meta_i[N_ARMED] == 0 and meta_i[N_QUIET] == 0:
         return 0
-    reach = meta_f[REARM] + trigger_m
     mx, my = math.sin(motion_heading_rad), math.cos(motion_heading_rad)
-    tol, min_cos = _gate_limits(meta_f[LATERAL_TOL], meta_f[MAX_HEADING], lateral_sigma_m, heading_sigma_rad)
     for k in range(n_cand):
         i = lists[CAND, k]
         dx, dy = east_m - frames[i, 0], north_m - frames[i, 1]
