@@ -3,7 +3,7 @@
 #   1. .venv with every dependency pinned by requirements.lock (ROS 2 Jazzy wheels included),
 #   2. repair of the wheels' builder paths inside .venv/share (docs/ros2-from-pypi.md),
 #   3. colcon build of src/ into install/,
-#   4. the numba kernels (position filter, crest rules, impact onset, window span) compiled into their cache (seconds, once).
+#   4. the numba kernels (position filter, crest rules, impact onset, window span) compiled into their cache (seconds, once, in one process).
 # Each step runs only when its input changed since the last run.
 set -euo pipefail
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -44,8 +44,10 @@ else
   echo "$src_sha" > install/.src-sha256
 fi
 
-# the compiled steps (filter, trigger, GPS updates, crest rules, window span): loaded from the cache
-# when it is current, else compiled now, so no node or test pays a first compilation
-for module in fusion_kernel fusion_update_kernel assess window; do
-  PYTHONPATH="$ROOT/src/crossing_detector:$ROOT/src/aba_acquisition${PYTHONPATH:+:$PYTHONPATH}" "$VENV/bin/python" -m "crossing_detector.$module"
-done
+# the compiled steps (filter, trigger, GPS updates, crest rules, window span): one process imports
+# every kernel module (each loads its cache when it is current, else compiles now) and runs the
+# filters' warm-ups, so no node or test pays a first compilation
+PYTHONPATH="$ROOT/src/crossing_detector:$ROOT/src/aba_acquisition${PYTHONPATH:+:$PYTHONPATH}" "$VENV/bin/python" -c \
+  'from crossing_detector import assess, window, tacho_kernel, trigger_kernel, fusion_kernel, fusion_update_kernel
+fusion_kernel.warm_up()
+fusion_update_kernel.warm_up()'

@@ -176,7 +176,7 @@ def update(x: np.ndarray, P: np.ndarray, y: np.ndarray, H: np.ndarray, R: np.nda
 
 def warm_up() -> None:
     """Run every kernel once (they are compiled, or loaded from the cache, on import):
-    `tools/setup.sh` runs this module, so no node or test pays the first compilation (seconds)."""
+    `tools/setup.sh` calls this, so no node or test pays the first compilation (seconds)."""
     x, P = np.zeros(NS), np.eye(NS)
     predict(x, P, 0.1, True, 0.0, 150.0, 0.01, 0.02, 0.001, 5e-4, 2e-6)
     decay_bias(x, P, 0.9, np.eye(2))
@@ -185,7 +185,3 @@ def warm_up() -> None:
         H[:, :m] = np.eye(m)
         update(x, P, np.zeros(m), H, np.eye(m), np.eye(m), 1.0)
 
-
-if __name__ == '__main__':
-    warm_up()
-    from . import tacho_kernel, trigger_kernel   # noqa: F401 (compiled, or loaded from the cache, on import)

@@ -7,7 +7,7 @@ copy of the fix's measurement model and of its covariance split, also what the r
 A GPS update in NumPy was ~20 small array operations (~20 us); one call here is ~1 us plus its
 dispatch. Same arithmetic in the same order as the NumPy expressions it replaces (no fastmath),
 so the results are the same to the bit. Eager signatures with ``cache=True``, as `fusion_kernel`
-(compiled when imported, once per machine; `tools/setup.sh` runs this module).
+(compiled when imported, once per machine; `tools/setup.sh` imports it).
 """
 from __future__ import annotations
 
@@ -104,12 +104,9 @@ def velocity_update(x: np.ndarray, P: np.ndarray, course_rad: float, course_var_
 
 def warm_up() -> None:
     """Run every kernel once (compiled, or loaded from the cache, on import): `tools/setup.sh`
-    runs this module, so no node or test pays the first compilation (seconds)."""
+    calls this, so no node or test pays the first compilation (seconds)."""
     x, P, R = np.zeros(NS), np.eye(NS), np.eye(2)
     y, H, R_white = np.empty(2), np.empty((2, NS)), np.empty((2, 2))
     fix_update(x, P, np.zeros(2), R, True, 0.9, 0.25, 1.0, 1.0, True, 10.0, y, H, R_white)
     velocity_update(x, P, 0.1, 0.01, 1.0, False, 10.0, 10.0, 10.0, 0.04, np.empty(NS), np.empty((NS, NS)))
 
-
-if __name__ == '__main__':
-    warm_up()
