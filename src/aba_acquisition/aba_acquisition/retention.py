@@ -23,8 +23,6 @@ from datetime import datetime, UTC
 from pathlib import Path
 from typing import Callable
 
-import yaml
-
 from . import bag, topics
 
 KEEP_TOPICS = (topics.PASSAGE.bag_name, topics.ASSESSMENT.bag_name)
@@ -62,11 +60,9 @@ def _dir_size(path: Path) -> tuple[int, float]:
 def _custom_data(path: Path) -> dict | None:
     """metadata.yaml's custom_data of an aba-record bag directory; None for anything else."""
     try:
-        info = yaml.safe_load((path / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
-        data = dict(info.get('custom_data') or {})
-    except (OSError, yaml.YAMLError, KeyError, TypeError, ValueError):
+        return dict(bag.read_metadata_yaml(path / 'metadata.yaml').get('custom_data') or {})
+    except (OSError, ValueError, TypeError):
         return None
-    return data
 
 
 class Retention:
