@@ -14,7 +14,7 @@ from numba import njit, types
 
 from . import rules
 from . import sawp as _sawp
-from .impact_search import ImpactPrior, LandingAxis, choose_crest, landing_crest
+from .impact_search import IMPACT_PEAK_FRACTION, ImpactPrior, ImpactPulse, LandingAxis, choose_crest, landing_crest
 from .sawp import is_finite_number, require_gamma, require_positive
 
 
@@ -173,8 +173,6 @@ def _search_range(search: tuple[int, int] | None, n: int) -> tuple[int, int]:
 #: load and the substructure's slow response. Zero-phase boxcars (no delay): minus the running mean
 #: over 1/100 Hz, then the running mean over 1/2000 Hz.
 IMPACT_BAND_HZ = (100.0, 2000.0)
-#: a peak is "major" from this fraction of the largest |ABA| of the impact's response on (arrow A)
-IMPACT_PEAK_FRACTION = 0.5
 
 
 @functools.lru_cache(maxsize=16)
@@ -187,6 +185,20 @@ def crest_lag_bound_samples(fs_hz: float, config: DetectorConfig = DEFAULT_CONFI
 
 def _odd(n: float) -> int:
     return max(1, int(round(n)) | 1)
+
+
+def _impact_band(fs_hz: float) -> tuple[int, int]:
+    """The running-mean lengths of IMPACT_BAND_HZ's high pass and low pass [samples, odd]."""
+    return _odd(fs_hz / IMPACT_BAND_HZ[0]), _odd(fs_hz / IMPACT_BAND_HZ[1])
+
+
+def impact_pulse(aba: np.ndarray, fs_hz: float, config: DetectorConfig = DEFAULT_CONFIG) -> ImpactPulse:
+    """The window's |ABA| in IMPACT_BAND_HZ (the contact-force pulse's band, `impact_onset`'s
+    signal) with the crest lag bound: what `impact_search` needs to tell a crest's own impact from
+    the ringing of an earlier one (thesis 4.2.2)."""
+    n_hp, n_lp = _impact_band(fs_hz)
+    x = np.ascontiguousarray(aba, dtype=np.float64)
+    return ImpactPulse(_band_abs(x, n_hp, n_lp), crest_lag_bound_samples(fs_hz, config))
 
 
 def impact_onset(aba: np.ndarray, fs_hz: float, crest: int, config: DetectorConfig = DEFAULT_CONFIG) -> int:
@@ -202,7 +214,7 @@ def impact_onset(aba: np.ndarray, fs_hz: float, crest: int, config: DetectorConf
     IMPACT_PEAK_FRACTION of the largest before the crest is the impact.
     """
     lag = crest_lag_bound_samples(fs_hz, config)
-    n_hp, n_lp = _odd(fs_hz / IMPACT_BAND_HZ[0]), _odd(fs_hz / IMPACT_BAND_HZ[1])
+    n_hp, n_lp = _impact_band(fs_hz)
     x = np.asarray(aba)
     lo, hi = max(0, crest - lag), min(x.size, crest + 1)
     margin = n_hp // 2 + n_lp // 2 + 1            # the filtered values in [lo, hi) do not feel the cut
@@ -231,12 +243,19 @@ def _running_mean(x: np.ndarray, size: int) -> np.ndarray:
 
 
 # compiled when the module is imported (from the cache after the first time)
+@njit([(types.float64[::1], types.int64, types.int64)], cache=True)
+def _band_abs(seg: np.ndarray, n_hp: int, n_lp: int) -> np.ndarray:
+    """|seg| band-passed: minus its running mean over `n_hp`, then its running mean over `n_lp`
+    (zero phase)."""
+    return np.abs(_running_mean(seg - _running_mean(seg, n_hp), n_lp))
+
+
 @njit([(types.float64[::1], types.int64, types.int64, types.int64, types.int64, types.float64)], cache=True)
 def _first_major_peak(seg: np.ndarray, n_hp: int, n_lp: int, lo: int, hi: int, fraction: float) -> int:
-    """Index in [lo, hi) of the first local maximum of the band-passed |seg| (minus its running mean
-    over `n_hp`, then its running mean over `n_lp`: zero phase) reaching `fraction` of its largest
-    value there, relative to lo; its largest if none is; -1 if it is 0 throughout."""
-    y = np.abs(_running_mean(seg - _running_mean(seg, n_hp), n_lp)[lo:hi])
+    """Index in [lo, hi) of the first local maximum of the band-passed |seg| (`_band_abs`) reaching
+    `fraction` of its largest value there, relative to lo; its largest if none is; -1 if it is 0
+    throughout."""
+    y = _band_abs(seg, n_hp, n_lp)[lo:hi]
     top = y.max()
     if not top > 0:
         return -1
@@ -256,25 +275,27 @@ def find_impact(aba: np.ndarray, fs_hz: float, config: DetectorConfig = DEFAULT_
 def locate_impact(aba: np.ndarray, fs_hz: float, config: DetectorConfig = DEFAULT_CONFIG,
                   search: tuple[int, int] | None = None, band1: np.ndarray | None = None,
                   prior: ImpactPrior | None = None, axis: LandingAxis | None = None) -> tuple[int, bool]:
-    """(index of the wheel-crossing impact, whether a rival crest was not clearly out-ranked).
+    """(index of the wheel-crossing impact, whether another crest may be the landing: a rival
+    crest not clearly out-ranked, or an ambiguous landing, `impact_search.CrestChoice`).
 
     The SAWP[band1] crest of the landing within [lo, hi) finds the impact's response (issue 3,
     thesis 5.2.1), one rule for every caller (`impact_search`, issue 16: a faster weld, a
-    low-speed nose-slope irregularity): with a `prior` (the localizer: the distance of every
-    sample from the nose tip and where the impact is expected, which also judges rivals), or on
-    the window's own distance `axis` (no rival), or without either the largest crest (speed and
-    direction unknown); `impact_onset` places the impact in it (issue 16).
+    low-speed nose-slope irregularity, an after-response crest without a pulse of its own, judged
+    on the window's `impact_pulse`): with a `prior` (the localizer: the distance of every sample
+    from the nose tip and where the impact is expected, which also judges rivals), or on the
+    window's own distance `axis` (no rival elsewhere), or without either the largest crest (speed
+    and direction unknown); `impact_onset` places the impact in it (issue 16).
     `band1`: the window's SAWP[band1] if the caller has it already (`sawp_band1(aba)`)."""
     if band1 is None:
         band1 = sawp_band1(aba, fs_hz, config)
     elif band1.shape != np.shape(aba):
         raise ValueError(f'band1 has {band1.size} values for a window of {np.size(aba)} samples')
     lo, hi = _search_range(search, band1.size)
-    if prior is None:
-        return impact_onset(aba, fs_hz, landing_crest(band1, lo, hi, fs_hz, axis), config), False
-    if axis is not None:
+    if prior is not None and axis is not None:
         raise ValueError('give an impact prior or a landing axis, not both (the prior has its axis)')
-    choice = choose_crest(band1, lo, hi, fs_hz, prior)
+    pulse = impact_pulse(aba, fs_hz, config)
+    choice = (landing_crest(band1, lo, hi, fs_hz, axis, pulse) if prior is None
+              else choose_crest(band1, lo, hi, fs_hz, prior, pulse))
     return impact_onset(aba, fs_hz, choice.crest, config), choice.rival
 
 
@@ -310,7 +331,7 @@ def _crest_of(aba: np.ndarray, b1: np.ndarray, fs_hz: float, config: DetectorCon
     """(impact, SAWP[band1] crest of its response): found in the window (the landing on `axis`,
     `landing_crest`), or from a given impact."""
     if impact_index is None:
-        crest = landing_crest(b1, 0, b1.size, fs_hz, axis)
+        crest = landing_crest(b1, 0, b1.size, fs_hz, axis, impact_pulse(aba, fs_hz, config)).crest
         return impact_onset(aba, fs_hz, crest, config), crest
     i = _check_index(impact_index, b1.size)
     return i, sawp_crest(b1, i, fs_hz, config)

@@ -11,13 +11,21 @@ Three things besides the crossing's landing make band-1 crests in a search range
   facing, before it trailing. At a few m/s its wavelength puts it into band 1 and it out-ranks the
   landing (docs/fe-model.md), while the SAWP algorithm needs the landing as its origin (arrow A
   before arrow B, thesis 5.3.1);
-- the ringing after an impact: a crest on its decay, with no deep valley before it.
+- the ringing after an impact: a crest on its decay, with no deep valley before it, or with one
+  (the FE model's trailing after-response, a band-1 crest 12-15 ms past the landing: valleys down
+  to 0.40 of it, docs/localizer.md "Probe routes"), but without an impact of its own.
 
 So every crest is scored by its SAWP normalised for the speed it was run over at (the dynamic
 contact force of a dip of given angle, and the ABA it excites, grow about linearly with speed,
 thesis 2.4 / docs/fe-model.md; SAWP is a power: V^2); the best crest's crossing is then searched
 toward the nose tip for a distinct crest (a valley below `DISTINCT_VALLEY` of it) within
-`CLUSTER_M` that is an impact, not noise: the landing is the one nearest the tip. The choice rests
+`CLUSTER_M` that is an impact, not noise, and, where the caller gives the window's broadband ABA
+(`ImpactPulse`), an impact of its own: its broadband pulse a major one against the best crest's
+(`IMPACT_PEAK_FRACTION`), or its pulse per band-1 amplitude as the best's (`IMPULSIVE`); the
+landing is the one nearest the tip. A crest that is neither, but whose pulse per amplitude is above
+ringing's (`RINGING`), is not taken and makes the landing ambiguous: the caller flags the passage,
+as for a rival (the crest nearer the best is kept: its SAWP is the larger, so an error errs toward
+an alarm, not toward a false "healthy"). The choice rests
 on the signal alone (a position sigma can be optimistic: 2.5 sigma off after an initialisation in
 the benchmark routes); the prior position only judges it: a distinct impact crest elsewhere whose
 score times its prior weight reaches `RIVAL_RATIO` of the chosen crossing's best is a rival, and
@@ -56,6 +64,20 @@ DISTINCT_VALLEY = 0.45
 LANDING_FRACTION = 0.05
 #: a distinct crest outside the chosen crossing scoring this fraction of the best is a rival
 RIVAL_RATIO = 0.5
+#: a peak is "major" from this fraction of the largest |ABA| peak (thesis 4.3.1: windows aligned on
+#: "the first major peak"): `assess.impact_onset` within an impact's response; and a crest nearer
+#: the tip than the best one whose pulse (`ImpactPulse`) reaches this fraction of the best's is an
+#: impact of its own (FE landings after an irregularity that out-ranks them: 0.51-2.1; trailing
+#: after-response crests 0.20-0.39, with a route's background too)
+IMPACT_PEAK_FRACTION = 0.5
+#: ... as is one whose pulse per band-1 amplitude (pulse / sqrt(SAWP[band1]) at the crest) reaches
+#: this fraction of the best's: an impact is a 1-2 ms contact-force pulse exciting 150-3000 Hz, its
+#: ringing is band-limited (thesis 4.2.2), so a smaller impact of the same kind keeps its ratio
+#: (FE landings: >= 0.89 with a route's background)
+IMPULSIVE = 0.9
+#: ... while one neither major nor reaching this fraction is ringing (FE after-response crests:
+#: 0.39-0.48, 0.59-0.75 with a route's background); in between the landing is ambiguous
+RINGING = 0.8
 #: a crest is an impact, not noise, from this many times the median crest height in the search
 #: range (most crests there are the background's; near a stand-still the window's median SAWP is
 #: the quiet stop's, so the caller's contrast alone lets background crests through)
@@ -110,9 +132,19 @@ class ImpactPrior:
 
 
 @dataclass(frozen=True)
+class ImpactPulse:
+    """The window's broadband |ABA| (`assess.impact_pulse`: the contact-force pulse's band, one value
+    per sample) and how far a SAWP[band1] crest lags its impact (`lag` samples): a crest's pulse is
+    the largest value within the lag before it, where `assess.impact_onset` finds the impact."""
+    envelope: np.ndarray
+    lag: int
+
+
+@dataclass(frozen=True)
 class CrestChoice:
     crest: int          # the landing's SAWP[band1] crest
-    rival: bool         # a distinct crest elsewhere is not clearly out-ranked
+    rival: bool         # another crest may be the landing: a distinct crest elsewhere is not clearly
+                        # out-ranked, or one nearer the tip is neither clearly an impact nor ringing
 
 
 def speed_mps(distance_m: np.ndarray, fs_hz: float, at: np.ndarray | None = None) -> np.ndarray:
@@ -189,19 +221,24 @@ class _Crests:
     impact: np.ndarray      # which are impacts, not noise
     best: int               # index into peaks of the best score
     landing: int            # index into peaks of the landing
+    ambiguous: bool         # a crest nearer the tip than it is neither clearly an impact nor ringing
 
 
 def _crests(b1: np.ndarray, lo: int, hi: int, fs_hz: float, axis: LandingAxis | None,
-            min_crest: float) -> _Crests | None:
-    """The crests of [lo, hi) and the landing among them (rules in the module docstring); None if
-    SAWP[band1] has no crest there."""
+            min_crest: float, pulse: ImpactPulse | None = None) -> _Crests | None:
+    """The crests of [lo, hi) and the landing among them (rules in the module docstring; `pulse`
+    None: every impact crest's pulse counts as major); None if SAWP[band1] has no crest there."""
     if axis is not None and np.shape(axis.distance_m) != b1.shape:
         raise ValueError(f'landing axis has {np.size(axis.distance_m)} distances for a window of {b1.size} samples')
+    if pulse is not None and np.shape(pulse.envelope) != b1.shape:
+        raise ValueError(f'impact pulse has {np.size(pulse.envelope)} values for a window of {b1.size} samples')
     x = np.zeros(0) if axis is None else np.ascontiguousarray(axis.distance_m, dtype=np.float64)
-    peaks, score, impact, best, landing = _crest_rules(
+    y = np.zeros(0) if pulse is None else np.ascontiguousarray(pulse.envelope, dtype=np.float64)
+    peaks, score, impact, best, landing, ambiguous = _crest_rules(
         _contiguous(b1), int(lo), int(hi), float(fs_hz), _speed_half(fs_hz), x,
-        axis is not None, axis is not None and axis.facing, float(min_crest))
-    return None if peaks.size == 0 else _Crests(peaks, score, impact, best, landing)
+        axis is not None, axis is not None and axis.facing, float(min_crest), y,
+        0 if pulse is None else int(pulse.lag))
+    return None if peaks.size == 0 else _Crests(peaks, score, impact, best, landing, ambiguous)
 
 
 def _contiguous(b1: np.ndarray) -> np.ndarray:
@@ -229,26 +266,33 @@ def _local_maxima(y: np.ndarray) -> np.ndarray:
     return out[:m]
 
 
-@njit([(b, types.int64, types.int64, types.float64, types.int64, _F64, types.boolean, types.boolean, types.float64)
-       for b in (_F32, _F64)], cache=True)
+@njit(cache=True)
+def _pulse_at(y: np.ndarray, crest: int, lag: int) -> float:
+    """The pulse of the impact whose SAWP[band1] crest is at `crest`: max y over [crest - lag, crest]."""
+    return float(y[max(0, crest - lag):crest + 1].max())
+
+
+@njit([(b, types.int64, types.int64, types.float64, types.int64, _F64, types.boolean, types.boolean, types.float64,
+        _F64, types.int64) for b in (_F32, _F64)], cache=True)
 def _crest_rules(b1: np.ndarray, lo: int, hi: int, fs_hz: float, half: int, x: np.ndarray, has_axis: bool,
-                 facing: bool, min_crest: float):
+                 facing: bool, min_crest: float, pulse: np.ndarray, lag: int):
     """`_crests`' rules compiled (NumPy's call overhead was most of their cost): (peaks, score,
-    impact, best, landing), peaks empty if there is no crest. The arithmetic is NumPy's
-    (`np.median`'s middle values, `** 2` as a square, first of equal maxima), so the choice is."""
+    impact, best, landing, ambiguous), peaks empty if there is no crest; `pulse` empty: no pulse
+    test. The arithmetic is NumPy's (`np.median`'s middle values, `** 2` as a square, first of
+    equal maxima), so the choice is."""
     peaks = _local_maxima(b1[lo:hi]) + lo
     m = peaks.size
     height = np.empty(m)
     for i in range(m):
         height[i] = float(b1[peaks[i]])
     if m == 0:
-        return peaks, height, np.zeros(0, np.bool_), 0, 0
+        return peaks, height, np.zeros(0, np.bool_), 0, 0, False
     srt = np.sort(height)
     median = srt[m // 2] if m % 2 else (srt[m // 2 - 1] + srt[m // 2]) / 2
     impact = height >= max(min_crest, NOISE_CRESTS * median)
     if not has_axis:                    # speed taken as constant: the largest crest
         k = int(np.argmax(height))
-        return peaks, height, impact, k, k
+        return peaks, height, impact, k, k, False
     speed = _speed_at(x, fs_hz, half, peaks) if x.size >= 2 else np.full(m, MIN_SPEED_MPS)
     score = np.empty(m)
     for i in range(m):
@@ -256,33 +300,50 @@ def _crest_rules(b1: np.ndarray, lo: int, hi: int, fs_hz: float, half: int, x: n
     k = int(np.argmax(score))
     best = peaks[k]
     # toward the tip from the best crest: facing toward smaller distances (earlier); the landing is
-    # the farthest there that is distinct from the best (the first of equals)
+    # the farthest there that is distinct from the best and an impact of its own (the first of
+    # equals); one farther that is neither that nor ringing makes it ambiguous
     toward = -1.0 if facing else 1.0
-    landing, farthest = k, 0.0
+    top = _pulse_at(pulse, best, lag) if pulse.size else 0.0
+    landing, farthest, unsure = k, 0.0, 0.0
     for i in range(m):
         ahead = (x[peaks[i]] - x[best]) * toward
-        if (ahead > 0 and ahead <= CLUSTER_M and score[i] >= LANDING_FRACTION * score[k] and impact[i]
-                and ahead > farthest and _distinct(b1, peaks[i], best)):
-            landing, farthest = i, ahead
-    return peaks, score, impact, k, landing
+        if not (ahead > 0 and ahead <= CLUSTER_M and score[i] >= LANDING_FRACTION * score[k] and impact[i]
+                and _distinct(b1, peaks[i], best)):
+            continue
+        major, impulse = math.inf, math.inf         # without a pulse every impact crest is one
+        if top > 0:
+            major = _pulse_at(pulse, peaks[i], lag) / top
+            impulse = major / math.sqrt(height[i] / height[k]) if height[i] > 0 else 0.0
+        if major >= IMPACT_PEAK_FRACTION or impulse >= IMPULSIVE:
+            if ahead > farthest:
+                landing, farthest = i, ahead
+        elif impulse >= RINGING:
+            unsure = max(unsure, ahead)
+    return peaks, score, impact, k, landing, unsure > farthest
 
 
-def landing_crest(b1: np.ndarray, lo: int, hi: int, fs_hz: float, axis: LandingAxis | None) -> int:
+def landing_crest(b1: np.ndarray, lo: int, hi: int, fs_hz: float, axis: LandingAxis | None,
+                  pulse: ImpactPulse | None = None) -> CrestChoice:
     """The landing's SAWP[band1] crest in [lo, hi) without a prior (rules in the module docstring;
-    `axis` None: the largest crest). A range where SAWP[band1] is monotone gives its maximum, at an
-    edge (the impact's response is cut; the caller's window is too short)."""
-    c = _crests(b1, lo, hi, fs_hz, axis, 0.0)
-    return lo + int(np.argmax(b1[lo:hi])) if c is None else int(c.peaks[c.landing])
+    `axis` None: the largest crest), rival if the landing is ambiguous (no rival elsewhere: there
+    is no prior to judge one). A range where SAWP[band1] is monotone gives its maximum, at an edge
+    (the impact's response is cut; the caller's window is too short)."""
+    c = _crests(b1, lo, hi, fs_hz, axis, 0.0, pulse)
+    if c is None:
+        return CrestChoice(lo + int(np.argmax(b1[lo:hi])), False)
+    return CrestChoice(int(c.peaks[c.landing]), c.ambiguous)
 
 
-def choose_crest(b1: np.ndarray, lo: int, hi: int, fs_hz: float, prior: ImpactPrior) -> CrestChoice:
+def choose_crest(b1: np.ndarray, lo: int, hi: int, fs_hz: float, prior: ImpactPrior,
+                 pulse: ImpactPulse | None = None) -> CrestChoice:
     """The landing's SAWP[band1] crest in [lo, hi) (`landing_crest` on the prior's axis) and
-    whether a rival crest elsewhere is not clearly out-ranked, judged by the prior."""
-    c = _crests(b1, lo, hi, fs_hz, prior.axis, prior.min_crest)
+    whether another crest may be the landing: an ambiguous landing, or a rival crest elsewhere not
+    clearly out-ranked, judged by the prior."""
+    c = _crests(b1, lo, hi, fs_hz, prior.axis, prior.min_crest, pulse)
     if c is None:                       # monotone in the range: its edge (the caller flags it)
         return CrestChoice(lo + int(np.argmax(b1[lo:hi])), False)
     x = np.ascontiguousarray(prior.distance_m, dtype=np.float64)
     z = (x[c.peaks] - prior.expected_m) / prior.sigma_m
     odds = c.score * np.exp(-0.5 * z * z)                 # NumPy's exp (its SIMD one may differ from libm's)
-    rival = _rival(_contiguous(b1), c.peaks, x, odds, c.impact, c.best, c.landing)
+    rival = c.ambiguous or _rival(_contiguous(b1), c.peaks, x, odds, c.impact, c.best, c.landing)
     return CrestChoice(int(c.peaks[c.landing]), bool(rival))

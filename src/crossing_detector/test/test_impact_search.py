@@ -6,18 +6,20 @@ import pytest
 from scipy.ndimage import uniform_filter1d
 
 from crossing_detector.assess import find_impact, locate_impact, sawp_curves
-from crossing_detector.impact_search import (MIN_SPEED_MPS, SPEED_SPAN_S, ImpactPrior, LandingAxis, choose_crest,
-                                             landing_crest, speed_mps)
+from crossing_detector.impact_search import (MIN_SPEED_MPS, SPEED_SPAN_S, ImpactPrior, ImpactPulse, LandingAxis,
+                                             choose_crest, landing_crest, speed_mps)
 
 FS_HZ = 25600.0
 
 
-def burst(n: int, at: int, amplitude: float, tau_s: float = 0.004, f_hz: float = 290.0) -> np.ndarray:
-    """A 1 ms force pulse at sample `at` and the band-1 ringing it excites."""
+def burst(n: int, at: int, amplitude: float, tau_s: float = 0.004, f_hz: float = 290.0,
+          pulse_share: float = 1.0) -> np.ndarray:
+    """A 1 ms force pulse at sample `at` (`pulse_share` of it; 0: band-1 ringing alone) and the
+    band-1 ringing it excites."""
     t = (np.arange(n) - at) / FS_HZ
     pulse = np.where(np.abs(t) <= 0.0005, np.cos(np.pi * t / 0.001), 0.0)
     ring = np.where(t >= 0, np.exp(-np.clip(t, 0, None) / tau_s) * np.sin(2 * np.pi * f_hz * t), 0.0)
-    return amplitude * (pulse + 0.6 * ring)
+    return amplitude * (pulse_share * pulse + 0.6 * ring)
 
 
 def braking_run(v0_mps: float, v1_mps: float, length_m: float, nose_at_m: float):
@@ -102,6 +104,27 @@ def test_the_landing_is_the_distinct_crest_nearest_the_nose_tip(expected_m):
     assert c == int(np.argmax(b1r))
 
 
+@pytest.mark.parametrize('pulse_share, taken, flagged', [(0.0, False, False), (0.75, False, True), (1.0, True, False)])
+def test_a_crest_toward_the_tip_is_the_landing_only_with_an_impact_of_its_own(pulse_share, taken, flagged):
+    """Trailing at 16 m/s, a band-1 crest 13 ms after the impact, at 0.19-0.27 of its SAWP with a
+    valley below DISTINCT_VALLEY before it (as the FE model's after-response): band-1 ringing with
+    no pulse of its own is not the landing (no flag); an impact as impulsive as the first is; in
+    between the landing is ambiguous: the first crest is kept (the larger SAWP) and flagged."""
+    v = 16.0
+    x = np.arange(int(1.6 / v * FS_HZ)) / FS_HZ * v - 0.8
+    land = sample_at(x, -0.25)
+    late = land + int(0.013 * FS_HZ)
+    aba = burst(x.size, land, 180.0) + burst(x.size, late, 100.0, pulse_share=pulse_share) + noise(x.size, 5, 0.2)
+    b1 = sawp_curves(aba, FS_HZ)[0]
+    axis = LandingAxis(x, False)
+    # the premise: a distinct crest nearer the tip, which SAWP alone takes for the landing
+    assert 0 <= landing_crest(b1, 0, x.size, FS_HZ, axis).crest - late < 0.004 * FS_HZ
+    want = late if taken else land
+    for found, rival in (locate_impact(aba, FS_HZ, band1=b1, prior=ImpactPrior(x, -0.25, 0.15)),
+                         locate_impact(aba, FS_HZ, band1=b1, axis=axis)):
+        assert abs(found - want) <= 0.0005 * FS_HZ and rival == flagged
+
+
 def test_prior_and_distances_are_checked():
     with pytest.raises(ValueError, match='sigma'):
         ImpactPrior(np.zeros(4), 0.25, 0.0)
@@ -109,6 +132,9 @@ def test_prior_and_distances_are_checked():
         choose_crest(np.ones(10, dtype=np.float32), 0, 10, FS_HZ, ImpactPrior(np.zeros(4), 0.25, 0.1))
     with pytest.raises(ValueError, match='distances'):
         landing_crest(np.ones(10, dtype=np.float32), 0, 10, FS_HZ, LandingAxis(np.zeros(4), True))
+    with pytest.raises(ValueError, match='impact pulse'):
+        landing_crest(np.ones(10, dtype=np.float32), 0, 10, FS_HZ, LandingAxis(np.zeros(10), True),
+                      ImpactPulse(np.zeros(4), 3))
     with pytest.raises(ValueError, match='speed'):
         LandingAxis.constant_speed(10, FS_HZ, 0.0, True)
     with pytest.raises(ValueError, match='not both'):
@@ -127,10 +153,12 @@ def test_a_weld_the_signal_prefers_but_the_prior_rules_out_is_flagged():
     assert locate_impact(aba, FS_HZ, band1=b1, prior=ImpactPrior(x, 0.25, 1.26))[1]
 
 
-def _crests_numpy(b1, lo, hi, fs_hz, x, facing, min_crest):
+def _crests_numpy(b1, lo, hi, fs_hz, x, facing, min_crest, pulse=None):
     """The crest rules written with NumPy and SciPy (find_peaks, np.median, the gradient's
-    running mean by uniform_filter1d, a stable sort toward the tip): the oracle of the compiled ones."""
-    from crossing_detector.impact_search import CLUSTER_M, DISTINCT_VALLEY, LANDING_FRACTION, NOISE_CRESTS
+    running mean by uniform_filter1d, a stable sort toward the tip, the pulse test on a list):
+    the oracle of the compiled ones."""
+    from crossing_detector.impact_search import (CLUSTER_M, DISTINCT_VALLEY, IMPACT_PEAK_FRACTION, IMPULSIVE,
+                                                 LANDING_FRACTION, NOISE_CRESTS, RINGING)
     from scipy.signal import find_peaks
     peaks = find_peaks(b1[lo:hi])[0] + lo
     if peaks.size == 0:
@@ -139,7 +167,7 @@ def _crests_numpy(b1, lo, hi, fs_hz, x, facing, min_crest):
     impact = height >= max(min_crest, NOISE_CRESTS * float(np.median(height)))
     if x is None:
         k = int(np.argmax(height))
-        return peaks, height, impact, k, k
+        return peaks, height, impact, k, k, False
     size = max(1, int(round(SPEED_SPAN_S * fs_hz)) | 1)
     speed = np.maximum(uniform_filter1d(np.abs(np.gradient(x)) * fs_hz, size, mode='nearest'), MIN_SPEED_MPS)[peaks]
     score = height / speed ** 2
@@ -150,21 +178,32 @@ def _crests_numpy(b1, lo, hi, fs_hz, x, facing, min_crest):
     def distinct(i, j):
         a, b = min(i, j), max(i, j)
         return b1[a:b + 1].min() <= DISTINCT_VALLEY * min(float(b1[i]), float(b1[j]))
-    landing = next((int(i) for i in near[np.argsort(-ahead[near], kind='stable')] if distinct(peaks[i], peaks[k])), k)
-    return peaks, score, impact, k, landing
+
+    def pulse_at(p):
+        return float(pulse.envelope[max(0, p - pulse.lag):p + 1].max())
+    top = 0.0 if pulse is None else pulse_at(peaks[k])
+    major = {int(i): pulse_at(peaks[i]) / top if top > 0 else np.inf for i in near}
+    impulse = {i: (r / np.sqrt(b1[peaks[i]] / b1[peaks[k]]) if b1[peaks[i]] > 0 else 0.0) if top > 0 else np.inf
+               for i, r in major.items()}
+    candidates = [int(i) for i in near[np.argsort(-ahead[near], kind='stable')] if distinct(peaks[i], peaks[k])]
+    own = [i for i in candidates if major[i] >= IMPACT_PEAK_FRACTION or impulse[i] >= IMPULSIVE]
+    landing = own[0] if own else k
+    unsure = [ahead[i] for i in candidates if i not in own and impulse[i] >= RINGING]
+    ambiguous = bool(unsure) and max(unsure) > (ahead[landing] if landing != k else 0.0)
+    return peaks, score, impact, k, landing, ambiguous
 
 
-def _rival_numpy(b1, x, prior, peaks, score, impact, best, landing):
-    """`choose_crest`'s rival test in NumPy: a distinct impact crest beyond CLUSTER_M of the best
-    whose prior-weighted score reaches RIVAL_RATIO of the chosen crossing's."""
+def _rival_numpy(b1, x, prior, peaks, score, impact, best, landing, ambiguous):
+    """`choose_crest`'s rival test in NumPy: an ambiguous landing, or a distinct impact crest beyond
+    CLUSTER_M of the best whose prior-weighted score reaches RIVAL_RATIO of the chosen crossing's."""
     from crossing_detector.impact_search import CLUSTER_M, DISTINCT_VALLEY, RIVAL_RATIO
     z = (x[peaks] - prior.expected_m) / prior.sigma_m
     odds = score * np.exp(-0.5 * z * z)
     own = np.abs(x[peaks] - x[peaks[best]]) <= CLUSTER_M
     chosen = max(odds[best], odds[landing])
     top = peaks[best]
-    return any(b1[min(p, top):max(p, top) + 1].min() <= DISTINCT_VALLEY * min(float(b1[p]), float(b1[top]))
-               for p in peaks[(odds >= RIVAL_RATIO * chosen) & impact & ~own])
+    return ambiguous or any(b1[min(p, top):max(p, top) + 1].min() <= DISTINCT_VALLEY * min(float(b1[p]), float(b1[top]))
+                            for p in peaks[(odds >= RIVAL_RATIO * chosen) & impact & ~own])
 
 
 def test_the_compiled_crest_rules_choose_as_the_numpy_rules():
@@ -172,11 +211,13 @@ def test_the_compiled_crest_rules_choose_as_the_numpy_rules():
     at random places over noise, quantised so that plateaus and equal crests occur, on distance
     axes that brake, stand still, reverse or have no axis; crests, median test, choice of the best
     and of the landing equal (the speed-normalised scores to 1e-9: the running means' sums round
-    in a different order), and with a prior on the axis the rival test."""
+    in a different order), and with a prior on the axis the rival test; every other window with
+    its impact pulse (`assess.impact_pulse`), which turns landings down and makes them ambiguous."""
+    from crossing_detector.assess import impact_pulse
     from crossing_detector.impact_search import _crests
     rng = np.random.default_rng(12)
-    rivals = 0
-    for _ in range(180):
+    rivals, moved, ambiguous = 0, 0, 0
+    for trial in range(180):
         n = int(rng.integers(300, 6000))
         v = np.clip(rng.normal(3.0, 2.0) * rng.choice([1.0, 5.0]) + np.cumsum(rng.normal(0, 0.02, n)), -2.0, None)
         v[rng.integers(0, n):][:int(rng.integers(0, n // 3 + 1))] = 0.0    # a stand-still
@@ -194,30 +235,34 @@ def test_the_compiled_crest_rules_choose_as_the_numpy_rules():
         lo = int(rng.integers(0, n // 2))
         hi = int(rng.integers(lo + 1, n + 1))
         facing, min_crest = bool(rng.random() < 0.5), float(rng.choice([0.0, np.median(b1) * 4]))
+        pulse = impact_pulse(aba, FS_HZ) if trial % 2 else None
         for axis_x in (x, None):
             axis = None if axis_x is None else LandingAxis(axis_x, facing)
-            got, want = _crests(b1, lo, hi, FS_HZ, axis, min_crest), _crests_numpy(b1, lo, hi, FS_HZ, axis_x, facing,
-                                                                                 min_crest)
+            got = _crests(b1, lo, hi, FS_HZ, axis, min_crest, pulse)
+            want = _crests_numpy(b1, lo, hi, FS_HZ, axis_x, facing, min_crest, pulse)
             if want is None:
                 assert got is None
                 continue
             np.testing.assert_array_equal(got.peaks, want[0])
             np.testing.assert_allclose(got.score, want[1], rtol=1e-9)
             np.testing.assert_array_equal(got.impact, want[2])
-            assert (got.best, got.landing) == want[3:]
+            assert (got.best, got.landing, got.ambiguous) == want[3:]
             if axis is None:
                 continue
+            ambiguous += want[5]
+            moved += want[4] != _crests_numpy(b1, lo, hi, FS_HZ, axis_x, facing, min_crest)[4]
             impacts = want[0][want[2]]
             on = np.concatenate((rng.choice(impacts, min(3, impacts.size), replace=False), rng.choice(want[0], 2)))
             for at in on:                                           # priors on impact crests and on any
                 expected = float(x[at])
                 prior = ImpactPrior(x, expected, float(rng.uniform(0.05, 3.0)), min_crest)
-                want = _crests_numpy(b1, lo, hi, FS_HZ, x, expected >= 0, min_crest)     # the prior's direction
+                want = _crests_numpy(b1, lo, hi, FS_HZ, x, expected >= 0, min_crest, pulse)   # the prior's direction
                 rival = _rival_numpy(b1, x, prior, *want)
-                choice = choose_crest(b1, lo, hi, FS_HZ, prior)
+                choice = choose_crest(b1, lo, hi, FS_HZ, prior, pulse)
                 assert (choice.crest, choice.rival) == (int(want[0][want[4]]), rival)
                 rivals += rival
     assert rivals >= 10                             # rivals found and not found
+    assert moved >= 2 and ambiguous >= 1            # the pulse test took effect both ways
 
 
 def test_the_compiled_running_mean_is_scipys_bit_for_bit():
