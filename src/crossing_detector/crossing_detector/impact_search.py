@@ -54,10 +54,9 @@ SPEED_EXPONENT = 2.0
 CLUSTER_M = 0.3
 #: two crests are distinct impacts when SAWP[band1] between them falls below this fraction of the
 #: smaller one (an impact's ringing decays with shallow valleys, >= 0.51 in the FE model at 1-25
-#: m/s except repaired trailing at 13-19 m/s, 0.40-0.57: below this at 15.5-19 m/s, where its crest
-#: 12-15 ms after the landing is taken for it, docs/localizer.md "Probe routes"; a landing and an
-#: irregularity 0.12-0.17 m apart fall below 0.1, 0.07 m apart (type 1 and type 2 combined,
-#: trailing) below 0.36)
+#: m/s except its trailing after-response 12-15 ms past the landing, down to 0.40: that crest is
+#: told by its pulse, `IMPACT_PEAK_FRACTION`; a landing and an irregularity 0.12-0.17 m apart fall
+#: below 0.1, 0.07 m apart (type 1 and type 2 combined, trailing) below 0.36)
 DISTINCT_VALLEY = 0.45
 #: the landing counts from this fraction of its crossing's best crest (down to 0.07 at 4 m/s in
 #: the FE model: the irregularity's response is then in band 1, the landing's weak)
