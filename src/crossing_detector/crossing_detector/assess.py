@@ -192,13 +192,21 @@ def _impact_band(fs_hz: float) -> tuple[int, int]:
     return _odd(fs_hz / IMPACT_BAND_HZ[0]), _odd(fs_hz / IMPACT_BAND_HZ[1])
 
 
-def impact_pulse(aba: np.ndarray, fs_hz: float, config: DetectorConfig = DEFAULT_CONFIG) -> ImpactPulse:
+def impact_pulse(aba: np.ndarray, fs_hz: float, config: DetectorConfig = DEFAULT_CONFIG,
+                 search: tuple[int, int] | None = None) -> ImpactPulse:
     """The window's |ABA| in IMPACT_BAND_HZ (the contact-force pulse's band, `impact_onset`'s
     signal) with the crest lag bound: what `impact_search` needs to tell a crest's own impact from
-    the ringing of an earlier one (thesis 4.2.2)."""
+    the ringing of an earlier one (thesis 4.2.2). With a `search` range [lo, hi) only what the
+    crests there read (from lo minus the lag bound; the same values), zero elsewhere."""
     n_hp, n_lp = _impact_band(fs_hz)
-    x = np.ascontiguousarray(aba, dtype=np.float64)
-    return ImpactPulse(_band_abs(x, n_hp, n_lp), crest_lag_bound_samples(fs_hz, config))
+    lag = crest_lag_bound_samples(fs_hz, config)
+    x = np.asarray(aba)
+    lo, hi = (0, x.size) if search is None else (max(0, search[0] - lag), min(x.size, search[1]))
+    margin = n_hp // 2 + n_lp // 2 + 1            # the filtered values in [lo, hi) do not feel the cut
+    a, b = max(0, lo - margin), min(x.size, hi + margin)
+    out = np.zeros(x.size)
+    out[lo:hi] = _band_abs(np.ascontiguousarray(x[a:b], dtype=np.float64), n_hp, n_lp)[lo - a:hi - a]
+    return ImpactPulse(out, lag)
 
 
 def impact_onset(aba: np.ndarray, fs_hz: float, crest: int, config: DetectorConfig = DEFAULT_CONFIG) -> int:
@@ -293,7 +301,7 @@ def locate_impact(aba: np.ndarray, fs_hz: float, config: DetectorConfig = DEFAUL
     lo, hi = _search_range(search, band1.size)
     if prior is not None and axis is not None:
         raise ValueError('give an impact prior or a landing axis, not both (the prior has its axis)')
-    pulse = impact_pulse(aba, fs_hz, config)
+    pulse = impact_pulse(aba, fs_hz, config, (lo, hi))
     choice = (landing_crest(band1, lo, hi, fs_hz, axis, pulse) if prior is None
               else choose_crest(band1, lo, hi, fs_hz, prior, pulse))
     return impact_onset(aba, fs_hz, choice.crest, config), choice.rival
