@@ -157,6 +157,39 @@ def test_no_impact_in_the_signal_is_flagged():
     assert loc.status()['impact_feedback_updates'] == 0
 
 
+class _EchoRun(SimulatedRun):
+    """The simulated run with a band-1 echo 20 ms after every impact: the 280 Hz part of its burst
+    at half the amplitude, without the 550 Hz part, so a crest with no major pulse (0.39 of the
+    impact's) and less pulse per band-1 amplitude (0.83-0.85 of it) than an impact of its own."""
+
+    def blocks(self):
+        cfg, names = self.config, [c.name for c in self.channels]
+        for available, block in super().blocks():
+            t = block.stamp_ns + np.arange(block.data.shape[1]) * (1e9 / cfg.fs_hz)
+            for ti in self.truth:
+                dt = (t - ti.stamp_ns) * 1e-9 - 0.02
+                amp = 0.5 * cfg.burst_mps2[0] * (1.0 if ti.direction == 'facing' else 0.5)   # as the burst's
+                block.data[names.index(ti.channel_name)] += np.where(
+                    dt >= 0, amp * np.exp(-np.maximum(dt, 0) / cfg.burst_decay_s[0]) * np.sin(2 * np.pi * 280.0 * dt),
+                    0.0).astype(np.float32)
+            yield available, block
+
+
+def test_an_ambiguous_landing_flags_the_passage():
+    """A crest 20 ms after the impact that is neither ringing nor an impact of its own: trailing
+    it lies toward the nose tip, so the landing is ambiguous and the passage flagged (not complete:
+    not assessed), its origin kept on the impact; facing it lies away from the tip: no flag."""
+    sc = _EchoRun(SimConfig(**{**ROUTE, 'speed_mps': 10.0, 'noise_mps2': 0.5}))
+    loc, passages = localize(sc)
+    assert len(passages) == 8
+    for p in passages:
+        assert abs(origin_error_m(sc, p)) < 0.05
+        if p.direction == 'trailing':
+            assert 'position_uncertain' in p.flags and not p.complete
+        else:
+            assert p.flags == [] and p.complete
+
+
 def test_ring_buffer_memory_is_bounded(out_and_back):
     sc, loc, passages = out_and_back
     held = loc.ring.end_index - loc.ring.start_index
