@@ -312,7 +312,7 @@ def _crest_rules(b1: np.ndarray, lo: int, hi: int, fs_hz: float, half: int, x: n
         major, impulse = math.inf, math.inf         # without a pulse every impact crest is one
         if top > 0:
             major = _pulse_at(pulse, peaks[i], lag) / top
-            impulse = major / math.sqrt(height[i] / height[k]) if height[i] > 0 else 0.0
+            impulse = major / math.sqrt(height[i] / height[k]) if height[i] > 0 and height[k] > 0 else 0.0
         if major >= IMPACT_PEAK_FRACTION or impulse >= IMPULSIVE:
             if ahead > farthest:
                 landing, farthest = i, ahead

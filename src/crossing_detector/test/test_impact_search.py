@@ -183,7 +183,8 @@ def _crests_numpy(b1, lo, hi, fs_hz, x, facing, min_crest, pulse=None):
         return float(pulse.envelope[max(0, p - pulse.lag):p + 1].max())
     top = 0.0 if pulse is None else pulse_at(peaks[k])
     major = {int(i): pulse_at(peaks[i]) / top if top > 0 else np.inf for i in near}
-    impulse = {i: (r / np.sqrt(b1[peaks[i]] / b1[peaks[k]]) if b1[peaks[i]] > 0 else 0.0) if top > 0 else np.inf
+    impulse = {i: (r / np.sqrt(b1[peaks[i]] / b1[peaks[k]]) if min(b1[peaks[i]], b1[peaks[k]]) > 0 else 0.0)
+               if top > 0 else np.inf
                for i, r in major.items()}
     candidates = [int(i) for i in near[np.argsort(-ahead[near], kind='stable')] if distinct(peaks[i], peaks[k])]
     own = [i for i in candidates if major[i] >= IMPACT_PEAK_FRACTION or impulse[i] >= IMPULSIVE]
