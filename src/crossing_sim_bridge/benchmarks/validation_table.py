@@ -85,12 +85,11 @@ def top_peaks(f: np.ndarray, g: np.ndarray, n: int = 2) -> list[float]:
     return sorted(float(f[k]) for k in sorted(idx, key=lambda k: -g[k])[:n])
 
 
-#: the thesis's type-2 peak, 1.8, was measured at 26-28 km/h (5.3.1); the model's at 28 km/h is 40 % low
-#: because a deeper irregularity excites the 265 Hz crossing mode over the impact's band 1, and the
-#: detector's crest moves onto it (docs/fe-model.md). At other speeds the thesis gives no value: the
-#: row checks that the type-2 rule (a second position >= 0.3, 5.3.3) still holds
+#: the thesis's type-2 peak, 1.8, was measured at 26-28 km/h (5.3.1); the model's at 28 km/h is within
+#: 15 % of it (the 548 Hz mode's shape along the nose, docs/fe-model.md). At other speeds the thesis
+#: gives no value: the row checks that the type-2 rule (a second position >= 0.3, 5.3.3) still holds
 TYPE2_PEAK_KMH = 28.0
-TYPE2_PEAK_TOL = (0.4, 'a deeper irregularity moves the detector\'s crest onto it (docs)')
+TYPE2_PEAK_TOL = 0.15
 #: speeds and directions where the crest of a type-2-only passage must stay at the landing (thesis
 #: 5.3.1-5.3.2: 26-28 km/h; chapter 4: 28-36 km/h; the shipped routes: 26-40 km/h)
 CREST_SPEEDS_KMH = (26.0, 28.0, 31.0, 36.0, 40.0)
@@ -257,10 +256,8 @@ def validation_rows(base: dict | None = None) -> list[Row]:
         t2 = a['type2']
         peak = second_peak(t2)
         if kmh == TYPE2_PEAK_KMH:
-            tol2, why2 = TYPE2_PEAK_TOL
             rows.append(Row(f'type 2 second [460,650] peak, {kmh:.0f} km/h', '1.8 (5.3.2, at 26-28 km/h)',
-                            f'{peak:.2f}', f'detected: {t2.type2_detected}; tol {tol2:.0%}: {why2}',
-                            (peak,), 1.8, 1.8, tol2))
+                            f'{peak:.2f}', f'detected: {t2.type2_detected}', (peak,), 1.8, 1.8, TYPE2_PEAK_TOL))
         else:
             rows.append(Row(f'type 2 second [460,650] peak, {kmh:.0f} km/h', 'no value (1.8 measured at 26-28 km/h); '
                             'rule: >= 0.3 (5.3.3)', f'{peak:.2f}', f'detected: {t2.type2_detected}; model only',

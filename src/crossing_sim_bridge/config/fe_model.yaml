@@ -29,6 +29,10 @@ crossing_modes:
   modal_masses_kg: [625.0, 4160.0, 1225.0, 3560.0]
   wing_shape_ratio: [0.828, 1.17, 0.414, 2.0]
   damping_ratios: [0.0784, 0.0188, 0.038, 0.209]
+  shape_node_m: [-0.416, -0.24, 0.0, -0.185]
+  shape_reference_m: 0.25
+  section_bending_stiffness_n_m2: 4909800.0
+  section_mass_kg_per_m: 54.77
   panel_start_m: -1.5
   panel_end_m: 2.5
   taper_m: 0.6

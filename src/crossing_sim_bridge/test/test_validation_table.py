@@ -47,10 +47,12 @@ def test_nominal_passages_have_one_band2_position_in_either_direction(rows):
 
 def test_defect_rows_within_15_percent_or_checked_on_the_rule(rows):
     """Issue 21, the defect rows: the type-1 contact shift and impact position within 15 % of thesis
-    3.3.2; the type-2 peak at 36 km/h, where the thesis gives no value, checked on the type-2 rule
-    (>= 0.3, 5.3.3) without a tolerance; a type-2-only passage keeps the detector's crest on the landing."""
+    3.3.2, and the type-2 peak at 28 km/h of 5.3.2 (1.8); the type-2 peak at 36 km/h, where the thesis
+    gives no value, checked on the type-2 rule (>= 0.3, 5.3.3) without a tolerance; a type-2-only
+    passage keeps the detector's crest on the landing."""
     by_name = {r.quantity.strip(): r for r in rows if r.quantity}
-    for q in ('type 1 (serviced) impact position', 'type 1 shift of the initial contact'):
+    for q in ('type 1 (serviced) impact position', 'type 1 shift of the initial contact',
+              'type 2 second [460,650] peak, 28 km/h'):
         assert by_name[q].tol <= 0.15 and by_name[q].inside()
     t2 = by_name['type 2 second [460,650] peak, 36 km/h']
     assert t2.tol == 0.0 and t2.lo == 0.3 and t2.inside()
