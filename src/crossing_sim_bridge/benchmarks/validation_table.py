@@ -44,6 +44,7 @@ class Row:
     lo: float = float('-inf')         # thesis range for each of them
     hi: float = float('inf')
     tol: float = 0.0                  # allowed relative distance outside the range (its reason: note)
+    gap: bool = False                 # not reproduced by the model (PEAK_GAPS; its reason: note)
 
     def inside(self) -> bool:
         lo = self.lo - self.tol * abs(self.lo) if math.isfinite(self.lo) else self.lo
@@ -56,14 +57,23 @@ def pct(a: float, b: float) -> float:
 
 
 def peaks_in(peaks: list[float], lo: float, hi: float) -> float:
-    """The peak nearest the band [lo, hi] (a value inside it if there is one)."""
-    return min(peaks, key=lambda p: 0.0 if lo <= p <= hi else min(abs(p - lo), abs(p - hi)))
+    """The peak nearest the band [lo, hi] (a value inside it if there is one); nan if there is none."""
+    return min(peaks, key=lambda p: 0.0 if lo <= p <= hi else min(abs(p - lo), abs(p - hi)), default=math.nan)
 
 
 #: rows the model misses by more than 15 % (issue 21), with the reason (docs/fe-model.md)
 GROWTH_GAPS = {
     ('trailing', 'first'): (0.35, '; tol 35 %: the band-1 response is linear in a contact force whose '
                                   'dynamic part grows like V^1.15; the thesis implies V^1.75 (docs)'),
+}
+
+
+#: GWPS band peaks the model does not have at all, with the reason (docs/fe-model.md): kept in the
+#: table as not reproduced rather than read off a ripple (on the uniform-shape model the 36 km/h
+#: facing "peak" at 472 Hz stood 0.1 % above the skirt of the 257 Hz one)
+PEAK_GAPS = {
+    ('facing', 36.0): 'not reproduced: no GWPS peak above band 1 (band 2 is a shoulder of the 257 Hz '
+                      'peak; at 28 km/h 0.8 % prominence; docs)',
 }
 
 
@@ -196,11 +206,14 @@ def validation_rows(base: dict | None = None) -> list[Row]:
         for kmh in (28.0, 36.0):
             _, f, g = res[direction, kmh]
             pk = top_peaks(f, g, 3)
-            p1, p2 = peaks_in(pk, l1, h1), peaks_in(pk, l2, h2)
+            p1 = peaks_in(pk, l1, h1)
+            p2 = peaks_in([p for p in pk if p > h1], l2, h2)     # the second band's: above the first
+            gap = PEAK_GAPS.get((direction, kmh))
+            model = f'{p1:.0f} and {p2:.0f} Hz' if math.isfinite(p2) else f'{p1:.0f} Hz, none above'
             rows.append(Row(f'GWPS peaks 150-800 Hz, {kmh:.0f} km/h {direction}',
-                            f'{l1}-{h1} and {l2}-{h2} Hz ({sec})', f'{p1:.0f} and {p2:.0f} Hz',
-                            'tol 5 % / 10 %: the hammer-test modes sit at 265 and 490 Hz', (p1,), l1, h1, 0.05))
-            rows.append(Row('', '', '', '', (p2,), l2, h2, 0.10))
+                            f'{l1}-{h1} and {l2}-{h2} Hz ({sec})', model,
+                            gap or 'tol 5 % / 10 %: the hammer-test modes sit at 265 and 490 Hz', (p1,), l1, h1, 0.05))
+            rows.append(Row('', '', '', '', (p2,), l2, h2, 0.10, gap=gap is not None))
     growth = {('facing', 'first'): (54, 60), ('facing', 'second'): (93, 107),
               ('trailing', 'first'): (127, 165), ('trailing', 'second'): (73, 83)}
     for (direction, name), (lo, hi) in growth.items():
@@ -316,8 +329,10 @@ def main(argv: list[str] | None = None) -> int:
     rows = validation_rows(load_params_file(args.params) if args.params else None)
     print('\n'.join(format_table(rows)))
     outside = [r.quantity or '(second band of the row above)' for r in rows if not r.inside()]
+    gaps = sum(r.gap for r in rows)
     print(f'\n{len(rows) - len(outside)} of {len(rows)} checks inside the thesis range (+ stated tolerance)'
-          + (f'; outside: {", ".join(outside)}' if outside else ''))
+          + (f'; outside: {", ".join(outside)}' if outside else '')
+          + (f' ({gaps} of them not reproduced, PEAK_GAPS)' if gaps else ''))
     return 0
 
 

@@ -26,10 +26,10 @@ states:
     irregularity_depth_m: 2.8e-05, irregularity_length_m: 0.018, irregularity_at_m: 0.48}
 crossing_modes:
   frequencies_hz: [265.0, 490.0, 548.0, 621.0]
-  modal_masses_kg: [625.0, 4160.0, 1225.0, 3560.0]
+  modal_masses_kg: [625.0, 4160.0, 1400.0, 3560.0]
   wing_shape_ratio: [0.828, 1.17, 0.414, 2.0]
   damping_ratios: [0.0784, 0.0188, 0.038, 0.209]
-  shape_node_m: [-0.416, -0.24, 0.0, -0.185]
+  shape_node_m: [-0.416, -0.24, 0.06, -0.185]
   shape_reference_m: 0.25
   section_bending_stiffness_n_m2: 4909800.0
   section_mass_kg_per_m: 54.77

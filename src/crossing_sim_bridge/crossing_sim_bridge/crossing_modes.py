@@ -75,11 +75,11 @@ import scipy.signal as ss
 class CrossingModes:
     frequencies_hz: tuple[float, ...] = (265.0, 490.0, 548.0, 621.0)
     # fitted (docs/fe-model.md); the frequencies are the hammer test's (thesis 4.4)
-    modal_masses_kg: tuple[float, ...] = (625.0, 4160.0, 1225.0, 3560.0)    # seen from the nose
+    modal_masses_kg: tuple[float, ...] = (625.0, 4160.0, 1400.0, 3560.0)    # seen from the nose
     wing_shape_ratio: tuple[float, ...] = (0.828, 1.17, 0.414, 2.0)   # shape at wing rail / at nose
     damping_ratios: tuple[float, ...] = (0.0784, 0.0188, 0.038, 0.209)
     # bending shape along the crossing (fitted nodes, docs/fe-model.md; section: UIC54, thesis 2.2.1)
-    shape_node_m: tuple[float, ...] = (-0.416, -0.24, 0.0, -0.185)
+    shape_node_m: tuple[float, ...] = (-0.416, -0.24, 0.06, -0.185)
     shape_reference_m: float = 0.25   # the nominal landing: phi_j = 1 there
     section_bending_stiffness_n_m2: float = 4909800.0    # E I: 210 GPa x 2338 cm^4
     section_mass_kg_per_m: float = 54.77

@@ -6,7 +6,7 @@ from pathlib import Path
 import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'benchmarks'))
-from validation_table import GROWTH_GAPS, validation_rows  # noqa: E402
+from validation_table import GROWTH_GAPS, PEAK_GAPS, validation_rows  # noqa: E402
 
 
 @pytest.fixture(scope='module')
@@ -15,10 +15,18 @@ def rows():
 
 
 def test_every_row_inside_its_thesis_range_or_stated_tolerance(rows):
-    checked = [r for r in rows if r.values]
+    checked = [r for r in rows if r.values and not r.gap]
     assert len(checked) >= 30
     outside = [(r.quantity, r.values, r.lo, r.hi, r.tol) for r in checked if not r.inside()]
     assert not outside
+
+
+def test_rows_not_reproduced_are_the_documented_ones_and_really_outside(rows):
+    """A row marked not reproduced (PEAK_GAPS, reason in its note) is outside its range even with the
+    tolerance: once the model reproduces it, this fails and the mark must go."""
+    gaps = [r for r in rows if r.gap]
+    assert len(gaps) == len(PEAK_GAPS) == 1
+    assert all(not r.inside() for r in gaps)
 
 
 def test_issue_21_rows_are_present_and_tolerances_at_most_15_percent(rows):
