@@ -89,7 +89,11 @@ DEFAULT_CONFIG = DetectorConfig()
 @dataclass
 class Assessment:
     """Result for one window. When `calibrated` is False (gamma unknown) the curves are the RAW
-    SAWP [(m/s^2)^2], both verdicts False, severities 0: callers report "not calibrated"."""
+    SAWP [(m/s^2)^2], both verdicts False, severities 0: callers report "not calibrated".
+    `landing_ambiguous`: the impact was searched in the window and another crest nearer the nose
+    tip may be the landing (`impact_search.CrestChoice.rival`); the rules are read at the kept
+    crest (the larger SAWP: a detection stands), but a False verdict is no "healthy": callers
+    report the landing ambiguous. False when the caller gives the impact."""
     impact_index: int                 # the impact (window origin)
     crest_index: int                  # SAWP[band1] crest of its response: the values "at the impact" are read here
     sawp_band1: np.ndarray            # SAWP[band1] / gamma (eq. 5.3), float32, one value per sample
@@ -105,6 +109,7 @@ class Assessment:
     gamma: float | None
     fs_hz: float = float('nan')
     config: DetectorConfig = field(default_factory=DetectorConfig)
+    landing_ambiguous: bool = False
 
     @property
     def raw_band1_at_impact(self) -> float:
@@ -130,6 +135,7 @@ class Assessment:
                       'positions': [int(i) for i in self.type2_indices],
                       'severity': float(self.type2_severity)},
             'calibrated': bool(cal),
+            'landing_ambiguous': bool(self.landing_ambiguous),
             'gamma': None if self.gamma is None else float(self.gamma),
             'parameters': {'fs_hz': float(self.fs_hz), 'window_samples': int(self.sawp_band1.size),
                            **self.config.to_dict()},
@@ -319,9 +325,14 @@ def nominal_reference(aba: np.ndarray, fs_hz: float, config: DetectorConfig = DE
                       impact_index: int | None = None, axis: LandingAxis | None = None) -> tuple[float, float]:
     """Raw SAWP[band1] (gamma of eq. 5.3, thesis 5.3.2) and SAWP[band2] of a nominal window at
     its impact [(m/s^2)^2] (read at the crest of the impact's response, `sawp_crest`; the impact
-    found as in `assess_window`)."""
+    found as in `assess_window`). ValueError if that impact's landing is ambiguous: its kept crest
+    errs toward the larger SAWP, and a gamma too large would make every window normalized by it
+    look healthier."""
     b1, b2 = sawp_curves(aba, fs_hz, config)
-    i = _crest_of(aba, b1, fs_hz, config, impact_index, axis)[1]
+    _, i, ambiguous = _crest_of(aba, b1, fs_hz, config, impact_index, axis)
+    if ambiguous:
+        raise ValueError('nominal window\'s landing is ambiguous (another crest nearer the nose tip may be it); '
+                         'give its impact index')
     g = float(b1[i])
     if not g > 0:
         raise ValueError(f'nominal window has no band-1 energy at its impact (SAWP = {g})')
@@ -335,14 +346,14 @@ def nominal_gamma(aba: np.ndarray, fs_hz: float, config: DetectorConfig = DEFAUL
 
 
 def _crest_of(aba: np.ndarray, b1: np.ndarray, fs_hz: float, config: DetectorConfig,
-              impact_index: int | None, axis: LandingAxis | None) -> tuple[int, int]:
-    """(impact, SAWP[band1] crest of its response): found in the window (the landing on `axis`,
-    `landing_crest`), or from a given impact."""
+              impact_index: int | None, axis: LandingAxis | None) -> tuple[int, int, bool]:
+    """(impact, SAWP[band1] crest of its response, whether the landing is ambiguous): found in the
+    window (the landing on `axis`, `landing_crest`), or from a given impact (never ambiguous)."""
     if impact_index is None:
-        crest = landing_crest(b1, 0, b1.size, fs_hz, axis, impact_pulse(aba, fs_hz, config)).crest
-        return impact_onset(aba, fs_hz, crest, config), crest
+        choice = landing_crest(b1, 0, b1.size, fs_hz, axis, impact_pulse(aba, fs_hz, config))
+        return impact_onset(aba, fs_hz, choice.crest, config), choice.crest, choice.rival
     i = _check_index(impact_index, b1.size)
-    return i, sawp_crest(b1, i, fs_hz, config)
+    return i, sawp_crest(b1, i, fs_hz, config), False
 
 
 def _check_index(i, n: int) -> int:
@@ -360,13 +371,14 @@ def assess_window(aba: np.ndarray, fs_hz: float, gamma: float | None,
     (`sawp_crest`); without `impact_index` the impact is found in the window by the landing rule
     the localizer uses (`find_impact`) on the window's distance `axis` (e.g. a Passage's:
     `LandingAxis(p.distance_m, p.direction == 'facing')`); without an axis the largest crest.
+    An ambiguous landing sets `landing_ambiguous` (see `Assessment`).
 
     gamma None means "not calibrated": the raw curves are returned and nothing is detected.
     """
     if gamma is not None:
         gamma = require_gamma('gamma', gamma)
     b1, b2 = sawp_curves(aba, fs_hz, config)
-    impact, i = _crest_of(aba, b1, fs_hz, config, impact_index, axis)
+    impact, i, ambiguous = _crest_of(aba, b1, fs_hz, config, impact_index, axis)
     calibrated = gamma is not None
     scale = 1.0 / gamma if gamma is not None else 1.0   # i.e. calibrated
     n1 = (b1 * scale).astype(np.float32)
@@ -383,4 +395,4 @@ def assess_window(aba: np.ndarray, fs_hz: float, gamma: float | None,
                       sawp_band2_at_impact=v2, type1_detected=t1.detected, type1_severity=t1.severity,
                       type2_detected=t2.detected, type2_severity=t2.severity, type2_indices=extra,
                       calibrated=calibrated, gamma=gamma,
-                      fs_hz=float(fs_hz), config=config)
+                      fs_hz=float(fs_hz), config=config, landing_ambiguous=ambiguous)

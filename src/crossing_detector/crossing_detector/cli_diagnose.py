@@ -8,8 +8,9 @@ as the detector node.
 Without any gamma source the window is analysed but reported "not calibrated". Without
 --impact-index the impact is found by the localizer's landing rule (`assess.find_impact`), which
 needs the window's speed and direction: given --speed-kmh and --direction it runs on a
-constant-speed axis, else it takes the largest SAWP[230,350] crest. Bad input gets a one-line
-error on stderr and exit status 2.
+constant-speed axis, else it takes the largest SAWP[230,350] crest. When the rule cannot tell
+which crest is the landing, the window is reported LANDING AMBIGUOUS and a rule that does not fire
+is "not assessed", never "no". Bad input gets a one-line error on stderr and exit status 2.
 """
 from __future__ import annotations
 
@@ -30,6 +31,7 @@ from .sawp import require_gamma
 
 DEFAULT_FS_HZ = 25600.0
 PLOT_BAND_HZ = (150.0, 1500.0)        # thesis 5.3.2: the WPS pictures span 150-1500 Hz
+AMBIGUOUS = 'LANDING AMBIGUOUS: another crest nearer the nose tip may be the landing'
 
 
 def load_window(path: str, column: int | None = None) -> tuple[np.ndarray, float | None]:
@@ -191,24 +193,32 @@ def plot(path: str, aba: np.ndarray, fs: float, a: Assessment, span_ms: float = 
     ax1.set_xlabel('Time from impact [ms]')
     ax1.set_ylabel('Normalized SAWP [-]' + unit)
     verdict = ('not calibrated' if not a.calibrated else
-               f'type 1: {"YES" if a.type1_detected else "no"} ({a.type1_severity:.2f}), '
-               f'type 2: {"YES" if a.type2_detected else "no"} ({a.type2_severity:.2f})')
-    ax1.set_title(f'Scale-averaged wavelet power - {verdict}')
+               f'type 1: {_verdict(a, a.type1_detected, "YES")} ({a.type1_severity:.2f}), '
+               f'type 2: {_verdict(a, a.type2_detected, "YES")} ({a.type2_severity:.2f})')
+    ax1.set_title(f'Scale-averaged wavelet power - {verdict}' + (f'\n{AMBIGUOUS}' if a.landing_ambiguous else ''))
     ax1.legend(loc='upper right', fontsize=8)
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
 
+def _verdict(a: Assessment, detected: bool, yes: str) -> str:
+    """One rule's verdict word: `yes`, "no", or "NOT ASSESSED" when the landing is ambiguous (a
+    detection at the kept crest stands, its absence says nothing)."""
+    return yes if detected else 'NOT ASSESSED' if a.landing_ambiguous else 'no'
+
+
 def _text(a: Assessment, state: str) -> str:
+    ambiguous = [AMBIGUOUS] if a.landing_ambiguous else []
     if not a.calibrated:
-        return (f'impact index {a.impact_index}: NOT CALIBRATED (no gamma); raw SAWP at impact '
-                f'{a.raw_band1_at_impact:.4g} / {a.raw_band2_at_impact:.4g} (m/s^2)^2')
+        return '\n'.join([f'impact index {a.impact_index}: NOT CALIBRATED (no gamma); raw SAWP at impact '
+                          f'{a.raw_band1_at_impact:.4g} / {a.raw_band2_at_impact:.4g} (m/s^2)^2', *ambiguous])
     lines = [f'impact index {a.impact_index}, gamma {a.gamma:.4g} (m/s^2)^2'
              + (' [speed outside calibrated range: extrapolated]' if state == 'out_of_range' else ''),
+             *ambiguous,
              f'SAWP band 1 at impact {a.sawp_band1_at_impact:.3f}, band 2 {a.sawp_band2_at_impact:.3f}',
-             f'type 1 (uneven deformation wing rail/nose): {"DETECTED" if a.type1_detected else "no"}'
+             f'type 1 (uneven deformation wing rail/nose): {_verdict(a, a.type1_detected, "DETECTED")}'
              f' severity {a.type1_severity:.3f}',
-             f'type 2 (local irregularity of the nose): {"DETECTED" if a.type2_detected else "no"}'
+             f'type 2 (local irregularity of the nose): {_verdict(a, a.type2_detected, "DETECTED")}'
              f' severity {a.type2_severity:.3f} positions {a.type2_indices}'
              + ''.join(f' ({(i - a.impact_index) / a.fs_hz * 1e3:+.1f} ms)' for i in a.type2_indices)]
     return '\n'.join(lines)

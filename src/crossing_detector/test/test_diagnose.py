@@ -11,7 +11,7 @@ from crossing_detector import cli_diagnose
 from crossing_detector.assess import DetectorConfig, assess_window, nominal_gamma
 from crossing_detector.calibration import Calibration, ReferenceSample
 from test_cwt_synth import FS_HZ, window
-from test_impact_search import burst, noise
+from test_impact_search import AFTER_RESPONSE_MPS, after_response_window, burst, noise
 
 EXE = shutil.which('crossing-diagnose')
 NOMINAL = dict(n=25600, impact_s=0.5, a1=50.0, a2=26.0)
@@ -81,6 +81,36 @@ def test_speed_and_direction_place_the_impact_on_the_landing(direction, tmp_path
     bare = json_of(run_here(tmp_path / 'w.npy', '--json'))
     assert abs(bare['impact_index'] - irreg) <= 0.002 * FS_HZ
     assert run_here(tmp_path / 'w.npy', '--speed-kmh', 0, '--direction', direction).returncode == 2
+
+
+def test_an_ambiguous_landing_is_never_reported_healthy(tmp_path, run_here, monkeypatch):
+    """A crest after the landing with a pulse neither clearly its own impact nor ringing (i16p):
+    with speed and direction the landing is ambiguous, and the executable says so in its text,
+    JSON and plot; a rule that does not fire is "NOT ASSESSED", not "no". The same window with a
+    clear impact of its own is assessed, and an ambiguous window is no --reference."""
+    trailing = ['--speed-kmh', AFTER_RESPONSE_MPS * 3.6, '--direction', 'trailing']
+    for name, share in (('ambiguous', 0.75), ('clear', 1.0)):
+        np.save(tmp_path / f'{name}.npy', after_response_window(share)[0])
+    # a gamma 10x the window's own: nothing detected, so only the flag tells the two apart
+    gamma = 10.0 * json_of(run_here(tmp_path / 'ambiguous.npy', *trailing, '--json'))['raw_sawp_230_350_at_impact']
+    text = run(tmp_path / 'ambiguous.npy', *trailing, '--gamma', gamma)
+    assert text.returncode == 0, text.stderr
+    assert 'LANDING AMBIGUOUS' in text.stdout and text.stdout.count('NOT ASSESSED') == 2
+    assert '): no' not in text.stdout
+    out = json_of(run(tmp_path / 'ambiguous.npy', *trailing, '--gamma', gamma, '--json'))
+    assert out['landing_ambiguous'] is True and not out['type1']['detected']
+    clear = run_here(tmp_path / 'clear.npy', *trailing, '--gamma', gamma)
+    assert 'AMBIGUOUS' not in clear.stdout and clear.stdout.count('): no') == 2
+    assert json_of(run_here(tmp_path / 'clear.npy', *trailing, '--gamma', gamma, '--json'))['landing_ambiguous'] is False
+    given = json_of(run_here(tmp_path / 'ambiguous.npy', '--impact-index', out['impact_index'], '--gamma', gamma, '--json'))
+    assert given['landing_ambiguous'] is False
+    import matplotlib.pyplot as plt
+    figures: list = []
+    monkeypatch.setattr(plt, 'close', figures.append)     # keep the figure to read its titles
+    assert run_here(tmp_path / 'ambiguous.npy', *trailing, '--gamma', gamma, '--plot', tmp_path / 'a.png').returncode == 0
+    assert any('LANDING AMBIGUOUS' in ax.get_title() for ax in figures[0].axes)
+    ref = run_here(tmp_path / 'clear.npy', '--reference', tmp_path / 'ambiguous.npy', *trailing)
+    assert ref.returncode == 2 and 'ambiguous' in ref.stderr and ref.stdout == ''
 
 
 def test_reference_against_itself_is_one_and_healthy(files):

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from scipy.ndimage import uniform_filter1d
 
-from crossing_detector.assess import find_impact, locate_impact, sawp_curves
+from crossing_detector.assess import assess_window, find_impact, locate_impact, sawp_curves
 from crossing_detector.impact_search import (MIN_SPEED_MPS, SPEED_SPAN_S, ImpactPrior, ImpactPulse, LandingAxis,
                                              choose_crest, landing_crest, speed_mps)
 
@@ -104,17 +104,28 @@ def test_the_landing_is_the_distinct_crest_nearest_the_nose_tip(expected_m):
     assert c == int(np.argmax(b1r))
 
 
+AFTER_RESPONSE_MPS = 16.0
+
+
+def after_response_window(pulse_share: float) -> tuple[np.ndarray, np.ndarray, int, int]:
+    """(ABA, distance from the nose tip, landing, late crest's impact): trailing at 16 m/s, a
+    band-1 crest 13 ms after the landing with `pulse_share` of a pulse of its own."""
+    v = AFTER_RESPONSE_MPS
+    x = np.arange(int(1.6 / v * FS_HZ)) / FS_HZ * v - 0.8
+    land = sample_at(x, -0.25)
+    late = land + int(0.013 * FS_HZ)
+    aba = burst(x.size, land, 180.0) + burst(x.size, late, 100.0, pulse_share=pulse_share) + noise(x.size, 5, 0.2)
+    return aba, x, land, late
+
+
 @pytest.mark.parametrize('pulse_share, taken, flagged', [(0.0, False, False), (0.75, False, True), (1.0, True, False)])
 def test_a_crest_toward_the_tip_is_the_landing_only_with_an_impact_of_its_own(pulse_share, taken, flagged):
     """Trailing at 16 m/s, a band-1 crest 13 ms after the impact, at 0.19-0.27 of its SAWP with a
     valley below DISTINCT_VALLEY before it (as the FE model's after-response): band-1 ringing with
     no pulse of its own is not the landing (no flag); an impact as impulsive as the first is; in
-    between the landing is ambiguous: the first crest is kept (the larger SAWP) and flagged."""
-    v = 16.0
-    x = np.arange(int(1.6 / v * FS_HZ)) / FS_HZ * v - 0.8
-    land = sample_at(x, -0.25)
-    late = land + int(0.013 * FS_HZ)
-    aba = burst(x.size, land, 180.0) + burst(x.size, late, 100.0, pulse_share=pulse_share) + noise(x.size, 5, 0.2)
+    between the landing is ambiguous: the first crest is kept (the larger SAWP) and flagged, and
+    `assess_window` carries the flag (not when the caller gives the impact)."""
+    aba, x, land, late = after_response_window(pulse_share)
     b1 = sawp_curves(aba, FS_HZ)[0]
     axis = LandingAxis(x, False)
     # the premise: a distinct crest nearer the tip, which SAWP alone takes for the landing
@@ -123,6 +134,10 @@ def test_a_crest_toward_the_tip_is_the_landing_only_with_an_impact_of_its_own(pu
     for found, rival in (locate_impact(aba, FS_HZ, band1=b1, prior=ImpactPrior(x, -0.25, 0.15)),
                          locate_impact(aba, FS_HZ, band1=b1, axis=axis)):
         assert abs(found - want) <= 0.0005 * FS_HZ and rival == flagged
+    a = assess_window(aba, FS_HZ, 1.0, axis=axis)
+    assert abs(a.impact_index - want) <= 0.0005 * FS_HZ and a.landing_ambiguous == flagged
+    assert a.to_dict()['landing_ambiguous'] == flagged
+    assert not assess_window(aba, FS_HZ, 1.0, impact_index=a.impact_index).landing_ambiguous
 
 
 def test_prior_and_distances_are_checked():
