@@ -101,13 +101,15 @@ def test_an_ambiguous_landing_is_never_reported_healthy(tmp_path, run_here, monk
     assert out['landing_ambiguous'] is True and not out['type1']['detected']
     clear = run_here(tmp_path / 'clear.npy', *trailing, '--gamma', gamma)
     assert 'AMBIGUOUS' not in clear.stdout and clear.stdout.count('): no') == 2
-    assert json_of(run_here(tmp_path / 'clear.npy', *trailing, '--gamma', gamma, '--json'))['landing_ambiguous'] is False
-    given = json_of(run_here(tmp_path / 'ambiguous.npy', '--impact-index', out['impact_index'], '--gamma', gamma, '--json'))
-    assert given['landing_ambiguous'] is False
+    clear_json = json_of(run_here(tmp_path / 'clear.npy', *trailing, '--gamma', gamma, '--json'))
+    given = json_of(run_here(tmp_path / 'ambiguous.npy', '--impact-index', out['impact_index'], '--gamma', gamma,
+                             '--json'))
+    assert clear_json['landing_ambiguous'] is False and given['landing_ambiguous'] is False
     import matplotlib.pyplot as plt
     figures: list = []
     monkeypatch.setattr(plt, 'close', figures.append)     # keep the figure to read its titles
-    assert run_here(tmp_path / 'ambiguous.npy', *trailing, '--gamma', gamma, '--plot', tmp_path / 'a.png').returncode == 0
+    drawn = run_here(tmp_path / 'ambiguous.npy', *trailing, '--gamma', gamma, '--plot', tmp_path / 'a.png')
+    assert drawn.returncode == 0, drawn.stderr
     assert any('LANDING AMBIGUOUS' in ax.get_title() for ax in figures[0].axes)
     ref = run_here(tmp_path / 'clear.npy', '--reference', tmp_path / 'ambiguous.npy', *trailing)
     assert ref.returncode == 2 and 'ambiguous' in ref.stderr and ref.stdout == ''
