@@ -50,8 +50,9 @@ has at the mode's frequency (Euler-Bernoulli: k_j^4 = Omega_j^2 mu / EI; UIC54: 
 1 at the nominal landing s_ref (where m_j and r_j are the mode's effective mass and shape ratio)
 and zero at its node s0_j. The nodes are fitted (docs/fe-model.md): the 265, 490 and 621 Hz modes
 have their antinode at the landing (nearly uniform over the 0.2-0.4 m where the wheel lands and
-the type-2 irregularity lies), the 548 Hz mode its node at the nose tip, so its participation
-grows along the nose (1.10x at the type-1 landing, 0.286 m; 1.27x at the irregularity, 0.37 m).
+the type-2 irregularity lies), the 548 Hz mode its node 0.06 m past the nose tip, so its
+participation grows along the nose (1.15x at the type-1 landing, 0.286 m; 1.45x at the
+irregularity, 0.37 m).
 The slowly moving static load changes phi_j at V k_j / 2 pi, a few hertz: no response in the bands.
 
 One band-2 position (thesis 5.3.3). Two band-2 modes of similar amplitude beat at their difference
