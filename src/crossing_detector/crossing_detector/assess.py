@@ -307,7 +307,8 @@ def locate_impact(aba: np.ndarray, fs_hz: float, config: DetectorConfig = DEFAUL
     lo, hi = _search_range(search, band1.size)
     if prior is not None and axis is not None:
         raise ValueError('give an impact prior or a landing axis, not both (the prior has its axis)')
-    pulse = impact_pulse(aba, fs_hz, config, (lo, hi))
+    # the pulse judges crests toward the tip, so only a search on a distance axis reads it
+    pulse = impact_pulse(aba, fs_hz, config, (lo, hi)) if prior is not None or axis is not None else None
     choice = (landing_crest(band1, lo, hi, fs_hz, axis, pulse) if prior is None
               else choose_crest(band1, lo, hi, fs_hz, prior, pulse))
     return impact_onset(aba, fs_hz, choice.crest, config), choice.rival
@@ -350,7 +351,7 @@ def _crest_of(aba: np.ndarray, b1: np.ndarray, fs_hz: float, config: DetectorCon
     """(impact, SAWP[band1] crest of its response, whether the landing is ambiguous): found in the
     window (the landing on `axis`, `landing_crest`), or from a given impact (never ambiguous)."""
     if impact_index is None:
-        choice = landing_crest(b1, 0, b1.size, fs_hz, axis, impact_pulse(aba, fs_hz, config))
+        choice = landing_crest(b1, 0, b1.size, fs_hz, axis, None if axis is None else impact_pulse(aba, fs_hz, config))
         return impact_onset(aba, fs_hz, choice.crest, config), choice.crest, choice.rival
     i = _check_index(impact_index, b1.size)
     return i, sawp_crest(b1, i, fs_hz, config), False
