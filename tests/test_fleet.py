@@ -6,6 +6,7 @@ bag, a register that does not match and unreachable services are reported per ru
 errors while the rest of the archive is processed; `diff` lists what a version changed. The
 archive mixes the bag layouts: short-2.mcap is rewritten as the recorder wrote bags before ABA
 blocks had chunks of their own."""
+import json
 import re
 import shutil
 import subprocess
@@ -35,7 +36,8 @@ def archive(tmp_path_factory):
         bag = tmp / 'archive' / ('coachA' if i < 3 else 'coachB') / (f'short-{i}.mcap' if i == 2 else f'short-{i}')
         bag.parent.mkdir(parents=True, exist_ok=True)
         subprocess.run(['crossing-sim', 'route', str(scenario), '--bag', str(bag), '--register', str(tmp / 'reg.csv'),
-                        '--cache-dir', str(tmp / 'cache')], check=True, capture_output=True, timeout=600)
+                        '--truth', str(tmp / f'truth-{i}.json'), '--cache-dir', str(tmp / 'cache')],
+                       check=True, capture_output=True, timeout=600)
         if i == 2:
             write_old_layout(bag, bag.with_suffix('.old'))
             bag.with_suffix('.old').replace(bag)
@@ -144,11 +146,18 @@ def test_an_existing_dask_cluster_by_address_and_reprocessing_adds_nothing(archi
     assert histories(db) == before and len(before[1]) == 3 and len(before[2]) == 3
 
 
-def damage_middle(bag: Path) -> None:
-    """Overwrite 4 kB in the middle of the bag's (largest) MCAP file: a chunk or two lost."""
+def damage_at(bag: Path, time_ns: int) -> None:
+    """Overwrite 4 kB in the middle of the ABA chunk holding `time_ns` (found with the mcap library):
+    a chunk a crossing window reads (one that no window opens is not reported by the batch tools,
+    docs/recording.md, so the middle of the file would test the layout, not the reporting)."""
+    from mcap.reader import make_reader
     file = max(bag.glob('*.mcap'), key=lambda f: f.stat().st_size) if bag.is_dir() else bag
+    with open(file, 'rb') as f:
+        summary = make_reader(f).get_summary()
+    (chunk,) = [c for c in summary.chunk_indexes if c.message_start_time <= time_ns <= c.message_end_time
+                and any(summary.channels[i].topic == '/aba/raw' for i in c.message_index_offsets)]
     data = bytearray(file.read_bytes())
-    offset = len(data) // 2
+    offset = chunk.chunk_start_offset + chunk.chunk_length // 2
     data[offset:offset + 4096] = np.random.default_rng(7).integers(0, 256, 4096, dtype=np.uint8).tobytes()
     file.write_bytes(bytes(data))
 
@@ -162,7 +171,8 @@ def test_bad_inputs_are_reported_and_the_rest_processed(archive, tmp_path):
     shutil.copy(bags[1], arch / 'copy-of-short-2.mcap')         # two bags, one run id: both named
     shutil.copy(bags[1], arch / 'short-2.mcap')
     shutil.copytree(bags[2], arch / 'damaged')                   # short-3 with a chunk destroyed
-    damage_middle(arch / 'damaged')
+    first_impact = json.loads((tmp / 'truth-3.json').read_text())['impacts'][0]['time_ns']
+    damage_at(arch / 'damaged', first_impact)
     db = tmp_path / 'h.sqlite'
     proc = fleet(arch, '--register', tmp / 'reg.csv', '--db', db, '--workers', 1)
     assert proc.returncode == 1
